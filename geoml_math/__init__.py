@@ -1,0 +1,17 @@
+"""geoml-math: the geometry geological models are built on, arrays in, arrays out.
+
+Submodules (imported on demand, so ``import geoml_math`` stays light):
+
+* :mod:`geoml_math.geometry`: rotations, triangulated-surface predicates and
+  repairs, lattices, declustering, concave hulls, point normals.
+* :mod:`geoml_math.rbf`: parameter-free Hermite RBF implicit surfaces
+  (TensorFlow).
+* :mod:`geoml_math.tf`: TensorFlow helpers.
+* :mod:`geoml_math.interpolate`: cubic splines and cubic convolution on grids
+  (TensorFlow).
+* :mod:`geoml_math.testing`: comparison helpers for tests.
+"""
+
+__version__ = "0.1.0"
+
+__all__ = ["__version__"]

@@ -1,0 +1,78 @@
+"""Geometry: rotations, triangulated surfaces, lattices, declustering.
+
+Arrays in, arrays out. Importing this module loads NumPy, SciPy and
+matplotlib's triangulation only: never TensorFlow, VTK or scikit-image.
+"""
+
+from geoml_math.geometry._rotation import (
+    rotation_matrix,
+    rotation_matrix_from_points,
+    azimuth_from_xy,
+    dip_from_vec,
+    angles_from_rotation_matrix,
+    vector_product,
+)
+from geoml_math.geometry._faces import (
+    fan_triangulation,
+    vertex_normals,
+    area,
+    single_valued,
+    signed_volume,
+    bounding_box,
+)
+from geoml_math.geometry._weld import weld
+from geoml_math.geometry._edges import (
+    edge_defects,
+    open_edges,
+    reversed_edges,
+    components,
+)
+from geoml_math.geometry._repair import drop_degenerate_faces, split_touching_edges
+from geoml_math.geometry._sheet import sheet_interpolator, sheet_elevation
+from geoml_math.geometry._inside import inside_solid
+from geoml_math.geometry._hull import ConcaveHull, concave_hull
+from geoml_math.geometry._declus import declustering_weights
+from geoml_math.geometry._lattice import (
+    sub_block_index,
+    unit_sub_grid,
+    trilinear_weights,
+    dyadic_overlaps,
+    dyadic_complement,
+    grow,
+)
+from geoml_math.geometry._normals import point_normals
+
+__all__ = [
+    "rotation_matrix",
+    "rotation_matrix_from_points",
+    "azimuth_from_xy",
+    "dip_from_vec",
+    "angles_from_rotation_matrix",
+    "vector_product",
+    "fan_triangulation",
+    "vertex_normals",
+    "area",
+    "single_valued",
+    "signed_volume",
+    "bounding_box",
+    "weld",
+    "edge_defects",
+    "open_edges",
+    "reversed_edges",
+    "components",
+    "drop_degenerate_faces",
+    "split_touching_edges",
+    "sheet_interpolator",
+    "sheet_elevation",
+    "inside_solid",
+    "ConcaveHull",
+    "concave_hull",
+    "declustering_weights",
+    "sub_block_index",
+    "unit_sub_grid",
+    "trilinear_weights",
+    "dyadic_overlaps",
+    "dyadic_complement",
+    "grow",
+    "point_normals",
+]
