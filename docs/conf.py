@@ -1,0 +1,26 @@
+"""Sphinx configuration for geoml-math."""
+
+import geoml_math
+
+project = "geoml-math"
+author = "geoml-math developers"
+release = geoml_math.__version__
+version = release
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.viewcode",
+    "numpydoc",
+]
+
+autodoc_default_options = {"members": True, "member-order": "bysource"}
+autodoc_typehints = "none"
+numpydoc_show_class_members = False
+numpydoc_xref_param_type = False
+numpydoc_validation_checks = set()
+
+html_theme = "alabaster"
+html_static_path = ["_static"]
+exclude_patterns = ["_build"]
+nitpicky = False
