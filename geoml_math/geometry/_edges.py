@@ -1,19 +1,467 @@
-"""Placeholder: being built (see the issue tracker)."""
+"""Edges of a triangulation: open and reversed edges, connected pieces.
+
+Everything here is sort-and-count on integer edge keys.  A triangle
+``(t0, t1, t2)`` walks three directed *half-edges*, ``(t0, t1)``,
+``(t1, t2)`` and ``(t2, t0)``, stored in that order: half-edge ``3 * t + k``
+runs from ``triangles[t, k]`` to ``triangles[t, (k + 1) % 3]``.  Two
+half-edges lie on the same *undirected* edge when they join the same two
+vertices, whichever way round.
+
+:func:`edge_table` is the private workhorse the repair functions and the CLI
+import; :func:`edge_defects` and friends are the public measures.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from geoml_math._numeric import DEFAULT_PRECISION, INDEX
+from geoml_math._validation import as_mesh
+from geoml_math.geometry._weld import _check_precision, weld_groups
 
 __all__ = ["edge_defects", "open_edges", "reversed_edges", "components"]
 
-
-def edge_defects(points, triangles, precision=6):
-    raise NotImplementedError("edge_defects is not built yet")
-
-
-def open_edges(points, triangles, precision=6):
-    raise NotImplementedError("open_edges is not built yet")
+# Largest vertex count whose packed key ``(low * n + high) * 2 + backward``
+# fits in a signed 64-bit integer.
+_PACK_LIMIT = 2_147_483_647
 
 
-def reversed_edges(points, triangles, precision=6):
-    raise NotImplementedError("reversed_edges is not built yet")
+class EdgeTable(NamedTuple):
+    """The edges of a triangulation, as returned by :func:`edge_table`.
+
+    With ``m`` triangles there are ``h = 3 * m`` half-edges; ``e`` is the
+    number of distinct undirected edges.
+    """
+
+    #: (h,) int64: undirected edge id (0 .. e-1) of each half-edge.
+    edge: np.ndarray
+    #: (e,) int64: how many half-edges lie on each undirected edge (either
+    #: direction): 1 for an open edge, 2 for a shared one, more where the
+    #: surface is non-manifold.
+    edge_count: np.ndarray
+    #: (h,) int64: how many half-edges walk the same undirected edge in the
+    #: same direction as this one, itself included (1 where the winding is
+    #: consistent).
+    directed_count: np.ndarray
+    #: (e, 2) int64: the endpoints ``(low, high)`` of each undirected edge,
+    #: ``low <= high``; rows are in ascending ``(low, high)`` order, which is
+    #: the order of the edge ids.
+    vertices: np.ndarray
+    #: (h,) bool: True where the half-edge runs from ``low`` to ``high``
+    #: (a degenerate half-edge ``(a, a)`` counts as forward).
+    forward: np.ndarray
 
 
-def components(points, triangles, precision=6):
-    raise NotImplementedError("components is not built yet")
+def _half_edges(triangles: np.ndarray):
+    """Source and destination of the ``3 m`` half-edges, in table order."""
+    src = triangles.reshape(-1)
+    dst = np.roll(triangles, -1, axis=1).reshape(-1)
+    return src, dst
+
+
+def _edge_keys(triangles: np.ndarray, n_vertices: int) -> np.ndarray | None:
+    """One int64 key per half-edge: ``(low * n + high) * 2 + backward``.
+
+    Sorting the keys groups the half-edges by undirected edge (``key >> 1``)
+    and, within it, by direction.  None when ``n_vertices`` is too large to
+    pack.
+    """
+    if n_vertices > _PACK_LIMIT:
+        return None
+    src, dst = _half_edges(triangles)
+    backward = src > dst
+    lo = np.minimum(src, dst)
+    hi = np.maximum(src, dst)
+    key = lo * n_vertices
+    key += hi
+    key <<= 1
+    key |= backward
+    return key
+
+
+def edge_table(triangles: np.ndarray, n_vertices: int) -> EdgeTable:
+    """Tabulate the directed and undirected edges of a triangulation.
+
+    Private helper shared by the edge measures, the repairs
+    (``drop_degenerate_faces``, ``split_touching_edges``) and the CLI.  It
+    does not weld and does not validate: pass triangles already checked
+    (``as_triangles``) and, if coincident vertices should count as one,
+    already welded (``weld_groups``).
+
+    Parameters
+    ----------
+    triangles : (m, 3) ndarray of int64
+        Vertex indices, each in ``0 .. n_vertices - 1``.
+    n_vertices : int
+        The number of vertices the indices address (only used to pack edge
+        keys; any value larger than the largest index works).
+
+    Returns
+    -------
+    table : EdgeTable
+        A named tuple with fields
+
+        ``edge`` : (3 m,) int64
+            Undirected edge id of each half-edge.  Half-edge ``3 t + k``
+            runs from ``triangles[t, k]`` to ``triangles[t, (k + 1) % 3]``,
+            so ``edge.reshape(m, 3)`` gives each triangle's edges in the
+            order (t0, t1), (t1, t2), (t2, t0).
+        ``edge_count`` : (e,) int64
+            Half-edges on each undirected edge, both directions together.
+        ``directed_count`` : (3 m,) int64
+            Half-edges on the same undirected edge in the same direction as
+            this one, itself included.
+        ``vertices`` : (e, 2) int64
+            ``(low, high)`` endpoints of each undirected edge, ascending;
+            edge ids number these rows.
+        ``forward`` : (3 m,) bool
+            True where the half-edge runs from ``low`` to ``high``.
+
+    Notes
+    -----
+    One stable sort of one packed int64 key per half-edge,
+    ``(low * n + high) * 2 + backward``, then run-length counting; no Python
+    loop.  The undirected edge of a half-edge is ``key >> 1``, so the sort
+    groups each edge's half-edges with the forward ones first.  Past about
+    2.1e9 vertices the key would overflow and a lexsort is used instead.
+
+    Derived counts: open edges are ``(edge_count == 1).sum()``; the number
+    of directed edges walked more than once the same way is
+    ``((directed_count > 1) / directed_count).sum()`` (each such directed
+    edge counted once), or more simply :func:`_defect_counts`.  An edge
+    shared by exactly two triangles walking it in opposite directions has
+    ``edge_count == 2`` and ``directed_count == 1`` for both half-edges.
+
+    Examples
+    --------
+    Two triangles sharing the edge (1, 2), consistently wound:
+
+    >>> import numpy as np
+    >>> t = edge_table(np.array([[0, 1, 2], [2, 1, 3]]), 4)
+    >>> t.vertices.tolist()
+    [[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]]
+    >>> t.edge.reshape(2, 3).tolist()
+    [[0, 2, 1], [2, 3, 4]]
+    >>> t.edge_count.tolist(), t.directed_count.tolist()
+    ([1, 1, 2, 1, 1], [1, 1, 1, 1, 1, 1])
+    """
+    triangles = np.asarray(triangles, dtype=INDEX).reshape(-1, 3)
+    n_half = triangles.size
+    src, dst = _half_edges(triangles)
+    forward = src <= dst
+    key = _edge_keys(triangles, int(n_vertices))
+    if key is not None:
+        order = np.argsort(key, kind="stable")
+        skey = key[order]
+        ukey = skey >> 1
+    else:  # pragma: no cover - needs > 2.1e9 vertices
+        lo = np.minimum(src, dst)
+        hi = np.maximum(src, dst)
+        order = np.lexsort((~forward, hi, lo))
+        slo, shi, sfw = lo[order], hi[order], forward[order]
+        ukey = None
+    if n_half == 0:
+        empty = np.zeros(0, dtype=INDEX)
+        return EdgeTable(empty, empty.copy(), empty.copy(), np.zeros((0, 2), INDEX),
+                         np.zeros(0, dtype=bool))  # fmt: skip
+    # Run starts: a new undirected edge, a new directed edge.
+    ustart = np.empty(n_half, dtype=bool)
+    dstart = np.empty(n_half, dtype=bool)
+    ustart[0] = dstart[0] = True
+    if ukey is not None:
+        np.not_equal(ukey[1:], ukey[:-1], out=ustart[1:])
+        np.not_equal(skey[1:], skey[:-1], out=dstart[1:])
+    else:  # pragma: no cover
+        ustart[1:] = (slo[1:] != slo[:-1]) | (shi[1:] != shi[:-1])
+        dstart[1:] = ustart[1:] | (sfw[1:] != sfw[:-1])
+    upos = np.flatnonzero(ustart)
+    edge_count = np.diff(np.append(upos, n_half)).astype(INDEX)
+    dpos = np.flatnonzero(dstart)
+    dlen = np.diff(np.append(dpos, n_half)).astype(INDEX)
+
+    edge = np.empty(n_half, dtype=INDEX)
+    edge[order] = np.cumsum(ustart, dtype=INDEX) - 1
+    directed_count = np.empty(n_half, dtype=INDEX)
+    directed_count[order] = np.repeat(dlen, dlen)
+    first = order[upos]
+    vertices = np.column_stack(
+        [np.minimum(src[first], dst[first]), np.maximum(src[first], dst[first])]
+    )
+    return EdgeTable(edge, edge_count, directed_count, vertices, forward)
+
+
+def _defect_counts(triangles: np.ndarray, n_vertices: int) -> tuple[int, int]:
+    """(open, reversed) counts of already welded, validated triangles.
+
+    Cheaper than :func:`edge_table` when only the counts are wanted: one
+    in-place ``np.sort`` of the packed keys (no argsort) and two boolean
+    passes.  An undirected edge whose run of sorted keys has length one is
+    open; a directed key repeated is a directed edge walked more than once.
+    """
+    n_half = triangles.size
+    if n_half == 0:
+        return 0, 0
+    key = _edge_keys(triangles, n_vertices)
+    if key is None:  # pragma: no cover - needs > 2.1e9 vertices
+        t = edge_table(triangles, n_vertices)
+        first = np.unique(t.edge * 2 + ~t.forward, return_counts=True)[1]
+        return int((t.edge_count == 1).sum()), int((first > 1).sum())
+    key.sort()
+    # dsame[i]: sorted key i equals key i + 1 (same directed edge).
+    dsame = key[1:] == key[:-1]
+    n_reversed = int(np.count_nonzero(dsame[1:] & ~dsame[:-1])) + int(dsame[0])
+    key >>= 1
+    # ustart[i]: a new undirected edge starts at i (with a sentinel at the end).
+    ustart = np.ones(n_half + 1, dtype=bool)
+    np.not_equal(key[1:], key[:-1], out=ustart[1:-1])
+    n_open = int(np.count_nonzero(ustart[:-1] & ustart[1:]))
+    return n_open, n_reversed
+
+
+def edge_defects(points, triangles, precision=DEFAULT_PRECISION):
+    """Both edge counts a mesh is judged on, from one welding.
+
+    :func:`open_edges` and :func:`reversed_edges` ask two questions of the
+    same welded triangulation, and every mesh is built asking both. Welding
+    is the expensive half, so doing it once for the pair is worth the one
+    extra function.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices.
+    precision : int, default 6
+        Decimal places the coordinates are welded to, as in :func:`weld`.
+
+    Returns
+    -------
+    open_count : int
+        Undirected edges belonging to a single triangle: none on a closed
+        mesh.
+    reversed_count : int
+        Directed edges walked more than once the same way round: none where
+        the winding is consistent.
+
+    See Also
+    --------
+    open_edges, reversed_edges, weld
+
+    Notes
+    -----
+    The vertices are welded once (:func:`weld`'s rule, so copies straddling
+    a rounding boundary are one vertex), then each triangle's three directed
+    edges are packed into one integer key and sorted; runs of equal keys
+    give both counts. An edge shared by three triangles is neither open nor,
+    if two of them walk it the same way, consistent: it counts once in
+    ``reversed_count``. A degenerate edge (both ends on one welded vertex)
+    is counted like any other. An empty mesh gives ``(0, 0)``.
+
+    Examples
+    --------
+    A unit cube is closed and consistent; drop a face and three edges open;
+    flip one instead and three edges are walked the same way twice:
+
+    >>> import numpy as np
+    >>> from geoml_math.geometry import edge_defects
+    >>> pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+    ...                 [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    >>> tri = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7],
+    ...                 [0, 1, 5], [0, 5, 4], [2, 3, 7], [2, 7, 6],
+    ...                 [1, 2, 6], [1, 6, 5], [3, 0, 4], [3, 4, 7]])
+    >>> edge_defects(pts, tri)
+    (0, 0)
+    >>> edge_defects(pts, tri[1:])
+    (3, 0)
+    >>> edge_defects(pts, np.vstack([tri[:1, ::-1], tri[1:]]))
+    (0, 3)
+    """
+    tri, n = _welded(points, triangles, precision)
+    return _defect_counts(tri, n)
+
+
+def open_edges(points, triangles, precision=DEFAULT_PRECISION):
+    """How many of a surface's edges belong to a single triangle.
+
+    None on a closed body, where every edge is shared by two faces; at least
+    the outline on a sheet. It is what tells the two apart, and so which
+    questions a surface can answer: a body has no elevation above a
+    location, and a sheet has no inside. Vertices are welded first, so a
+    mesh that is closed in space counts as closed however its corners are
+    indexed.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices.
+    precision : int, default 6
+        Decimal places the coordinates are welded to, as in :func:`weld`.
+
+    Returns
+    -------
+    count : int
+        The number of undirected edges belonging to one triangle only.
+
+    See Also
+    --------
+    edge_defects, reversed_edges
+
+    Notes
+    -----
+    The first of the two counts of :func:`edge_defects`, from the same code.
+    An empty mesh has none.
+
+    Examples
+    --------
+    Two triangles making a square share one edge; the outline is open:
+
+    >>> from geoml_math.geometry import open_edges
+    >>> open_edges([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
+    ...            [[0, 1, 2], [0, 2, 3]])
+    4
+    """
+    return edge_defects(points, triangles, precision)[0]
+
+
+def reversed_edges(points, triangles, precision=DEFAULT_PRECISION):
+    """How many edges the triangles sharing them walk the same way round.
+
+    None where the winding is consistent: two triangles meeting along an
+    edge traverse it in opposite directions, which is what makes "outward"
+    mean one thing over a whole closed surface. Any at all and some
+    triangle faces the wrong way, which an inside/outside test reads as a
+    hole in the body.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices.
+    precision : int, default 6
+        Decimal places the coordinates are welded to, as in :func:`weld`.
+
+    Returns
+    -------
+    count : int
+        The number of directed edges traversed more than once in the same
+        direction.
+
+    See Also
+    --------
+    edge_defects, open_edges
+
+    Notes
+    -----
+    The second of the two counts of :func:`edge_defects`, from the same
+    code. An empty mesh has none.
+
+    Examples
+    --------
+    The square of :func:`open_edges` with its second triangle flipped walks
+    the diagonal (0, 2) twice the same way:
+
+    >>> from geoml_math.geometry import reversed_edges
+    >>> reversed_edges([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
+    ...                [[0, 1, 2], [0, 2, 3]])
+    0
+    >>> reversed_edges([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]],
+    ...                [[0, 1, 2], [0, 3, 2]])
+    1
+    """
+    return edge_defects(points, triangles, precision)[1]
+
+
+def components(points, triangles, precision=DEFAULT_PRECISION):
+    """Labels the triangles by the connected piece of surface they belong to.
+
+    A boolean operation readily answers with a surface in several pieces
+    (an ore body cut in two, a shell around a cavity) and each piece is a
+    body in its own right. Vertices are welded first, since pieces that
+    touch only through unwelded corners are one piece in space.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices.
+    precision : int, default 6
+        Decimal places the coordinates are welded to, as in :func:`weld`.
+
+    Returns
+    -------
+    count : int
+        The number of pieces.
+    labels : (m,) ndarray of int64
+        One piece number per triangle, ``0 .. count - 1``.
+
+    See Also
+    --------
+    weld, edge_defects
+
+    Notes
+    -----
+    Two triangles are in one piece when a chain of triangles, each sharing
+    at least one welded vertex with the next, joins them: pieces connect
+    through vertices, not only through edges, so two cubes touching at a
+    corner are one piece (trimesh's ``split`` and libigl's
+    ``facet_components`` connect through edges and count two). A vertex no
+    triangle uses is not a piece. Pieces are numbered in the order of their
+    first triangle: triangle 0 is in piece 0, the first triangle not in
+    piece 0 starts piece 1, and so on. An empty mesh has no pieces:
+    ``(0, array([]))``.
+
+    Examples
+    --------
+    Two triangles sharing only a corner are one piece; a third apart from
+    them is another, and an unused vertex is none:
+
+    >>> from geoml_math.geometry import components
+    >>> pts = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0],
+    ...        [5, 5, 0], [6, 5, 0], [5, 6, 0], [9, 9, 9]]
+    >>> count, labels = components(pts, [[5, 6, 7], [0, 1, 2], [0, 3, 4]])
+    >>> count, labels.tolist()
+    (2, [0, 1, 1])
+    """
+    tri, n = _welded(points, triangles, precision)
+    return _components(tri, n)
+
+
+def _components(triangles: np.ndarray, n_vertices: int):
+    """(count, labels) of welded, validated triangles, vertex-connected."""
+    m = triangles.shape[0]
+    if m == 0:
+        return 0, np.zeros(0, dtype=INDEX)
+    # Vertex graph with edges (t0, t1) and (t0, t2): every triangle's corners
+    # end up in one vertex component, and triangles sharing a vertex share it.
+    rows = np.concatenate([triangles[:, 0], triangles[:, 0]])
+    cols = np.concatenate([triangles[:, 1], triangles[:, 2]])
+    graph = csr_matrix(
+        (np.ones(rows.size, dtype=np.int8), (rows, cols)),
+        shape=(n_vertices, n_vertices),
+    )
+    _, vlabel = connected_components(graph, directed=False)
+    tlabel = vlabel[triangles[:, 0]]
+    # Renumber in order of first triangle.
+    uniq, first = np.unique(tlabel, return_index=True)
+    rank = np.empty(uniq.size, dtype=INDEX)
+    rank[np.argsort(first, kind="stable")] = np.arange(uniq.size, dtype=INDEX)
+    lookup = np.zeros(int(vlabel.max()) + 1, dtype=INDEX)
+    lookup[uniq] = rank
+    return int(uniq.size), lookup[tlabel]
+
+
+def _welded(points, triangles, precision):
+    """Validate and weld once: (welded triangles, number of welded vertices)."""
+    precision = _check_precision(precision)
+    pts, tri = as_mesh(points, triangles)
+    group, first = weld_groups(pts, precision)
+    return group[tri], len(first)
