@@ -1,4 +1,18 @@
-"""Placeholder: being built (see the issue tracker)."""
+"""Measures of a triangulation's faces: normals, area, volume, projection.
+
+None of these weld: they read the triangles as indexed.  Every one is a
+handful of vectorized passes over the corners.
+"""
+
+from __future__ import annotations
+
+import numbers
+from itertools import chain
+
+import numpy as np
+
+from geoml_math._numeric import FLOAT, INDEX, SINGLE_VALUED_TOLERANCE
+from geoml_math._validation import as_float, as_mesh, as_points
 
 __all__ = [
     "fan_triangulation",
@@ -10,25 +24,428 @@ __all__ = [
 ]
 
 
+def _check_index_dtype(arr: np.ndarray, name: str) -> None:
+    if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
+        raise TypeError(
+            f"{name} must hold integer vertex indices, got dtype {arr.dtype}"
+        )
+
+
+def _flatten_faces(faces):
+    """Ragged faces as (flat int64 indices, (f,) lengths)."""
+    lengths = []
+    for i, face in enumerate(faces):
+        if isinstance(face, (str, bytes)) or not hasattr(face, "__len__"):
+            raise TypeError(
+                f"faces[{i}] must be a sequence of vertex indices, "
+                f"got {type(face).__name__}"
+            )
+        lengths.append(len(face))
+    lengths = np.asarray(lengths, dtype=INDEX)
+    if lengths.size == 0:
+        return np.zeros(0, dtype=INDEX), lengths
+    items = list(chain.from_iterable(faces))
+    try:
+        flat = np.asarray(items)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"faces could not be read as vertex indices: {exc}") from None
+    if flat.ndim != 1:
+        raise ValueError(
+            "faces must be sequences of single vertex indices, got nested "
+            f"entries of shape {flat.shape[1:]}"
+        )
+    if flat.size and (flat.dtype == bool or not np.issubdtype(flat.dtype, np.integer)):
+        bad = next(
+            i
+            for i, v in enumerate(items)
+            if isinstance(v, (bool, np.bool_))
+            or not isinstance(v, (numbers.Integral, np.integer))
+        )
+        face = int(np.searchsorted(np.cumsum(lengths), bad, side="right"))
+        raise TypeError(
+            f"faces must hold integer vertex indices, but faces[{face}] holds "
+            f"{items[bad]!r}"
+        )
+    return flat.astype(INDEX, copy=False), lengths
+
+
 def fan_triangulation(faces):
-    raise NotImplementedError("fan_triangulation is not built yet")
+    """Splits faces, given as vertex indices, into triangles.
+
+    A DXF 3DFACE has four corners and a MESH face may have more, neither of
+    which a triangulated surface has room for. A fan from the first corner
+    is the standard split, and is exact for the convex faces a triangulated
+    surface is made of.
+
+    Parameters
+    ----------
+    faces : (f, k) array_like of int, or sequence of sequences of int
+        One sequence of vertex indices per face, of any length of at least 3;
+        a ragged list of lists is accepted.
+
+    Returns
+    -------
+    triangles : (n, 3) ndarray of int64
+        Face ``(f0, f1, ..., fk)`` becomes ``(f0, f1, f2), (f0, f2, f3), ...,
+        (f0, fk-1, fk)``; the triangles of each face are consecutive and the
+        faces keep their order. Triangle input comes back as an (n, 3) copy;
+        no faces give a (0, 3) array.
+
+    Raises
+    ------
+    ValueError
+        A face with fewer than three indices, or a negative index.
+    TypeError
+        Indices that are not integers.
+
+    See Also
+    --------
+    weld
+
+    Notes
+    -----
+    Repeated corners are kept as given (a DXF 3DFACE whose fourth corner
+    repeats its third gives one degenerate triangle): dropping those is
+    ``drop_degenerate_faces``' business.
+
+    Examples
+    --------
+    >>> from geoml_math.geometry import fan_triangulation
+    >>> fan_triangulation([[0, 1, 2, 3], [4, 5, 6]]).tolist()
+    [[0, 1, 2], [0, 2, 3], [4, 5, 6]]
+    """
+    if isinstance(faces, (str, bytes)) or faces is None:
+        raise TypeError(
+            f"faces must be a sequence of faces, got {type(faces).__name__}"
+        )
+    arr = None
+    if isinstance(faces, np.ndarray) and faces.dtype != object:
+        arr = faces
+    else:
+        try:
+            arr = np.asarray(faces)
+        except ValueError:  # ragged: NumPy refuses to build the array
+            arr = None
+        if arr is not None and arr.dtype == object:
+            arr = None
+    if arr is not None and arr.size == 0:
+        return np.zeros((0, 3), dtype=INDEX)
+    if arr is not None:
+        if arr.ndim != 2:
+            raise ValueError(
+                "faces must be an (f, k) array or a list of faces, "
+                f"got shape {arr.shape}"
+            )
+        _check_index_dtype(arr, "faces")
+        if arr.shape[1] < 3:
+            raise ValueError(
+                f"faces must have at least 3 indices each, got shape {arr.shape}"
+            )
+        arr = arr.astype(INDEX, copy=False)
+        if arr.size and arr.min() < 0:
+            row = int(np.flatnonzero((arr < 0).any(axis=1))[0])
+            raise ValueError(f"faces hold a negative index (first at face {row})")
+        k = arr.shape[1]
+        if k == 3:
+            return np.array(arr, dtype=INDEX)
+        j = np.arange(1, k - 1)
+        out = np.empty((arr.shape[0], k - 2, 3), dtype=INDEX)
+        out[:, :, 0] = arr[:, :1]
+        out[:, :, 1] = arr[:, j]
+        out[:, :, 2] = arr[:, j + 1]
+        return out.reshape(-1, 3)
+
+    flat, lengths = _flatten_faces(faces)
+    if lengths.size == 0:
+        return np.zeros((0, 3), dtype=INDEX)
+    short = np.flatnonzero(lengths < 3)
+    if short.size:
+        i = int(short[0])
+        raise ValueError(
+            f"faces must have at least 3 indices each, but faces[{i}] has "
+            f"{int(lengths[i])}"
+        )
+    if flat.size and flat.min() < 0:
+        face = int(
+            np.searchsorted(np.cumsum(lengths), np.argmax(flat < 0), side="right")
+        )
+        raise ValueError(f"faces hold a negative index (first at face {face})")
+    start = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    n_tri = lengths - 2
+    face_of = np.repeat(np.arange(lengths.size), n_tri)
+    first_tri = np.cumsum(n_tri) - n_tri
+    k = np.arange(face_of.size, dtype=INDEX) - first_tri[face_of]
+    base = start[face_of]
+    return np.column_stack([flat[base], flat[base + k + 1], flat[base + k + 2]])
+
+
+def _corners(points: np.ndarray, triangles: np.ndarray):
+    return points[triangles[:, 0]], points[triangles[:, 1]], points[triangles[:, 2]]
+
+
+def _face_cross(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(m, 3) cross products ``(p1 - p0) x (p2 - p0)``: twice the area vector."""
+    p0, p1, p2 = _corners(points, triangles)
+    u = p1 - p0
+    v = p2 - p0
+    out = np.empty_like(u)
+    out[:, 0] = u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1]
+    out[:, 1] = u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2]
+    out[:, 2] = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    return out
 
 
 def vertex_normals(points, triangles):
-    raise NotImplementedError("vertex_normals is not built yet")
+    """The unit normal at each vertex, from the triangles meeting there.
+
+    A DXF file carries no normals and a surface keeps one per vertex, as
+    marching cubes hands them over. The cross product of a triangle's edges
+    has twice the triangle's area for its length, so summing the face
+    normals before normalizing weights each one by its area, which keeps a
+    large face from being outvoted by the slivers around it.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices.
+
+    Returns
+    -------
+    normals : (n, 3) ndarray of float64
+        Unit vectors, one per vertex, on the side the triangles' winding
+        faces (counter-clockwise seen from the front). A vertex no triangle
+        uses, or whose triangles' normals cancel, gets the zero vector.
+
+    See Also
+    --------
+    weld, point_normals
+
+    Notes
+    -----
+    No welding: an unwelded mesh gives each copy of a vertex the normal of
+    its own triangles only. Weld first for smooth normals.
+
+    Examples
+    --------
+    A square in the plane z = 0, wound counter-clockwise, faces up; the
+    unused vertex 4 gets no normal:
+
+    >>> from geoml_math.geometry import vertex_normals
+    >>> n = vertex_normals(
+    ...     [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [5, 5, 5]],
+    ...     [[0, 1, 2], [0, 2, 3]])
+    >>> n.tolist()[0], n.tolist()[4]
+    ([0.0, 0.0, 1.0], [0.0, 0.0, 0.0])
+    """
+    pts, tri = as_mesh(points, triangles)
+    n = pts.shape[0]
+    cross = _face_cross(pts, tri)
+    idx = tri.reshape(-1)
+    normals = np.empty((n, 3), dtype=FLOAT)
+    for a in range(3):
+        w = np.repeat(cross[:, a], 3)
+        normals[:, a] = np.bincount(idx, weights=w, minlength=n)
+    length = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    ok = length > 0
+    normals[ok] /= length[ok, None]
+    normals[~ok] = 0.0
+    return normals
 
 
 def area(points, triangles):
-    raise NotImplementedError("area is not built yet")
+    """The surface area of a triangulation.
+
+    Meaningful whether or not the surface closes, unlike its volume.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices.
+
+    Returns
+    -------
+    area : float
+        The sum of the triangles' areas; 0.0 with no triangles.
+
+    See Also
+    --------
+    signed_volume
+
+    Notes
+    -----
+    Does not weld: a triangle listed twice counts twice. Each area is half
+    the length of ``(p1 - p0) x (p2 - p0)``; the differences are taken
+    before anything else, so mine-grid coordinates cost no accuracy.
+
+    Examples
+    --------
+    >>> from geoml_math.geometry import area
+    >>> area([[0, 0, 0], [2, 0, 0], [0, 3, 0]], [[0, 1, 2]])
+    3.0
+    """
+    pts, tri = as_mesh(points, triangles)
+    if tri.shape[0] == 0:
+        return 0.0
+    cross = _face_cross(pts, tri)
+    return float(0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross)).sum())
 
 
-def single_valued(points, triangles, tolerance=1e-09):
-    raise NotImplementedError("single_valued is not built yet")
+def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
+    """Whether a surface stands at one height over each (x, y).
+
+    True where every triangle projects onto the ground the same way round.
+    A fold or an overhang turns some of them over, and a closed body turns
+    its whole underside over, so both are caught. Triangles standing
+    vertically project to nothing at all and are allowed: a cliff is single
+    valued everywhere except along the line of its face.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices.
+    tolerance : float, default 1e-9
+        Projected areas this much smaller than the largest count as nothing.
+
+    Returns
+    -------
+    single_valued : bool
+        False only when some triangles project counter-clockwise and others
+        clockwise, both by more than ``tolerance`` times the largest
+        projected area. True for a mesh with no triangles.
+
+    See Also
+    --------
+    sheet_interpolator, open_edges
+
+    Notes
+    -----
+    The projected signed area (twice it) of a triangle is
+    ``(x1 - x0) (y2 - y0) - (x2 - x0) (y1 - y0)``. Either winding is
+    accepted as long as it is the same throughout: a sheet wound downward
+    is still single valued. Does not weld.
+
+    Examples
+    --------
+    A flat square is single valued:
+
+    >>> from geoml_math.geometry import single_valued
+    >>> pts = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+    ...        [1, 0, 1], [0.5, 0.5, 1]]
+    >>> single_valued(pts, [[0, 1, 2], [0, 2, 3]])
+    True
+
+    A vertical wall above the edge (0, 1) projects to nothing and is allowed;
+    a triangle folded back over the first is not:
+
+    >>> single_valued(pts, [[0, 1, 2], [0, 2, 3], [0, 1, 4]])
+    True
+    >>> single_valued(pts, [[0, 1, 2], [2, 1, 5]])
+    False
+    """
+    tolerance = as_float(tolerance, "tolerance", nonnegative=True)
+    pts, tri = as_mesh(points, triangles)
+    if tri.shape[0] == 0:
+        return True
+    p0, p1, p2 = _corners(pts[:, :2], tri)
+    u = p1 - p0
+    v = p2 - p0
+    signed = u[:, 0] * v[:, 1] - v[:, 0] * u[:, 1]
+    limit = tolerance * float(np.abs(signed).max())
+    return not (bool((signed > limit).any()) and bool((signed < -limit).any()))
 
 
 def signed_volume(points, triangles):
-    raise NotImplementedError("signed_volume is not built yet")
+    """The volume a closed surface encloses, negative if it is wound inwards.
+
+    Each triangle forms a tetrahedron with a fixed point, whose signed
+    volume is a sixth of the determinant of its corners; over a closed
+    surface those add up to what it encloses, wherever the point happens to
+    be. The point is the vertices' own centre rather than the origin, whose
+    tetrahedra at mine-grid coordinates are vast and cancel one another down
+    to the answer within rounding. The sign is the useful part: it says
+    which way the triangles face taken together.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices, of a closed surface.
+
+    Returns
+    -------
+    volume : float
+        Positive where the triangles face outwards, negative where they face
+        in; 0.0 with no triangles. Meaningless for a surface that is not
+        closed.
+
+    See Also
+    --------
+    open_edges, reversed_edges
+
+    Notes
+    -----
+    The centre is the mean of all the points given, used or not. Does not
+    weld.
+
+    Examples
+    --------
+    A unit cube far out on a mine grid, wound outwards and then inwards:
+
+    >>> import numpy as np
+    >>> from geoml_math.geometry import signed_volume
+    >>> pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+    ...                 [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    >>> tri = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7],
+    ...                 [0, 1, 5], [0, 5, 4], [2, 3, 7], [2, 7, 6],
+    ...                 [1, 2, 6], [1, 6, 5], [3, 0, 4], [3, 4, 7]])
+    >>> signed_volume(pts + [6e6, 6e6, 1e3], tri)
+    1.0
+    >>> signed_volume(pts, tri[:, ::-1])
+    -1.0
+    """
+    pts, tri = as_mesh(points, triangles)
+    if tri.shape[0] == 0:
+        return 0.0
+    centred = pts - pts.mean(axis=0)
+    a, b, c = _corners(centred, tri)
+    det = np.einsum("ij,ij->i", a, np.cross(b, c))
+    return float(det.sum() / 6.0)
 
 
 def bounding_box(points):
-    raise NotImplementedError("bounding_box is not built yet")
+    """Computes a point set's bounding box and its diagonal.
+
+    Parameters
+    ----------
+    points : (n, d) array_like
+        A set of coordinates, ``d`` of 1, 2 or 3, at least one row.
+
+    Returns
+    -------
+    bbox : (2, d) ndarray of float64
+        The minimum (row 0) and maximum (row 1) in each direction.
+    d : float
+        The box's diagonal length.
+
+    Raises
+    ------
+    ValueError
+        No points (an empty set has no box), or NaN or infinite coordinates.
+
+    Examples
+    --------
+    >>> from geoml_math.geometry import bounding_box
+    >>> box, d = bounding_box([[0, 0, 0], [3, 4, 12], [1, 1, 1]])
+    >>> box.tolist(), d
+    ([[0.0, 0.0, 0.0], [3.0, 4.0, 12.0]], 13.0)
+    """
+    pts = as_points(points, "points", dims=(1, 2, 3), min_rows=1)
+    box = np.stack([pts.min(axis=0), pts.max(axis=0)])
+    return box, float(np.linalg.norm(box[1] - box[0]))
