@@ -1,11 +1,153 @@
-"""Placeholder: being built (see the issue tracker)."""
+"""A single-valued sheet asked its elevation, through matplotlib.tri.
+
+matplotlib is imported inside the functions: ``import geoml_math.geometry``
+does not load it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, SINGLE_VALUED_TOLERANCE
+from geoml_math._validation import as_mesh, as_points
+from geoml_math.geometry._weld import _check_precision, weld_groups
 
 __all__ = ["sheet_interpolator", "sheet_elevation"]
 
+#: Attribute of the interpolator holding the (x, y) its triangulation is
+#: centred on; sheet_elevation subtracts it from the locations asked.
+_ORIGIN = "_geoml_origin"
 
-def sheet_interpolator(points, triangles):
-    raise NotImplementedError("sheet_interpolator is not built yet")
+
+def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
+    """Prepares a sheet to be asked its elevation.
+
+    The sheet must be single valued: checking that is the caller's
+    business, and :func:`open_edges` is what tells a sheet from a body.
+    matplotlib takes a folded triangulation without complaint, answering
+    with whichever of its sheets it happens to find.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices, at least one triangle.
+    precision : int, default 6
+        Decimal places the (x, y) locations are welded to when finding which
+        triangle a location falls in, as in :func:`weld`. Keyword only.
+
+    Returns
+    -------
+    interpolator : matplotlib.tri.LinearTriInterpolator
+        To be handed to :func:`sheet_elevation`. Its triangulation is
+        centred on the points' mean (x, y), so it keeps full resolution at
+        mine-grid coordinates; :func:`sheet_elevation` accounts for that.
+
+    Raises
+    ------
+    ValueError
+        No triangles, no triangle with a projected area, or a projection
+        matplotlib cannot search (triangles overlapping in plan: the sheet
+        is folded; see :func:`single_valued`).
+
+    See Also
+    --------
+    sheet_elevation, single_valued
+
+    Notes
+    -----
+    Triangles standing vertically (projected area within 1e-9 of the
+    largest) are masked: a cliff has no elevation along the line of its
+    face, and its top and bottom edges lie over one another in plan, which
+    matplotlib's trapezoid-map search refuses. That search is built on the
+    (x, y) locations welded to ``precision``, so the two edges of a cliff
+    are one line in plan; the heights are still read from each triangle's
+    own corners, so the sheet steps cleanly at the cliff.
+
+    Examples
+    --------
+    >>> from geoml_math.geometry import sheet_interpolator, sheet_elevation
+    >>> f = sheet_interpolator([[0, 0, 0], [2, 0, 2], [0, 2, 0]], [[0, 1, 2]])
+    >>> sheet_elevation(f, [[0.5, 0.5], [3.0, 3.0]]).tolist()
+    [0.5, nan]
+    """
+    from matplotlib.tri import (
+        LinearTriInterpolator,
+        TrapezoidMapTriFinder,
+        Triangulation,
+    )
+
+    precision = _check_precision(precision)
+    pts, tri = as_mesh(points, triangles, allow_empty=False)
+    origin = pts[:, :2].mean(axis=0)
+    xy = pts[:, :2] - origin
+
+    # The search: (x, y) welded, so a cliff's top and bottom edges coincide.
+    group, first = weld_groups(xy, precision)
+    wxy = xy[first]
+    wtri = group[tri]
+    a, b, c = wxy[wtri[:, 0]], wxy[wtri[:, 1]], wxy[wtri[:, 2]]
+    u, v = b - a, c - a
+    twice = np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+    flat = twice <= SINGLE_VALUED_TOLERANCE * float(twice.max())
+    if flat.all():
+        raise ValueError(
+            f"triangles ({tri.shape[0]} of them) all stand vertically: the "
+            "sheet has no projected area to interpolate over"
+        )
+    search = Triangulation(wxy[:, 0], wxy[:, 1], wtri, mask=flat)
+    try:
+        finder = TrapezoidMapTriFinder(search)
+    except RuntimeError as exc:
+        raise ValueError(
+            f"matplotlib cannot search this sheet ({exc}): triangles overlap "
+            "in plan, so it is not single valued (see single_valued)"
+        ) from None
+    # The heights: each triangle's own corners.
+    own = Triangulation(xy[:, 0], xy[:, 1], tri, mask=flat)
+    interpolator = LinearTriInterpolator(own, pts[:, 2].copy(), trifinder=finder)
+    setattr(interpolator, _ORIGIN, origin)
+    return interpolator
 
 
 def sheet_elevation(interpolator, coordinates):
-    raise NotImplementedError("sheet_elevation is not built yet")
+    """The sheet's height over each location, NaN past its edge.
+
+    Parameters
+    ----------
+    interpolator : matplotlib.tri.LinearTriInterpolator
+        From :func:`sheet_interpolator` (any matplotlib ``TriInterpolator``
+        is accepted).
+    coordinates : (n, 2) or (n, 3) array_like
+        Locations; only the first two columns are read.
+
+    Returns
+    -------
+    elevation : (n,) ndarray of float64
+        One height per location, NaN where the sheet does not reach.
+
+    See Also
+    --------
+    sheet_interpolator
+
+    Examples
+    --------
+    >>> from geoml_math.geometry import sheet_interpolator, sheet_elevation
+    >>> f = sheet_interpolator([[0, 0, 1], [1, 0, 1], [0, 1, 1]], [[0, 1, 2]])
+    >>> sheet_elevation(f, [[0.25, 0.25, 99.0], [2.0, 0.0, 0.0]]).tolist()
+    [1.0, nan]
+    """
+    from matplotlib.tri import TriInterpolator
+
+    if not isinstance(interpolator, TriInterpolator):
+        raise TypeError(
+            "interpolator must be a matplotlib.tri.LinearTriInterpolator from "
+            f"sheet_interpolator, got {type(interpolator).__name__}"
+        )
+    xy = as_points(coordinates, "coordinates", dims=(2, 3))[:, :2]
+    origin = getattr(interpolator, _ORIGIN, None)
+    if origin is not None:
+        xy = xy - origin
+    z = interpolator(xy[:, 0], xy[:, 1])
+    return np.ma.filled(np.ma.asarray(z, dtype=FLOAT), np.nan)
