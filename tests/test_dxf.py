@@ -1,0 +1,453 @@
+"""DXF reading and writing (geoml_math.adapters._dxf)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from geoml_math.adapters._dxf import Faces, fan, read_dxf, write_dxf
+from hypothesis import given
+from hypothesis import strategies as st
+
+from tests._meshes import box, read_only
+from tests.conftest import FIXTURES
+
+REAL = FIXTURES / "real"
+
+
+def _new_doc():
+    import ezdxf
+
+    return ezdxf.new("R2010")
+
+
+def _save(doc, path):
+    doc.saveas(path)
+    return path
+
+
+def _mesh_dxf(path, vertices, faces, layer="ore"):
+    doc = _new_doc()
+    mesh = doc.modelspace().add_mesh(dxfattribs={"layer": layer})
+    with mesh.edit_data() as data:
+        data.vertices = vertices
+        data.faces = faces
+    return _save(doc, path)
+
+
+PYRAMID_V = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0.5, 0.5, 1)]
+PYRAMID_F = [(0, 3, 2, 1), (0, 1, 4), (1, 2, 4), (2, 3, 4), (3, 0, 4)]
+
+
+# --- 3DFACE -----------------------------------------------------------------
+
+
+def test_shafts_small_reads_every_corner_of_its_343_triangles_unmerged():
+    mesh = read_dxf(REAL / "shafts_small.dxf")
+    assert mesh.points.shape == (1029, 3)
+    assert mesh.triangles.tolist() == np.arange(1029).reshape(343, 3).tolist()
+    assert set(mesh.layers.tolist()) == {"Baron schakt"}
+    assert set(mesh.entity_types.tolist()) == {"3DFACE"}
+
+
+def test_3dface_corners_come_back_in_file_order():
+    import ezdxf
+
+    doc = ezdxf.readfile(REAL / "Fault.dxf")
+    faces = list(doc.modelspace().query("3DFACE"))
+    expected = np.array(
+        [[tuple(f.dxf.get(f"vtx{i}")) for i in range(3)] for f in faces]
+    )
+    mesh = read_dxf(REAL / "Fault.dxf")
+    np.testing.assert_array_equal(mesh.points, expected.reshape(-1, 3))
+
+
+def test_a_quad_3dface_keeps_four_corners_and_fans_into_two_triangles(tmp_path):
+    doc = _new_doc()
+    doc.modelspace().add_3dface([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)])
+    mesh = read_dxf(_save(doc, tmp_path / "quad.dxf"))
+    assert mesh.points.shape == (4, 3)
+    assert mesh.faces[0] == (0, 1, 2, 3)
+    assert mesh.triangles.tolist() == [[0, 1, 2], [0, 2, 3]]
+    assert mesh.triangle_face.tolist() == [0, 0]
+
+
+def test_a_repeated_fourth_corner_makes_a_triangle(tmp_path):
+    doc = _new_doc()
+    doc.modelspace().add_3dface([(0, 0, 0), (1, 0, 0), (1, 1, 0), (1, 1, 0)])
+    mesh = read_dxf(_save(doc, tmp_path / "tri.dxf"))
+    assert mesh.points.shape == (3, 3)
+    assert mesh.triangles.tolist() == [[0, 1, 2]]
+
+
+@pytest.mark.parametrize("flags", [1, 5, 15])
+def test_invisible_edge_flags_do_not_change_the_geometry(tmp_path, flags):
+    corners = [(0, 0, 0), (2, 0, 0), (2, 1, 1), (0, 1, 1)]
+    plain, hidden = _new_doc(), _new_doc()
+    plain.modelspace().add_3dface(corners)
+    hidden.modelspace().add_3dface(corners, dxfattribs={"invisible_edges": flags})
+    a = read_dxf(_save(plain, tmp_path / "a.dxf"))
+    b = read_dxf(_save(hidden, tmp_path / "b.dxf"))
+    np.testing.assert_array_equal(a.points, b.points)
+    np.testing.assert_array_equal(a.triangles, b.triangles)
+
+
+def test_3dface_example_has_the_80_triangles_sources_md_counted():
+    mesh = read_dxf(REAL / "3dface.dxf")
+    assert len(mesh.faces) == 44
+    assert mesh.triangles.shape == (80, 3)
+    assert mesh.points.shape == (168, 3)  # 36 four-corner faces, 8 triangles
+
+
+# --- MESH, POLYFACE, POLYMESH -----------------------------------------------
+
+
+def test_a_mesh_entity_keeps_its_vertices_and_faces_of_any_length(tmp_path):
+    mesh = read_dxf(_mesh_dxf(tmp_path / "m.dxf", PYRAMID_V, PYRAMID_F))
+    np.testing.assert_array_equal(mesh.points, np.array(PYRAMID_V, dtype=float))
+    assert list(mesh.faces) == PYRAMID_F
+    assert mesh.triangles.tolist()[:3] == [[0, 3, 2], [0, 2, 1], [0, 1, 4]]
+    assert mesh.triangles.shape == (6, 3)
+    assert mesh.layers.tolist() == ["ore"] * 5
+
+
+def test_a_pentagon_mesh_face_fans_from_its_first_corner(tmp_path):
+    ring = [(np.cos(a), np.sin(a), 0.0) for a in np.linspace(0, 2 * np.pi, 6)[:-1]]
+    mesh = read_dxf(_mesh_dxf(tmp_path / "p.dxf", ring, [(4, 3, 2, 1, 0)]))
+    assert mesh.triangles.tolist() == [[4, 3, 2], [4, 2, 1], [4, 1, 0]]
+
+
+def test_the_allplan_polyface_has_24_vertices_and_44_triangles():
+    mesh = read_dxf(REAL / "104.dxf")
+    assert mesh.points.shape == (24, 3)
+    assert len(mesh.faces) == 32
+    assert mesh.triangles.shape == (44, 3)
+    assert set(mesh.entity_types.tolist()) == {"POLYFACE"}
+
+
+def test_uncommon_reads_its_mesh_and_both_polyfaces_in_file_order():
+    mesh = read_dxf(REAL / "uncommon.dxf")
+    assert mesh.points.shape == (56 + 8 + 8, 3)
+    assert mesh.entity_types.tolist() == ["MESH"] * 54 + ["POLYFACE"] * 3
+    assert mesh.triangles.shape == (114, 3)
+
+
+def test_a_polymesh_grid_gives_quads_between_its_rows(tmp_path):
+    doc = _new_doc()
+    pm = doc.modelspace().add_polymesh(size=(3, 4))
+    for i in range(3):
+        for j in range(4):
+            pm.set_mesh_vertex((i, j), (j, i, i * j))
+    mesh = read_dxf(_save(doc, tmp_path / "pm.dxf"))
+    assert mesh.points.shape == (12, 3)
+    assert len(mesh.faces) == 6
+    assert mesh.faces[0] == (0, 1, 5, 4)
+    assert mesh.triangles.shape == (12, 3)
+    assert set(mesh.entity_types.tolist()) == {"POLYMESH"}
+
+
+def test_a_polymesh_closed_in_n_wraps_around(tmp_path):
+    doc = _new_doc()
+    pm = doc.modelspace().add_polymesh(size=(2, 4), dxfattribs={"n_close": True})
+    for i in range(2):
+        for j in range(4):
+            a = j * np.pi / 2
+            pm.set_mesh_vertex((i, j), (np.cos(a), np.sin(a), i))
+    pm.close(m_close=False, n_close=True)
+    mesh = read_dxf(_save(doc, tmp_path / "tube.dxf"))
+    assert len(mesh.faces) == 4
+    assert mesh.faces[-1] == (3, 0, 4, 7)
+
+
+# --- layers and inserts ----------------------------------------------------
+
+
+def _two_layer_doc():
+    doc = _new_doc()
+    msp = doc.modelspace()
+    msp.add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)], dxfattribs={"layer": "Ore"})
+    msp.add_3dface([(0, 0, 5), (1, 0, 5), (0, 1, 5)], dxfattribs={"layer": "waste"})
+    msp.add_line((0, 0), (1, 1), dxfattribs={"layer": "Ore"})
+    return doc
+
+
+def test_each_face_carries_its_layer(tmp_path):
+    mesh = read_dxf(_save(_two_layer_doc(), tmp_path / "l.dxf"))
+    assert mesh.layers.tolist() == ["Ore", "waste"]
+    assert mesh.triangle_layers.tolist() == ["Ore", "waste"]
+
+
+def test_layers_keyword_reads_only_those_layers_ignoring_case(tmp_path):
+    mesh = read_dxf(_save(_two_layer_doc(), tmp_path / "l.dxf"), layers=["ORE"])
+    assert mesh.layers.tolist() == ["Ore"]
+    assert mesh.points[:, 2].tolist() == [0, 0, 0]
+
+
+def test_asking_for_a_layer_without_mesh_entities_names_the_file(tmp_path):
+    path = _save(_two_layer_doc(), tmp_path / "l.dxf")
+    with pytest.raises(ValueError, match=r"l\.dxf: holds no mesh entity.*on layers"):
+        read_dxf(path, layers="granite")
+
+
+def test_inserts_are_expanded_into_their_blocks_faces(tmp_path):
+    doc = _new_doc()
+    block = doc.blocks.new("PANEL")
+    block.add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    doc.modelspace().add_blockref("PANEL", (10, 20, 30))
+    path = _save(doc, tmp_path / "ins.dxf")
+    mesh = read_dxf(path)
+    np.testing.assert_allclose(mesh.points[0], [10, 20, 30])
+    with pytest.raises(ValueError, match="holds no mesh entity"):
+        read_dxf(path, inserts=False)
+
+
+# --- the fan ---------------------------------------------------------------
+
+
+def test_the_adapter_fan_equals_geometry_fan_triangulation():
+    from geoml_math.geometry import fan_triangulation
+
+    faces = Faces([0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11], [0, 3, 7, 12])
+    try:
+        expected = fan_triangulation(list(faces))
+    except NotImplementedError:
+        pytest.skip("geometry.fan_triangulation is not built yet")
+    np.testing.assert_array_equal(fan(faces)[0], expected)
+
+
+def test_no_faces_fan_into_a_0_by_3_array():
+    tri, face = fan(Faces([], [0]))
+    assert tri.shape == (0, 3) and face.shape == (0,)
+
+
+# --- writing and round trips -------------------------------------------------
+
+
+@pytest.mark.parametrize("entity", ["mesh", "polyface"])
+def test_a_mesh_or_polyface_round_trip_returns_its_own_vertices_in_order(
+    tmp_path, entity
+):
+    src = read_dxf(_mesh_dxf(tmp_path / "m.dxf", PYRAMID_V, PYRAMID_F))
+    out = write_dxf(tmp_path / "o.dxf", src.points, src.triangles, entity=entity)
+    back = read_dxf(out)
+    np.testing.assert_array_equal(back.points, src.points)
+    np.testing.assert_array_equal(back.triangles, src.triangles)
+    assert set(back.entity_types.tolist()) == {entity.upper()}
+
+
+def test_the_allplan_polyface_round_trips_exactly(tmp_path):
+    src = read_dxf(REAL / "104.dxf")
+    back = read_dxf(
+        write_dxf(tmp_path / "o.dxf", src.points, src.triangles, entity="polyface")
+    )
+    np.testing.assert_array_equal(back.points, src.points)
+    np.testing.assert_array_equal(back.triangles, src.triangles)
+
+
+def test_unused_vertices_survive_a_single_mesh_round_trip(tmp_path):
+    pts = np.array([[0, 0, 0], [9, 9, 9], [1, 0, 0], [0, 1, 0]], dtype=float)
+    back = read_dxf(write_dxf(tmp_path / "o.dxf", pts, [[0, 2, 3]], entity="mesh"))
+    np.testing.assert_array_equal(back.points, pts)
+
+
+def test_3dface_writing_gives_each_triangle_its_corners(tmp_path):
+    pts, tri = box()
+    back = read_dxf(write_dxf(tmp_path / "box.dxf", *read_only(pts, tri)))
+    np.testing.assert_array_equal(back.points, pts[tri].reshape(-1, 3))
+    assert back.triangles.shape == (12, 3)
+
+
+def test_writing_keeps_each_triangles_layer_and_entity(tmp_path):
+    pts, tri = box()
+    layers = ["a"] * 6 + ["b"] * 6
+    kinds = ["mesh"] * 6 + ["3dface"] * 6
+    back = read_dxf(
+        write_dxf(tmp_path / "o.dxf", pts, tri, entity=kinds, layers=layers)
+    )
+    assert back.triangle_layers.tolist() == layers
+    assert back.triangle_entity_types.tolist() == [k.upper() for k in kinds]
+    np.testing.assert_array_equal(back.points[back.triangles], pts[tri])
+
+
+@given(
+    st.integers(4, 30).flatmap(
+        lambda n: st.tuples(
+            st.lists(
+                st.tuples(*[st.floats(-1e6, 1e6, allow_nan=False)] * 3),
+                min_size=n,
+                max_size=n,
+            ),
+            st.lists(st.tuples(*[st.integers(0, n - 1)] * 3), min_size=1, max_size=20),
+        )
+    )
+)
+def test_any_mesh_round_trips_through_a_mesh_entity(data):
+    import tempfile
+    from pathlib import Path
+
+    pts, tri = np.array(data[0], dtype=float), np.array(data[1])
+    with tempfile.TemporaryDirectory() as d:
+        back = read_dxf(write_dxf(Path(d) / "h.dxf", pts, tri, entity="mesh"))
+    np.testing.assert_array_equal(back.points, pts)
+    np.testing.assert_array_equal(back.triangles, tri)
+
+
+def test_writing_refuses_to_overwrite_the_file_it_read(tmp_path):
+    src = _mesh_dxf(tmp_path / "m.dxf", PYRAMID_V, PYRAMID_F)
+    before = src.read_bytes()
+    mesh = read_dxf(src)
+    with pytest.raises(ValueError, match="refusing to overwrite the input"):
+        write_dxf(src, mesh.points, mesh.triangles, source=src)
+    assert src.read_bytes() == before
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch):
+    import ezdxf.document
+
+    out = tmp_path / "o.dxf"
+    out.write_text("old")
+
+    def broken(self, *args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(ezdxf.document.Drawing, "saveas", broken)
+    pts, tri = box()
+    with pytest.raises(OSError, match="disk full"):
+        write_dxf(out, pts, tri)
+    assert out.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["o.dxf"]
+
+
+def test_an_unknown_entity_type_lists_the_choices(tmp_path):
+    pts, tri = box()
+    with pytest.raises(ValueError, match="'3dface', 'mesh', 'polyface'"):
+        write_dxf(tmp_path / "o.dxf", pts, tri, entity="solid")
+
+
+def test_a_polyface_beyond_32767_vertices_is_refused(tmp_path):
+    pts = np.zeros((32768, 3))
+    with pytest.raises(ValueError, match="at most 32767"):
+        write_dxf(tmp_path / "o.dxf", pts, [[0, 1, 32767]], entity="polyface")
+    assert not list(tmp_path.iterdir())
+
+
+# --- malformed files -------------------------------------------------------
+
+
+def _truncate(path, fraction=0.6):
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * fraction)])
+    return path
+
+
+def _replace_once(path, old, new):
+    text = path.read_text()
+    assert old in text
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+def _nan_3dface(tmp_path):
+    doc = _new_doc()
+    doc.modelspace().add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    path = _save(doc, tmp_path / "nan.dxf")
+    text = path.read_text().splitlines()
+    i = text.index("3DFACE")
+    j = next(k for k in range(i, len(text)) if text[k].strip() == "20")
+    text[j + 1] = "nan"
+    path.write_text("\n".join(text) + "\n")
+    return path
+
+
+def _missing_vertex(tmp_path):
+    path = _mesh_dxf(tmp_path / "miss.dxf", PYRAMID_V, [(0, 1, 4), (1, 2, 4)])
+    text = path.read_text().splitlines()
+    i = next(k for k in range(len(text)) if text[k].strip() == "93")
+    text[i + 7] = "7"  # 93, count, 90, size, 90, first, 90, second
+    path.write_text("\n".join(text) + "\n")
+    return path
+
+
+def _claims_more(tmp_path):
+    path = _mesh_dxf(tmp_path / "claims.dxf", PYRAMID_V, PYRAMID_F)
+    text = path.read_text().splitlines()
+    i = next(
+        k
+        for k in range(len(text) - 1)
+        if text[k].strip() == "92" and text[k + 1] == "5"
+    )
+    text[i + 1] = "8"
+    path.write_text("\n".join(text) + "\n")
+    return path
+
+
+def _write(path, data):
+    if isinstance(data, bytes):
+        path.write_bytes(data)
+    else:
+        path.write_text(data)
+    return path
+
+
+MALFORMED = {
+    "empty": (lambda d: _write(d / "e.dxf", b""), "empty"),
+    "blank": (lambda d: _write(d / "b.dxf", "\n \n"), "empty"),
+    "binary": (lambda d: _write(d / "x.dxf", bytes(range(256)) * 8), "binary data"),
+    "text": (
+        lambda d: _write(d / "t.dxf", "hello, this is not a drawing\n"),
+        "not a DXF file",
+    ),
+    "truncated": (
+        lambda d: _truncate(_save(_two_layer_doc(), d / "cut.dxf")),
+        "truncated",
+    ),
+    "no mesh": (
+        lambda d: _save(_line_only(), d / "lines.dxf"),
+        "holds no mesh entity.*LINE",
+    ),
+    "nan corner": (_nan_3dface, "3DFACE #.*not finite"),
+    "missing vertex": (_missing_vertex, "face 0 indexes vertex 7 but .* holds 5"),
+    "claims more": (_claims_more, "claims 8 vertices but holds 5"),
+}
+
+
+def _line_only():
+    doc = _new_doc()
+    doc.modelspace().add_line((0, 0), (1, 1))
+    return doc
+
+
+@pytest.mark.parametrize("case", sorted(MALFORMED))
+def test_a_malformed_file_gets_a_clear_error_naming_it(tmp_path, case):
+    make, message = MALFORMED[case]
+    path = make(tmp_path)
+    with pytest.raises(ValueError, match=message) as info:
+        read_dxf(path)
+    assert path.name in str(info.value)
+
+
+def test_a_missing_file_is_file_not_found(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nowhere.dxf"):
+        read_dxf(tmp_path / "nowhere.dxf")
+
+
+def test_a_binary_dxf_is_read(tmp_path):
+    doc = _new_doc()
+    doc.modelspace().add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    path = tmp_path / "bin.dxf"
+    doc.saveas(path, fmt="bin")
+    assert read_dxf(path).triangles.tolist() == [[0, 1, 2]]
+
+
+def test_progress_is_reported_while_reading():
+    calls = []
+    read_dxf(REAL / "Fault.dxf", progress=lambda *a: calls.append(a))
+    assert calls[-1] == ("entities", calls[-1][2], calls[-1][2])
+
+
+def test_faces_behave_as_a_sequence_of_tuples():
+    faces = Faces([0, 1, 2, 3, 4, 5, 6], [0, 4, 7])
+    assert list(faces) == [(0, 1, 2, 3), (4, 5, 6)]
+    assert faces[1:] == [(4, 5, 6)]
+    assert faces.sizes.tolist() == [4, 3]
+    with pytest.raises(IndexError, match="face 2 out of range"):
+        faces[2]
