@@ -1,7 +1,172 @@
-"""Placeholder: being built (see the issue tracker)."""
+"""Whether locations fall within a closed body."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geoml_math._validation import as_int, as_points, check_choice
 
 __all__ = ["inside_solid"]
 
+#: Engines ``inside_solid(method=...)`` accepts.
+METHODS = ("auto", "embree", "fast_winding_number", "winding_number", "vtk")
 
-def inside_solid(mesh, coordinates):
-    raise NotImplementedError("inside_solid is not built yet")
+#: Query points handed to an engine at a time.
+DEFAULT_CHUNK = 2**18
+
+
+def _engine(method, points, triangles):
+    """A function ``queries -> inside`` for the chosen engine (centred arrays)."""
+    if method == "embree":
+        from geoml_math.adapters._embree import build_scene, inside_by_rays
+
+        scene, step = build_scene(points, triangles)
+        return lambda q: inside_by_rays(points, triangles, q, scene=scene, step=step)
+    if method in ("fast_winding_number", "winding_number"):
+        from geoml_math.adapters._winding import inside_by_winding
+
+        exact = method == "winding_number"
+        return lambda q: inside_by_winding(points, triangles, q, exact=exact)
+    from geoml_math.adapters._vtk import inside_by_vtk
+
+    return lambda q: inside_by_vtk(points, triangles, q)
+
+
+def inside_solid(
+    mesh,
+    coordinates,
+    *,
+    method="auto",
+    check=False,
+    chunk_size=DEFAULT_CHUNK,
+):
+    """Whether each location falls within a closed body.
+
+    Parameters
+    ----------
+    mesh : pyvista.PolyData or trimesh.Trimesh or (points, triangles) pair
+        The body; a pair is ``(points, triangles)``, ``(v, 3)`` coordinates
+        and ``(m, 3)`` vertex indices.  It must be watertight: checking that
+        is the caller's business (``open_edges`` tells, or pass
+        ``check=True``).  It may be
+        wound either way, and may hold several disjoint pieces and cavities
+        (a cavity is a closed shell inside the body facing into it).
+    coordinates : (n, 3) array_like
+        The locations.
+    method : {"auto", "embree", "fast_winding_number", "winding_number", "vtk"}
+        The engine.  ``"auto"`` (the default) is ``"embree"``, the fastest of
+        the exact ones.  ``"embree"``: ray-crossing parity, robust to rays
+        grazing edges and vertices.  ``"fast_winding_number"``: libigl's
+        Barnes-Hut winding number, approximate near the surface.
+        ``"winding_number"``: libigl's exact winding number, O(n m), the
+        reference.  ``"vtk"``: VTK's vtkSelectEnclosedPoints (needs the
+        ``vtk`` extra, pyvista).
+    check : bool
+        When True, first ask manifold3d whether the body is a closed manifold
+        (coincident vertices merged), and raise ``ValueError`` if not.
+    chunk_size : int
+        How many locations an engine is given at a time, bounding its
+        temporary memory; the answer does not depend on it.
+
+    Returns
+    -------
+    inside : (n,) ndarray of bool
+        One boolean per location.
+
+    Raises
+    ------
+    TypeError
+        If ``mesh`` is not one of the accepted kinds, or ``check`` is not a bool.
+    ValueError
+        On a mesh with no triangles, wrong shapes, NaN or infinite values,
+        out-of-range indices, an unknown ``method``, or (with ``check=True``) a
+        body that is not a closed manifold.
+
+    See Also
+    --------
+    open_edges : Whether the body is watertight.
+    reversed_edges : Whether its winding is consistent.
+    signed_volume : Which way it is wound.
+
+    Notes
+    -----
+    The answer does not depend on which way the body is wound: ray engines
+    take the parity of the crossings, winding-number engines test
+    ``|w| > 0.5``.  The engines agree on every location not within rounding
+    of the surface.  (A body whose inner shell faces the same way as the outer
+    one is not a body with a cavity: parity calls the hollow outside, the
+    winding number, 2 there, inside.)
+
+    Locations outside the bounding box of the mesh are outside, decided in
+    float64 without asking an engine.  The others, and the mesh, are shifted
+    to the centre of that box in float64 before they reach an engine, since
+    Embree and libigl's fast winding number work in single precision: at
+    mine-grid coordinates (6e6 m) float32 resolves only half a metre, and
+    uncentred answers there are wrong within a metre or so of the surface.
+
+    A ray through an edge or vertex, or grazing a face, could count a touch as
+    a crossing; such rays are detected from the hit and the location is cast
+    again in two more fixed directions, the clean ones deciding.
+
+    References
+    ----------
+    .. [1] Jacobson, A., Kavan, L. and Sorkine-Hornung, O. (2013). Robust
+       inside-outside segmentation using generalized winding numbers. ACM
+       Transactions on Graphics 32(4).
+    .. [2] Barill, G., Dickson, N., Schmidt, R., Levin, D. I. W. and
+       Jacobson, A. (2018). Fast winding numbers for soups and clouds. ACM
+       Transactions on Graphics 37(4).
+
+    Examples
+    --------
+    A unit cube, and a location inside, on the far side, and far away:
+
+    >>> pts = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+    ...        [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]]
+    >>> tri = [[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4],
+    ...        [2, 3, 7], [2, 7, 6], [1, 2, 6], [1, 6, 5], [3, 0, 4], [3, 4, 7]]
+    >>> inside_solid((pts, tri), [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5], [9, 9, 9]])
+    array([ True, False, False])
+
+    Wound inward, the same:
+
+    >>> inward = [t[::-1] for t in tri]
+    >>> inside_solid((pts, inward), [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]])
+    array([ True, False])
+    """
+    from geoml_math.adapters._convert import to_arrays
+
+    points, triangles = to_arrays(mesh, "mesh")
+    query = as_points(coordinates, "coordinates")
+    method = check_choice(method, "method", METHODS)
+    if not isinstance(check, (bool, np.bool_)):
+        raise TypeError(f"check must be True or False, got {check!r}")
+    chunk_size = as_int(chunk_size, "chunk_size", minimum=1)
+    if check:
+        from geoml_math.adapters._manifold import manifold_status
+
+        closed, status = manifold_status(points, triangles)
+        if not closed:
+            raise ValueError(
+                "mesh is not a closed manifold (manifold3d reports "
+                f"{status!r}): some edge is not shared by exactly two triangles "
+                "walking it in opposite directions, so inside is not defined; "
+                "open_edges and reversed_edges say where"
+            )
+    if method == "auto":
+        method = "embree"
+
+    inside = np.zeros(query.shape[0], dtype=bool)
+    used = np.zeros(points.shape[0], dtype=bool)
+    used[triangles.reshape(-1)] = True
+    lo = points[used].min(axis=0)
+    hi = points[used].max(axis=0)
+    candidates = np.flatnonzero(((query >= lo) & (query <= hi)).all(axis=1))
+    if not candidates.size:
+        return inside
+    centre = (lo + hi) / 2.0
+    engine = _engine(method, points - centre, triangles)
+    for start in range(0, candidates.size, chunk_size):
+        rows = candidates[start : start + chunk_size]
+        inside[rows] = engine(query[rows] - centre)
+    return inside

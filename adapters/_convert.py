@@ -1,0 +1,160 @@
+"""Mesh arguments in and out: pyvista, trimesh and ``(points, triangles)`` pairs.
+
+A *mesh argument* (``inside_solid(mesh, ...)``) may be a ``pyvista.PolyData``,
+a ``trimesh.Trimesh`` or a ``(points, triangles)`` pair.  :func:`to_arrays`
+turns any of them into checked float64 / int64 arrays, which is all the core
+ever sees; :func:`to_trimesh` and :func:`to_polydata` go the other way.
+
+Nothing here merges vertices, drops faces or reorders anything: the arrays that
+come out index the same vertices in the same order as the object that went in
+(trimesh objects are built with ``process=False`` for that reason).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geoml_math._lazy import require
+from geoml_math._validation import as_mesh
+
+__all__ = ["to_arrays", "to_trimesh", "to_polydata"]
+
+_KINDS = "a pyvista.PolyData, a trimesh.Trimesh or a (points, triangles) pair"
+
+
+def _module_of(obj) -> str:
+    return type(obj).__module__.split(".", 1)[0]
+
+
+def _polydata_arrays(mesh, name: str):
+    """Vertices and triangles of a PolyData, triangulating other polygons."""
+    pv = require("pyvista", f"reading {name} as a pyvista mesh", "vtk")
+    if not isinstance(mesh, pv.PolyData):
+        raise TypeError(
+            f"{name} must be {_KINDS}; got a {type(mesh).__name__} "
+            "(extract its surface first, e.g. with .extract_surface())"
+        )
+    if mesh.n_strips or (mesh.n_faces and not mesh.is_all_triangles):
+        # vtkTriangleFilter: splits polygons and strips, keeps the points.
+        mesh = mesh.triangulate()
+    points = np.asarray(mesh.points)
+    if mesh.n_faces:
+        triangles = np.asarray(mesh.regular_faces)
+    else:
+        triangles = np.zeros((0, 3), dtype=np.int64)
+    return points, triangles
+
+
+def to_arrays(mesh, name: str = "mesh", *, allow_empty: bool = False):
+    """Read a mesh argument as checked vertex and triangle arrays.
+
+    Parameters
+    ----------
+    mesh : pyvista.PolyData or trimesh.Trimesh or (points, triangles) pair
+        The surface; a pair is ``(points, triangles)`` with points
+        ``(n, 3)`` and triangles ``(m, 3)`` integer indices.  A PolyData
+        whose faces are not all triangles (quads, polygons, triangle strips)
+        is triangulated by VTK's triangle filter; its lines and vertices are
+        ignored.
+    name : str
+        The argument's name, used in error messages.
+    allow_empty : bool
+        When False (the default) a mesh with no triangles raises ``ValueError``.
+
+    Returns
+    -------
+    points : (n, 3) ndarray of float64
+        The vertices, in the order the mesh holds them (never merged).  May be
+        the caller's own array: treat it as read-only.
+    triangles : (m, 3) ndarray of int64
+        Vertex indices of each triangle, checked to lie in ``[0, n)``.
+
+    Raises
+    ------
+    TypeError
+        If ``mesh`` is none of the accepted kinds.
+    ValueError
+        If the arrays have the wrong shape, hold NaN or infinite coordinates or
+        out-of-range indices, or (unless ``allow_empty``) there are no
+        triangles.
+
+    Examples
+    --------
+    >>> pts, tri = to_arrays(([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]))
+    >>> pts.dtype, tri.dtype, tri.shape
+    (dtype('float64'), dtype('int64'), (1, 3))
+    """
+    if isinstance(mesh, (tuple, list)):
+        if len(mesh) != 2:
+            raise ValueError(
+                f"{name} must be {_KINDS}; got a {type(mesh).__name__} of "
+                f"length {len(mesh)}"
+            )
+        points, triangles = mesh
+    elif _module_of(mesh) == "trimesh" and hasattr(mesh, "faces"):
+        points, triangles = np.asarray(mesh.vertices), np.asarray(mesh.faces)
+    elif _module_of(mesh) in ("pyvista", "vtkmodules"):
+        if _module_of(mesh) == "vtkmodules":
+            pv = require("pyvista", f"reading {name} as a VTK mesh", "vtk")
+            mesh = pv.wrap(mesh)
+        points, triangles = _polydata_arrays(mesh, name)
+    else:
+        raise TypeError(f"{name} must be {_KINDS}; got a {type(mesh).__name__}")
+    return as_mesh(
+        points,
+        triangles,
+        points_name=f"{name} points",
+        triangles_name=f"{name} triangles",
+        allow_empty=allow_empty,
+    )
+
+
+def to_trimesh(points, triangles):
+    """Build a ``trimesh.Trimesh`` that holds exactly these arrays.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+    triangles : (m, 3) array_like of int
+
+    Returns
+    -------
+    mesh : trimesh.Trimesh
+        Built with ``process=False``: no vertex is merged and no face dropped,
+        so ``mesh.vertices`` and ``mesh.faces`` equal the arrays given.
+
+    Examples
+    --------
+    >>> m = to_trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    >>> m.vertices.shape, m.faces.shape
+    ((3, 3), (1, 3))
+    """
+    pts, tri = as_mesh(points, triangles)
+    trimesh = require("trimesh", "to_trimesh")
+    return trimesh.Trimesh(vertices=pts, faces=tri, process=False, validate=False)
+
+
+def to_polydata(points, triangles):
+    """Build a ``pyvista.PolyData`` of these triangles.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+    triangles : (m, 3) array_like of int
+
+    Returns
+    -------
+    mesh : pyvista.PolyData
+        The points in the same order (float64) and one triangle cell per row.
+
+    Examples
+    --------
+    >>> m = to_polydata([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    >>> m.n_points, m.n_cells
+    (3, 1)
+    """
+    pts, tri = as_mesh(points, triangles)
+    pv = require("pyvista", "to_polydata", "vtk")
+    if tri.shape[0] == 0:
+        return pv.PolyData(pts.copy())
+    return pv.PolyData.from_regular_faces(pts.copy(), tri)

@@ -1,0 +1,45 @@
+"""Is a triangle mesh a closed, oriented 2-manifold?  Asking manifold3d.
+
+Coincident vertices along open edges are merged first (manifold3d's own
+``Mesh.merge``, within its bounding-box tolerance), so a body closed in space
+counts as closed however its corners are indexed.  Nothing is changed in the
+caller's arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geoml_math._lazy import require
+
+__all__ = ["manifold_status"]
+
+
+def manifold_status(points, triangles):
+    """Whether the triangles bound a closed manifold, and manifold3d's reason.
+
+    Parameters
+    ----------
+    points : (n, 3) ndarray of float64
+    triangles : (m, 3) ndarray of int64
+
+    Returns
+    -------
+    closed : bool
+        True when manifold3d accepts the mesh as an oriented closed manifold
+        (either orientation: a body wound inward passes too).
+    status : str
+        manifold3d's status name, e.g. ``"NoError"`` or ``"NotManifold"``.
+    """
+    manifold3d = require("manifold3d", "inside_solid(check=True)")
+    if triangles.shape[0] == 0:
+        return False, "NoTriangles"
+    centre = (points.min(axis=0) + points.max(axis=0)) / 2.0
+    mesh = manifold3d.Mesh64(
+        np.ascontiguousarray(points - centre, dtype=np.float64),
+        np.ascontiguousarray(triangles, dtype=np.uint64),
+    )
+    mesh.merge()
+    status = manifold3d.Manifold(mesh).status()
+    name = getattr(status, "name", str(status).rsplit(".", 1)[-1])
+    return name == "NoError", name

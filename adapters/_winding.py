@@ -1,0 +1,93 @@
+"""Generalized winding numbers through libigl.
+
+The winding number of a closed surface is +1 inside a body wound outward, -1
+inside one wound inward and 0 outside, so ``|w| > 0.5`` answers inside/outside
+whichever way the body is wound.
+
+* :func:`fast_winding_number` is libigl's Barnes-Hut approximation (Barill et
+  al. 2018).  Its tree is built in single precision (float), so the caller
+  centres mesh and queries first; far from the surface it is accurate to a few
+  thousandths, close to it only approximately.
+* :func:`winding_number` is libigl's exact sum of solid angles (Jacobson et al.
+  2013) in double precision: O(queries x triangles), the reference the faster
+  engines are tested against, not an engine for a million points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geoml_math._lazy import require
+
+__all__ = ["fast_winding_number", "winding_number", "inside_by_winding"]
+
+
+def _igl(feature: str):
+    return require("igl", feature)
+
+
+def _args(points, triangles, queries):
+    return (
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(triangles, dtype=np.int64),
+        np.ascontiguousarray(queries, dtype=np.float64),
+    )
+
+
+def fast_winding_number(points, triangles, queries):
+    """libigl's fast (approximate, single-precision) winding number.
+
+    Parameters
+    ----------
+    points : (n, 3) ndarray of float64
+        Mesh vertices, centred on the mesh's bounding-box centre.
+    triangles : (m, 3) ndarray of int64
+    queries : (k, 3) ndarray of float64
+        Locations, centred on the same centre.
+
+    Returns
+    -------
+    w : (k,) ndarray of float64
+    """
+    igl = _igl("inside_solid(method='fast_winding_number')")
+    return np.asarray(igl.fast_winding_number(*_args(points, triangles, queries)))
+
+
+def winding_number(points, triangles, queries):
+    """libigl's exact winding number, in double precision.
+
+    Parameters
+    ----------
+    points : (n, 3) ndarray of float64
+    triangles : (m, 3) ndarray of int64
+    queries : (k, 3) ndarray of float64
+
+    Returns
+    -------
+    w : (k,) ndarray of float64
+    """
+    igl = _igl("inside_solid(method='winding_number')")
+    if queries.shape[0] == 0:
+        return np.zeros(0)
+    return np.asarray(igl.winding_number(*_args(points, triangles, queries)))
+
+
+def inside_by_winding(points, triangles, queries, *, exact=False):
+    """Whether ``|winding number| > 0.5`` at each query.
+
+    Parameters
+    ----------
+    points : (n, 3) ndarray of float64
+        Centred mesh vertices.
+    triangles : (m, 3) ndarray of int64
+    queries : (k, 3) ndarray of float64
+        Centred locations.
+    exact : bool
+        Use the exact winding number instead of the fast approximation.
+
+    Returns
+    -------
+    inside : (k,) ndarray of bool
+    """
+    engine = winding_number if exact else fast_winding_number
+    return np.abs(engine(points, triangles, queries)) > 0.5

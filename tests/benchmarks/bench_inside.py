@@ -1,0 +1,166 @@
+"""Benchmark: inside_solid against trimesh, libigl and pyvista/VTK.
+
+Run:  .venv/bin/python tests/benchmarks/bench_inside.py [--quick]
+
+The body is a bumpy closed sphere of 81,920 triangles (icosphere, 6
+subdivisions, radius 100 m modulated by 15 %), the queries uniform random
+points in a box 30 % larger than the body.  Each engine gets the same arrays;
+peers pay their own conversions (building a trimesh.Trimesh or pyvista
+PolyData) inside the timer, as inside_solid pays its validation, centring and
+scene building.  Times are medians of several runs in this process; ratios are
+peer time / our default's time (above 1: we are faster).
+
+The same is then done at mine-grid coordinates, the body and queries shifted by
+(6e6, 6e6, 1e3) m, counting wrong answers.  The reference is libigl's exact
+double-precision winding number, evaluated on every point where any two engines
+disagree and on a random sample of 2,000 others (where all engines agree).
+"uncentred embree" is our own ray caster handed the shifted float32
+coordinates without centring, to show why inside_solid centres.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+
+import numpy as np
+
+from geoml_math.geometry import inside_solid
+
+OFFSET = np.array([6e6, 6e6, 1e3])
+
+
+def bumpy_body(subdivisions=6, radius=100.0):
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdivisions=subdivisions)
+    v = np.asarray(m.vertices, dtype=float)
+    bump = 1.0 + 0.15 * np.sin(5 * v[:, 0]) * np.sin(5 * v[:, 1]) * np.sin(5 * v[:, 2])
+    return v * (radius * bump)[:, None], np.asarray(m.faces, dtype=np.int64)
+
+
+def median_time(fn, repeat):
+    times, out = [], None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), out
+
+
+def peers(points, triangles, queries):
+    import igl
+    import pyvista as pv
+    import trimesh
+
+    def trimesh_contains():
+        m = trimesh.Trimesh(vertices=points, faces=triangles, process=False)
+        return m.contains(queries)
+
+    def igl_fast_winding_number():
+        return np.abs(igl.fast_winding_number(points, triangles, queries)) > 0.5
+
+    def pyvista_select_enclosed_points():
+        faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
+        surface = pv.PolyData(points, faces=faces)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            out = pv.PolyData(queries).select_enclosed_points(
+                surface, check_surface=False
+            )
+        return np.asarray(out.point_data["SelectedPoints"]).astype(bool)
+
+    return {
+        "trimesh.contains": trimesh_contains,
+        "igl.fast_winding_number": igl_fast_winding_number,
+        "pyvista select_enclosed_points": pyvista_select_enclosed_points,
+    }
+
+
+def ours(points, triangles, queries):
+    def run(method):
+        return lambda: inside_solid((points, triangles), queries, method=method)
+
+    return {
+        "inside_solid (auto = embree)": run("auto"),
+        "inside_solid fast_winding_number": run("fast_winding_number"),
+        "inside_solid vtk": run("vtk"),
+    }
+
+
+def uncentred_embree(points, triangles, queries):
+    from geoml_math.adapters._embree import inside_by_rays
+
+    return inside_by_rays(points, triangles, queries)
+
+
+def reference(points, triangles, queries, answers, rng, sample=2000):
+    """Exact answers where engines disagree, plus a random sample."""
+    import igl
+
+    stack = np.array(list(answers.values()))
+    disputed = np.flatnonzero((stack != stack[0]).any(axis=0))
+    others = rng.choice(queries.shape[0], size=min(sample, queries.shape[0]))
+    rows = np.union1d(disputed, others)
+    w = igl.winding_number(points, triangles, queries[rows])
+    return rows, np.abs(w) > 0.5
+
+
+def table(title, rows):
+    print(f"\n{title}")
+    print(f"{'engine':40s} {'median s':>10s} {'ratio':>8s} {'wrong':>8s}")
+    for name, (t, ratio, wrong) in rows.items():
+        ts = f"{t:10.3f}" if t is not None else f"{'-':>10s}"
+        rs = f"{ratio:8.2f}" if ratio is not None else f"{'-':>8s}"
+        print(f"{name:40s} {ts} {rs} {wrong:>8}")
+
+
+def run(n, points, triangles, rng, repeat, slow_repeat, frame):
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    mid, half = (lo + hi) / 2, (hi - lo) / 2 * 1.3
+    queries = rng.uniform(mid - half, mid + half, size=(n, 3))
+    if frame == "mine grid":
+        points, queries = points + OFFSET, queries + OFFSET
+    engines = {**ours(points, triangles, queries), **peers(points, triangles, queries)}
+    times, answers = {}, {}
+    for name, fn in engines.items():
+        reps = slow_repeat if ("vtk" in name or "pyvista" in name) else repeat
+        times[name], answers[name] = median_time(fn, reps)
+    if frame == "mine grid":
+        (
+            times["uncentred embree (ours, demo)"],
+            answers["uncentred embree (ours, demo)"],
+        ) = median_time(lambda: uncentred_embree(points, triangles, queries), 1)
+    rows, truth = reference(points, triangles, queries, answers, rng)
+    base = times["inside_solid (auto = embree)"]
+    out = {}
+    for name in answers:
+        wrong = int((answers[name][rows] != truth).sum())
+        out[name] = (times[name], times[name] / base, wrong)
+    table(
+        f"{n:.0e} points, {len(triangles)} triangles, {frame} "
+        f"(ratio = time / inside_solid default; wrong of {rows.size} checked "
+        "exactly: every disputed point + 2000 random)",
+        out,
+    )
+    return out
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--quick", action="store_true", help="1e5 points only")
+    args = parser.parse_args(argv)
+    rng = np.random.default_rng(20261213)
+    points, triangles = bumpy_body()
+    sizes = [100_000] if args.quick else [100_000, 1_000_000]
+    for n in sizes:
+        for frame in ("local", "mine grid"):
+            repeat = 5 if n <= 100_000 else 3
+            run(n, points, triangles, rng, repeat, 1 if n > 100_000 else 3, frame)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
