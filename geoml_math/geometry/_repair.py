@@ -310,7 +310,9 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     side, the wedge from a triangle walking the edge backwards (high to low
     welded index) to the next one counter-clockwise is inside both: those
     two are paired. A body wound inward is read the other way round, as the
-    winding says.
+    winding says: two such cubes sharing an edge pair each triangle with the
+    other cube's, the fan at each end of the edge is then one piece, and
+    nothing is copied. Wind bodies outward first.
 
     At each vertex of a split edge the triangles meeting there fall into
     pieces: two are in one piece when they share an edge through the vertex
