@@ -231,9 +231,21 @@ def angles_from_rotation_matrix(rotmat):
         )
     if m.shape[-1] == 2:
         return azimuth_from_xy(m[..., 1, 0], m[..., 1, 1])
-    gram = np.einsum("...ij,...kj->...ik", m, m)
-    err = np.abs(gram - np.eye(3)).max(axis=(-2, -1)) if m.size else np.zeros(0)
-    det = np.linalg.det(m) if m.size else np.ones(0)
+    # one contiguous (3, 3, ...) copy: every entry below is a flat array
+    c = np.ascontiguousarray(np.moveaxis(m, (-2, -1), (0, 1)))
+    (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = c
+    err = np.zeros(x0.shape)
+    for gram_minus_identity in (
+        x0 * x0 + y0 * y0 + z0 * z0 - 1.0,
+        x1 * x1 + y1 * y1 + z1 * z1 - 1.0,
+        x2 * x2 + y2 * y2 + z2 * z2 - 1.0,
+        x0 * x1 + y0 * y1 + z0 * z1,
+        x0 * x2 + y0 * y2 + z0 * z2,
+        x1 * x2 + y1 * y2 + z1 * z2,
+    ):
+        err = np.maximum(err, np.abs(gram_minus_identity))
+    # determinant: row 2 . (row 0 x row 1)
+    det = x2 * (y0 * z1 - z0 * y1) + y2 * (z0 * x1 - x0 * z1) + z2 * (x0 * y1 - y0 * x1)
     bad = (err > _ORTHONORMAL_TOLERANCE) | (det <= 0)
     if np.any(bad):
         first = np.unravel_index(int(np.flatnonzero(bad)[0]), bad.shape)
@@ -241,21 +253,20 @@ def angles_from_rotation_matrix(rotmat):
         raise ValueError(
             "rotmat must be a proper rotation (orthonormal within "
             f"{_ORTHONORMAL_TOLERANCE:g}, determinant +1){where}: "
-            f"|R R^T - I| = {np.max(np.asarray(err)[bad]):.3g}, "
-            f"det = {np.asarray(det)[bad].flat[0]:.6g}"
+            f"|R R^T - I| = {np.max(err[bad]):.3g}, "
+            f"det = {det[bad].flat[0]:.6g}"
         )
-    r0, r1, r2 = m[..., 0, :], m[..., 1, :], m[..., 2, :]
     # cos(dip) >= 0 from rows 0 and 2 (their z are -cos d sin r, cos d cos r)
-    cd = np.hypot(r0[..., 2], r2[..., 2])
-    dip = np.arctan2(-r1[..., 2], cd)
+    cd = np.hypot(z0, z2)
+    dip = np.arctan2(-z1, cd)
     gimbal = cd < _GIMBAL_TOLERANCE
-    rake = np.where(gimbal, 0.0, np.arctan2(-r0[..., 2], r2[..., 2]))
+    safe = np.where(gimbal, 1.0, cd)
+    cr = np.where(gimbal, 1.0, z2 / safe)
+    sr = np.where(gimbal, 0.0, -z0 / safe)
+    rake = np.arctan2(sr, cr)
     # cos(rake) row 0 + sin(rake) row 2 is the horizontal strike vector
     # (cos az, -sin az, 0), well conditioned at every dip.
-    cr, sr = np.cos(rake), np.sin(rake)
-    hx = cr * r0[..., 0] + sr * r2[..., 0]
-    hy = cr * r0[..., 1] + sr * r2[..., 1]
-    az = np.arctan2(-hy, hx)
+    az = np.arctan2(-(cr * y0 + sr * y2), cr * x0 + sr * x2)
     az, dip, rake = np.rad2deg(az), np.rad2deg(dip), np.rad2deg(rake)
     folded = dip < 0
     dip = np.where(folded, -dip, dip)
