@@ -102,7 +102,9 @@ def reference(points, triangles, queries, answers, rng, sample=2000):
 
     stack = np.array(list(answers.values()))
     disputed = np.flatnonzero((stack != stack[0]).any(axis=0))
-    others = rng.choice(queries.shape[0], size=min(sample, queries.shape[0]))
+    others = rng.choice(
+        queries.shape[0], size=min(sample, queries.shape[0]), replace=False
+    )
     rows = np.union1d(disputed, others)
     w = igl.winding_number(points, triangles, queries[rows])
     return rows, np.abs(w) > 0.5

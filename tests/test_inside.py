@@ -1,0 +1,421 @@
+"""Tests for inside_solid and its engines (embree, libigl, VTK, manifold3d)."""
+
+from __future__ import annotations
+
+import igl
+import numpy as np
+import pytest
+import trimesh
+from geoml_math.adapters import _embree, _winding
+from hypothesis import given
+from hypothesis import strategies as st
+
+from geoml_math.geometry import inside_solid
+from tests._meshes import box, icosphere, read_only, soup
+
+HAS_PYVISTA = True
+try:
+    import pyvista as pv
+except ImportError:  # pragma: no cover - the vtk extra is optional
+    HAS_PYVISTA = False
+
+ENGINES = [
+    "auto",
+    "embree",
+    "fast_winding_number",
+    "winding_number",
+    pytest.param(
+        "vtk",
+        marks=[
+            pytest.mark.vtk,
+            pytest.mark.skipif(not HAS_PYVISTA, reason="needs pyvista"),
+        ],
+    ),
+]
+MINE = np.array([6e6, 6e6, 1e3])
+
+
+def in_unit_cube(q):
+    return ((q > 0) & (q < 1)).all(axis=1)
+
+
+def cube_queries():
+    """A lattice at quarter steps around the unit cube, off the surface."""
+    g = np.arange(-1, 6) / 4.0 + 1.0 / 8.0  # never 0 or 1
+    q = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    return q
+
+
+def inward(triangles):
+    return triangles[:, ::-1].copy()
+
+
+def surface_distance(points, triangles, queries):
+    d2, _, _ = igl.point_mesh_squared_distance(queries, points, triangles)
+    return np.sqrt(d2)
+
+
+def exact(points, triangles, queries):
+    return np.abs(igl.winding_number(points, triangles, queries)) > 0.5
+
+
+# --- exact answers on constructed bodies -------------------------------------
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_unit_cube_answers_are_exact_on_a_lattice(method):
+    q = cube_queries()
+    got = inside_solid(box(), q, method=method)
+    np.testing.assert_array_equal(got, in_unit_cube(q))
+    assert got.dtype == bool and got.shape == (q.shape[0],)
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_icosphere_is_inside_below_its_inradius_and_outside_beyond_one(method):
+    points, triangles = icosphere(3)
+    corners = points[triangles]
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    inradius = np.abs((normal * corners[:, 0]).sum(axis=1)).min()
+    rng = np.random.default_rng(3)
+    direction = rng.normal(size=(400, 3))
+    direction /= np.linalg.norm(direction, axis=1, keepdims=True)
+    radius = np.concatenate(
+        [rng.uniform(0, inradius - 1e-3, 200), rng.uniform(1 + 1e-3, 1.5, 200)]
+    )
+    q = direction * radius[:, None]
+    got = inside_solid((points, triangles), q, method=method)
+    np.testing.assert_array_equal(got, radius < 1)
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_inward_wound_body_gives_the_same_answer(method):
+    points, triangles = icosphere(2)
+    q = np.random.default_rng(4).uniform(-1.2, 1.2, (300, 3))
+    q = q[surface_distance(points, triangles, q) > 1e-6]
+    out = inside_solid((points, triangles), q, method=method)
+    back = inside_solid((points, inward(triangles)), q, method=method)
+    np.testing.assert_array_equal(back, out)
+    np.testing.assert_array_equal(out, exact(points, triangles, q))
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_mine_grid_offset_gives_the_same_answer(method):
+    points, triangles = box()
+    # a lattice plus points a millimetre either side of the faces
+    q = cube_queries()
+    near = np.array([[0.5, 0.5, 1 - 1e-3], [0.5, 0.5, 1 + 1e-3], [1e-3, 0.3, 0.7]])
+    q = np.concatenate([q, near])
+    want = in_unit_cube(q)
+    got = inside_solid((points + MINE, triangles), q + MINE, method=method)
+    np.testing.assert_array_equal(got, want)
+
+
+def test_a_float32_engine_without_centring_is_wrong_at_mine_grid():
+    """The comparison the centring exists for (documented, not a peer bug hunt).
+
+    At 6e6 m float32 resolves 0.5 m, so handing libigl's fast winding number
+    the raw mine-grid coordinates moves queries 0.1-0.4 m inside a 1 m cube
+    onto its faces; inside_solid centres in float64 first and gets them all.
+    """
+    points, triangles = box()
+    g = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.8, 0.9])
+    q = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    raw = _winding.inside_by_winding(points + MINE, triangles, q + MINE)
+    centred = inside_solid((points + MINE, triangles), q + MINE)
+    assert centred.all()
+    assert (~raw).sum() > 100  # most of the 512 inside points read as outside
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_cavity_between_nested_spheres_is_outside(method):
+    outer, t_outer = icosphere(2, radius=1.0)
+    inner, t_inner = icosphere(2, radius=0.5)
+    points = np.concatenate([outer, inner])
+    triangles = np.concatenate([t_outer, inward(t_inner) + len(outer)])
+    q = np.array(
+        [[0, 0, 0], [0.1, -0.2, 0.05], [0.7, 0, 0], [0, -0.75, 0.1], [0, 0, 1.2]]
+    )
+    want = np.array([False, False, True, True, False])
+    np.testing.assert_array_equal(
+        inside_solid((points, triangles), q, method=method), want
+    )
+    np.testing.assert_array_equal(
+        inside_solid((points, inward(triangles)), q, method=method), want
+    )
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_two_disjoint_bodies_wound_opposite_ways_are_both_inside(method):
+    a, ta = box()
+    b, tb = box((3, 0, 0), (4, 2, 1))
+    points = np.concatenate([a, b])
+    triangles = np.concatenate([ta, inward(tb) + len(a)])
+    q = np.array([[0.5, 0.5, 0.5], [3.5, 1.5, 0.5], [2, 0.5, 0.5], [3.5, 2.5, 0.5]])
+    np.testing.assert_array_equal(
+        inside_solid((points, triangles), q, method=method),
+        [True, True, False, False],
+    )
+
+
+# --- rays that graze edges and vertices --------------------------------------
+
+
+def grazing_queries(distance):
+    """Points whose first ray runs exactly through a cube vertex or edge point.
+
+    Targets are the 8 corners, edge midpoints, face centres (on a face
+    diagonal) and the centre of the unit cube; each query sits ``distance``
+    back along the first ray direction, so that ray meets the target exactly.
+    """
+    corners, _ = box()
+    pairs = (corners[:, None] + corners[None]) / 2
+    targets = np.unique(np.concatenate([corners, pairs.reshape(-1, 3)]), axis=0)
+    return targets - distance * _embree.DIRECTIONS[0]
+
+
+@pytest.mark.parametrize("distance", [0.3, 0.7, 2.0])
+def test_rays_through_cube_vertices_and_edges_give_exact_answers(distance):
+    q = grazing_queries(distance)
+    np.testing.assert_array_equal(
+        inside_solid(box(), q, method="embree"), in_unit_cube(q)
+    )
+
+
+@pytest.mark.parametrize("distance", [0.3, 0.7, 2.0])
+def test_single_ray_parity_would_be_wrong_there_and_is_flagged(distance):
+    """The fallback is needed: one direction alone miscounts these rays."""
+    points, triangles = box()
+    centre = np.full(3, 0.5)
+    scene, step = _embree.build_scene(points - centre, triangles)
+    q = grazing_queries(distance)
+    odd, suspect = _embree.ray_parity(scene, q - centre, _embree.DIRECTIONS[0], step)
+    wrong = odd != in_unit_cube(q)
+    assert wrong.any()
+    assert suspect[wrong].all()
+
+
+def test_queries_on_the_lattice_of_an_axis_aligned_grid_body_are_exact():
+    # A 3 x 3 x 1 slab of unit cells: faces split along diagonals, queries at
+    # cell centres and half-cells line up with vertices along the axes.
+    points, triangles = box((0, 0, 0), (3, 3, 1))
+    g = np.arange(-1, 8) / 2.0 - 0.25
+    q = np.stack(np.meshgrid(g, g, [0.5, 0.25, 1.25]), axis=-1).reshape(-1, 3)
+    want = ((q > 0) & (q < [3, 3, 1])).all(axis=1)
+    np.testing.assert_array_equal(inside_solid((points, triangles), q), want)
+
+
+# --- engines agree with the exact winding number -----------------------------
+
+
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    method=st.sampled_from(["embree", "fast_winding_number"]),
+    flip=st.booleans(),
+    shift=st.sampled_from([np.zeros(3), MINE]),
+    scale=st.sampled_from([1.0, 250.0]),
+)
+def test_engines_agree_with_exact_winding_number_away_from_the_surface(
+    seed, method, flip, shift, scale
+):
+    rng = np.random.default_rng(seed)
+    points, triangles = icosphere(2)
+    bump = 1 + 0.2 * np.sin(3 * points[:, 0]) * np.cos(2 * points[:, 1])
+    points = points * bump[:, None]
+    rotation, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    points = points @ rotation * scale
+    if flip:
+        triangles = inward(triangles)
+    q = rng.uniform(-1.3, 1.3, (200, 3)) * scale
+    keep = surface_distance(points, triangles, q) > 1e-6 * scale
+    q = q[keep]
+    want = exact(points, triangles, q)
+    got = inside_solid((points + shift, triangles), q + shift, method=method)
+    np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("kind", ["pair", "trimesh", "polydata"])
+def test_every_kind_of_mesh_argument_gives_the_same_answer(kind):
+    points, triangles = icosphere(2)
+    q = np.random.default_rng(5).uniform(-1.2, 1.2, (300, 3))
+    if kind == "trimesh":
+        mesh = trimesh.Trimesh(points, triangles, process=False)
+    elif kind == "polydata":
+        if not HAS_PYVISTA:
+            pytest.skip("needs pyvista")
+        faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
+        mesh = pv.PolyData(points, faces=faces)
+    else:
+        mesh = (points, triangles)
+    np.testing.assert_array_equal(inside_solid(mesh, q), exact(points, triangles, q))
+
+
+def test_agrees_with_trimesh_contains_away_from_the_surface():
+    points, triangles = icosphere(3)
+    q = np.random.default_rng(6).uniform(-1.2, 1.2, (2000, 3))
+    q = q[surface_distance(points, triangles, q) > 1e-6]
+    peer = trimesh.Trimesh(points, triangles, process=False).contains(q)
+    np.testing.assert_array_equal(inside_solid((points, triangles), q), peer)
+
+
+@pytest.mark.vtk
+@pytest.mark.skipif(not HAS_PYVISTA, reason="needs pyvista")
+def test_agrees_with_pyvista_select_enclosed_points_away_from_the_surface():
+    import warnings
+
+    points, triangles = icosphere(3)
+    q = np.random.default_rng(7).uniform(-1.2, 1.2, (2000, 3))
+    q = q[surface_distance(points, triangles, q) > 1e-6]
+    faces = np.column_stack([np.full(len(triangles), 3), triangles]).ravel()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # pyvista deprecates this filter
+        out = pv.PolyData(q).select_enclosed_points(
+            pv.PolyData(points, faces=faces), tolerance=1e-6, check_surface=False
+        )
+    peer = np.asarray(out.point_data["SelectedPoints"]).astype(bool)
+    np.testing.assert_array_equal(inside_solid((points, triangles), q), peer)
+
+
+@pytest.mark.parametrize("method", ["embree", "fast_winding_number"])
+def test_chunked_answer_equals_unchunked(method):
+    points, triangles = icosphere(2)
+    q = np.random.default_rng(8).uniform(-1.2, 1.2, (500, 3))
+    whole = inside_solid((points, triangles), q, method=method)
+    chunked = inside_solid((points, triangles), q, method=method, chunk_size=7)
+    np.testing.assert_array_equal(chunked, whole)
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_an_unused_vertex_far_away_changes_nothing(method):
+    points, triangles = box()
+    points = np.concatenate([points, [[1e9, -1e9, 1e9]]])
+    q = cube_queries()
+    np.testing.assert_array_equal(
+        inside_solid((points, triangles), q, method=method), in_unit_cube(q)
+    )
+
+
+# --- the closed-manifold check -----------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "mesh",
+    [box(), (box()[0], inward(box()[1])), soup(*box())],
+    ids=["outward", "inward", "unwelded"],
+)
+def test_check_accepts_closed_bodies_however_wound_or_indexed(mesh):
+    q = np.array([[0.5, 0.5, 0.5], [2, 2, 2]])
+    np.testing.assert_array_equal(inside_solid(mesh, q, check=True), [True, False])
+
+
+def cube_with_a_flap():
+    """A cube with one extra triangle hanging off its top edge."""
+    points, triangles = box()
+    points = np.concatenate([points, [[0.5, 0.5, 2.0]]])
+    return points, np.concatenate([triangles, [[4, 5, 8]]])
+
+
+def test_check_accepts_two_bodies_touching_along_a_welded_edge():
+    """manifold3d pairs the four half-edges, and the inside is well defined."""
+    q = np.array([[0.5, 0.5, 0.5], [1.5, 1.5, 0.5], [1.5, 0.5, 0.5]])
+    np.testing.assert_array_equal(
+        inside_solid(two_cubes_sharing_an_edge(), q, check=True), [True, True, False]
+    )
+
+
+def two_cubes_sharing_an_edge():
+    """Welded along the edge x = y = 1: four triangles use it."""
+    a, ta = box()
+    b, tb = box((1, 1, 0), (2, 2, 1))
+    index = np.arange(8) + 8
+    index[0], index[4] = 2, 6  # b's (1, 1, 0) and (1, 1, 1) are a's 2 and 6
+    return np.concatenate([a, b]), np.concatenate([ta, index[tb]])
+
+
+@pytest.mark.parametrize(
+    "mesh",
+    [
+        (box()[0], box()[1][1:]),
+        (box()[0], np.concatenate([box()[1][:4], inward(box()[1][4:6]), box()[1][6:]])),
+        cube_with_a_flap(),
+    ],
+    ids=["open", "one-face-pair-flipped", "flap"],
+)
+def test_check_refuses_a_body_that_is_not_a_closed_manifold(mesh):
+    with pytest.raises(ValueError, match="mesh is not a closed manifold"):
+        inside_solid(mesh, [[0.5, 0.5, 0.5]], check=True)
+
+
+def test_without_check_an_open_body_is_still_answered():
+    points, triangles = box()
+    assert inside_solid((points, triangles[2:]), [[5, 5, 5]]).tolist() == [False]
+
+
+# --- bad input ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_empty_coordinates_give_an_empty_boolean_array(method):
+    got = inside_solid(box(), np.zeros((0, 3)), method=method)
+    assert got.shape == (0,) and got.dtype == bool
+
+
+@pytest.mark.parametrize(
+    ("mesh", "coordinates", "kwargs", "error", "match"),
+    [
+        (box(), np.zeros((4, 2)), {}, ValueError, "coordinates must be a"),
+        (box(), [[0, np.nan, 0]], {}, ValueError, "coordinates must be finite"),
+        (box(), [[0, np.inf, 0]], {}, ValueError, "coordinates must be finite"),
+        (box(), "here", {}, TypeError, "coordinates must be array-like"),
+        ((box()[0], []), [[0, 0, 0]], {}, ValueError, "mesh triangles is empty"),
+        ((box()[0][:5], box()[1]), [[0, 0, 0]], {}, ValueError, "mesh triangles"),
+        (
+            (np.where(np.eye(8, 3) > 0, np.nan, box()[0]), box()[1]),
+            [[0, 0, 0]],
+            {},
+            ValueError,
+            "mesh points must be finite",
+        ),
+        ("cube.stl", [[0, 0, 0]], {}, TypeError, "mesh must be a pyvista.PolyData"),
+        (
+            box(),
+            [[0, 0, 0]],
+            {"method": "ray"},
+            ValueError,
+            "method must be one of 'auto', 'embree', 'fast_winding_number'",
+        ),
+        (box(), [[0, 0, 0]], {"check": "yes"}, TypeError, "check must be True"),
+        (box(), [[0, 0, 0]], {"chunk_size": 0}, ValueError, "chunk_size"),
+    ],
+    ids=[
+        "2d",
+        "nan",
+        "inf",
+        "string",
+        "empty-mesh",
+        "index-range",
+        "nan-mesh",
+        "not-a-mesh",
+        "method",
+        "check",
+        "chunk",
+    ],
+)
+def test_bad_input_raises_naming_the_argument(mesh, coordinates, kwargs, error, match):
+    with pytest.raises(error, match=match):
+        inside_solid(mesh, coordinates, **kwargs)
+
+
+def test_method_is_keyword_only():
+    with pytest.raises(TypeError):
+        inside_solid(box(), [[0, 0, 0]], "embree")
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_read_only_inputs_are_accepted_and_unmodified(method):
+    points, triangles = read_only(*box())
+    q = read_only(cube_queries())
+    before = points.copy(), triangles.copy(), q.copy()
+    inside_solid((points, triangles), q, method=method)
+    for now, then in zip((points, triangles, q), before):
+        np.testing.assert_array_equal(now, then)
