@@ -1,0 +1,373 @@
+"""The geoml-math command line (geoml_math.cli), run in-process."""
+
+from __future__ import annotations
+
+import io
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from geoml_math.adapters._dxf import read_dxf, write_dxf
+from geoml_math.adapters._files import read_mesh, write_mesh
+
+from geoml_math.cli import _Progress, main
+from tests._meshes import box, icosphere
+from tests.conftest import FIXTURES
+
+REAL = FIXTURES / "real"
+BUILT = FIXTURES / "constructed"
+
+
+def run(capsys, *argv):
+    status = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def check_json(capsys, *argv):
+    status, out, _ = run(capsys, "check", "--json", *argv)
+    return status, json.loads(out)
+
+
+# --- check -------------------------------------------------------------------
+
+
+def test_check_exits_0_on_a_surface_without_defects(capsys):
+    status, out, _ = run(capsys, "check", REAL / "Fault.dxf")
+    assert status == 0
+    assert "no defects found" in out
+
+
+def test_check_exits_1_when_defects_are_found(capsys):
+    status, out, _ = run(capsys, "check", BUILT / "cube_one_flipped.obj")
+    assert status == 1
+    assert "DEFECTS: 3 reversed edges" in out
+
+
+@pytest.mark.parametrize(
+    ("name", "data"),
+    [("empty.dxf", b""), ("garbage.dxf", bytes(range(256))), ("e.stl", b"")],
+)
+def test_check_exits_2_on_an_unreadable_file_and_says_why(capsys, tmp_path, name, data):
+    path = tmp_path / name
+    path.write_bytes(data)
+    status, _, err = run(capsys, "check", path)
+    assert status == 2
+    assert f"{name}: ERROR" in err
+
+
+def test_check_exits_2_on_a_missing_file(capsys, tmp_path):
+    status, _, err = run(capsys, "check", tmp_path / "gone.dxf")
+    assert status == 2 and "no such file" in err
+
+
+def test_a_usage_error_exits_2(capsys):
+    assert run(capsys, "check")[0] == 2
+
+
+def test_help_exits_0_and_says_how_clean_orients(capsys):
+    status, out, _ = run(capsys, "clean", "--help")
+    assert status == 0
+    assert "signed volume" in out and "flipped" in out
+
+
+def test_the_main_job_prints_what_a_geologist_reads(capsys):
+    status, out, _ = run(capsys, "check", REAL / "shafts_small.dxf")
+    assert status == 1
+    for words in (
+        "343 3DFACE on 1 layer",
+        "twinned face groups  10",
+        "reversed edges       63",
+        "x 588,210.672 .. 588,215.404",
+        "y 6,641,871.382 .. 6,641,877.377",
+        "DEFECTS:",
+    ):
+        assert words in out
+
+
+def test_check_json_reports_every_layer_and_the_layers_add_up(capsys):
+    status, data = check_json(capsys, BUILT / "sheet_two_layers.dxf")
+    entry = data["files"][0]
+    assert status == 1 and data["defects_found"]
+    assert list(entry["layers"]) == ["topography", "fault"]
+    layers = [v["report"] for v in entry["layers"].values()]
+    assert sum(r["triangles"] for r in layers) == entry["report"]["triangles"]
+    assert entry["layers"]["fault"]["defects"] == []
+    assert entry["layers"]["topography"]["report"]["degenerate_faces"] == 1
+
+
+def test_the_table_has_a_row_per_layer(capsys):
+    _, out, _ = run(capsys, "check", BUILT / "sheet_two_layers.dxf")
+    assert "per layer:" in out
+    assert any(line.split()[:2] == ["fault", "8"] for line in out.splitlines())
+
+
+def test_layer_option_checks_only_that_layer(capsys):
+    status, data = check_json(
+        capsys, "--layer", "FAULT", BUILT / "sheet_two_layers.dxf"
+    )
+    assert status == 0
+    assert data["files"][0]["report"]["triangles"] == 8
+
+
+def test_require_closed_makes_open_edges_a_defect(capsys):
+    assert run(capsys, "check", BUILT / "cube_hole.obj")[0] == 0
+    status, data = check_json(capsys, "--require-closed", BUILT / "cube_hole.obj")
+    assert status == 1
+    assert data["files"][0]["defects"] == ["3 open edges"]
+
+
+def test_several_files_are_checked_one_after_another(capsys):
+    status, data = check_json(capsys, REAL / "Fault.dxf", BUILT / "cube_inward.obj")
+    assert status == 1
+    assert [e["defects"] for e in data["files"]] == [
+        [],
+        ["1 closed component wound inward"],
+    ]
+
+
+def test_one_unreadable_file_among_several_still_reports_the_others(capsys, tmp_path):
+    bad = tmp_path / "bad.obj"
+    bad.write_text("nonsense\n")
+    status, data = check_json(capsys, REAL / "Fault.dxf", bad)
+    assert status == 2
+    assert "error" in data["files"][1] and "report" in data["files"][0]
+
+
+def test_check_does_not_import_tensorflow():
+    code = (
+        "import sys; from geoml_math.cli import main; "
+        f"s = main(['check', '-q', {str(REAL / 'Fault.dxf')!r}]); "
+        "bad = [m for m in ('tensorflow', 'pyvista', 'vtk', 'skimage') "
+        "if m in sys.modules]; print(s, bad)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip().splitlines()[-1] == "0 []"
+
+
+def test_the_console_script_points_at_main():
+    from importlib.metadata import entry_points
+
+    (script,) = entry_points(group="console_scripts", name="geoml-math")
+    assert script.value == "geoml_math.cli:main"
+    assert script.load() is main
+
+
+# --- clean -------------------------------------------------------------------
+
+
+def test_clean_orients_an_inward_polyface_and_keeps_it_a_polyface(capsys, tmp_path):
+    out = tmp_path / "104.dxf"
+    status, text, _ = run(capsys, "clean", REAL / "104.dxf", "-o", out)
+    assert status == 0
+    assert "flipped 44 triangles in 1 inward component" in text
+    src, back = read_dxf(REAL / "104.dxf"), read_dxf(out)
+    assert set(back.entity_types.tolist()) == {"POLYFACE"}
+    np.testing.assert_array_equal(back.points, src.points)
+    np.testing.assert_array_equal(back.triangles, src.triangles[:, [0, 2, 1]])
+    assert run(capsys, "check", out)[0] == 0
+
+
+def test_clean_keeps_a_mesh_a_mesh_with_its_vertices_in_order(capsys, tmp_path):
+    src = tmp_path / "m.dxf"
+    pts, tri = box(lo=(6e6, 6e6, 0), hi=(6e6 + 2, 6e6 + 3, 4))
+    pts = np.concatenate([pts, [[1.0, 2.0, 3.0]]])  # an unused vertex
+    write_dxf(src, pts, tri[:, [0, 2, 1]], entity="mesh", layers="stope")
+    out = tmp_path / "clean.dxf"
+    assert run(capsys, "clean", src, "-o", out)[0] == 0
+    back = read_dxf(out)
+    assert set(back.entity_types.tolist()) == {"MESH"}
+    assert set(back.layers.tolist()) == {"stope"}
+    np.testing.assert_array_equal(back.points, pts)
+    np.testing.assert_array_equal(back.triangles, tri)
+
+
+def test_clean_drops_twinned_and_degenerate_faces_of_a_3dface_sheet(capsys, tmp_path):
+    out = tmp_path / "sheet.dxf"
+    status, text, _ = run(capsys, "clean", BUILT / "sheet_two_layers.dxf", "-o", out)
+    assert status == 0
+    back = read_dxf(out)
+    assert set(back.entity_types.tolist()) == {"3DFACE"}
+    assert back.triangles.shape == (12 + 8, 3)
+    assert sorted(set(back.layers.tolist())) == ["fault", "topography"]
+    assert run(capsys, "check", out)[0] == 0
+
+
+def test_clean_splits_touching_edges_by_appending_vertex_copies(capsys, tmp_path):
+    out = tmp_path / "split.obj"
+    status, text, _ = run(capsys, "clean", BUILT / "cubes_touching.obj", "-o", out)
+    assert status == 0
+    src_pts, src_tri = read_mesh(BUILT / "cubes_touching.obj")
+    pts, tri = read_mesh(out)
+    assert pts.shape == (16 + 2, 3)
+    np.testing.assert_array_equal(pts[:16], src_pts)
+    assert "copied 2 vertices" in text
+    # the copies sit exactly on vertices of the input: nothing moved
+    assert {tuple(p) for p in pts[16:]} <= {tuple(p) for p in src_pts}
+
+
+def test_clean_never_adds_geometry(capsys, tmp_path):
+    out = tmp_path / "c.obj"
+    assert run(capsys, "clean", REAL / "wallhole.obj", "-o", out)[0] == 0
+    src_pts, src_tri = read_mesh(REAL / "wallhole.obj")
+    pts, tri = read_mesh(out)
+    assert tri.shape[0] <= src_tri.shape[0]
+    before = {frozenset(map(tuple, c)) for c in src_pts[src_tri].tolist()}
+    after = {frozenset(map(tuple, c)) for c in pts[tri].tolist()}
+    assert after <= before
+
+
+@pytest.mark.parametrize(
+    ("option", "value"), [("--min-triangles", "2"), ("--min-area", "0.1")]
+)
+def test_clean_drops_components_below_a_size(capsys, tmp_path, option, value):
+    pts, tri = box()
+    speck = np.array([[5, 5, 5], [5.01, 5, 5], [5, 5.01, 5]])
+    src = write_mesh(
+        tmp_path / "s.ply", np.concatenate([pts, speck]), np.vstack([tri, [8, 9, 10]])
+    )
+    out = tmp_path / "o.ply"
+    status, text, _ = run(capsys, "clean", src, "-o", out, option, value)
+    assert status == 0
+    assert read_mesh(out)[1].shape == (12, 3)
+    assert "dropped 1 triangles in 1 small components" in text
+
+
+def test_clean_refuses_to_overwrite_its_input(capsys, tmp_path):
+    src = write_mesh(tmp_path / "b.obj", *box())
+    before = src.read_bytes()
+    status, _, err = run(capsys, "clean", src, "-o", src)
+    assert status == 2 and "refusing to overwrite" in err
+    assert src.read_bytes() == before
+
+
+@pytest.mark.parametrize("name", ["empty.dxf", "cut.dxf"])
+def test_clean_of_a_malformed_file_leaves_no_output_behind(capsys, tmp_path, name):
+    src = tmp_path / name
+    data = (REAL / "Fault.dxf").read_bytes()
+    src.write_bytes(b"" if name == "empty.dxf" else data[: len(data) // 2])
+    out = tmp_path / "out" / "o.dxf"
+    out.parent.mkdir()
+    status, _, err = run(capsys, "clean", src, "-o", out)
+    assert status == 2 and name in err
+    assert list(out.parent.iterdir()) == []
+
+
+def test_clean_writes_another_format_when_told(capsys, tmp_path):
+    out = tmp_path / "shafts.ply"
+    assert run(capsys, "clean", REAL / "shafts_small.dxf", "-o", out)[0] == 0
+    pts, tri = read_mesh(out)
+    assert tri.shape == (324, 3)
+
+
+def test_clean_writes_another_entity_when_told(capsys, tmp_path):
+    out = tmp_path / "f.dxf"
+    args = ("clean", REAL / "Fault.dxf", "-o", out, "--entity", "mesh")
+    assert run(capsys, *args)[0] == 0
+    back = read_dxf(out)
+    assert set(back.entity_types.tolist()) == {"MESH"}
+    assert back.triangles.shape == (73, 3)
+
+
+def test_clean_quiet_prints_nothing(capsys, tmp_path):
+    status, out, err = run(
+        capsys, "clean", "-q", REAL / "Fault.dxf", "-o", tmp_path / "f.obj"
+    )
+    assert status == 0 and out == "" and err == ""
+
+
+def test_clean_prints_before_and_after_counts(capsys, tmp_path):
+    _, out, _ = run(
+        capsys, "clean", REAL / "shafts_small.dxf", "-o", tmp_path / "s.dxf"
+    )
+    row = next(line for line in out.splitlines() if "twinned face groups" in line)
+    assert row.split()[-2:] == ["10", "0"]
+
+
+# --- compare -----------------------------------------------------------------
+
+
+def test_compare_of_a_mesh_with_itself_is_zero(capsys):
+    path = BUILT / "pyramid_mesh.dxf"
+    status, out, _ = run(capsys, "compare", path, path, "--tolerance", "1e-9", "--json")
+    data = json.loads(out)
+    assert status == 0
+    assert data["hausdorff"] < 1e-9
+    assert data["area_difference"] == 0 and data["volume_difference"] == 0
+
+
+@pytest.mark.parametrize("shift", [(0.25, 0, 0), (0, -0.1, 0.2)])
+def test_compare_with_a_shifted_box_equals_the_shift(capsys, tmp_path, shift):
+    pts, tri = box(lo=(6e6, 6e6, 100), hi=(6e6 + 1, 6e6 + 1, 101))
+    a = write_mesh(tmp_path / "a.ply", pts, tri)
+    b = write_mesh(tmp_path / "b.ply", pts + shift, tri)
+    status, out, _ = run(capsys, "compare", a, b, "--tolerance", "1", "--json")
+    data = json.loads(out)
+    assert status == 0
+    assert data["hausdorff"] == pytest.approx(np.linalg.norm(shift), abs=1e-9)
+    assert data["volume_difference"] == pytest.approx(0, abs=1e-9)
+
+
+def test_compare_with_a_shifted_sphere_is_the_shift_to_sampling_accuracy(
+    capsys, tmp_path
+):
+    pts, tri = icosphere(3, radius=10.0)
+    a = write_mesh(tmp_path / "a.ply", pts, tri)
+    b = write_mesh(tmp_path / "b.ply", pts + [0.5, 0, 0], tri)
+    _, out, _ = run(capsys, "compare", a, b, "--tolerance", "1", "--json")
+    assert json.loads(out)["hausdorff"] == pytest.approx(0.5, rel=2e-3)
+
+
+def test_compare_exits_1_beyond_the_tolerance(capsys, tmp_path):
+    pts, tri = box()
+    a = write_mesh(tmp_path / "a.obj", pts, tri)
+    b = write_mesh(tmp_path / "b.obj", pts + [0, 0, 0.3], tri)
+    status, out, _ = run(capsys, "compare", a, b, "--tolerance", "0.1")
+    assert status == 1
+    assert "BEYOND TOLERANCE" in out
+
+
+def test_compare_exits_1_when_the_volume_differs_beyond_its_tolerance(capsys, tmp_path):
+    pts, tri = box()
+    a = write_mesh(tmp_path / "a.obj", pts, tri)
+    b = write_mesh(tmp_path / "b.obj", pts * [1, 1, 1.01], tri)
+    args = ("compare", a, b, "--tolerance", "0.1")
+    assert run(capsys, *args)[0] == 0
+    assert run(capsys, *args, "--volume-rtol", "0.001")[0] == 1
+
+
+def test_compare_exits_2_when_a_file_cannot_be_read(capsys, tmp_path):
+    bad = tmp_path / "bad.stl"
+    bad.write_bytes(b"")
+    status, _, err = run(capsys, "compare", bad, REAL / "soup.stl", "--tolerance", "1")
+    assert status == 2 and "bad.stl" in err
+
+
+# --- progress ----------------------------------------------------------------
+
+
+def test_the_progress_bar_draws_once_past_its_delay():
+    stream = io.StringIO()
+    bar = _Progress("big.dxf", quiet=False, stream=stream, delay=0.0)
+    bar("parsing", 50, 100)
+    assert "big.dxf: parsing" in stream.getvalue() and "50.0%" in stream.getvalue()
+    bar.done()
+    assert stream.getvalue().endswith("\r")
+
+
+@pytest.mark.parametrize(("quiet", "size"), [(True, None), (False, 1000)])
+def test_no_progress_bar_when_quiet_or_for_a_small_file(quiet, size):
+    stream = io.StringIO()
+    bar = _Progress("f.dxf", quiet=quiet, stream=stream, delay=0.0, size=size)
+    bar("parsing", 50, 100)
+    bar.done()
+    assert stream.getvalue() == ""
+
+
+def test_no_progress_bar_on_a_small_file_check(capsys):
+    _, _, err = run(capsys, "check", REAL / "shafts_small.dxf")
+    assert err == ""
