@@ -1,0 +1,117 @@
+"""Every fixture checked by the CLI against its reviewed expected report."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from geoml_math.adapters._dxf import read_dxf, write_dxf
+
+from geoml_math.cli import main
+from tests.conftest import FIXTURES, ROOT
+
+EXPECTED = FIXTURES / "expected"
+SUFFIXES = {".dxf", ".obj", ".ply", ".stl", ".off"}
+FILES = sorted(
+    p.relative_to(ROOT).as_posix()
+    for folder in ("real", "constructed")
+    for p in (FIXTURES / folder).iterdir()
+    if p.suffix.lower() in SUFFIXES
+)
+
+
+def _same(actual, expected, where=""):
+    """Equal, floats to 1e-9 relative (1e-9 absolute near zero)."""
+    if isinstance(expected, dict):
+        assert set(actual) == set(expected), where
+        for key in expected:
+            _same(actual[key], expected[key], f"{where}.{key}")
+    elif isinstance(expected, list):
+        assert len(actual) == len(expected), where
+        for i, (a, e) in enumerate(zip(actual, expected)):
+            _same(a, e, f"{where}[{i}]")
+    elif isinstance(expected, float) and not isinstance(expected, bool):
+        assert math.isclose(actual, expected, rel_tol=1e-9, abs_tol=1e-9), (
+            f"{where}: {actual} != {expected}"
+        )
+    else:
+        assert actual == expected, f"{where}: {actual!r} != {expected!r}"
+
+
+def test_every_fixture_has_an_expected_report():
+    names = {f"{f.rsplit('/', 1)[1]}.json" for f in FILES}
+    have = {p.name for p in EXPECTED.glob("*.json")}
+    assert names == have
+
+
+@pytest.mark.parametrize("fixture", FILES)
+def test_check_reports_what_was_reviewed(capsys, fixture):
+    status = main(["check", "--json", "--quiet", str(ROOT / fixture)])
+    entry = json.loads(capsys.readouterr().out)["files"][0]
+    expected = json.loads((EXPECTED / f"{fixture.rsplit('/', 1)[1]}.json").read_text())
+    assert status == expected.pop("exit_status")
+    assert entry.pop("file").endswith(expected.pop("file"))
+    _same(entry, expected, fixture)
+
+
+# Spot checks of the reviewed numbers against fixtures/real/SOURCES.md, so a
+# regenerated expected file cannot quietly change them.
+SOURCES_MEASURED = {
+    # file: (welded vertices, triangles, open edges)
+    "shafts_small.dxf": (155, 343, 0),
+    "Fault.dxf": (51, 73, 27),
+    "F2.dxf": (105, 168, 40),
+    "104.dxf": (24, 44, 0),
+    "uncommon.dxf": (64, 114, 8),
+    "3dface.dxf": (138, 80, 130),
+    "gebco7510_49cl.stl": (1558, 3108, 0),
+    "gebco7510_55cl.stl": (2523, 4998, 50),
+    "teapot.stl": (480, 894, 64),
+    "busted.STL": (1941, 3878, 0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SOURCES_MEASURED))
+def test_expected_reports_agree_with_sources_md(name):
+    report = json.loads((EXPECTED / f"{name}.json").read_text())["report"]
+    got = (report["welded_vertices"], report["triangles"], report["open_edges"])
+    assert got == SOURCES_MEASURED[name]
+
+
+def test_the_polyface_solid_is_minus_3_as_sources_md_measured():
+    report = json.loads((EXPECTED / "104.dxf.json").read_text())["report"]
+    assert report["signed_volume"] == pytest.approx(-3.0)
+    assert report["inward_components"] == 1
+
+
+def _compare(capsys, a, b, tolerance="1"):
+    status = main(
+        ["compare", "--json", "--quiet", str(a), str(b), "--tolerance", tolerance]
+    )
+    return status, json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("name", ["Fault.dxf", "104.dxf", "shafts_small.dxf"])
+def test_compare_of_a_real_fixture_with_itself_is_zero(capsys, name):
+    path = FIXTURES / "real" / name
+    status, data = _compare(capsys, path, path, tolerance="1e-6")
+    assert status == 0
+    assert data["hausdorff"] < 1e-6
+    assert data["area_difference"] == 0.0
+    assert data["volume_difference"] == 0.0
+
+
+@pytest.mark.parametrize("name", ["Fault.dxf", "shafts_small.dxf"])
+def test_compare_with_a_shifted_copy_equals_the_shift(capsys, tmp_path, name):
+    path = FIXTURES / "real" / name
+    mesh = read_dxf(path)
+    shift = np.array([1.5, -2.0, 0.5])
+    moved = write_dxf(tmp_path / name, mesh.points + shift, mesh.triangles)
+    status, data = _compare(capsys, moved, path, tolerance="10")
+    assert status == 0
+    assert data["hausdorff"] == pytest.approx(np.linalg.norm(shift), rel=1e-6)
+    assert data["area_difference"] == pytest.approx(0.0, abs=1e-6 * data["new"]["area"])
+    status, _ = _compare(capsys, moved, path, tolerance="1")
+    assert status == 1
