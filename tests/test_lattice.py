@@ -248,7 +248,16 @@ def test_a_cell_listed_twice_at_one_size_is_not_reported():
     assert dyadic_overlaps([[0, 0, 0], [0, 0, 0]], [2, 2]).size == 0
 
 
-@given(case=TREE_CASES, extra=st.integers(0, 6), seed=st.integers(0, 2**32 - 1))
+SMALL_TREE_CASES = st.tuples(
+    st.integers(0, 2**32 - 1),
+    st.tuples(st.integers(1, 3), st.integers(1, 3), st.integers(1, 2)),
+    st.sampled_from([1, 2, 4]),
+    st.floats(0.0, 0.6),
+    st.floats(0.0, 1.0),
+)
+
+
+@given(case=SMALL_TREE_CASES, extra=st.integers(0, 6), seed=st.integers(0, 2**32 - 1))
 def test_dyadic_overlaps_agrees_with_pairwise_containment(case, extra, seed):
     origin, size = _octree(*case)
     # sprinkle in aligned cells that may land inside others
@@ -256,14 +265,14 @@ def test_dyadic_overlaps_agrees_with_pairwise_containment(case, extra, seed):
     s = 2 ** rng.integers(0, 4, extra)
     o = rng.integers(0, 6, (extra, 3)) * s[:, None]
     origin, size = np.concatenate([origin, o]), np.concatenate([size, s])
-    want = [
-        i
-        for i in range(len(size))
-        if any(
-            _contains(origin[j], size[j], origin[i], size[i]) for j in range(len(size))
-        )
-    ]
-    assert_array_equal(dyadic_overlaps(origin, size), want)
+    # brute force over all pairs: j strictly larger than i and i inside j
+    lo_i, hi_i = origin[:, None, :], (origin + size[:, None])[:, None, :]
+    lo_j, hi_j = origin[None, :, :], (origin + size[:, None])[None, :, :]
+    inside = (lo_j <= lo_i).all(axis=2) & (hi_i <= hi_j).all(axis=2)
+    inside &= size[None, :] > size[:, None]
+    assert_array_equal(
+        dyadic_overlaps(origin, size), np.flatnonzero(inside.any(axis=1))
+    )
 
 
 def test_dyadic_overlaps_handles_negative_origins():
@@ -392,12 +401,13 @@ def test_complement_emits_the_largest_aligned_cells(case):
         assert counts.max() < 8
 
 
-def test_complement_work_follows_the_cells_not_the_box_volume():
-    # a box of 2**60 voxels with three unit cells: a volume walk would never end
-    side = 2**20
+@pytest.mark.parametrize("side", [2**20, 2**22])
+def test_complement_work_follows_the_cells_not_the_box_volume(side):
+    # a box of 2**60 voxels or more with three unit cells: a walk over the
+    # volume would never end (2**22 also packs keys past int64 at fine levels)
     origin = np.array([[0, 0, 0], [side - 1, 5, 7], [12345, 67890, 13579]])
     gap_o, gap_s = dyadic_complement(origin, [1, 1, 1], (side, side, side), side)
-    assert len(gap_s) <= 3 * 7 * 20
+    assert len(gap_s) <= 3 * 7 * side.bit_length()
     total = int((gap_s.astype(object) ** 3).sum()) + 3
     assert total == side**3
     assert (

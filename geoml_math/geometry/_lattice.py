@@ -229,30 +229,37 @@ def _as_cells(origin, size) -> tuple[np.ndarray, np.ndarray]:
     return org, siz
 
 
-def _row_keys(*blocks: np.ndarray) -> list[np.ndarray]:
-    """int64 keys for (m, 3) integer rows, equal iff the rows are equal.
+def _row_ranks(rows: list[np.ndarray]) -> list[np.ndarray]:
+    """int64 keys for (m, 3) integer rows: the rank of each distinct row.
 
-    The keys are comparable across all the blocks given.  Rows are packed in
-    mixed radix over their common range when that fits in int64 (the usual
-    case); otherwise each row gets the rank of its value among all rows.
+    The fallback for coordinates too spread to pack into one int64.
     """
-    sizes = [b.shape[0] for b in blocks]
-    if sum(sizes) == 0:
-        return [np.zeros(0, dtype=INDEX) for _ in blocks]
-    nonempty = [b for b in blocks if b.shape[0]]
-    lo = np.min([b.min(axis=0) for b in nonempty], axis=0)
-    hi = np.max([b.max(axis=0) for b in nonempty], axis=0)
-    span = [int(h) - int(lo_) + 1 for h, lo_ in zip(hi, lo)]
-    if span[0] * span[1] * span[2] <= _INT64_MAX:
-        out = []
-        for b in blocks:
-            d = b - lo
-            out.append(d[:, 0] + span[0] * (d[:, 1] + span[1] * d[:, 2]))
-        return out
-    stacked = np.concatenate(blocks, axis=0)
+    sizes = [r.shape[0] for r in rows]
+    stacked = np.concatenate(rows, axis=0)
+    if stacked.shape[0] == 0:
+        return [np.zeros(0, dtype=INDEX) for _ in rows]
     _, inverse = np.unique(stacked, axis=0, return_inverse=True)
     inverse = inverse.reshape(-1).astype(INDEX)
     return np.split(inverse, np.cumsum(sizes)[:-1])
+
+
+def _level_keys(blocks, lo: np.ndarray, hi: np.ndarray, k: int) -> list[np.ndarray]:
+    """int64 keys, equal iff the cells are equal, for cells of size ``2**k``.
+
+    ``blocks`` are (x, y, z) column triples of level-``k`` coordinates (unit
+    coordinates shifted right by ``k``); ``lo`` and ``hi`` bound the unit
+    coordinates of everything that will be compared.  Keys are the mixed-radix
+    packing over the level's range when it fits in int64, the usual case;
+    otherwise row ranks.
+    """
+    lo_k = [int(v) >> k for v in lo]
+    span = [(int(h) >> k) - lk + 1 for h, lk in zip(hi, lo_k)]
+    if span[0] * span[1] * span[2] <= _INT64_MAX:
+        return [
+            (x - lo_k[0]) + span[0] * ((y - lo_k[1]) + span[1] * (z - lo_k[2]))
+            for x, y, z in blocks
+        ]
+    return _row_ranks([np.stack(cols, axis=1) for cols in blocks])
 
 
 def _member(query: np.ndarray, table: np.ndarray) -> np.ndarray:
@@ -265,18 +272,19 @@ def _member(query: np.ndarray, table: np.ndarray) -> np.ndarray:
     return table[pos] == query
 
 
-def _inside_present(
-    cells: np.ndarray, org: np.ndarray, siz: np.ndarray, sizes: np.ndarray
-) -> np.ndarray:
-    """Which of ``cells`` (origins) sit inside a present cell of a size in
-    ``sizes`` (the cell itself counts when its own size is among them)."""
-    hit = np.zeros(cells.shape[0], dtype=bool)
-    for s in sizes:
-        present = org[siz == s] // s
-        anc = cells[~hit] // s
-        ka, kp = _row_keys(anc, present)
-        hit[np.flatnonzero(~hit)[_member(ka, kp)]] = True
-    return hit
+def _by_size(org: np.ndarray, siz: np.ndarray):
+    """Cells sorted by size: the order, three origin columns and the sizes.
+
+    With sizes ascending, the cells smaller than ``s`` are a prefix and the
+    cells of size ``s`` a slice, so no level needs a boolean mask.
+    """
+    order = np.argsort(siz, kind="stable")
+    cols = tuple(np.ascontiguousarray(org[order, i]) for i in range(3))
+    return order, cols, siz[order]
+
+
+def _shifted(cols, k: int, start: int = 0, stop: int | None = None):
+    return tuple(c[start:stop] >> k for c in cols)
 
 
 def dyadic_overlaps(origin, size):
@@ -325,12 +333,19 @@ def dyadic_overlaps(origin, size):
     """
     org, siz = _as_cells(origin, size)
     offending = np.zeros(org.shape[0], dtype=bool)
-    sizes = np.unique(siz)
-    for s in sizes[1:]:
-        smaller = np.flatnonzero(siz < s)
-        present = org[siz == s] // s
-        ka, kp = _row_keys(org[smaller] // s, present)
-        offending[smaller[_member(ka, kp)]] = True
+    if org.shape[0] == 0:
+        return np.flatnonzero(offending).astype(INDEX)
+    order, cols, ss = _by_size(org, siz)
+    lo = np.array([c.min() for c in cols])
+    hi = np.array([(c + ss - 1).max() for c in cols])
+    for s in np.unique(ss)[1:]:
+        k = int(s).bit_length() - 1
+        n_small = int(np.searchsorted(ss, s, side="left"))
+        stop = int(np.searchsorted(ss, s, side="right"))
+        ka, kp = _level_keys(
+            [_shifted(cols, k, 0, n_small), _shifted(cols, k, n_small, stop)], lo, hi, k
+        )
+        offending[order[:n_small][_member(ka, kp)]] = True
     return np.flatnonzero(offending).astype(INDEX)
 
 
@@ -418,49 +433,66 @@ def dyadic_complement(origin, size, shape, coarsest):
                 f"{row} has origin {org[row].tolist()} and size {int(siz[row])}"
             )
 
-    sizes = np.unique(siz)
     n_top = box // top
     if int(n_top[0]) * int(n_top[1]) * int(n_top[2]) > 10**9:
         raise ValueError(
             f"the grid of coarsest cubes would hold {n_top.tolist()} cubes: "
             "raise coarsest"
         )
-    candidates = sub_block_index(tuple(int(v) for v in n_top)) * top
-    # At the top, a candidate may sit inside a present cell larger than it.
-    covered = _inside_present(candidates, org, siz, sizes[sizes >= top])
-    candidates = candidates[~covered]
+    order, cols, ss = _by_size(org, siz)
+    lo = np.zeros(3, dtype=INDEX)
+    hi = box - 1
+    k_top = top.bit_length() - 1
+    # candidates as level coordinates: the cube's origin is (x, y, z) << k
+    cand = tuple(np.ascontiguousarray(c) for c in sub_block_index(tuple(n_top)).T)
 
-    gap_origin: list[np.ndarray] = []
-    gap_size: list[np.ndarray] = []
-    s = top
-    while candidates.shape[0]:
-        if s < top:
+    # At the top, a candidate may be a present cell or sit inside a larger one.
+    for t in np.unique(ss[ss >= top]):
+        kt = int(t).bit_length() - 1
+        a = int(np.searchsorted(ss, t, side="left"))
+        b = int(np.searchsorted(ss, t, side="right"))
+        kc, kp = _level_keys(
+            [_shifted(cand, kt - k_top), _shifted(cols, kt, a, b)], lo, hi, kt
+        )
+        keep = ~_member(kc, kp)
+        cand = tuple(c[keep] for c in cand)
+
+    gap_cols: list[tuple[np.ndarray, ...]] = []
+    gap_k: list[np.ndarray] = []
+    k = k_top
+    while cand[0].size:
+        s = 1 << k
+        if k < k_top:
             # Below the top a split cube was not covered, so a child can only
             # be covered by being a present cell itself.
-            exact = org[siz == s] // s
-            kc, ke = _row_keys(candidates // s, exact)
-            candidates = candidates[~_member(kc, ke)]
-        smaller = siz < s
-        if not smaller.any():
-            gap_origin.append(candidates)
-            gap_size.append(np.full(candidates.shape[0], s, dtype=INDEX))
+            a = int(np.searchsorted(ss, s, side="left"))
+            b = int(np.searchsorted(ss, s, side="right"))
+            if b > a:
+                kc, kp = _level_keys([cand, _shifted(cols, k, a, b)], lo, hi, k)
+                keep = ~_member(kc, kp)
+                cand = tuple(c[keep] for c in cand)
+        n_small = int(np.searchsorted(ss, s, side="left"))
+        if n_small == 0:
+            gap_cols.append(tuple(c << k for c in cand))
+            gap_k.append(np.full(cand[0].size, k, dtype=INDEX))
             break
-        ancestors = org[smaller] // s
-        kc, ka = _row_keys(candidates // s, ancestors)
+        kc, ka = _level_keys([cand, _shifted(cols, k, 0, n_small)], lo, hi, k)
         split = _member(kc, ka)
-        gap_origin.append(candidates[~split])
-        gap_size.append(np.full(int((~split).sum()), s, dtype=INDEX))
-        half = s // 2
-        parents = candidates[split]
-        candidates = (parents[:, None, :] + half * _CHILDREN[None, :, :]).reshape(-1, 3)
-        s = half
+        gap_cols.append(tuple(c[~split] << k for c in cand))
+        gap_k.append(np.full(int((~split).sum()), k, dtype=INDEX))
+        cand = tuple(
+            ((c[split] << 1)[:, None] + _CHILDREN[None, :, axis]).ravel()
+            for axis, c in enumerate(cand)
+        )
+        k -= 1
 
-    if not gap_origin:
+    if not gap_cols:
         return np.zeros((0, 3), dtype=INDEX), np.zeros(0, dtype=INDEX)
-    return (
-        np.concatenate(gap_origin, axis=0).astype(INDEX, copy=False),
-        np.concatenate(gap_size).astype(INDEX, copy=False),
-    )
+    gap_origin = np.stack(
+        [np.concatenate([g[axis] for g in gap_cols]) for axis in range(3)], axis=1
+    ).astype(INDEX, copy=False)
+    gap_size = np.left_shift(1, np.concatenate(gap_k)).astype(INDEX, copy=False)
+    return gap_origin, gap_size
 
 
 # --------------------------------------------------------------------------
@@ -499,7 +531,8 @@ def grow(corners, marked, rings):
     Notes
     -----
     The ids are replaced once by their rank among the distinct ids (one
-    sort), so each ring is two gathers over the ``n * k`` corner slots:
+    sort; skipped when the ids already span fewer than ``4 n k`` values),
+    so each ring is a scatter and a gather over the ``n k`` corner slots:
     memory follows the blocks given, never the range of the ids or the
     volume of the lattice they come from.
 
@@ -523,9 +556,16 @@ def grow(corners, marked, rings):
     out = mask.copy()
     if rings == 0 or ids.size == 0 or not out.any():
         return out
-    _, slot = np.unique(ids, return_inverse=True)
-    slot = slot.reshape(ids.shape)
-    n_ids = int(slot.max()) + 1
+    lo, hi = int(ids.min()), int(ids.max())
+    if hi - lo < 4 * ids.size:
+        # compact ids (a lattice's own node numbers): offsets are slots, and
+        # the table below is no longer than a few times the corner array
+        slot = ids - lo
+        n_ids = hi - lo + 1
+    else:
+        _, slot = np.unique(ids, return_inverse=True)
+        slot = slot.reshape(ids.shape)
+        n_ids = int(slot.max()) + 1
     for _ in range(rings):
         hot = np.zeros(n_ids, dtype=bool)
         hot[slot[out]] = True
