@@ -27,11 +27,20 @@ diagonal, so lattice-aligned meshes and queries do not line up with them.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from geoml_math._lazy import require
 
-__all__ = ["DIRECTIONS", "build_scene", "ray_parity", "inside_by_rays"]
+__all__ = [
+    "DIRECTIONS",
+    "Scene",
+    "build_scene",
+    "first_directions",
+    "ray_parity",
+    "inside_by_rays",
+]
 
 _D = np.array(
     [
@@ -68,16 +77,8 @@ def _scene(points, triangles):
     return scene
 
 
-def _step(points, triangles) -> float:
-    """The step past a hit: a fixed fraction of the used vertices' extent."""
-    used = np.zeros(points.shape[0], dtype=bool)
-    used[triangles.reshape(-1)] = True
-    half = float(np.abs(points[used]).max()) if used.any() else 0.0
-    return max(half, float(np.finfo(np.float32).tiny)) * STEP_FRACTION
-
-
-def ray_parity(scene, queries, direction, step):
-    """Crossing parity of rays from each query along one direction.
+def ray_parity(scene, queries, directions, step):
+    """Crossing parity of rays from each query.
 
     Parameters
     ----------
@@ -85,8 +86,8 @@ def ray_parity(scene, queries, direction, step):
         The centred mesh.
     queries : (k, 3) ndarray of float64
         Centred ray origins.
-    direction : (3,) ndarray of float64
-        Unit ray direction.
+    directions : (3,) or (k, 3) ndarray of float64
+        Unit ray direction, one for all or one per query.
     step : float
         How far past each hit the next cast starts.
 
@@ -99,14 +100,15 @@ def ray_parity(scene, queries, direction, step):
         the one before, so that ``odd`` may be wrong.
     """
     k = queries.shape[0]
+    directions = np.broadcast_to(np.asarray(directions, dtype=np.float64), (k, 3))
     odd = np.zeros(k, dtype=bool)
     suspect = np.zeros(k, dtype=bool)
     travelled = np.zeros(k)
-    d32 = np.asarray(direction, dtype=np.float32).reshape(1, 3)
     live = np.arange(k)
     while live.size:
-        origins = queries[live] + travelled[live, None] * direction
-        hits = scene.run(origins.astype(np.float32), d32, output=1)
+        d = directions[live]
+        origins = queries[live] + travelled[live, None] * d
+        hits = scene.run(origins.astype(np.float32), d.astype(np.float32), output=1)
         hit = hits["primID"] >= 0
         live = live[hit]
         if not live.size:
@@ -116,8 +118,8 @@ def ray_parity(scene, queries, direction, step):
         v = hits["v"][hit]
         ng = hits["Ng"][hit].astype(np.float64)
         bary = np.minimum(np.minimum(u, v), 1.0 - u - v)
-        norm = np.linalg.norm(ng, axis=1)
-        cosine = np.abs(ng @ direction)
+        norm = np.sqrt(np.einsum("ij,ij->i", ng, ng))
+        cosine = np.abs(np.einsum("ij,ij->i", ng, d[hit]))
         odd[live] ^= True
         suspect[live] |= (
             (bary < BARYCENTRIC_TOLERANCE)
@@ -128,8 +130,36 @@ def ray_parity(scene, queries, direction, step):
     return odd, suspect
 
 
-def inside_by_rays(points, triangles, queries, *, scene=None, step=None):
+def _exit_distances(queries, lo, hi):
+    """Distance to leave the box ``[lo, hi]`` along each of ``+/-DIRECTIONS``.
+
+    Returns
+    -------
+    (k, 6) ndarray of float64
+        Columns for ``DIRECTIONS[0..2]`` and then their negatives.
+    """
+    up = [hi[j] - queries[:, j] for j in range(3)]  # >= 0 inside the box
+    down = [lo[j] - queries[:, j] for j in range(3)]  # <= 0 inside the box
+    out = np.empty((queries.shape[0], 6))
+    for a, d in enumerate(DIRECTIONS):
+        for col, sense in ((a, 1.0), (a + 3, -1.0)):
+            t = None
+            for j in range(3):  # no entry of DIRECTIONS is zero
+                dj = sense * d[j]
+                tj = (up[j] if dj > 0 else down[j]) / dj
+                t = tj if t is None else np.minimum(t, tj, out=t)
+            out[:, col] = t
+    return out
+
+
+def inside_by_rays(points, triangles, queries, *, scene=None):
     """Whether each query is inside the closed surface, by ray parity.
+
+    Each query casts first along whichever of the six fixed directions
+    (``DIRECTIONS`` and their negatives) leaves the mesh's bounding box
+    soonest, which crosses the fewest triangles on average; suspect rays are
+    cast again along the other two axes of ``DIRECTIONS``, each in its shorter
+    sense.
 
     Parameters
     ----------
@@ -138,39 +168,109 @@ def inside_by_rays(points, triangles, queries, *, scene=None, step=None):
     triangles : (m, 3) ndarray of int64
     queries : (k, 3) ndarray of float64
         Locations, centred on the same centre.
-    scene : embreex.rtcore_scene.EmbreeScene, optional
-        A scene built from the same points and triangles, to reuse across
-        chunks of queries.
-    step : float, optional
-        The step past each hit (from :func:`build_scene`).
+    scene : Scene, optional
+        From :func:`build_scene` on the same points and triangles, to reuse
+        across chunks of queries.
 
     Returns
     -------
     inside : (k,) ndarray of bool
     """
-    if scene is None or step is None:
-        scene, step = build_scene(points, triangles)
-    odd, suspect = ray_parity(scene, queries, DIRECTIONS[0], step)
+    if scene is None:
+        scene = build_scene(points, triangles)
+    first, sign = _first_rays(queries, scene.lo, scene.hi)
+    odd, suspect = ray_parity(
+        scene.embree, queries, _signed_rows(first, sign, None), scene.step
+    )
     redo = np.flatnonzero(suspect)
     if redo.size:
         q = queries[redo]
-        a1, s1 = ray_parity(scene, q, DIRECTIONS[1], step)
-        a2, s2 = ray_parity(scene, q, DIRECTIONS[2], step)
+        votes = []
+        for turn in (1, 2):
+            axis = (first[redo] + turn) % 3
+            votes.append(
+                ray_parity(
+                    scene.embree, q, _signed_rows(axis, sign[redo], None), scene.step
+                )
+            )
+        (a1, s1), (a2, s2) = votes
         majority = (odd[redo].astype(int) + a1 + a2) >= 2
         clean = (~s1).astype(int) + (~s2)
         clean_yes = (a1 & ~s1).astype(int) + (a2 & ~s2)
-        decided = np.where(2 * clean_yes > clean, True, False)
+        decided = 2 * clean_yes > clean
         tie = (clean == 0) | (2 * clean_yes == clean)
         odd[redo] = np.where(tie, majority, decided)
     return odd
 
 
-def build_scene(points, triangles):
-    """Build the Embree scene and step once, for :func:`inside_by_rays` to reuse.
+def _first_rays(queries, lo, hi):
+    """Per query, the axis of ``DIRECTIONS`` cast first and the sense of each.
 
     Returns
     -------
-    scene : embreex.rtcore_scene.EmbreeScene
-    step : float
+    first : (k,) ndarray of int
+        The axis whose shorter sense leaves the box ``[lo, hi]`` soonest.
+    sign : (k, 3) ndarray of float64
+        +1 or -1 per axis: the shorter sense.
     """
-    return _scene(points, triangles), _step(points, triangles)
+    exits = _exit_distances(queries, lo, hi)
+    forward = exits[:, :3] <= exits[:, 3:]
+    shortest = np.where(forward, exits[:, :3], exits[:, 3:])
+    return np.argmin(shortest, axis=1), np.where(forward, 1.0, -1.0)
+
+
+def first_directions(queries, scene):
+    """The direction each query's first ray is cast in, (k, 3).
+
+    Parameters
+    ----------
+    queries : (k, 3) ndarray of float64
+        Centred locations.
+    scene : Scene
+        From :func:`build_scene`.
+
+    Returns
+    -------
+    directions : (k, 3) ndarray of float64
+        One of the rows of ``DIRECTIONS`` or its negative.
+    """
+    first, sign = _first_rays(queries, scene.lo, scene.hi)
+    return _signed_rows(first, sign, None)
+
+
+def _signed_rows(axis, sign, rows):
+    """Per-row direction ``sign[row, axis] * DIRECTIONS[axis]``."""
+    rows = np.arange(axis.shape[0]) if rows is None else rows
+    return DIRECTIONS[axis] * sign[rows, axis][:, None]
+
+
+class Scene(NamedTuple):
+    """An Embree scene with what ray casting needs to know about the mesh."""
+
+    embree: object
+    step: float
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+def build_scene(points, triangles):
+    """Build the Embree scene once, for :func:`inside_by_rays` to reuse.
+
+    Parameters
+    ----------
+    points : (n, 3) ndarray of float64
+        Centred mesh vertices.
+    triangles : (m, 3) ndarray of int64
+
+    Returns
+    -------
+    scene : Scene
+        The embreex scene (``embree``), the step past each hit (``step``)
+        and the bounding box of the used vertices (``lo``, ``hi``).
+    """
+    used = np.zeros(points.shape[0], dtype=bool)
+    used[triangles.reshape(-1)] = True
+    lo, hi = points[used].min(axis=0), points[used].max(axis=0)
+    half = max(float(np.abs(lo).max()), float(np.abs(hi).max()))
+    step = max(half, float(np.finfo(np.float32).tiny)) * STEP_FRACTION
+    return Scene(_scene(points, triangles), step, lo, hi)

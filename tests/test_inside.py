@@ -161,43 +161,76 @@ def test_two_disjoint_bodies_wound_opposite_ways_are_both_inside(method):
 # --- rays that graze edges and vertices --------------------------------------
 
 
-def grazing_queries(distance):
-    """Points whose first ray runs exactly through a cube vertex or edge point.
+def two_cubes():
+    """Unit cubes at the origin and at (2, 2, 2): their box holds outside points."""
+    a, ta = box()
+    b, tb = box((2, 2, 2), (3, 3, 3))
+    return np.concatenate([a, b]), np.concatenate([ta, tb + len(a)])
 
-    Targets are the 8 corners, edge midpoints, face centres (on a face
-    diagonal) and the centre of the unit cube; each query sits ``distance``
-    back along the first ray direction, so that ray meets the target exactly.
-    """
+
+def in_two_cubes(q):
+    return in_unit_cube(q) | in_unit_cube(q - 2)
+
+
+def grazing_targets():
+    """Corners, edge midpoints, face centres (on a face diagonal), centres."""
     corners, _ = box()
     pairs = (corners[:, None] + corners[None]) / 2
-    targets = np.unique(np.concatenate([corners, pairs.reshape(-1, 3)]), axis=0)
-    return targets - distance * _embree.DIRECTIONS[0]
+    one = np.unique(np.concatenate([corners, pairs.reshape(-1, 3)]), axis=0)
+    return np.concatenate([one, one + 2])
 
 
-@pytest.mark.parametrize("distance", [0.3, 0.7, 2.0])
-def test_rays_through_cube_vertices_and_edges_give_exact_answers(distance):
-    q = grazing_queries(distance)
+def grazing_queries(direction, distance):
+    """Points whose ray along ``direction`` meets a vertex or edge exactly."""
+    return grazing_targets() - distance * direction
+
+
+ALL_DIRECTIONS = np.concatenate([_embree.DIRECTIONS, -_embree.DIRECTIONS])
+
+
+@pytest.mark.parametrize("distance", [0.3, 0.7, 1.5, 2.5])
+@pytest.mark.parametrize("which", range(6))
+def test_rays_through_vertices_and_edges_give_exact_answers(which, distance):
+    q = grazing_queries(ALL_DIRECTIONS[which], distance)
     np.testing.assert_array_equal(
-        inside_solid(box(), q, method="embree"), in_unit_cube(q)
+        inside_solid(two_cubes(), q, method="embree"), in_two_cubes(q)
     )
 
 
-@pytest.mark.parametrize("distance", [0.3, 0.7, 2.0])
+def test_the_grazing_queries_do_cast_their_first_ray_through_the_target():
+    """Guards the test above: many first rays really hit a vertex or edge."""
+    points, triangles = two_cubes()
+    centre = np.full(3, 1.5)
+    scene = _embree.build_scene(points - centre, triangles)
+    hits = outside = 0
+    for direction in ALL_DIRECTIONS:
+        for distance in [0.3, 0.7, 1.5, 2.5]:
+            q = grazing_queries(direction, distance)
+            inside_box = (np.abs(q - centre) <= 1.5).all(axis=1)
+            chosen = _embree.first_directions(q - centre, scene)
+            cast = inside_box & np.isclose(chosen, direction).all(axis=1)
+            hits += int(cast.sum())
+            outside += int((cast & ~in_two_cubes(q)).sum())
+    assert hits > 30 and outside > 10
+
+
+@pytest.mark.parametrize("distance", [0.3, 0.7, 1.5])
 def test_single_ray_parity_would_be_wrong_there_and_is_flagged(distance):
     """The fallback is needed: one direction alone miscounts these rays."""
-    points, triangles = box()
-    centre = np.full(3, 0.5)
-    scene, step = _embree.build_scene(points - centre, triangles)
-    q = grazing_queries(distance)
-    odd, suspect = _embree.ray_parity(scene, q - centre, _embree.DIRECTIONS[0], step)
-    wrong = odd != in_unit_cube(q)
+    points, triangles = two_cubes()
+    centre = np.full(3, 1.5)
+    scene = _embree.build_scene(points - centre, triangles)
+    direction = _embree.DIRECTIONS[0]
+    q = grazing_queries(direction, distance)
+    odd, suspect = _embree.ray_parity(scene.embree, q - centre, direction, scene.step)
+    wrong = odd != in_two_cubes(q)
     assert wrong.any()
     assert suspect[wrong].all()
 
 
 def test_queries_on_the_lattice_of_an_axis_aligned_grid_body_are_exact():
-    # A 3 x 3 x 1 slab of unit cells: faces split along diagonals, queries at
-    # cell centres and half-cells line up with vertices along the axes.
+    # A 3 x 3 x 1 box, faces split along diagonals; queries on a quarter-unit
+    # lattice line up with its vertices and diagonals along the axes.
     points, triangles = box((0, 0, 0), (3, 3, 1))
     g = np.arange(-1, 8) / 2.0 - 0.25
     q = np.stack(np.meshgrid(g, g, [0.5, 0.25, 1.25]), axis=-1).reshape(-1, 3)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from geoml_math._validation import as_int, as_points, check_choice
@@ -15,21 +18,33 @@ METHODS = ("auto", "embree", "fast_winding_number", "winding_number", "vtk")
 DEFAULT_CHUNK = 2**18
 
 
+def _workers() -> int:
+    """Threads for engines that release the GIL: the cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
 def _engine(method, points, triangles):
-    """A function ``queries -> inside`` for the chosen engine (centred arrays)."""
+    """``(queries -> inside, threads)`` for the chosen engine (centred arrays).
+
+    Embree releases the GIL while it casts, so its chunks run on a thread per
+    core; libigl threads internally and VTK is left alone.
+    """
     if method == "embree":
         from geoml_math.adapters._embree import build_scene, inside_by_rays
 
-        scene, step = build_scene(points, triangles)
-        return lambda q: inside_by_rays(points, triangles, q, scene=scene, step=step)
+        scene = build_scene(points, triangles)
+        return lambda q: inside_by_rays(points, triangles, q, scene=scene), _workers()
     if method in ("fast_winding_number", "winding_number"):
         from geoml_math.adapters._winding import inside_by_winding
 
         exact = method == "winding_number"
-        return lambda q: inside_by_winding(points, triangles, q, exact=exact)
+        return lambda q: inside_by_winding(points, triangles, q, exact=exact), 1
     from geoml_math.adapters._vtk import inside_by_vtk
 
-    return lambda q: inside_by_vtk(points, triangles, q)
+    return lambda q: inside_by_vtk(points, triangles, q), 1
 
 
 def inside_solid(
@@ -165,8 +180,18 @@ def inside_solid(
     if not candidates.size:
         return inside
     centre = (lo + hi) / 2.0
-    engine = _engine(method, points - centre, triangles)
-    for start in range(0, candidates.size, chunk_size):
-        rows = candidates[start : start + chunk_size]
+    engine, threads = _engine(method, points - centre, triangles)
+    # at least one chunk per thread, none larger than chunk_size
+    size = min(chunk_size, -(-candidates.size // threads))
+    pieces = [candidates[i : i + size] for i in range(0, candidates.size, size)]
+
+    def run(rows):
         inside[rows] = engine(query[rows] - centre)
+
+    if threads > 1 and len(pieces) > 1:
+        with ThreadPoolExecutor(min(threads, len(pieces))) as pool:
+            list(pool.map(run, pieces))
+    else:
+        for rows in pieces:
+            run(rows)
     return inside
