@@ -7,15 +7,21 @@ subdivisions, radius 100 m modulated by 15 %), the queries uniform random
 points in a box 30 % larger than the body.  Each engine gets the same arrays;
 peers pay their own conversions (building a trimesh.Trimesh or pyvista
 PolyData) inside the timer, as inside_solid pays its validation, centring and
-scene building.  Times are medians of several runs in this process; ratios are
-peer time / our default's time (above 1: we are faster).
+scene building.
 
-The same is then done at mine-grid coordinates, the body and queries shifted by
-(6e6, 6e6, 1e3) m, counting wrong answers.  The reference is libigl's exact
-double-precision winding number, evaluated on every point where any two engines
-disagree and on a random sample of 2,000 others (where all engines agree).
-"uncentred embree" is our own ray caster handed the shifted float32
-coordinates without centring, to show why inside_solid centres.
+Times are wall-clock medians of several runs in this process, the engines
+taking turns (round robin) so that load on the shared machine hits all alike;
+the VTK engines run fewer times (tens of seconds each at 1e6 points).  Ratios
+are engine time / our default's time (above 1: we are faster).  Embree's
+casts run on a thread per core (it releases the GIL); libigl threads itself.
+
+The same is then done at mine-grid coordinates, the body and queries shifted
+by (6e6, 6e6, 1e3) m, counting wrong answers.  The reference is libigl's
+exact double-precision winding number, evaluated on every point where any two
+engines disagree and on a random sample of 2,000 others (where all agree).
+"uncentred embree" is our own ray caster handed the shifted coordinates
+without centring, to show why inside_solid centres: float32 resolves 0.5 m
+at 6e6 m, and its step past each hit must then grow with the coordinates too.
 """
 
 from __future__ import annotations
@@ -48,6 +54,23 @@ def median_time(fn, repeat):
         out = fn()
         times.append(time.perf_counter() - t0)
     return float(np.median(times)), out
+
+
+def interleaved(engines, repeats):
+    """Median wall time of each engine, the runs taken in turn (round robin).
+
+    Interleaving keeps a change in the shared machine's load from favouring
+    whichever engine happened to run first.
+    """
+    times = {name: [] for name in engines}
+    answers = {}
+    for r in range(max(repeats.values())):
+        for name, fn in engines.items():
+            if r < repeats[name]:
+                t0 = time.perf_counter()
+                answers[name] = fn()
+                times[name].append(time.perf_counter() - t0)
+    return {name: float(np.median(t)) for name, t in times.items()}, answers
 
 
 def peers(points, triangles, queries):
@@ -126,10 +149,11 @@ def run(n, points, triangles, rng, repeat, slow_repeat, frame):
     if frame == "mine grid":
         points, queries = points + OFFSET, queries + OFFSET
     engines = {**ours(points, triangles, queries), **peers(points, triangles, queries)}
-    times, answers = {}, {}
-    for name, fn in engines.items():
-        reps = slow_repeat if ("vtk" in name or "pyvista" in name) else repeat
-        times[name], answers[name] = median_time(fn, reps)
+    repeats = {
+        name: slow_repeat if ("vtk" in name or "pyvista" in name) else repeat
+        for name in engines
+    }
+    times, answers = interleaved(engines, repeats)
     if frame == "mine grid":
         (
             times["uncentred embree (ours, demo)"],
