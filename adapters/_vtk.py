@@ -34,7 +34,9 @@ def inside_by_vtk(points, triangles, queries):
     inside : (k,) ndarray of bool
     """
     pv = require("pyvista", "inside_solid(method='vtk')", "vtk")
-    modeling = require("vtkmodules.vtkFiltersModeling", "inside_solid(method='vtk')")
+    modeling = require(
+        "vtkmodules.vtkFiltersModeling", "inside_solid(method='vtk')", "vtk"
+    )
     if queries.shape[0] == 0:
         return np.zeros(0, dtype=bool)
     surface = pv.PolyData.from_regular_faces(

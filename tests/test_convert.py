@@ -137,3 +137,14 @@ def test_non_polydata_pyvista_objects_are_refused():
     grid = pv.ImageData(dimensions=(2, 2, 2)).cast_to_unstructured_grid()
     with pytest.raises(TypeError, match="extract its surface"):
         to_arrays(grid)
+
+
+def test_a_bare_vtk_polydata_is_read_like_a_pyvista_one():
+    points, triangles = box()
+    from vtkmodules.vtkCommonDataModel import vtkPolyData
+
+    bare = vtkPolyData()  # no pyvista wrapper
+    bare.ShallowCopy(polydata(points, triangles))
+    p, t = to_arrays(bare)
+    np.testing.assert_array_equal(p, points)
+    np.testing.assert_array_equal(t, triangles)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import igl
 import numpy as np
 import pytest
@@ -437,6 +439,12 @@ def test_empty_coordinates_give_an_empty_boolean_array(method):
 def test_bad_input_raises_naming_the_argument(mesh, coordinates, kwargs, error, match):
     with pytest.raises(error, match=match):
         inside_solid(mesh, coordinates, **kwargs)
+
+
+def test_vtk_without_pyvista_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyvista", None)  # import now fails
+    with pytest.raises(ImportError, match=r"geoml-math\[vtk\]"):
+        inside_solid(box(), [[0.5, 0.5, 0.5]], method="vtk")
 
 
 def test_method_is_keyword_only():
