@@ -1,10 +1,12 @@
 """Repairs of a triangulation: faces that bound nothing, edges that touch.
 
 Both repairs judge coincidence on welded vertices (:func:`weld_groups`, the
-one rule every welding function shares) and work on the edge table of
-:mod:`geoml_math.geometry._edges`: one sort of packed half-edge keys, then
-counting.  Nothing loops over triangles in Python; the only Python loop is
-:func:`drop_degenerate_faces`'s loop over resurrection passes.
+one rule every welding function shares) and count edges by sorting packed
+integer keys.  Only the sorts they need are paid for: ``np.sort`` of one key
+per half-edge to find edges on four triangles, and searches into the small
+set of edges that matter, rather than a full edge table (a stable argsort of
+every half-edge).  Nothing loops over triangles in Python; the only Python
+loop is :func:`drop_degenerate_faces`'s loop over resurrection passes.
 """
 
 from __future__ import annotations
@@ -15,7 +17,6 @@ from scipy.sparse.csgraph import connected_components
 
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
 from geoml_math._validation import as_mesh
-from geoml_math.geometry._edges import edge_table
 from geoml_math.geometry._weld import _check_precision, weld_groups
 
 __all__ = ["drop_degenerate_faces", "split_touching_edges"]
@@ -31,42 +32,75 @@ def _degenerate(welded: np.ndarray) -> np.ndarray:
     return (a == b) | (b == c) | (c == a)
 
 
-def _twin_groups(welded: np.ndarray, half_edge: np.ndarray, n_vertices: int):
-    """Group faces on the same set of three welded vertices.
+def _half_edges(welded: np.ndarray):
+    """Source and destination of half-edge ``3 t + k``: corner k to k + 1."""
+    return welded.reshape(-1), np.roll(welded, -1, axis=1).reshape(-1)
+
+
+def _edge_keys(src: np.ndarray, dst: np.ndarray, n_vertices: int) -> np.ndarray:
+    """One int64 key per undirected edge, ``low * n + high``."""
+    if n_vertices > 3_000_000_000:  # pragma: no cover - keys would overflow
+        raise ValueError(f"{n_vertices} welded vertices are too many to pack edge keys")
+    return np.minimum(src, dst) * n_vertices + np.maximum(src, dst)
+
+
+def _lookup(table: np.ndarray, keys: np.ndarray):
+    """Positions of ``keys`` in the sorted unique ``table``, and which hit."""
+    pos = np.searchsorted(table, keys)
+    if table.size == 0:
+        return pos, np.zeros(keys.shape, dtype=bool)
+    pos = np.minimum(pos, table.size - 1)
+    return pos, table[pos] == keys
+
+
+def _twin_groups(welded: np.ndarray, degenerate: np.ndarray, n_vertices: int):
+    """Groups of non-degenerate faces on the same set of three welded vertices.
 
     Parameters
     ----------
-    welded : (k, 3) ndarray of int64
-        Welded corners of non-degenerate faces.
-    half_edge : (k, 3) ndarray of int64
-        Undirected edge id of each face's half-edges (t0, t1), (t1, t2),
-        (t2, t0).
+    welded : (m, 3) ndarray of int64
+        Welded triangles.
+    degenerate : (m,) ndarray of bool
+        Faces to leave out of every group.
     n_vertices : int
         Number of welded vertices.
 
     Returns
     -------
-    group : (k,) ndarray of int64
-        Group id of each face.
-    count : (q,) ndarray of int64
-        Faces in each group.
+    twin : (m,) ndarray of bool
+        Whether the face is non-degenerate and has a twin.
+    first : (q,) ndarray of int64
+        The first input index of each group of two or more, ascending.
     """
-    k = welded.shape[0]
-    # A vertex set is its two lowest vertices (an edge) plus the highest:
-    # the edge is the half-edge opposite the highest corner.
-    top = np.argmax(welded, axis=1)
-    rows = np.arange(k)
-    low_edge = half_edge[rows, (top + 1) % 3]
-    n_edges = int(half_edge.max()) + 1 if k else 0
-    if n_edges * float(n_vertices) < 2.0**62:
-        key = low_edge * n_vertices + welded[rows, top]
-        _, group, count = np.unique(key, return_inverse=True, return_counts=True)
-    else:  # pragma: no cover - needs ~1e9 vertices and edges
-        rows_key = np.column_stack([low_edge, welded[rows, top]])
-        _, group, count = np.unique(
-            rows_key, axis=0, return_inverse=True, return_counts=True
-        )
-    return group.reshape(-1).astype(INDEX), count.astype(INDEX)
+    m = welded.shape[0]
+    a, b, c = welded[:, 0], welded[:, 1], welded[:, 2]
+    lo = np.minimum(np.minimum(a, b), c)
+    hi = np.maximum(np.maximum(a, b), c)
+    if float(n_vertices) ** 3 < 2.0**62:
+        key = (lo * n_vertices + (a + b + c - lo - hi)) * n_vertices + hi
+        # A distinct negative key keeps each degenerate face on its own.
+        key[degenerate] = -1 - np.flatnonzero(degenerate)
+        order = np.argsort(key)
+        sk = key[order]
+        same = sk[1:] == sk[:-1]
+    else:  # pragma: no cover - needs over two million vertices
+        s = np.column_stack([lo, a + b + c - lo - hi, hi])
+        s[degenerate, 0] = -1 - np.flatnonzero(degenerate)
+        order = np.lexsort(s.T[::-1])
+        ss = s[order]
+        same = (ss[1:] == ss[:-1]).all(axis=1)
+    in_group = np.zeros(m, dtype=bool)
+    in_group[1:] = same
+    in_group[:-1] |= same
+    twin = np.empty(m, dtype=bool)
+    twin[order] = in_group
+    if not same.any():
+        return twin, np.zeros(0, dtype=INDEX)
+    lead = np.empty(m, dtype=bool)  # the first of each run of equal keys
+    lead[0] = True
+    np.logical_not(same, out=lead[1:])
+    first = np.minimum.reduceat(order, np.flatnonzero(lead))[in_group[lead]]
+    return twin, np.sort(first)
 
 
 def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
@@ -163,34 +197,35 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
     group, first = weld_groups(pts, precision)
     n_welded = first.shape[0]
     welded = group[tri]
-    table = edge_table(welded, n_welded)
-    half_edge = table.edge.reshape(m, 3)
 
-    good = np.flatnonzero(~_degenerate(welded))
-    twin_of, twin_count = _twin_groups(welded[good], half_edge[good], n_welded)
-    is_twin = twin_count[twin_of] > 1
+    degenerate = _degenerate(welded)
+    twin, waiting = _twin_groups(welded, degenerate, n_welded)
+    alive = ~(degenerate | twin)
+    if waiting.size == 0:
+        return pts, tri[alive]
 
-    alive = np.zeros(m, dtype=bool)
-    alive[good[~is_twin]] = True
-    # First input copy of each twin group: ``good`` ascends, so writing in
-    # reverse leaves the earliest index in each slot.
-    first_copy = np.empty(twin_count.shape[0], dtype=INDEX)
-    first_copy[twin_of[::-1]] = good[::-1]
-    waiting = first_copy[twin_count > 1]
-
-    count = np.bincount(half_edge[alive].reshape(-1), minlength=table.edge_count.size)
+    # Count, on the surface as it stands, only the edges of waiting faces.
+    src, dst = _half_edges(welded)
+    key = _edge_keys(src, dst, n_welded).reshape(m, 3)
+    watched = np.unique(key[waiting])
+    # Only half-edges joining two corners of waiting faces can be watched.
+    mark = np.zeros(n_welded, dtype=bool)
+    mark[welded[waiting].reshape(-1)] = True
+    near = np.flatnonzero(np.repeat(alive, 3) & mark[src] & mark[dst])
+    pos, hit = _lookup(watched, key.reshape(-1)[near])
+    count = np.bincount(pos[hit], minlength=watched.size)
+    edge_of = np.searchsorted(watched, key[waiting])
     while waiting.size:
-        back = (count[half_edge[waiting]] == 1).any(axis=1)
+        back = (count[edge_of] == 1).any(axis=1)
         if not back.any():
             break
-        given = waiting[back]
-        alive[given] = True
-        np.add.at(count, half_edge[given].reshape(-1), 1)
-        waiting = waiting[~back]
+        alive[waiting[back]] = True
+        np.add.at(count, edge_of[back].reshape(-1), 1)
+        waiting, edge_of = waiting[~back], edge_of[~back]
     return pts, tri[alive]
 
 
-def _edge_pairs(points, welded, table, candidates):
+def _edge_pairs(points, welded, hs, lo, hi, forward):
     """Pair the four triangles around each candidate edge across inside wedges.
 
     Parameters
@@ -199,26 +234,23 @@ def _edge_pairs(points, welded, table, candidates):
         Welded vertex coordinates.
     welded : (m, 3) ndarray of int64
         Welded triangles.
-    table : EdgeTable
-        The edge table of ``welded``.
-    candidates : (c,) ndarray of int64
-        Edge ids shared by exactly four half-edges.
+    hs : (c, 4) ndarray of int64
+        The four half-edges (``3 t + k`` runs from corner k to corner k + 1
+        of triangle t) on each candidate edge.
+    lo, hi : (c,) ndarray of int64
+        The candidate edges' welded ends, ``lo < hi`` for a proper edge.
+    forward : (3 m,) ndarray of bool
+        Whether each half-edge runs from its lower to its higher end.
 
     Returns
     -------
     split : (s,) ndarray of int64
-        The candidate edges that alternate and are split.
+        Rows of ``hs``: the candidate edges that alternate and are split.
     pairs : (s, 2, 2) ndarray of int64
-        For each split edge, two pairs of half-edge ids that stay joined.
+        For each split edge, two pairs of half-edges that stay joined.
     """
-    is_cand = np.zeros(table.edge_count.size, dtype=bool)
-    is_cand[candidates] = True
-    hs = np.flatnonzero(is_cand[table.edge])
-    hs = hs[np.argsort(table.edge[hs], kind="stable")].reshape(-1, 4)
-    edge_id = table.edge[hs[:, 0]]
     tri = hs // 3
     slot = hs % 3
-    lo, hi = table.vertices[edge_id, 0], table.vertices[edge_id, 1]
     third = welded[tri, (slot + 2) % 3]
 
     # Four distinct, non-degenerate triangles on a proper edge.
@@ -236,9 +268,8 @@ def _edge_pairs(points, welded, table, candidates):
     u = d - np.einsum("ekc,ec->ek", d, axis)[:, :, None] * axis[:, None, :]
     unorm = np.linalg.norm(u, axis=2)
     scale = np.maximum(np.abs(a).max(axis=1), np.abs(points[third]).max(axis=(1, 2)))
-    ok &= (unorm > _ANGLE_ULPS * np.finfo(FLOAT).eps * (scale + length)[:, None]).all(
-        axis=1
-    )
+    tol = _ANGLE_ULPS * np.finfo(FLOAT).eps * (scale + length)
+    ok &= (unorm > tol[:, None]).all(axis=1)
     x = u[:, 0] / np.where(unorm[:, 0] > 0, unorm[:, 0], 1.0)[:, None]
     y = np.cross(axis, x)
     theta = np.arctan2(np.einsum("ekc,ec->ek", u, y), np.einsum("ekc,ec->ek", u, x))
@@ -246,19 +277,20 @@ def _edge_pairs(points, welded, table, candidates):
     # order does not depend on the triangles' order.
     order = np.lexsort((third, theta), axis=1)
     hs = np.take_along_axis(hs, order, axis=1)
-    fwd = table.forward[hs]
+    fwd = forward[hs]
     ok &= (fwd[:, 1:] != fwd[:, :-1]).all(axis=1)
 
     # A triangle walking lo -> hi faces toward increasing angle, so the
     # wedge from a backward triangle to the next (counter-clockwise) one
     # lies behind both: inside.  Pair across it.
-    hs, fwd, edge_id = hs[ok], fwd[ok], edge_id[ok]
+    split = np.flatnonzero(ok)
+    hs, fwd = hs[split], fwd[split]
     start = np.where(fwd[:, 0], 1, 0)  # position of the first backward one
     rows = np.arange(hs.shape[0])[:, None]
     pos = (start[:, None] + np.arange(4)[None, :]) % 4
     cyc = hs[rows, pos]
     pairs = np.stack([cyc[:, [0, 1]], cyc[:, [2, 3]]], axis=1)
-    return edge_id, pairs
+    return split, pairs
 
 
 def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
@@ -360,47 +392,50 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     n_welded = first.shape[0]
     wpts = pts[first]
     welded = group[tri]
-    table = edge_table(welded, n_welded)
-    candidates = np.flatnonzero(table.edge_count == 4)
+    src, dst = _half_edges(welded)
+    key = _edge_keys(src, dst, n_welded)
+    sk = np.sort(key)
+    new = np.empty(sk.size, dtype=bool)
+    new[0] = True
+    np.not_equal(sk[1:], sk[:-1], out=new[1:])
+    starts = np.flatnonzero(new)
+    size = np.diff(np.append(starts, sk.size))
+    candidates = sk[starts[size == 4]]
     if candidates.size == 0:
         return given
-    split, pairs = _edge_pairs(wpts, welded, table, candidates)
-    if split.size == 0:
+    mark = np.zeros(n_welded, dtype=bool)
+    mark[candidates // n_welded] = True
+    near = np.flatnonzero(mark[np.minimum(src, dst)])
+    pos, hit = _lookup(candidates, key[near])
+    hs = near[hit]
+    hs = hs[np.argsort(pos[hit], kind="stable")].reshape(-1, 4)
+    lo, hi = candidates // n_welded, candidates % n_welded
+    forward = src <= dst
+    rows, pairs = _edge_pairs(wpts, welded, hs, lo, hi, forward)
+    if rows.size == 0:
         return given
 
-    # Corners at the vertices of split edges, and the links that join them
-    # into pieces: across every shared edge through such a vertex that is not
+    # Half-edges through the ends of split edges, and the links that join
+    # their corners into pieces: along every shared edge there that is not
     # split, and across each pair of a split one.
     at = np.zeros(n_welded, dtype=bool)
-    at[table.vertices[split].reshape(-1)] = True
-    src = welded.reshape(-1)
-    dst = np.roll(welded, -1, axis=1).reshape(-1)
-    n_half = src.size
+    at[lo[rows]] = True
+    at[hi[rows]] = True
     h = np.flatnonzero(at[src] | at[dst])
-    t3 = 3 * (h // 3)
     node_src = h
-    node_dst = t3 + (h % 3 + 1) % 3
-    fwd = table.forward[h]
-    low_node = np.full(n_half, -1, dtype=INDEX)
-    high_node = np.full(n_half, -1, dtype=INDEX)
-    low_node[h] = np.where(fwd, node_src, node_dst)
-    high_node[h] = np.where(fwd, node_dst, node_src)
-
-    is_split = np.zeros(table.edge_count.size, dtype=bool)
-    is_split[split] = True
-    keep = h[~is_split[table.edge[h]]]
-    keep = keep[np.argsort(table.edge[keep], kind="stable")]
-    same = table.edge[keep[1:]] == table.edge[keep[:-1]]
-    chain_a, chain_b = keep[:-1][same], keep[1:][same]
-    pair_a = pairs[:, :, 0].reshape(-1)
-    pair_b = pairs[:, :, 1].reshape(-1)
-    ha = np.concatenate([chain_a, pair_a])
-    hb = np.concatenate([chain_b, pair_b])
-    loop = h[src[h] == dst[h]]  # a degenerate half-edge joins its own ends
-    link_a = np.concatenate([low_node[ha], high_node[ha], loop])
-    link_b = np.concatenate(
-        [low_node[hb], high_node[hb], 3 * (loop // 3) + (loop % 3 + 1) % 3]
-    )
+    node_dst = 3 * (h // 3) + (h % 3 + 1) % 3
+    low = np.where(forward[h], node_src, node_dst)  # corner at the lower end
+    high = np.where(forward[h], node_dst, node_src)
+    hkey = key[h]
+    _, on_split = _lookup(candidates[rows], hkey)
+    kept = np.flatnonzero(~on_split)
+    kept = kept[np.argsort(hkey[kept], kind="stable")]
+    same = hkey[kept[1:]] == hkey[kept[:-1]]
+    ha = np.concatenate([kept[:-1][same], np.searchsorted(h, pairs[:, :, 0].ravel())])
+    hb = np.concatenate([kept[1:][same], np.searchsorted(h, pairs[:, :, 1].ravel())])
+    loop = np.flatnonzero(src[h] == dst[h])  # a degenerate half-edge
+    link_a = np.concatenate([low[ha], high[ha], node_src[loop]])
+    link_b = np.concatenate([low[hb], high[hb], node_dst[loop]])
 
     # Pieces: connected corners.  Only corners at marked vertices take part.
     corners = np.flatnonzero(at[src])
