@@ -328,6 +328,16 @@ def test_a_fin_on_the_rim_of_a_doubled_wall_comes_back_with_the_wall():
     np.testing.assert_array_equal(drop_degenerate_faces(p2, tri[:14])[1], t)
 
 
+@given(dirty_boxes(), st.randoms(use_true_random=False))
+def test_dropping_is_unchanged_by_vertex_relabelling(mesh, rnd):
+    p, tri, _ = mesh
+    new_of_old = np.array(rnd.sample(range(len(p)), len(p)))
+    relabelled = np.empty_like(p)
+    relabelled[new_of_old] = p
+    out_t = drop_degenerate_faces(relabelled, new_of_old[tri])[1]
+    np.testing.assert_array_equal(out_t, new_of_old[drop_degenerate_faces(p, tri)[1]])
+
+
 @given(dirty_boxes())
 def test_dropping_is_unchanged_by_a_mine_grid_offset(mesh):
     p, tri, _ = mesh
@@ -416,6 +426,44 @@ def test_pieces_after_splitting_share_no_vertex_and_can_be_moved_apart():
     moved = out_p.copy()
     moved[used[1]] += [1e-3, 0, 0]
     assert welded_counts(moved, out_t) == (0, 0)
+
+
+def test_moved_apart_pieces_read_as_two_closed_components_to_the_library():
+    from geoml_math.geometry import components, edge_defects
+
+    p, t = two_cubes()
+    assert edge_defects(p, t) == (0, 2)
+    out_p, out_t = split_touching_edges(p, t)
+    label = pieces_on_indices(out_t)
+    moved = out_p.copy()
+    moved[np.unique(out_t[label == 1])] += [0.0, 0.0, 1e-3]
+    count, _ = components(moved, out_t)
+    assert count == 2
+    assert edge_defects(moved, out_t) == (0, 0)
+
+
+def test_a_body_touching_an_end_of_a_split_edge_alone_gets_its_own_copy_there():
+    p, t = two_cubes()
+    # A small tetrahedron in the cell x > 1, y < 1, z > 1 with one corner on
+    # the shared edge's top end (1, 1, 1): it touches both cubes only there.
+    tet = np.array([[1, 1, 1], [1.5, 0.5, 1.2], [1.2, 0.5, 1.5], [1.5, 0.8, 1.5]])
+    tt = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]]) + 16
+    if volume(tet, tt - 16) < 0:
+        tt = tt[:, ::-1]
+    p2, t2 = np.vstack([p, tet]), np.vstack([t, tt])
+    out_p, out_t = split_touching_edges(p2, t2)
+    assert len(out_p) == 14 + 3 + 3  # welded, tetrahedron's own, copies
+    copied = out_p[17:]
+    assert (copied == [1, 1, 1]).all(axis=1).sum() == 2
+    assert (copied == [1, 1, 0]).all(axis=1).sum() == 1
+    assert pieces_on_indices(out_t).max() + 1 == 3
+
+
+def test_split_touching_edges_of_no_triangles_returns_them():
+    p, _ = box()
+    empty = np.zeros((0, 3), dtype=np.int64)
+    out = split_touching_edges(p, empty)
+    assert out[0] is p and out[1] is empty
 
 
 def test_an_unwelded_pair_of_cubes_is_split_as_if_welded():
