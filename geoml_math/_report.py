@@ -49,6 +49,24 @@ def _welded(points: np.ndarray, triangles: np.ndarray, precision: int):
     return group[triangles], len(first)
 
 
+def _used(triangles: np.ndarray, n: int) -> np.ndarray:
+    """Ascending indices of the vertices the triangles use (no hashing)."""
+    return np.flatnonzero(np.bincount(triangles.reshape(-1), minlength=n))
+
+
+def _group_sizes(rows: np.ndarray) -> np.ndarray:
+    """Sizes of the groups of identical rows of a small-int (k, 3) array."""
+    if rows.shape[0] == 0:
+        return np.zeros(0, dtype=INDEX)
+    span = int(rows.max()) + 1
+    if span**3 < 2**62:
+        key = (rows[:, 0] * span + rows[:, 1]) * span + rows[:, 2]
+        key = np.sort(key)
+        cut = np.flatnonzero(np.diff(key)) + 1
+        return np.diff(np.concatenate([[0], cut, [key.size]]))
+    return np.unique(rows, axis=0, return_counts=True)[1]
+
+
 def _undirected(welded: np.ndarray, n: int):
     """(3m,) undirected edge keys (one per triangle side) and their counts."""
     a = welded.reshape(-1)
@@ -78,7 +96,7 @@ def _piece_volumes(points, triangles, labels, count) -> np.ndarray:
     """Signed volume per piece, centred on the mean of the used points."""
     if triangles.shape[0] == 0:
         return np.zeros(count, dtype=FLOAT)
-    centre = points[np.unique(triangles)].mean(axis=0)
+    centre = points[_used(triangles, points.shape[0])].mean(axis=0)
     a, b, c = (points[triangles[:, k]] - centre for k in range(3))
     det = np.einsum("ij,ij->i", a, np.cross(b, c))
     return np.bincount(labels, weights=det, minlength=count) / 6.0
@@ -143,22 +161,26 @@ def surface_report(points, triangles, *, precision=DEFAULT_PRECISION) -> dict:
     pts, tri = as_mesh(points, triangles)
     precision = as_int(precision, "precision")
     m = tri.shape[0]
-    used = np.unique(tri)
+    used = _used(tri, pts.shape[0])
     if used.size:
         box, diagonal = _g.bounding_box(pts[used])
         bbox = {"min": box[0].tolist(), "max": box[1].tolist(), "diagonal": diagonal}
     else:
         bbox = {"min": None, "max": None, "diagonal": 0.0}
-    welded, n_welded = _welded(pts, tri, precision)
-    n_open, n_reversed = _g.edge_defects(pts, tri, precision)
-    n_comp, labels = _g.components(pts, tri, precision)
+    # One weld for the report: the edge and component counts are asked of the
+    # welded mesh, whose vertices are far enough apart that the functions'
+    # own welding changes nothing.
+    group, first = weld_groups(pts, precision)
+    welded, n_welded = group[tri], first.size
+    wpts = pts[first]
+    n_open, n_reversed = _g.edge_defects(wpts, welded, precision)
+    n_comp, labels = _g.components(wpts, welded, precision)
 
     a, b, c = welded.T
     degenerate = (a == b) | (b == c) | (c == a)
     good = welded[~degenerate]
     if good.shape[0]:
-        key = np.sort(good, axis=1)
-        _, group_size = np.unique(key, axis=0, return_counts=True)
+        group_size = _group_sizes(np.sort(good, axis=1))
         twinned_groups = int((group_size > 1).sum())
         twinned_faces = int(group_size[group_size > 1].sum())
     else:
@@ -175,7 +197,7 @@ def surface_report(points, triangles, *, precision=DEFAULT_PRECISION) -> dict:
         touching = inward = n_closed = 0
     return {
         "vertices": int(pts.shape[0]),
-        "welded_vertices": int(np.unique(welded).size) if m else 0,
+        "welded_vertices": int(_used(welded, n_welded).size) if m else 0,
         "triangles": int(m),
         "open_edges": int(n_open),
         "reversed_edges": int(n_reversed),
@@ -366,7 +388,7 @@ def clean_surface(
 
 def _surface_samples(points, triangles, count, rng) -> np.ndarray:
     """Area-weighted random points on the triangles, plus the used vertices."""
-    used = points[np.unique(triangles)]
+    used = points[_used(triangles, points.shape[0])]
     areas = _triangle_areas(points, triangles)
     total = areas.sum()
     if count <= 0 or total <= 0:
@@ -434,7 +456,8 @@ def hausdorff(points_a, triangles_a, points_b, triangles_b, *, samples=20000, se
     pb, tb = as_mesh(points_b, triangles_b, allow_empty=False)
     samples = as_int(samples, "samples", minimum=0)
     rng = np.random.default_rng(seed)
-    lo, hi = pa[np.unique(ta)].min(axis=0), pa[np.unique(ta)].max(axis=0)
+    used = pa[_used(ta, pa.shape[0])]
+    lo, hi = used.min(axis=0), used.max(axis=0)
     centre = 0.5 * (lo + hi)
     pa, pb = pa - centre, pb - centre
     ab = float(_distances(_surface_samples(pa, ta, samples, rng), pb, tb).max())
