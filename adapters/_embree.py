@@ -4,27 +4,26 @@ Embree works in single precision, so the caller centres the mesh and the
 queries (on the mesh's bounding-box centre, in float64) before calling: at
 mine-grid coordinates (6e6 m) float32 keeps only half a metre otherwise.
 
-How a point is decided
-----------------------
-A ray from the point crosses the surface an odd number of times exactly when
-the point is inside a closed body, whichever way the body is wound.  Each
-point casts along whichever of six fixed directions (``DIRECTIONS`` and their
-negatives) leaves the mesh's bounding box soonest, crossing fewest triangles.
-Embree reports only the nearest hit, so each ray is cast again from just
-beyond its last hit until it leaves: one pass per crossing, over the rays
-still going.  Embree's robust (watertight) mode is used, so a ray through an
-edge hits one of the two triangles rather than slipping between them.
+How a point is decided: a ray from the point crosses the surface an odd number
+of times exactly when the point is inside a closed body, whichever way the
+body is wound. Each point casts along whichever of six fixed directions
+(``DIRECTIONS`` and their negatives) leaves the mesh's bounding box soonest,
+crossing fewest triangles. Embree reports only the nearest hit, so each ray is
+cast again from just beyond its last hit until it leaves: one pass per
+crossing, over the rays still going. Embree's robust (watertight) mode is
+used, so a ray through an edge hits one of the two triangles rather than
+slipping between them.
 
-Parity is only trustworthy when every crossing is clean.  A ray that grazes an
+Parity is only trustworthy when every crossing is clean. A ray that grazes an
 edge or a vertex (a barycentric coordinate of the hit near 0), runs nearly
 parallel to the face it hits, or meets a second crossing within the step used
 to move past the first, is *suspect*: it may have counted a touch as a
-crossing, or one crossing twice.  Suspect points, and only those, are cast
-again along the other two axes of ``DIRECTIONS``; a clean direction decides, and the
-majority of all three breaks the remaining ties (a point that is suspect in
-every direction lies on the surface within rounding, where either answer is
-right).  The three directions are fixed, unit and far from any axis or
-diagonal, so lattice-aligned meshes and queries do not line up with them.
+crossing, or one crossing twice. Suspect points, and only those, are cast
+again along the other two axes of ``DIRECTIONS``; a clean direction decides,
+and the majority of all three breaks the remaining ties (a point that is
+suspect in every direction lies on the surface within rounding, where either
+answer is right). The three directions are fixed, unit and far from any axis
+or diagonal, so lattice-aligned meshes and queries do not line up with them.
 """
 
 from __future__ import annotations
