@@ -224,7 +224,7 @@ class HermiteRBF:
     >>> normals = (np.array([[0.0, 0, 0]]), np.array([[0.0, 0, 1]]))
     >>> rbf = HermiteRBF(pts, normals=normals)
     >>> value, gradient = rbf.evaluate([[0.3, 0.3, 2.0]])
-    >>> round(float(value[0]), 9), np.round(gradient[0], 9).tolist()
+    >>> round(float(value[0]), 9), (np.round(gradient[0], 9) + 0.0).tolist()
     (2.0, [0.0, 0.0, 1.0])
     >>> rbf.kept.tolist()
     [0, 1, 2]
@@ -468,7 +468,6 @@ class HermiteRBF:
                     "the system singular: add points off that "
                     f"{'line' if d == 2 else 'plane'}, or normals"
                 )
-        a = _assemble(centres, gcentres, self._basis)
         b = np.concatenate(
             [
                 values,
@@ -476,8 +475,11 @@ class HermiteRBF:
                 np.zeros(d + 1),
             ]
         )
-        x = _solve_dense(a, b, what="the HermiteRBF system")
-        del a
+        x = _solve_dense(
+            lambda: _assemble(centres, gcentres, self._basis),
+            b,
+            what="the HermiteRBF system",
+        )
         n_c = len(centres)
         self._centres = centres
         self._alpha = x[:n_c]

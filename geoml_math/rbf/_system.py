@@ -272,7 +272,7 @@ def solve_hermite(
     >>> import tensorflow as tf
     >>> c = tf.constant([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], tf.float64)
     >>> alpha, beta, drift = solve_hermite(c, tf.constant([0.0, 1.0, 2.0], tf.float64))
-    >>> [round(float(v), 12) for v in drift]
+    >>> [round(float(v), 12) + 0.0 for v in drift]
     [0.0, 1.0, 2.0]
     """
     _check_basis(basis)
@@ -325,10 +325,10 @@ def _tf_solve(a, b):
             UserWarning,
             stacklevel=3,
         )
-        return tf.linalg.lstsq(a, b, fast=False)
+        return tf.linalg.pinv(a) @ b
     x = tf.linalg.solve(a, b)
     ok = tf.reduce_all(tf.math.is_finite(x))
-    return tf.cond(ok, lambda: x, lambda: tf.linalg.lstsq(a, b, fast=False))
+    return tf.cond(ok, lambda: x, lambda: tf.linalg.pinv(a) @ b)
 
 
 # --------------------------------------------------------------------------
@@ -385,14 +385,20 @@ def _assemble(centres, gradient_centres, basis):
     return a
 
 
-def _solve_dense(a, b, *, what="the RBF system"):
-    """Solve the symmetric system, warning and falling back to least squares."""
+def _solve_dense(assemble, b, *, what="the RBF system"):
+    """Solve the symmetric system, warning and falling back to least squares.
+
+    ``assemble()`` builds the matrix; it is called again for the least-squares
+    fallback, so the direct solve may overwrite its copy (one matrix in memory).
+    """
     import scipy.linalg as sla
 
     with warnings.catch_warnings():
         warnings.simplefilter("error", sla.LinAlgWarning)
         try:
-            x = sla.solve(a, b, assume_a="sym", check_finite=False, overwrite_a=False)
+            x = sla.solve(
+                assemble(), b, assume_a="sym", check_finite=False, overwrite_a=True
+            )
             if np.isfinite(x).all():
                 return x
             reason = "the solution was not finite"
@@ -404,5 +410,4 @@ def _solve_dense(a, b, *, what="the RBF system"):
         UserWarning,
         stacklevel=3,
     )
-    x = sla.lstsq(a, b, check_finite=False)[0]
-    return x
+    return sla.lstsq(assemble(), b, check_finite=False)[0]
