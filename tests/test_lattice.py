@@ -7,7 +7,7 @@ import tracemalloc
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
@@ -552,3 +552,47 @@ def test_grow_does_not_write_into_its_inputs():
 def test_grow_rejects_bad_input(corners, marked, rings, error, match):
     with pytest.raises(error, match=match):
         grow(corners, marked, rings)
+
+
+@given(
+    query=st.lists(st.integers(-5, 30), max_size=25),
+    table=st.lists(st.integers(-5, 30), max_size=40),
+)
+def test_key_membership_agrees_with_numpy_isin_whichever_side_is_sorted(query, table):
+    from geoml_math.geometry._lattice import _member
+
+    q, t = np.array(query, dtype=np.int64), np.array(table, dtype=np.int64)
+    assert_array_equal(_member(q, t), np.isin(q, t))
+
+
+@given(case=SMALL_TREE_CASES)
+def test_overlaps_of_two_far_apart_copies_are_each_copys_own(case):
+    # 2**45 apart on every axis: the keys no longer pack into one int64, so
+    # this runs the rank-based keys against the packed ones
+    origin, size = _octree(*case)
+    nested = np.concatenate([origin, [[0, 0, 0]]]), np.concatenate([size, [8]])
+    near = dyadic_overlaps(*nested)
+    far = nested[0] + np.array([2**45, -(2**45), 2**45])
+    both = dyadic_overlaps(np.concatenate([nested[0], far]), np.tile(nested[1], 2))
+    assert_array_equal(both, np.r_[near, near + len(nested[1])])
+
+
+@given(case=SMALL_TREE_CASES)
+def test_complement_in_a_huge_box_adds_only_whole_cubes_around_the_small_one(case):
+    # The tree fits in a 16-cube at the corner.  In a 2**22 box (keys past
+    # int64 at fine levels) the gaps inside that cube are the small box's
+    # gaps, and outside it seven per level up to the box.
+    origin, size = _octree(*case)
+    keep = (origin + size[:, None] <= 16).all(axis=1)
+    origin, size = origin[keep], size[keep]
+    assume(len(size) > 0)  # (an empty tree is one gap the size of the box)
+    small_o, small_s = dyadic_complement(origin, size, (16, 16, 16), 16)
+    big = 2**22
+    big_o, big_s = dyadic_complement(origin, size, (big, big, big), big)
+    inside = (big_o < 16).all(axis=1)
+    assert sorted(map(tuple, np.c_[big_o[inside], big_s[inside]].tolist())) == sorted(
+        map(tuple, np.c_[small_o, small_s].tolist())
+    )
+    assert sorted(big_s[~inside].tolist()) == sorted(
+        [2**k for k in range(4, 22) for _ in range(7)]
+    )

@@ -219,7 +219,8 @@ def _as_cells(origin, size) -> tuple[np.ndarray, np.ndarray]:
             f"size must hold powers of two, but row {row} is {int(siz[row])}"
         )
     if org.shape[0]:
-        bad = (org % siz[:, None] != 0).any(axis=1)
+        # sizes are powers of two: a multiple has no bits below the size's
+        bad = ((org & (siz[:, None] - 1)) != 0).any(axis=1)
         if bad.any():
             row = int(np.flatnonzero(bad)[0])
             raise ValueError(
@@ -229,20 +230,6 @@ def _as_cells(origin, size) -> tuple[np.ndarray, np.ndarray]:
     return org, siz
 
 
-def _row_ranks(rows: list[np.ndarray]) -> list[np.ndarray]:
-    """int64 keys for (m, 3) integer rows: the rank of each distinct row.
-
-    The fallback for coordinates too spread to pack into one int64.
-    """
-    sizes = [r.shape[0] for r in rows]
-    stacked = np.concatenate(rows, axis=0)
-    if stacked.shape[0] == 0:
-        return [np.zeros(0, dtype=INDEX) for _ in rows]
-    _, inverse = np.unique(stacked, axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1).astype(INDEX)
-    return np.split(inverse, np.cumsum(sizes)[:-1])
-
-
 def _level_keys(blocks, lo: np.ndarray, hi: np.ndarray, k: int) -> list[np.ndarray]:
     """int64 keys, equal iff the cells are equal, for cells of size ``2**k``.
 
@@ -250,7 +237,7 @@ def _level_keys(blocks, lo: np.ndarray, hi: np.ndarray, k: int) -> list[np.ndarr
     coordinates shifted right by ``k``); ``lo`` and ``hi`` bound the unit
     coordinates of everything that will be compared.  Keys are the mixed-radix
     packing over the level's range when it fits in int64, the usual case;
-    otherwise row ranks.
+    otherwise the packing of per-axis ranks.
     """
     lo_k = [int(v) >> k for v in lo]
     span = [(int(h) >> k) - lk + 1 for h, lk in zip(hi, lo_k)]
@@ -259,17 +246,49 @@ def _level_keys(blocks, lo: np.ndarray, hi: np.ndarray, k: int) -> list[np.ndarr
             (x - lo_k[0]) + span[0] * ((y - lo_k[1]) + span[1] * (z - lo_k[2]))
             for x, y, z in blocks
         ]
-    return _row_ranks([np.stack(cols, axis=1) for cols in blocks])
+    # Too spread to pack: replace each axis by the rank of its value among
+    # the values that occur, then the (x, y) pair by its rank likewise; every
+    # rank is below the number of rows, so the final packing always fits.
+    sizes = [cols[0].size for cols in blocks]
+    ranks = []
+    for axis in range(3):
+        values = np.concatenate([cols[axis] for cols in blocks])
+        ranks.append(np.unique(values, return_inverse=True)[1].reshape(-1))
+    rx, ry, rz = (r.astype(INDEX) for r in ranks)
+    if rx.size == 0:
+        return [np.zeros(0, dtype=INDEX) for _ in blocks]
+    pair = rx + (int(rx.max()) + 1) * ry
+    rxy = np.unique(pair, return_inverse=True)[1].reshape(-1).astype(INDEX)
+    keys = rxy + (int(rxy.max()) + 1) * rz
+    return np.split(keys, np.cumsum(sizes)[:-1])
 
 
 def _member(query: np.ndarray, table: np.ndarray) -> np.ndarray:
-    """``np.isin(query, table)`` for int64 keys, by sort and binary search."""
+    """``np.isin(query, table)`` for int64 keys, by sort and binary search.
+
+    The smaller of the two is sorted and the larger searched into it, so a
+    handful of candidates against a million cells costs one pass, not a sort
+    of the million.
+    """
     if table.size == 0 or query.size == 0:
         return np.zeros(query.shape, dtype=bool)
-    table = np.sort(table)
-    pos = np.searchsorted(table, query)
-    pos[pos == table.size] = table.size - 1
-    return table[pos] == query
+    if table.size <= query.size:
+        table = np.sort(table)
+        pos = np.searchsorted(table, query)
+        pos[pos == table.size] = table.size - 1
+        return table[pos] == query
+    order = np.argsort(query, kind="stable")
+    keys = query[order]
+    pos = np.searchsorted(keys, table)
+    inside = pos < keys.size
+    pos = pos[inside]
+    found = np.zeros(keys.size, dtype=bool)
+    found[pos[keys[pos] == table[inside]]] = True
+    # searchsorted finds the first of a run of equal keys: spread to the run
+    found = found[np.searchsorted(keys, keys)]
+    out = np.empty(query.size, dtype=bool)
+    out[order] = found
+    return out
 
 
 def _by_size(org: np.ndarray, siz: np.ndarray):
