@@ -6,6 +6,8 @@ NumPy lines, so that the repairs are not judged by code they share.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -17,6 +19,7 @@ from geoml_math.geometry import drop_degenerate_faces, split_touching_edges, wel
 from tests._meshes import box, grid_sheet, icosphere, read_only, soup
 
 OFFSET = np.array([6e6, 6e6, 1e3])
+REAL = Path(__file__).resolve().parents[1] / "fixtures" / "real"
 
 
 # --------------------------------------------------------------------------
@@ -643,3 +646,42 @@ def test_bad_input_is_refused_naming_the_argument(
 def test_a_precision_that_is_not_an_integer_is_a_type_error(repair, precision):
     with pytest.raises(TypeError, match="precision must be an integer"):
         repair(_P, _T, precision=precision)
+
+
+# --------------------------------------------------------------------------
+# Real files (fixtures/real, sources in SOURCES.md), read with trimesh as
+# stored (process=False: every corner its own vertex where the format says so)
+# --------------------------------------------------------------------------
+def load_real(name):
+    trimesh = pytest.importorskip("trimesh")
+    mesh = trimesh.load(REAL / name, process=False, force="mesh")
+    return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces)
+
+
+def test_shared_stl_two_cubes_on_one_edge_split_into_two_unit_bodies():
+    p, t = load_real("shared.STL")
+    assert welded_counts(p, t) == (0, 2)
+    out_p, out_t = split_touching_edges(*drop_degenerate_faces(p, t))
+    label = pieces_on_indices(out_t)
+    assert len(out_p) == 16 and label.max() + 1 == 2
+    for k in range(2):
+        assert counts_on_indices(out_t[label == k]) == (0, 0)
+        assert volume(out_p, out_t[label == k]) == pytest.approx(1.0, rel=1e-9)
+
+
+def test_joined_tetrahedra_lose_their_shared_base_and_read_as_one_body():
+    # Two tetrahedra on one base, listed once per tetrahedron either way round.
+    p, t = load_real("joined_tetrahedra.obj")
+    assert welded_counts(p, t) == (0, 6)
+    out_p, out_t = drop_degenerate_faces(p, t)
+    assert len(out_t) == 6
+    assert welded_counts(out_p, out_t) == (0, 0)
+    assert volume(out_p, out_t) == pytest.approx(volume(p, t), rel=1e-12)
+
+
+def test_wallhole_obj_reads_closed_and_consistent_after_dropping():
+    p, t = load_real("wallhole.obj")
+    assert welded_counts(p, t) == (0, 2)
+    out_p, out_t = drop_degenerate_faces(p, t)
+    assert out_p is p and len(out_t) == len(t) - 2
+    assert welded_counts(out_p, out_t) == (0, 0)
