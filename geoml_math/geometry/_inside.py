@@ -125,12 +125,13 @@ def inside_solid(
 
     References
     ----------
-    .. [1] Jacobson, A., Kavan, L. and Sorkine-Hornung, O. (2013). Robust
-       inside-outside segmentation using generalized winding numbers. ACM
-       Transactions on Graphics 32(4).
-    .. [2] Barill, G., Dickson, N., Schmidt, R., Levin, D. I. W. and
-       Jacobson, A. (2018). Fast winding numbers for soups and clouds. ACM
-       Transactions on Graphics 37(4).
+    Jacobson, A., Kavan, L. and Sorkine-Hornung, O. (2013). Robust
+    inside-outside segmentation using generalized winding numbers. ACM
+    Transactions on Graphics 32(4).
+
+    Barill, G., Dickson, N., Schmidt, R., Levin, D. I. W. and Jacobson, A.
+    (2018). Fast winding numbers for soups and clouds. ACM Transactions on
+    Graphics 37(4).
 
     Examples
     --------
