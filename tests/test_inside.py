@@ -460,3 +460,19 @@ def test_read_only_inputs_are_accepted_and_unmodified(method):
     inside_solid((points, triangles), q, method=method)
     for now, then in zip((points, triangles, q), before):
         np.testing.assert_array_equal(now, then)
+
+
+def test_importing_the_engines_loads_none_of_their_libraries():
+    import subprocess
+
+    heavy = ("embreex", "igl", "manifold3d", "pyvista", "vtk", "trimesh")
+    code = (
+        "import sys, geoml_math.geometry._inside, geoml_math.adapters._convert, "
+        "geoml_math.adapters._embree, geoml_math.adapters._winding, "
+        "geoml_math.adapters._vtk, geoml_math.adapters._manifold; "
+        f"print(' '.join(m for m in {heavy!r} if m in sys.modules))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert out.stdout.split() == []
