@@ -349,6 +349,20 @@ def test_dropping_is_unchanged_by_a_mine_grid_offset(mesh):
     )
 
 
+def test_the_twin_key_for_meshes_too_large_to_pack_finds_the_same_twins(
+    monkeypatch,
+):
+    from geoml_math.geometry import _repair
+
+    p, t = cube_grid(6)
+    p2, flap = fin(p, int(t[0, 0]), int(t[0, 1]), [-1.0, -1.0, -1.0])
+    tri = np.vstack([t, t[40:60, ::-1], flap, [[3, 3, 4]], t[7:9]])
+    ref = drop_degenerate_faces(p2, tri)[1]
+    monkeypatch.setattr(_repair, "_TRIPLE_KEY_LIMIT", 0)
+    np.testing.assert_array_equal(drop_degenerate_faces(p2, tri)[1], ref)
+    np.testing.assert_array_equal(ref, t)
+
+
 def test_drop_degenerate_faces_accepts_read_only_inputs_and_leaves_them():
     p, t = box()
     p2, flap = fin(p, 0, 1, [0.5, -1.0, 0.0])

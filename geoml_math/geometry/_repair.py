@@ -25,6 +25,11 @@ __all__ = ["drop_degenerate_faces", "split_touching_edges"]
 # last place of the coordinates give no direction to sort by.
 _ANGLE_ULPS = 64.0
 
+# Most welded vertices for which a face's sorted corners pack into one int64
+# key, ``(lo * n + mid) * n + hi``; beyond it the (lo, mid) pairs are ranked
+# first (one more sort).
+_TRIPLE_KEY_LIMIT = 1_600_000
+
 
 def _degenerate(welded: np.ndarray) -> np.ndarray:
     """(m,) bool: two corners of the triangle on one welded vertex."""
@@ -76,19 +81,17 @@ def _twin_groups(welded: np.ndarray, degenerate: np.ndarray, n_vertices: int):
     a, b, c = welded[:, 0], welded[:, 1], welded[:, 2]
     lo = np.minimum(np.minimum(a, b), c)
     hi = np.maximum(np.maximum(a, b), c)
-    if float(n_vertices) ** 3 < 2.0**62:
-        key = (lo * n_vertices + (a + b + c - lo - hi)) * n_vertices + hi
-        # A distinct negative key keeps each degenerate face on its own.
-        key[degenerate] = -1 - np.flatnonzero(degenerate)
-        order = np.argsort(key)
-        sk = key[order]
-        same = sk[1:] == sk[:-1]
-    else:  # pragma: no cover - needs over two million vertices
-        s = np.column_stack([lo, a + b + c - lo - hi, hi])
-        s[degenerate, 0] = -1 - np.flatnonzero(degenerate)
-        order = np.lexsort(s.T[::-1])
-        ss = s[order]
-        same = (ss[1:] == ss[:-1]).all(axis=1)
+    mid = a + b + c - lo - hi
+    if n_vertices <= _TRIPLE_KEY_LIMIT:
+        key = (lo * n_vertices + mid) * n_vertices + hi
+    else:  # rank the (lo, mid) pairs first so that the key fits in 64 bits
+        rank = np.unique(lo * n_vertices + mid, return_inverse=True)[1]
+        key = rank.reshape(-1).astype(INDEX) * n_vertices + hi
+    # A distinct negative key keeps each degenerate face on its own.
+    key[degenerate] = -1 - np.flatnonzero(degenerate)
+    order = np.argsort(key)
+    sk = key[order]
+    same = sk[1:] == sk[:-1]
     in_group = np.zeros(m, dtype=bool)
     in_group[1:] = same
     in_group[:-1] |= same
