@@ -222,7 +222,7 @@ def _sniff(path: Path, content: bytes) -> bool:
             f"{path}: is not a DXF file: the first group code is {code}, "
             "where a DXF file starts with 0 (SECTION) or 999 (a comment)"
         )
-    tail = content.rstrip().splitlines()[-1].strip() if content.strip() else b""
+    tail = content.rstrip().rsplit(b"\n", 1)[-1].strip()
     if tail != b"EOF":
         raise ValueError(
             f"{path}: is truncated: a DXF file ends with the EOF marker but this "
@@ -232,9 +232,14 @@ def _sniff(path: Path, content: bytes) -> bool:
 
 
 def _parse(path: Path, content: bytes, binary: bool, progress):
-    """ezdxf's recovering reader on ``content``; ValueError on failure."""
+    """The document in ``content``; ValueError naming ``path`` on failure.
+
+    ezdxf's plain loader first (a third faster), its recovering loader when
+    the plain one finds the structure broken.
+    """
     import ezdxf
     from ezdxf import recover
+    from ezdxf.filemanagement import dxf_file_info
     from ezdxf.lldxf.const import DXFError
 
     if binary:  # the recovering reader takes ASCII only
@@ -257,17 +262,25 @@ def _parse(path: Path, content: bytes, binary: bool, progress):
 
         poller = threading.Thread(target=poll, daemon=True)
         poller.start()
+    errors = (DXFError, UnicodeDecodeError, ValueError, TypeError, IndexError)
     try:
-        doc, _auditor = recover.read(stream)
-    except (DXFError, UnicodeDecodeError, ValueError, TypeError, IndexError) as exc:
-        raise ValueError(
-            f"{path}: could not be read as DXF ({type(exc).__name__}: {exc})"
-        ) from None
+        try:
+            encoding = dxf_file_info(path).encoding
+            text = io.TextIOWrapper(stream, encoding=encoding, errors="surrogateescape")
+            return ezdxf.read(text)
+        except (*errors, LookupError):
+            stream.seek(0)
+        try:
+            doc, _auditor = recover.read(stream)
+        except errors as exc:
+            raise ValueError(
+                f"{path}: could not be read as DXF ({type(exc).__name__}: {exc})"
+            ) from None
+        return doc
     finally:
         stop.set()
         if poller is not None:
             poller.join()
-    return doc
 
 
 def _mesh_vertex_claims(content: bytes) -> dict[str, tuple[int, int]]:

@@ -451,3 +451,10 @@ def test_faces_behave_as_a_sequence_of_tuples():
     assert faces.sizes.tolist() == [4, 3]
     with pytest.raises(IndexError, match="face 2 out of range"):
         faces[2]
+
+
+def test_a_section_without_endsec_is_read_by_the_recovering_loader(tmp_path):
+    data = (REAL / "Fault.dxf").read_bytes().replace(b"ENDSEC", b"", 1)
+    path = tmp_path / "noendsec.dxf"
+    path.write_bytes(data)
+    assert read_dxf(path).triangles.shape == (73, 3)
