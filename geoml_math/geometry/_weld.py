@@ -78,8 +78,10 @@ def _pack(bins: np.ndarray):
     return uniq, ranks, sizes, key
 
 
-def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
-    """Group validated points into welded vertices.
+def _weld_groups_reference(points: np.ndarray, precision: int = DEFAULT_PRECISION):
+    """Reference twin of :func:`weld_groups`: slower, simpler, same answer.
+
+    Kept for the tests to cross-check the fast path, and as its fallback.
 
     Parameters
     ----------
@@ -175,6 +177,469 @@ def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
     rank = np.empty(n_comp, dtype=INDEX)
     rank[order] = np.arange(n_comp, dtype=INDEX)
     return rank[comp_of_point], first[order]
+
+
+# ---------------------------------------------------------------------------
+# Fast path.  The same lattice and the same rule as the reference (unite every
+# occupied bin with its occupied neighbours), organised around NumPy's
+# vectorized ``np.sort`` of int64 keys carrying the row index in their low
+# bits: a stable argsort at the price of a sort, several times cheaper than
+# ``np.argsort``.
+#
+# 1. Points -> bins.  One packed sort by a hash of the bin groups the points
+#    into occupied bins ("cells"); adjacent equal hashes whose bins differ
+#    (a collision) are split exactly.
+# 2. Most cells have no occupied neighbour.  A cell whose coarse block
+#    (1024 bins a side) holds no other cell, and which is not on the block's
+#    rim, has all 26 neighbours inside that empty block: it is a vertex of its
+#    own.  One packed sort of the cells by a hash of their block finds them
+#    (a collision only makes more candidates, never fewer).
+# 3. The remaining candidates (block rims, crowded blocks) look up their 13
+#    forward neighbours among themselves only: a neighbour of a candidate is a
+#    candidate, since a lone interior cell's neighbours all lie in its block.
+# 4. Groups are numbered as the reference does: lexicographically by the
+#    rounded value of their first point, ties by that point, with stable
+#    least-significant-key-first packed sorts.
+# ---------------------------------------------------------------------------
+
+_MIX = np.array(
+    [0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9], dtype=np.uint64
+)
+_BLOCK_BITS = 10
+_BLOCK_MASK = (1 << _BLOCK_BITS) - 1
+
+
+def _hash(bins: np.ndarray) -> np.ndarray:
+    """Multiply-add hash of integer rows (n, d) as uint64; wraps by design.
+
+    Only the top bits are used (they mix every input bit). Collisions cost
+    time, never correctness: every use checks the bins themselves.
+    """
+    u = bins.view(np.uint64)
+    h = u[:, 0] * _MIX[0]
+    for a in range(1, bins.shape[1]):
+        h += u[:, a] * _MIX[a]
+    return h
+
+
+def _bits(n: int) -> int:
+    return max(1, int(n - 1).bit_length())
+
+
+def _packed_order(key: np.ndarray, key_bits: int):
+    """Stable argsort of non-negative int64 keys below ``2**key_bits``.
+
+    Returns ``(order, sorted_keys)``.
+    """
+    n = key.shape[0]
+    ib = _bits(n)
+    if key_bits + ib <= 63:
+        s = (key << ib) | np.arange(n, dtype=INDEX)
+        s.sort()
+        order = s & ((1 << ib) - 1)
+        s >>= ib
+        return order, s
+    order = np.argsort(key, kind="stable")
+    return order, key[order]
+
+
+def _top_bits(h: np.ndarray, bits: int) -> np.ndarray:
+    """The top ``bits`` bits of uint64 hashes as non-negative int64."""
+    return (h >> np.uint64(64 - bits)).astype(INDEX)
+
+
+def _run_starts(sorted_keys: np.ndarray) -> np.ndarray:
+    start = np.empty(sorted_keys.shape[0], dtype=bool)
+    if start.size:
+        start[0] = True
+        np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=start[1:])
+    return start
+
+
+def _cells(bins: np.ndarray):
+    """(cell of each point, number of cells): points sharing a bin."""
+    n = bins.shape[0]
+    hb = 63 - _bits(n)
+    order, skey = _packed_order(_top_bits(_hash(bins), hb), hb)
+    start = _run_starts(skey)
+    sbins = bins[order]
+    mixed = ~start[1:] & (sbins[1:] != sbins[:-1]).any(axis=1)
+    if mixed.any():
+        # Hash collision: split the runs concerned by their exact bins.
+        run = np.cumsum(start) - 1
+        bad_run = np.zeros(int(run[-1]) + 1, dtype=bool)
+        bad_run[run[1:][mixed]] = True
+        pos = np.flatnonzero(bad_run[run])
+        sub = np.lexsort(tuple(sbins[pos].T[::-1]) + (run[pos],))
+        pos = pos[sub]
+        fresh = np.ones(pos.size, dtype=bool)
+        fresh[1:] = (run[pos][1:] != run[pos][:-1]) | (
+            sbins[pos][1:] != sbins[pos][:-1]
+        ).any(axis=1)
+        # Reorder the sorted sequence so that each exact cell is contiguous.
+        keep = np.ones(n, dtype=bool)
+        keep[pos] = False
+        new_order = np.concatenate([order[keep], order[pos]])
+        new_start = np.concatenate([start[keep], fresh])
+        # A kept position whose run lost its head now starts itself.
+        kept_pos = np.flatnonzero(keep)
+        head = np.ones(kept_pos.size, dtype=bool)
+        head[1:] = run[kept_pos][1:] != run[kept_pos][:-1]
+        new_start[: kept_pos.size] = head
+        order, start = new_order, new_start
+    cell_sorted = np.cumsum(start, dtype=INDEX) - 1
+    cell = np.empty(n, dtype=INDEX)
+    cell[order] = cell_sorted
+    return cell, int(cell_sorted[-1]) + 1, order[start]
+
+
+def _candidates(cell_bins: np.ndarray) -> np.ndarray:
+    """Cells that may have an occupied neighbour (a superset; see step 2)."""
+    g = cell_bins.shape[0]
+    low = cell_bins & _BLOCK_MASK
+    rim = ((low == 0) | (low == _BLOCK_MASK)).any(axis=1)
+    hb = 63 - _bits(g)
+    blocks = np.ascontiguousarray(cell_bins >> _BLOCK_BITS)
+    order, skey = _packed_order(_top_bits(_hash(blocks), hb), hb)
+    alone_sorted = np.ones(g + 1, dtype=bool)
+    if g > 1:
+        same = skey[1:] == skey[:-1]
+        alone_sorted[1:-1] &= ~same
+        alone_sorted[:-2] &= ~same
+    crowded = np.empty(g, dtype=bool)
+    crowded[order] = ~alone_sorted[:g]
+    return np.flatnonzero(rim | crowded)
+
+
+def _neighbour_pairs(cand_bins: np.ndarray):
+    """Pairs (i, j) of candidate rows whose bins are neighbours, or None.
+
+    None if two candidates' 64-bit hashes collide (never seen; the caller
+    then falls back to the reference).
+    """
+    k, d = cand_bins.shape
+    h = _hash(np.ascontiguousarray(cand_bins)).view(INDEX)
+    order = np.argsort(h)
+    sh = h[order]
+    if k > 1 and (sh[1:] == sh[:-1]).any():
+        return None
+    offsets = _FORWARD if d == 3 else np.unique(_FORWARD[:, :d], axis=0)
+    offsets = offsets[(offsets != 0).any(axis=1)]
+    rows, cols = [], []
+    for off in offsets:
+        target = cand_bins + off
+        th = _hash(target).view(INDEX)
+        pos = np.minimum(np.searchsorted(sh, th), k - 1)
+        hit = order[pos]
+        ok = (sh[pos] == th) & (cand_bins[hit] == target).all(axis=1)
+        if ok.any():
+            rows.append(np.flatnonzero(ok))
+            cols.append(hit[ok])
+    if not rows:
+        return np.zeros(0, INDEX), np.zeros(0, INDEX)
+    return np.concatenate(rows), np.concatenate(cols)
+
+
+def _column_range(points: np.ndarray, block: int = 1024):
+    """Per-column minimum and maximum of an (n, d) array.
+
+    ``points.min(axis=0)`` runs an inner loop of length d per row; viewing
+    whole blocks of rows as one long row lets NumPy vectorize instead.
+    """
+    n, d = points.shape
+    m = (n // block) * block
+    if m == 0 or not points.flags.c_contiguous:
+        return points.min(axis=0), points.max(axis=0)
+    wide = points[:m].reshape(-1, block * d)
+    lo = wide.min(axis=0).reshape(block, d).min(axis=0)
+    hi = wide.max(axis=0).reshape(block, d).max(axis=0)
+    if m < n:
+        lo = np.minimum(lo, points[m:].min(axis=0))
+        hi = np.maximum(hi, points[m:].max(axis=0))
+    return lo, hi
+
+
+def _check_span(points: np.ndarray, precision: int):
+    """(minimum corner, maximum corner, h); ValueError if bins would overflow."""
+    h = weld_radius(precision)
+    lo, hi = _column_range(points)
+    if ((hi - lo) / h >= 2.0**62).any():
+        raise ValueError(
+            f"precision={precision} is too fine for coordinates spanning "
+            f"{(hi - lo).max():g}: the bins would overflow 64-bit integers; use "
+            "a smaller precision"
+        )
+    return lo, hi, h
+
+
+_CHUNK = 1 << 15
+
+
+def _crowded_points(points: np.ndarray, lo: np.ndarray, h: float) -> np.ndarray:
+    """Ascending indices of the points that are not alone (step 2, on points).
+
+    A point alone in its block and off the block's rim has no other point
+    within 1024 bins: it is a welded vertex of its own. The per-point
+    arithmetic runs in cache-sized chunks into one packed key per point
+    (block hash above, row index below), then one sort.
+    """
+    n, d = points.shape
+    ib = _bits(n)
+    one = np.uint64(1)
+    key = np.empty(n, dtype=INDEX)
+    rim = np.empty(n, dtype=bool)
+    clear = ~np.uint64((1 << ib) - 1)
+    for s in range(0, n, _CHUNK):
+        e = min(n, s + _CHUNK)
+        t = points[s:e] - lo
+        t /= h
+        b = t.astype(INDEX)  # t >= 0, so truncation is floor
+        # On the rim: low bits 0 or 1023, i.e. (low + 1) mod 1024 below 2.
+        low = b + 1
+        low &= _BLOCK_MASK - 1
+        low = low == 0
+        r = low[:, 0]
+        for a in range(1, d):
+            r |= low[:, a]
+        rim[s:e] = r
+        b >>= _BLOCK_BITS
+        k = _hash(b)
+        k >>= one  # top 63 bits, then clear the index bits and put the index
+        k &= clear
+        k = k.view(INDEX)
+        k |= np.arange(s, e, dtype=INDEX)
+        key[s:e] = k
+    key.sort()
+    order = key & ((1 << ib) - 1)
+    key >>= ib
+    same = np.flatnonzero(key[1:] == key[:-1])
+    rim[order[same]] = True
+    rim[order[same + 1]] = True
+    return np.flatnonzero(rim)
+
+
+def _first_of_rest(points, rest, lo, h) -> np.ndarray:
+    """For the points ``rest``, the lowest input index of their welded vertex."""
+    bins = np.floor((points[rest] - lo) / h).astype(INDEX)
+    cell, g, head = _cells(bins)
+    cell_bins = bins[head]
+    comp = np.arange(g, dtype=INDEX)
+    cand = _candidates(cell_bins)
+    if cand.size > 1:
+        pairs = _neighbour_pairs(cell_bins[cand])
+        if pairs is None:  # pragma: no cover - a 64-bit hash collision
+            return None
+        r, c = pairs
+        if r.size:
+            k = cand.size
+            graph = coo_matrix((np.ones(r.size, dtype=np.int8), (r, c)), shape=(k, k))
+            _, lab = connected_components(graph, directed=False)
+            # Each candidate joins its component's lowest-numbered cell.
+            low = np.full(int(lab.max()) + 1, g, dtype=INDEX)
+            np.minimum.at(low, lab, cand)
+            comp[cand] = low[lab]
+    grp = comp[cell]
+    # Lowest input index per group: the last write of a reversed scatter wins.
+    first = np.empty(g, dtype=INDEX)
+    first[grp[::-1]] = rest[::-1]
+    return first[grp]
+
+
+def _representatives(points: np.ndarray, precision: int):
+    """(rep or None for the identity, lo, hi); see weld_representatives."""
+    n = points.shape[0]
+    lo, hi, h = _check_span(points, precision)
+    if n < 2:
+        return None, lo, hi
+    rest = _crowded_points(points, lo, h)
+    if rest.size == 0:
+        return None, lo, hi
+    rep_rest = _first_of_rest(points, rest, lo, h)
+    if rep_rest is None:  # pragma: no cover - a 64-bit hash collision
+        group, first = _weld_groups_reference(points, precision)
+        return first[group], lo, hi
+    if (rep_rest == rest).all():
+        return None, lo, hi
+    rep = np.arange(n, dtype=INDEX)
+    rep[rest] = rep_rest
+    return rep, lo, hi
+
+
+def weld_representatives(points: np.ndarray, precision: int = DEFAULT_PRECISION):
+    """The first point of each point's welded vertex: the unordered weld.
+
+    Private, for code that only needs to know which points are one vertex
+    (edge counts, components) and not :func:`weld`'s output order.
+
+    Parameters
+    ----------
+    points : (n, d) ndarray of float64
+        Already validated (finite), ``d`` of 1, 2 or 3.
+    precision : int
+        Decimal places.
+
+    Returns
+    -------
+    rep : (n,) ndarray of int64
+        ``rep[i]`` is the lowest input index among the points welded with
+        point ``i``, so ``rep[rep] == rep`` and ``rep <= arange(n)``. Use
+        ``rep[triangles]`` as welded triangles indexing ``n`` vertices (the
+        unused ones are harmless to counting).
+
+    Notes
+    -----
+    Exactly the grouping of :func:`weld_groups`, which is built on it.
+    """
+    n = points.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=INDEX)
+    rep, _, _ = _representatives(points, precision)
+    return np.arange(n, dtype=INDEX) if rep is None else rep
+
+
+def _scaled(x: np.ndarray, precision: int) -> np.ndarray:
+    """``rint`` of the coordinates in units of the last place (as np.round)."""
+    if precision >= 0:
+        return np.rint(x * 10.0**precision)
+    return np.rint(x / 10.0 ** (-precision))
+
+
+def _dense_rank(values: np.ndarray) -> np.ndarray:
+    """Dense rank (0 for the smallest) of non-negative int64 values."""
+    order, sv = _packed_order(values, _bits(int(values.max()) + 1))
+    rank = np.empty(values.shape[0], dtype=INDEX)
+    rank[order] = np.cumsum(_run_starts(sv), dtype=INDEX) - 1
+    return rank
+
+
+def _refine(order: np.ndarray, skey: np.ndarray, values):
+    """Break ties of a stable order by one more key, stably, in place.
+
+    ``order`` lists items by ``skey`` (its sorted keys, non-negative int64);
+    ``values(items)`` gives the next key of those items. Only the tied runs
+    are touched: each is reordered by the dense rank of the new key, with one
+    packed sort of (run, rank). Returns the refined sorted keys of the tied
+    positions and those positions, or None when nothing was tied.
+    """
+    tie = np.flatnonzero(skey[1:] == skey[:-1])
+    if tie.size == 0:
+        return None
+    in_tie = np.zeros(skey.shape[0], dtype=bool)
+    in_tie[tie] = True
+    in_tie[tie + 1] = True
+    pos = np.flatnonzero(in_tie)
+    sub = order[pos]
+    run = np.cumsum(_run_starts(skey[pos]), dtype=INDEX) - 1
+    rank = _dense_rank(values(sub))
+    rb = _bits(int(rank.max()) + 1)
+    perm, k2 = _packed_order((run << rb) | rank, _bits(int(run[-1]) + 1) + rb)
+    order[pos] = sub[perm]
+    return pos, k2
+
+
+def _rounded_order(points, first, lo, hi, precision):
+    """Order of the groups (first points ``points[first]``, ascending) by the
+    rounded value of their first point, lexicographically, ties by first.
+
+    ``first`` None means every point is a group of its own.
+    """
+    d = points.shape[1]
+    qlo = _scaled(lo, precision)
+    qhi = _scaled(hi, precision)
+    if np.abs(np.concatenate([qlo, qhi])).max() >= 2.0**52:
+        sel = points if first is None else points[first]
+        rounded = np.round(sel, precision)
+        return np.lexsort(tuple(rounded[:, a] for a in range(d - 1, -1, -1)))
+    ng = points.shape[0] if first is None else first.shape[0]
+    ib = _bits(ng)
+    xbits = _bits(int(qhi[0] - qlo[0]) + 1)
+    if xbits + ib > 63:  # pragma: no cover - spans beyond 2**40 last places
+        sel = points if first is None else points[first]
+        q = (_scaled(sel, precision) - qlo).astype(INDEX)
+        return np.lexsort(tuple(q[:, a] for a in range(d - 1, -1, -1)))
+    key = np.empty(ng, dtype=INDEX)
+    for s in range(0, ng, _CHUNK):
+        e = min(ng, s + _CHUNK)
+        x = points[s:e, 0] if first is None else points[first[s:e], 0]
+        k = _scaled(x, precision)
+        k -= qlo[0]
+        k = k.astype(INDEX)
+        k <<= ib
+        k |= np.arange(s, e, dtype=INDEX)
+        key[s:e] = k
+    key.sort()
+    order = key & ((1 << ib) - 1)
+    key >>= ib
+    # MSD: break ties in x by y, then the remaining ties by z. Only tied runs
+    # are touched, so distinct x costs nothing more.
+    positions = None  # the tied positions being refined (None: all)
+    cur_order, cur_key = order, key
+    for a in range(1, d):
+
+        def values(items, a=a):
+            rows = items if first is None else first[items]
+            return (_scaled(points[rows, a], precision) - qlo[a]).astype(INDEX)
+
+        refined = _refine(cur_order, cur_key, values)
+        if refined is None:
+            break
+        if positions is not None:
+            order[positions] = cur_order
+        p, k2 = refined
+        positions = p if positions is None else positions[p]
+        cur_order, cur_key = order[positions], k2
+    return order
+
+
+def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
+    """Group validated points into welded vertices.
+
+    Parameters
+    ----------
+    points : (n, d) ndarray of float64
+        Already validated (finite), ``d`` of 1, 2 or 3.
+    precision : int
+        Decimal places.
+
+    Returns
+    -------
+    group : (n,) ndarray of int64
+        The welded vertex of each point, numbered in the output order of
+        :func:`weld` (lexicographic by the rounded value of each group's first
+        point, ties by that point's input position).
+    first : (g,) ndarray of int64
+        The input index of each welded vertex's first point.
+
+    See Also
+    --------
+    weld_representatives : the same grouping, unnumbered and cheaper.
+
+    Notes
+    -----
+    Bins of side ``h = 0.5 * 10**-precision`` from the points' minimum
+    corner; every occupied bin is united with its occupied neighbours
+    (26-neighbourhood), transitively. See the module docstring for why that is
+    the contract, and the comment above for how it is made fast: in the common
+    case two sorts of packed int64 keys (one to find the lone points, one to
+    number the groups), no per-point Python.
+    """
+    n = points.shape[0]
+    if n == 0:
+        return np.zeros(0, dtype=INDEX), np.zeros(0, dtype=INDEX)
+    rep, lo, hi = _representatives(points, precision)
+    if rep is None:  # every point a vertex of its own
+        order = _rounded_order(points, None, lo, hi, precision)
+        group = np.empty(n, dtype=INDEX)
+        group[order] = np.arange(n, dtype=INDEX)
+        return group, order
+    is_first = rep == np.arange(n, dtype=INDEX)
+    first = np.flatnonzero(is_first)
+    compact = np.cumsum(is_first, dtype=INDEX) - 1
+    ng = first.size
+    order = _rounded_order(points, first, lo, hi, precision)
+    rank = np.empty(ng, dtype=INDEX)
+    rank[order] = np.arange(ng, dtype=INDEX)
+    return rank[compact[rep]], first[order]
 
 
 def weld(points, triangles, precision=DEFAULT_PRECISION):
