@@ -371,3 +371,79 @@ def test_no_progress_bar_when_quiet_or_for_a_small_file(quiet, size):
 def test_no_progress_bar_on_a_small_file_check(capsys):
     _, _, err = run(capsys, "check", REAL / "shafts_small.dxf")
     assert err == ""
+
+
+# --- the report and the repair behind the commands ---------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from geoml_math._report import clean_surface, surface_report  # noqa: E402
+from tests._meshes import read_only  # noqa: E402
+
+_COUNTS = (
+    "welded_vertices",
+    "open_edges",
+    "reversed_edges",
+    "degenerate_faces",
+    "twinned_face_groups",
+    "touching_edges",
+    "components",
+    "closed_components",
+    "inward_components",
+)
+
+
+def _defective_mesh():
+    """Two boxes (one inward), a flipped triangle, a twin, a degenerate face."""
+    a_pts, a_tri = box()
+    b_pts, b_tri = box(lo=(3, 0, 0), hi=(4, 2, 1))
+    pts = np.concatenate([a_pts, b_pts])
+    tri = np.concatenate([a_tri, b_tri[:, [0, 2, 1]] + 8])
+    tri[0] = tri[0, [0, 2, 1]]
+    tri = np.vstack([tri, tri[5], [1, 1, 2]])
+    return pts, tri
+
+
+@settings(max_examples=15)
+@given(st.randoms(use_true_random=False), st.booleans())
+def test_the_report_ignores_triangle_order_vertex_labels_and_mine_grid_offsets(
+    rnd, offset
+):
+    pts, tri = _defective_mesh()
+    base = surface_report(pts, tri)
+    perm_t = list(range(len(tri)))
+    rnd.shuffle(perm_t)
+    perm_v = list(range(len(pts)))
+    rnd.shuffle(perm_v)
+    inverse = np.argsort(perm_v)
+    moved = pts[perm_v] + ((6e6, 6e6, 500.0) if offset else (0, 0, 0))
+    other = surface_report(moved, inverse[tri[perm_t]])
+    assert {k: other[k] for k in _COUNTS} == {k: base[k] for k in _COUNTS}
+    assert other["area"] == pytest.approx(base["area"], rel=1e-9)
+    assert other["signed_volume"] == pytest.approx(base["signed_volume"], abs=1e-6)
+
+
+def test_the_report_counts_each_constructed_defect():
+    r = surface_report(*read_only(*_defective_mesh()))
+    assert r["degenerate_faces"] == 1
+    assert r["twinned_face_groups"] == 1
+    assert r["inward_components"] == 1
+    assert r["reversed_edges"] > 0
+
+
+def test_clean_surface_leaves_its_inputs_alone_and_is_idempotent():
+    pts, tri = read_only(*_defective_mesh())
+    p1, t1, kept, steps = clean_surface(pts, tri)
+    assert steps["flipped_components"] == 1
+    p2, t2, kept2, steps2 = clean_surface(p1, t1)
+    np.testing.assert_array_equal(t2, t1)
+    np.testing.assert_array_equal(kept2, np.arange(len(t1)))
+    assert not any(steps2.values())
+
+
+def test_clean_surface_says_where_every_kept_triangle_came_from():
+    pts, tri = _defective_mesh()
+    _, out_tri, kept, _ = clean_surface(pts, tri, orient=False)
+    np.testing.assert_array_equal(out_tri, tri[kept])
+    assert np.all(np.diff(kept) > 0)
