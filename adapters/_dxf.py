@@ -334,13 +334,23 @@ def _entities(msp, inserts: bool):
             yield e
 
 
+class _InsertError(ValueError):
+    """An INSERT ezdxf could not expand."""
+
+
 def _expand(insert, depth: int):
-    if depth > 16:
+    if depth > 16:  # blocks nested deeper than this are not followed
         return
     try:
         virtual = list(insert.virtual_entities())
-    except Exception:  # ezdxf refuses some transforms (non-uniform scaling)
-        return
+    except Exception as exc:  # ezdxf refuses some transforms
+        name = insert.dxf.get("name", "?")
+        handle = insert.dxf.get("handle", "?")
+        raise _InsertError(
+            f"INSERT #{handle} of block {name!r} could not be expanded "
+            f"({type(exc).__name__}: {exc}); read with inserts=False to skip "
+            "INSERTs"
+        ) from None
     for e in virtual:
         kind = e.dxftype()
         if kind == "INSERT":
@@ -461,7 +471,16 @@ def read_dxf(path, *, layers=None, inserts=True, progress=None) -> DxfMesh:
             face_pts.clear()
             n_points += arr.shape[0]
 
-    for done, e in enumerate(_entities(msp, inserts)):
+    entities = _entities(msp, inserts)
+    done = -1
+    while True:
+        try:
+            e = next(entities, None)
+        except _InsertError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+        if e is None:
+            break
+        done += 1
         if progress is not None and done % 20000 == 0:
             progress("entities", done, total)
         kind = _kind(e)

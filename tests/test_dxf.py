@@ -458,3 +458,20 @@ def test_a_section_without_endsec_is_read_by_the_recovering_loader(tmp_path):
     path = tmp_path / "noendsec.dxf"
     path.write_bytes(data)
     assert read_dxf(path).triangles.shape == (73, 3)
+
+
+def test_an_insert_ezdxf_cannot_expand_is_a_clear_error(tmp_path, monkeypatch):
+    import ezdxf.entities
+
+    doc = _new_doc()
+    block = doc.blocks.new("PANEL")
+    block.add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    doc.modelspace().add_blockref("PANEL", (10, 20, 30))
+    path = _save(doc, tmp_path / "ins.dxf")
+
+    def refuse(self):
+        raise ezdxf.DXFTypeError("non-uniform scaling")
+
+    monkeypatch.setattr(ezdxf.entities.Insert, "virtual_entities", refuse)
+    with pytest.raises(ValueError, match=r"ins\.dxf: INSERT #.* block 'PANEL'"):
+        read_dxf(path)
