@@ -1,4 +1,13 @@
-"""Cubic splines and cubic convolution on grids (placeholder: being built)."""
+"""Cubic splines and cubic convolution on grids (TensorFlow, float64).
+
+* :class:`CubicSpline`, :class:`MonotonicCubicSpline`: batched piecewise
+  cubic Hermite splines over [N, B] knots, with an exact inverse.
+* :class:`CubicConv1D`, :class:`CubicConv2DSeparable`,
+  :class:`CubicConv3DSeparable`, :class:`CubicConv2DFull`,
+  :class:`CubicConvND`: Keys' cubic convolution on regular grids.
+"""
+
+from geoml_math.interpolate._spline import CubicSpline, MonotonicCubicSpline
 
 __all__ = [
     "CubicSpline",

@@ -1,4 +1,17 @@
-"""TensorFlow helpers (placeholder: being built)."""
+"""TensorFlow helpers in everyday use.
+
+Importing this module installs :func:`silence_retracing_notices`, so
+TensorFlow's retracing notices about geoml-math's own graphs are dropped
+until it is called with False.
+"""
+
+from geoml_math.tf._helpers import (
+    batched_dataset,
+    ensure_rank_2,
+    pairwise_dist,
+    silence_retracing_notices,
+    training_step,
+)
 
 __all__ = [
     "silence_retracing_notices",
@@ -7,3 +20,5 @@ __all__ = [
     "ensure_rank_2",
     "batched_dataset",
 ]
+
+silence_retracing_notices(True)
