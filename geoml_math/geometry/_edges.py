@@ -16,12 +16,12 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.sparse import csr_matrix
+from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
 from geoml_math._validation import as_mesh
-from geoml_math.geometry._weld import _check_precision, weld_groups
+from geoml_math.geometry._weld import _check_precision, _representatives
 
 __all__ = ["edge_defects", "open_edges", "reversed_edges", "components"]
 
@@ -63,23 +63,31 @@ def _half_edges(triangles: np.ndarray):
     return src, dst
 
 
+_CHUNK = 1 << 15
+
+
 def _edge_keys(triangles: np.ndarray, n_vertices: int) -> np.ndarray | None:
     """One int64 key per half-edge: ``(low * n + high) * 2 + backward``.
 
     Sorting the keys groups the half-edges by undirected edge (``key >> 1``)
     and, within it, by direction.  None when ``n_vertices`` is too large to
-    pack.
+    pack.  Built in cache-sized blocks of triangles.
     """
     if n_vertices > _PACK_LIMIT:
         return None
-    src, dst = _half_edges(triangles)
-    backward = src > dst
-    lo = np.minimum(src, dst)
-    hi = np.maximum(src, dst)
-    key = lo * n_vertices
-    key += hi
-    key <<= 1
-    key |= backward
+    m = triangles.shape[0]
+    key = np.empty(3 * m, dtype=INDEX)
+    out = key.reshape(m, 3)
+    for s in range(0, m, _CHUNK):
+        e = min(m, s + _CHUNK)
+        src = triangles[s:e]
+        dst = np.roll(src, -1, axis=1)
+        k = np.minimum(src, dst)
+        k *= n_vertices
+        k += np.maximum(src, dst)
+        k <<= 1
+        k |= src > dst
+        out[s:e] = k
     return key
 
 
@@ -211,14 +219,17 @@ def _defect_counts(triangles: np.ndarray, n_vertices: int) -> tuple[int, int]:
         first = np.unique(t.edge * 2 + ~t.forward, return_counts=True)[1]
         return int((t.edge_count == 1).sum()), int((first > 1).sum())
     key.sort()
-    # dsame[i]: sorted key i equals key i + 1 (same directed edge).
-    dsame = key[1:] == key[:-1]
-    n_reversed = int(np.count_nonzero(dsame[1:] & ~dsame[:-1])) + int(dsame[0])
+    # same[i]: sorted key i equals key i + 1 (the same directed edge).
+    same = key[1:] == key[:-1]
+    # A directed edge walked twice or more: a run of equal keys, counted once
+    # at its start.
+    n_reversed = int(same[0]) + int(np.count_nonzero(same[1:] > same[:-1]))
     key >>= 1
-    # ustart[i]: a new undirected edge starts at i (with a sentinel at the end).
-    ustart = np.ones(n_half + 1, dtype=bool)
-    np.not_equal(key[1:], key[:-1], out=ustart[1:-1])
-    n_open = int(np.count_nonzero(ustart[:-1] & ustart[1:]))
+    np.equal(key[1:], key[:-1], out=same)
+    # An open edge: an undirected key equal to neither neighbour.
+    alone = ~same
+    n_open = int(np.count_nonzero(alone[1:] & alone[:-1]))
+    n_open += int(alone[0]) + int(alone[-1])
     return n_open, n_reversed
 
 
@@ -440,28 +451,41 @@ def _components(triangles: np.ndarray, n_vertices: int):
     m = triangles.shape[0]
     if m == 0:
         return 0, np.zeros(0, dtype=INDEX)
-    # Vertex graph with edges (t0, t1) and (t0, t2): every triangle's corners
-    # end up in one vertex component, and triangles sharing a vertex share it.
+    # Vertex graph with edges (t0, t1) and (t0, t2): a triangle's corners
+    # share a component, and so do triangles sharing a vertex.
     rows = np.concatenate([triangles[:, 0], triangles[:, 0]])
     cols = np.concatenate([triangles[:, 1], triangles[:, 2]])
-    graph = csr_matrix(
+    if n_vertices < 2**31:
+        rows = rows.astype(np.int32)
+        cols = cols.astype(np.int32)
+    graph = coo_matrix(
         (np.ones(rows.size, dtype=np.int8), (rows, cols)),
         shape=(n_vertices, n_vertices),
-    )
-    _, vlabel = connected_components(graph, directed=False)
-    tlabel = vlabel[triangles[:, 0]]
-    # Renumber in order of first triangle.
-    uniq, first = np.unique(tlabel, return_index=True)
-    rank = np.empty(uniq.size, dtype=INDEX)
-    rank[np.argsort(first, kind="stable")] = np.arange(uniq.size, dtype=INDEX)
-    lookup = np.zeros(int(vlabel.max()) + 1, dtype=INDEX)
-    lookup[uniq] = rank
-    return int(uniq.size), lookup[tlabel]
+    ).tocsr()
+    _, vertex_label = connected_components(graph, directed=False)
+    label = vertex_label[triangles[:, 0]].astype(INDEX, copy=False)
+    # Number the pieces in order of their first triangle.
+    count = int(label.max()) + 1
+    first = np.empty(count, dtype=INDEX)
+    first[label[::-1]] = np.arange(m - 1, -1, -1, dtype=INDEX)
+    used = np.zeros(count, dtype=bool)
+    used[label] = True
+    firsts = first[used]
+    ids = np.flatnonzero(used)
+    rank = np.full(count, -1, dtype=INDEX)
+    rank[ids[np.argsort(firsts, kind="stable")]] = np.arange(ids.size, dtype=INDEX)
+    return int(ids.size), rank[label]
 
 
 def _welded(points, triangles, precision):
-    """Validate and weld once: (welded triangles, number of welded vertices)."""
+    """Validate and weld once: (welded triangles, vertex count to pack with).
+
+    The triangles index each welded vertex by its first point, so they
+    address ``n`` (not the welded count) vertices; counts do not care.
+    """
     precision = _check_precision(precision)
     pts, tri = as_mesh(points, triangles)
-    group, first = weld_groups(pts, precision)
-    return group[tri], len(first)
+    if pts.shape[0] == 0:
+        return tri, 0
+    rep, _, _ = _representatives(pts, precision)
+    return (tri if rep is None else rep[tri]), pts.shape[0]
