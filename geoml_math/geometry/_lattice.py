@@ -409,11 +409,15 @@ def dyadic_complement(origin, size, shape, coarsest):
     -----
     The walk goes top down, one level at a time.  A candidate cube that is a
     present cell, or sits inside one, is covered; one holding a present
-    descendant (its origin is the ancestor, at its size, of some smaller
-    present cell) splits into its eight children; one holding nothing is
+    descendant splits into its eight children; one holding nothing is
     emitted as a gap.  Only the children of split cubes are candidates at the
-    next level, so the work is ``O(n log n)`` per level for ``n`` present
-    cells, plus the coarsest grid itself, and never follows the box's volume.
+    next level.  Which cubes hold a descendant is worked out first, bottom
+    up: the distinct ancestors at each level of the cells below it, each
+    level's set built from the one beneath and shrinking as it climbs.  The
+    work is a sort per level of sets no larger than the ``n`` present cells
+    (far smaller above the finest levels), plus the coarsest grid itself; it
+    never follows the box's volume, and levels above the data are nearly
+    free.  Memory holds those ancestor sets, at most ``n`` rows per level.
     A gap is never one of eight siblings that could have been their parent,
     because a parent is only split when it holds a present cell.
 
@@ -476,6 +480,23 @@ def dyadic_complement(origin, size, shape, coarsest):
         keep = ~_member(kc, kp)
         cand = tuple(c[keep] for c in cand)
 
+    # Bottom up: the distinct cubes at level k that hold a smaller present
+    # cell, from those at level k - 1 and the cells of size 2**(k - 1).  The
+    # sets shrink as they climb, so levels above the data cost next to nothing.
+    held = {}
+    if ss.size:
+        below = None
+        for k in range(int(ss[0]).bit_length(), k_top + 1):
+            a = int(np.searchsorted(ss, 1 << (k - 1), side="left"))
+            b = int(np.searchsorted(ss, 1 << (k - 1), side="right"))
+            parts = [_shifted(cols, k, a, b)]
+            if below is not None:
+                parts.append(tuple(c >> 1 for c in below))
+            merged = tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
+            (keys,) = _level_keys([merged], lo, hi, k)
+            first = np.unique(keys, return_index=True)[1]
+            below = held[k] = tuple(c[first] for c in merged)
+
     gap_cols: list[tuple[np.ndarray, ...]] = []
     gap_k: list[np.ndarray] = []
     k = k_top
@@ -490,12 +511,11 @@ def dyadic_complement(origin, size, shape, coarsest):
                 kc, kp = _level_keys([cand, _shifted(cols, k, a, b)], lo, hi, k)
                 keep = ~_member(kc, kp)
                 cand = tuple(c[keep] for c in cand)
-        n_small = int(np.searchsorted(ss, s, side="left"))
-        if n_small == 0:
+        if k not in held:  # no present cell is smaller than this level
             gap_cols.append(tuple(c << k for c in cand))
             gap_k.append(np.full(cand[0].size, k, dtype=INDEX))
             break
-        kc, ka = _level_keys([cand, _shifted(cols, k, 0, n_small)], lo, hi, k)
+        kc, ka = _level_keys([cand, held.pop(k)], lo, hi, k)
         split = _member(kc, ka)
         gap_cols.append(tuple(c[~split] << k for c in cand))
         gap_k.append(np.full(int((~split).sum()), k, dtype=INDEX))
