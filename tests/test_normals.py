@@ -132,6 +132,23 @@ def test_an_ellipse_gets_its_inward_normals_in_two_dimensions():
     assert dots.min() > 0.99
 
 
+def test_points_on_a_line_in_two_dimensions_get_its_normal_and_a_warning():
+    t = np.random.default_rng(4).uniform(0.0, 100.0, 50)
+    points = np.c_[t, 0.5 * t] + MINE[:2]
+    with pytest.warns(UserWarning, match="read as flat"):
+        normals = point_normals(points, k=5)
+    line = np.array([1.0, 0.5]) / np.hypot(1.0, 0.5)
+    np.testing.assert_allclose(normals @ line, 0.0, atol=1e-9)
+    assert len(np.unique(np.sign(normals[:, 1]))) == 1
+
+
+def test_an_open_cap_points_toward_its_centre_of_curvature():
+    points, u = sphere(1200, radius=50.0)
+    cap = u[:, 2] > 0.3  # an open surface: signs must travel over the tree
+    normals = point_normals(points[cap] + MINE)
+    assert (inward_dots(normals, points[cap], np.zeros(3)) > 0.98).all()
+
+
 def test_a_two_dimensional_vector_orient_is_honoured():
     t = np.linspace(0, 2 * np.pi, 100, False)
     points = np.c_[np.cos(t), np.sin(t)]

@@ -247,9 +247,10 @@ def point_normals(points, k=12, orient="concave"):
     Notes
     -----
     A point's confidence is ``|(c - p) . n| / r``: how far the centroid ``c``
-    of its neighbourhood (the point and its ``k`` neighbours) lies off its
-    tangent plane, over the median distance ``r`` from the point to its
-    ``k`` neighbours.  The neighbour graph joins each point to its ``k``
+    of its ``k`` neighbours lies off its tangent plane, over the median
+    distance ``r`` from the point to them.  On a sphere of radius ``R`` that
+    is about ``r / (4 R)``, so a dense sample of a gently curved surface can
+    read as flat; a larger ``k`` reads more of the curvature.  The neighbour graph joins each point to its ``k``
     nearest; its pieces are its connected components, each oriented from its
     own root, so two bodies far apart are each oriented on their own.  Tree
     weights are ``1 - |n_i . n_j| + 1e-9``, so the sign travels first across
@@ -315,7 +316,8 @@ def point_normals(points, k=12, orient="concave"):
         return normals[rank]
 
     forest, label = _spanning_forest(_graph(neighbours, normals, n))
-    offset = np.einsum("ij,ij->i", centroid - centred, normals)
+    # The neighbours' centroid, the point itself left out of it.
+    offset = np.einsum("ij,ij->i", centroid - centred, normals) * ((k + 1) / k)
     spacing = np.median(distance[:, 1:], axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         confidence = np.abs(offset) / spacing
