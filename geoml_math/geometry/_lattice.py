@@ -398,8 +398,9 @@ def dyadic_complement(origin, size, shape, coarsest):
     ------
     ValueError
         For cells as in :func:`dyadic_overlaps`, a cell reaching outside the
-        box, a shape that is not a positive multiple of ``coarsest``, or a
-        ``coarsest`` that is not a positive power of two.
+        box, a shape that is not a positive multiple of ``coarsest``, a
+        ``coarsest`` that is not a positive power of two, or a grid of more
+        than 1e9 coarsest cubes (raise ``coarsest``).
 
     See Also
     --------
