@@ -436,6 +436,7 @@ def test_dyadic_complement_does_not_write_into_its_inputs():
         ([[4, 0, 0]], [4], (4, 4, 4), 4, ValueError, "row 0 has origin"),
         ([[0, 0, 0], [-2, 0, 0]], [1, 2], (4, 4, 4), 4, ValueError, "row 1"),
         ([[0, 0, 0], [0, 0, 1]], [1, 2], (4, 4, 4), 4, ValueError, "multiple"),
+        ([[0, 0, 0]], [1], (2048, 2048, 2048), 1, ValueError, "raise coarsest"),
     ],
 )
 def test_dyadic_complement_rejects_bad_input(
