@@ -476,3 +476,18 @@ def test_importing_the_engines_loads_none_of_their_libraries():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert out.stdout.split() == []
+
+
+@pytest.mark.vtk
+@pytest.mark.skipif(not HAS_PYVISTA, reason="needs pyvista")
+@pytest.mark.parametrize("method", ENGINES)
+def test_an_unwelded_pyvista_cylinder_with_polygon_caps_is_a_closed_body(method):
+    # pyvista.Cylinder: axis along x, 40-gon caps, caps and sides not welded
+    cylinder = pv.Cylinder(radius=1.0, height=2.0, resolution=40)
+    assert not cylinder.is_all_triangles
+    q = np.array(
+        [[0, 0, 0], [0.9, 0, 0], [0, 0, 0.95], [1.1, 0, 0], [0, 0, 1.05], [0, 0.8, 0.8]]
+    )
+    cylinder.points = cylinder.points + MINE
+    got = inside_solid(cylinder, q + MINE, method=method, check=True)
+    np.testing.assert_array_equal(got, [True, True, True, False, False, False])
