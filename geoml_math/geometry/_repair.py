@@ -207,17 +207,22 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
     if waiting.size == 0:
         return pts, tri[alive]
 
-    # Count, on the surface as it stands, only the edges of waiting faces.
-    src, dst = _half_edges(welded)
-    key = _edge_keys(src, dst, n_welded).reshape(m, 3)
-    watched = np.unique(key[waiting])
-    # Only half-edges joining two corners of waiting faces can be watched.
+    # Count, on the surface as it stands, only the edges of waiting faces:
+    # only half-edges joining two corners of waiting faces can be among them.
+    ws, wd = _half_edges(welded[waiting])
+    wkey = _edge_keys(ws, wd, n_welded).reshape(-1, 3)
+    watched = np.unique(wkey)
     mark = np.zeros(n_welded, dtype=bool)
-    mark[welded[waiting].reshape(-1)] = True
-    near = np.flatnonzero(np.repeat(alive, 3) & mark[src] & mark[dst])
-    pos, hit = _lookup(watched, key.reshape(-1)[near])
+    mark[ws] = True
+    marked = mark[welded]
+    marked &= np.roll(marked, -1, axis=1)
+    marked &= alive[:, None]
+    near = np.flatnonzero(marked)
+    flat = welded.reshape(-1)
+    nkey = _edge_keys(flat[near], flat[near - near % 3 + (near + 1) % 3], n_welded)
+    pos, hit = _lookup(watched, nkey)
     count = np.bincount(pos[hit], minlength=watched.size)
-    edge_of = np.searchsorted(watched, key[waiting])
+    edge_of = np.searchsorted(watched, wkey)
     while waiting.size:
         back = (count[edge_of] == 1).any(axis=1)
         if not back.any():
