@@ -1,0 +1,217 @@
+"""weld: which vertices are one place (CONVENTIONS.md, Triangulated surfaces)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from _meshes import box, icosphere, read_only, soup
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import geoml_math.geometry._weld as weld_module
+from geoml_math.geometry import open_edges, weld
+from geoml_math.geometry._edges import _defect_counts
+from geoml_math.geometry._weld import (
+    _weld_groups_reference,
+    weld_groups,
+    weld_representatives,
+)
+
+
+def _jitter_across_boundaries(points, triangles, decimals=6):
+    """A soup whose copies of each vertex straddle a rounding boundary."""
+    # Move every vertex onto a rounding boundary at ``decimals`` places
+    # (x.xxxxxx5), then give its copies +/- 1 % of a unit so that rounding
+    # sends them different ways: 1e-9 apart at 6 decimals.
+    unit = 10.0**-decimals
+    p = np.floor(points / unit) * unit + unit / 2
+    sp, st_ = soup(p, triangles)
+    sign = np.where(np.arange(len(sp)) % 2 == 0, 1.0, -1.0)[:, None]
+    return sp + sign * unit / 100, st_
+
+
+def test_a_soup_welds_back_to_the_box_it_came_from():
+    p, t = box()
+    sp, st_ = soup(p, t)
+    wp, wt = weld(sp, st_)
+    assert len(wp) == 8
+    np.testing.assert_array_equal(wp[wt], sp[st_])
+
+
+def test_welded_vertices_come_back_sorted_lexicographically():
+    p, t = icosphere(2)
+    wp, _ = weld(*soup(p, t))
+    keys = np.round(wp, 6)
+    order = np.lexsort(keys.T[::-1])
+    np.testing.assert_array_equal(order, np.arange(len(wp)))
+
+
+def test_triangles_keep_their_order():
+    p, t = box()
+    sp, st_ = soup(p, t)
+    wp, wt = weld(sp, st_)
+    # Each output triangle is the input triangle in the same row.
+    np.testing.assert_array_equal(wp[wt], p[t])
+
+
+def test_copies_straddling_a_rounding_boundary_weld():
+    pts = np.array([[0.4999995 - 1e-9, 0, 0], [0.4999995 + 1e-9, 0, 0]])
+    assert np.round(pts[0, 0], 6) != np.round(pts[1, 0], 6)
+    wp, _ = weld(pts, np.zeros((0, 3), dtype=int))
+    assert len(wp) == 1
+
+
+def test_points_more_than_one_unit_apart_never_weld():
+    pts = np.array([[0.0, 0, 0], [1.0e-6 * 1.01, 0, 0]])
+    wp, _ = weld(pts, np.zeros((0, 3), dtype=int))
+    assert len(wp) == 2
+
+
+def test_a_chain_of_close_neighbours_is_one_vertex():
+    # Each 0.4 units from the next: transitively one place.
+    x = np.arange(6) * 0.4e-6
+    pts = np.column_stack([x, np.zeros(6), np.zeros(6)])
+    wp, _ = weld(pts, np.zeros((0, 3), dtype=int))
+    assert len(wp) == 1
+
+
+def test_weld_never_moves_coordinates():
+    p, t = _jitter_across_boundaries(*icosphere(2, centre=(6e6, 6e6, 1e3)))
+    wp, _ = weld(p, t)
+    # Every output vertex is bit-for-bit one of the inputs (the first of its group).
+    group, first = weld_groups(p, 6)
+    np.testing.assert_array_equal(wp, p[first])
+    assert (
+        first == np.array([np.flatnonzero(group == g)[0] for g in range(len(first))])
+    ).all()
+
+
+def test_the_representative_is_the_first_point_in_input_order():
+    pts = np.array([[1.0, 0, 0], [0.0, 0, 0], [1.0 + 1e-9, 0, 0], [0.0 - 1e-9, 0, 0]])
+    wp, _ = weld(pts, np.zeros((0, 3), dtype=int))
+    np.testing.assert_array_equal(wp, pts[[1, 0]])
+
+
+def test_unused_points_are_kept_and_welded_like_the_rest():
+    pts = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [5, 5, 5], [5, 5, 5 + 1e-9]])
+    wp, wt = weld(pts, [[0, 1, 2]])
+    assert len(wp) == 4
+    np.testing.assert_array_equal(wp[wt], pts[[[0, 1, 2]]][0][None])
+
+
+def test_copies_1e9_apart_on_a_closed_mesh_leave_no_open_edge():
+    p, t = _jitter_across_boundaries(*icosphere(2))
+    assert open_edges(p, t) == 0
+
+
+def test_trimesh_merge_vertices_splits_copies_across_a_rounding_boundary():
+    """What geoml-math does better: trimesh rounds, so the seam opens."""
+    trimesh = pytest.importorskip("trimesh")
+    # trimesh merges to 8 decimals (tol.merge = 1e-8): straddle those.
+    p, t = _jitter_across_boundaries(*icosphere(2), decimals=8)
+    m = trimesh.Trimesh(p, t, process=False)
+    m.merge_vertices()
+    assert not m.is_watertight
+    assert open_edges(p, t, precision=8) == 0
+
+
+def test_libigl_remove_duplicate_vertices_splits_copies_across_a_boundary():
+    igl = pytest.importorskip("igl")
+    p, t = _jitter_across_boundaries(*icosphere(2))
+    # libigl rounds to a grid of epsilon: with epsilon one unit of the 6th place
+    # the copies fall in different cells.
+    sv, _, _, sf = igl.remove_duplicate_vertices(p, t, 1e-6)
+    # Count libigl's own edges, without welding them again.
+    n_open, _ = _defect_counts(np.asarray(sf, dtype=np.int64), len(sv))
+    assert n_open > 0
+    assert len(sv) > len(weld(p, t)[0]) == len(icosphere(2)[0])
+
+
+@given(
+    arrays(
+        np.float64,
+        st.tuples(st.integers(1, 40), st.just(3)),
+        elements=st.sampled_from([0.0, 1e-6, 2e-6, 5e-7, 4.9e-7, 1.0, 6e6]),
+    ),
+    st.integers(4, 7),
+)
+def test_weld_is_idempotent(points, precision):
+    tri = np.zeros((0, 3), dtype=np.int64)
+    once, _ = weld(points, tri, precision)
+    twice, _ = weld(once, tri, precision)
+    np.testing.assert_array_equal(once, twice)
+
+
+@given(
+    st.integers(1, 60),
+    st.sampled_from([1e-6, 5e-7, 3e-7, 1.0]),
+    st.sampled_from([0.0, 1e-9, 3e-7]),
+    st.sampled_from([0.0, 6e6]),
+    st.integers(0, 2**32 - 1),
+    st.integers(1, 3),
+)
+def test_fast_weld_matches_the_reference_twin(n, step, jitter, offset, seed, d):
+    rng = np.random.default_rng(seed)
+    pts = rng.integers(0, 4, (n, d)) * step + offset
+    pts = pts + jitter * rng.standard_normal((n, d))
+    group, first = weld_groups(pts, 6)
+    ref_group, ref_first = _weld_groups_reference(pts, 6)
+    np.testing.assert_array_equal(group, ref_group)
+    np.testing.assert_array_equal(first, ref_first)
+    rep = weld_representatives(pts, 6)
+    np.testing.assert_array_equal(rep, first[group])
+
+
+def test_fast_weld_survives_hash_collisions(monkeypatch):
+    """Collisions cost time, never correctness: force them and compare."""
+    rng = np.random.default_rng(3)
+    pts = rng.integers(0, 5, (300, 3)) * 1e-6 + rng.choice([0, 1e-9, 3e-7], (300, 3))
+    expected = _weld_groups_reference(pts, 6)
+    original = weld_module._hash
+    monkeypatch.setattr(weld_module, "_hash", lambda b: original(b) & np.uint64(1))
+    group, first = weld_groups(pts, 6)
+    np.testing.assert_array_equal(group, expected[0])
+    np.testing.assert_array_equal(first, expected[1])
+
+
+def test_weld_of_no_points_is_empty():
+    wp, wt = weld(np.zeros((0, 3)), np.zeros((0, 3), dtype=int))
+    assert wp.shape == (0, 3) and wt.shape == (0, 3)
+
+
+def test_weld_does_not_write_into_read_only_inputs():
+    p, t = read_only(*soup(*box()))
+    before = p.copy(), t.copy()
+    weld(p, t)
+    np.testing.assert_array_equal(p, before[0])
+    np.testing.assert_array_equal(t, before[1])
+
+
+@pytest.mark.parametrize(
+    ("points", "triangles", "exc", "match"),
+    [
+        (np.zeros((3, 2)), [[0, 1, 2]], ValueError, "points"),
+        ([[0, 0, np.nan], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], ValueError, "finite"),
+        ([[0, 0, np.inf], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]], ValueError, "finite"),
+        (np.eye(3), [[0, 1, 3]], ValueError, "triangles index vertex 3"),
+        (np.eye(3), [[0, -1, 2]], ValueError, "negative"),
+        (np.eye(3), [[0.0, 1.0, 2.0]], TypeError, "triangles must hold integer"),
+        (np.eye(3), [[0, 1]], ValueError, "triangles must be an"),
+        ("abc", [[0, 1, 2]], TypeError, "points"),
+    ],
+)
+def test_bad_input_is_refused_naming_the_argument(points, triangles, exc, match):
+    with pytest.raises(exc, match=match):
+        weld(points, triangles)
+
+
+@pytest.mark.parametrize("precision", [1.5, "6", True])
+def test_precision_must_be_an_integer(precision):
+    with pytest.raises(TypeError, match="precision"):
+        weld(np.eye(3), [[0, 1, 2]], precision)
+
+
+def test_too_fine_a_precision_for_the_span_is_refused():
+    with pytest.raises(ValueError, match="precision=15 is too fine"):
+        weld(np.array([[0.0, 0, 0], [1e6, 0, 0], [0, 1, 0]]), [[0, 1, 2]], 15)
