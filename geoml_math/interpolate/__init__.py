@@ -7,6 +7,13 @@
   :class:`CubicConvND`: Keys' cubic convolution on regular grids.
 """
 
+from geoml_math.interpolate._cubic_conv import (
+    CubicConv1D,
+    CubicConv2DFull,
+    CubicConv2DSeparable,
+    CubicConv3DSeparable,
+    CubicConvND,
+)
 from geoml_math.interpolate._spline import CubicSpline, MonotonicCubicSpline
 
 __all__ = [
