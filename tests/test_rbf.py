@@ -231,6 +231,12 @@ def test_a_partly_nan_normal_row_raises():
         HermiteRBF(np.eye(3), normals=normals)
 
 
+def test_a_dense_system_too_large_to_hold_raises_before_allocating():
+    xy, z = smooth_heights(25_000)
+    with pytest.raises(ValueError, match="dense system would have 25003 unknowns"):
+        HermiteRBF(xy, z, normals=False)
+
+
 # --------------------------------------------------------------- normals forms
 def test_aligned_normals_with_nan_rows_equal_the_same_normals_as_a_pair(unit):
     pts = RADIUS * unit[:80]

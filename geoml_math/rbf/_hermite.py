@@ -19,6 +19,8 @@ _DT = tf.float64
 DEFAULT_MEMORY_BUDGET = 256 * 2**20
 # Temporaries of (rows x centres) float64 one evaluation chunk holds at once.
 _TEMPORARIES = 10
+#: The largest dense system matrix a fit may allocate, in bytes.
+MAX_SYSTEM_BYTES = 4 * 2**30
 
 Contour = collections.namedtuple(
     "Contour", ["points", "triangles", "normals", "closed", "name"]
@@ -161,13 +163,6 @@ class HermiteRBF:
         Makes the random start of the max_error selection reproducible.
     memory_budget : int, optional
         Bytes one evaluation chunk may use (default 256 MiB).
-
-    Attributes
-    ----------
-    scale : float
-        The working frame's unit: the largest axis range of the transformed
-        points. A gradient in the working frame divided by it is one in the
-        transformed frame.
 
     Raises
     ------
@@ -407,7 +402,7 @@ class HermiteRBF:
                 f"{int((~unique).sum())} duplicate points (e.g. {int(i[0])} and "
                 f"{int(j[0])}) carry equal values; the later copies are ignored",
                 UserWarning,
-                stacklevel=4,
+                stacklevel=3,
             )
         self._unique = np.flatnonzero(unique)
 
@@ -468,6 +463,14 @@ class HermiteRBF:
                     "the system singular: add points off that "
                     f"{'line' if d == 2 else 'plane'}, or normals"
                 )
+        size = len(centres) + (0 if grads is None else grads.size) + d + 1
+        if 8.0 * size * size > MAX_SYSTEM_BYTES:
+            raise ValueError(
+                f"the dense system would have {size} unknowns and need "
+                f"{8.0 * size * size / 2**30:.1f} GiB (limit "
+                f"{MAX_SYSTEM_BYTES / 2**30:.0f} GiB): fit fewer points or normals, "
+                "or use max_error on a smaller set"
+            )
         b = np.concatenate(
             [
                 values,
@@ -736,9 +739,12 @@ class HermiteRBF:
         pts = verts + origin
         tri = faces.astype(np.int64)
         # orient: normals (right-hand rule) along increasing field
-        e = np.cross(pts[tri[:, 1]] - pts[tri[:, 0]], pts[tri[:, 2]] - pts[tri[:, 0]])
-        cen = pts[tri].mean(axis=1)
-        g = self.gradient(cen)
+        # (marching cubes winds every face alike: a sample decides for all)
+        sample = tri[:: max(1, len(tri) // 1000)]
+        e = np.cross(
+            pts[sample[:, 1]] - pts[sample[:, 0]], pts[sample[:, 2]] - pts[sample[:, 0]]
+        )
+        g = self.gradient(pts[sample].mean(axis=1))
         if np.einsum("ij,ij->", e, g) < 0:
             tri = tri[:, ::-1].copy()
         pts, tri = drop_degenerate_faces(pts, tri)

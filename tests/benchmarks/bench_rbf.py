@@ -1,0 +1,270 @@
+"""Benchmark geoml_math.rbf beside SciPy's RBFInterpolator and LAPACK.
+
+Run: .venv/bin/python tests/benchmarks/bench_rbf.py [--quick]
+
+Prints medians (seconds) of several runs and ratios, all in this process on
+the same inputs:
+
+1. dense Hermite fit (n + n d unknowns) vs one LAPACK symmetric solve
+   (scipy.linalg.solve, assume_a="sym") of that size and vs
+   RBFInterpolator(kernel="cubic") on as many scattered values, with BLAS
+   limited to one thread (threadpoolctl) and with the default;
+2. evaluation of 1e6 points in chunks vs computing the kernel-matrix rows
+   for those points (NumPy, the same chunks), and RBFInterpolator's call;
+3. max_error fits on a smooth surface (2e4 points in 3-D with normals, 1e5
+   height values in 2-D), each in a fresh subprocess to read its peak memory;
+4. contour on a 128^3 grid: field evaluation vs marching cubes vs the rest.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+QUICK = "--quick" in sys.argv
+MINE = np.array([5.5e5, 6.0e6, 1.2e3])
+
+
+CPU = {}
+
+
+def median_time(fn, repeat=3):
+    """Median wall time; the median process CPU time goes to CPU[last]."""
+    times, cpus = [], []
+    for _ in range(repeat):
+        t, c = time.perf_counter(), time.process_time()
+        fn()
+        times.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    CPU["last"] = float(np.median(cpus))
+    return float(np.median(times))
+
+
+def timed(fn, repeat=3):
+    """(wall, cpu) medians."""
+    wall = median_time(fn, repeat)
+    return wall, CPU["last"]
+
+
+def fibonacci_sphere(n):
+    i = np.arange(n) + 0.5
+    polar = np.arccos(1.0 - 2.0 * i / n)
+    azim = np.pi * (1.0 + 5.0**0.5) * i
+    return np.column_stack(
+        [np.cos(azim) * np.sin(polar), np.sin(azim) * np.sin(polar), np.cos(polar)]
+    )
+
+
+def smooth_sheet(n, seed=7):
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(0.0, 1000.0, size=(n, 2))
+    z = 30.0 * np.sin(xy[:, 0] / 300.0) * np.cos(xy[:, 1] / 400.0)
+    dzdx = 0.1 * np.cos(xy[:, 0] / 300.0) * np.cos(xy[:, 1] / 400.0)
+    dzdy = -0.075 * np.sin(xy[:, 0] / 300.0) * np.sin(xy[:, 1] / 400.0)
+    normals = np.column_stack([-dzdx, -dzdy, np.ones(n)])
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.column_stack([xy, z]) + MINE, normals
+
+
+def row(name, t, ref=None, extra=""):
+    """t and ref are (wall, cpu) pairs or wall seconds."""
+    if isinstance(t, tuple):
+        (w, c), (rw, rc) = t, ref
+        print(
+            f"  {name:<58s} {w:8.3f} s {w / rw:6.2f}x | cpu {c:8.3f} s {c / rc:6.2f}x"
+        )
+        return
+    ratio = f"{t / ref:6.2f}x" if ref else "      "
+    print(f"  {name:<58s} {t:8.3f} s {ratio}  {extra}")
+
+
+# --------------------------------------------------------------------------
+def bench_fit():
+    import scipy.linalg as sla
+    from scipy.interpolate import RBFInterpolator
+    from threadpoolctl import threadpool_limits
+
+    from geoml_math.rbf import HermiteRBF
+    from geoml_math.rbf._system import _assemble
+
+    n = 400 if QUICK else 1000
+    u = fibonacci_sphere(n)
+    pts = MINE + 50.0 * u
+    HermiteRBF(pts[:50], normals=u[:50])  # trace the evaluators once
+    size = n * 4 + 4
+    w = (pts - pts.mean(0)) / np.ptp(pts, axis=0).max()
+    a = _assemble(w, w, "cubic")
+    b = np.random.default_rng(0).normal(size=size)
+    cloud = MINE + np.random.default_rng(1).normal(scale=50.0, size=(size - 4, 3))
+    vals = np.sin(cloud[:, 0] / 20.0)
+    print(f"\n1. Dense Hermite fit, n = {n} points with normals, {size} unknowns")
+    for label, limit in (("BLAS 1 thread", 1), ("BLAS default threads", None)):
+        with threadpool_limits(limits=limit, user_api="blas"):
+            t_sysv = timed(lambda: sla.solve(a, b, assume_a="sym"))
+            t_fit = timed(lambda: HermiteRBF(pts, normals=u))
+            t_scipy = timed(
+                lambda: RBFInterpolator(cloud, vals, kernel="cubic", degree=1)
+            )
+        print(f" [{label}]")
+        row("LAPACK ?sysv of that size (scipy.linalg.solve sym)", t_sysv, t_sysv)
+        row("HermiteRBF fit (assemble + solve + residuals)", t_fit, t_sysv)
+        row(f"RBFInterpolator cubic, {size - 4} values (same size)", t_scipy, t_sysv)
+
+
+# --------------------------------------------------------------------------
+def kernel_rows(q, centres, budget):
+    """The system-matrix rows [phi(u, x), -3 r (u - x), P(u)] of q, in chunks."""
+    from scipy.spatial.distance import cdist
+
+    n, d = centres.shape
+    rows = max(1, budget // (8 * 10 * 2 * n))
+    total = 0.0
+    for s in range(0, len(q), rows):
+        u = q[s : s + rows]
+        r = cdist(u, centres)
+        phi = r * r * r
+        delta = u[:, None, :] - centres[None, :, :]
+        grad_rows = -3.0 * r[:, :, None] * delta
+        total += phi[0, 0] + grad_rows[0, 0, 0]
+    return total
+
+
+def bench_eval():
+    from scipy.interpolate import RBFInterpolator
+
+    from geoml_math.rbf import HermiteRBF
+    from geoml_math.rbf._hermite import DEFAULT_MEMORY_BUDGET
+
+    n = 300 if QUICK else 1000
+    m = 200_000 if QUICK else 1_000_000
+    u = fibonacci_sphere(n)
+    rbf = HermiteRBF(MINE + 50.0 * u, normals=u)
+    q = MINE + np.random.default_rng(2).uniform(-60, 60, size=(m, 3))
+    w = rbf.to_working(MINE + 50.0 * u).numpy()
+    qw = rbf.to_working(q[:1000]).numpy()  # warm up
+    rbf(q[:1000])
+    rbf.evaluate(q[:1000])
+    budget = DEFAULT_MEMORY_BUDGET
+    print(
+        f"\n2. Evaluation of {m:.0e} points, Hermite fit on n = {n} "
+        f"(memory budget {budget / 2**20:.0f} MiB per chunk)"
+    )
+    qw = rbf.to_working(q).numpy()
+    t_rows = timed(lambda: kernel_rows(qw, w, budget), 3)
+    t_call = timed(lambda: rbf(q), 3)
+    t_eval = timed(lambda: rbf.evaluate(q), 3)
+    vals = np.sin(u[:, 0])
+    scipy_rbf = RBFInterpolator(MINE + 50.0 * u, vals, kernel="cubic", degree=1)
+    t_scipy = timed(lambda: scipy_rbf(q), 3)
+    row(f"kernel-matrix rows, {n * 4} columns (NumPy, chunked)", t_rows, t_rows)
+    row("HermiteRBF __call__ (value)", t_call, t_rows)
+    row("HermiteRBF evaluate (value + gradient)", t_eval, t_rows)
+    row(f"RBFInterpolator cubic call, {n} centres (values only)", t_scipy, t_rows)
+    a = rbf.evaluate(q[:20000], memory_budget=2**20)[0]
+    b = rbf.evaluate(q[:20000], memory_budget=2**31)[0]
+    print(f"  chunked vs unchunked max |difference|: {np.abs(a - b).max():.2e}")
+
+
+# --------------------------------------------------------------------------
+_CHILD = r"""
+import json, resource, sys, time
+import numpy as np
+sys.path.insert(0, {here!r})
+from bench_rbf import smooth_sheet
+from geoml_math.rbf import HermiteRBF
+kind, n, budget = {kind!r}, {n}, {budget}
+if kind == "sheet3d":
+    pts, normals = smooth_sheet(n)
+    t = time.perf_counter()
+    rbf = HermiteRBF(pts, normals=normals, max_error=budget, seed=0)
+    check = np.abs(rbf(pts)).max()
+else:
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(0.0, 1000.0, size=(n, 2))
+    z = 30.0 * np.sin(xy[:, 0] / 300.0) * np.cos(xy[:, 1] / 400.0) + 0.01 * xy[:, 0]
+    t = time.perf_counter()
+    rbf = HermiteRBF(xy, z, normals=False, max_error=budget, seed=0)
+    check = np.abs(rbf(xy) - z).max()
+elapsed = time.perf_counter() - t
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps(dict(t=elapsed, kept=rbf.n_centres, res=float(check), peak=peak)))
+"""
+
+
+def bench_max_error():
+    here = os.path.dirname(os.path.abspath(__file__))
+    cases = [
+        ("sheet3d", 5_000 if QUICK else 20_000, 0.05, "3-D sheet with normals, cubic"),
+        ("heights2d", 20_000 if QUICK else 100_000, 0.01, "2-D height values, cubic"),
+    ]
+    print("\n3. max_error fits on a smooth surface (fresh process each)")
+    for kind, n, budget, label in cases:
+        code = _CHILD.format(here=here, kind=kind, n=n, budget=budget)
+        out = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=False
+        )
+        line = [s for s in out.stdout.splitlines() if s.startswith("{")]
+        if not line:
+            print(f"  {label}: failed\n{out.stderr[-2000:]}")
+            continue
+        r = json.loads(line[-1])
+        print(
+            f"  {label}, n = {n}, max_error = {budget}: {r['t']:.1f} s, "
+            f"kept {r['kept']} ({100 * r['kept'] / n:.1f} %), max residual "
+            f"{r['res']:.3g}, peak RSS {r['peak']:.0f} MiB"
+        )
+
+
+# --------------------------------------------------------------------------
+def bench_contour():
+    from skimage.measure import marching_cubes
+
+    from geoml_math.rbf import HermiteRBF
+
+    nodes = 64 if QUICK else 128
+    u = fibonacci_sphere(300)
+    rbf = HermiteRBF(MINE + 50.0 * u, normals=u)
+    axes = [c + np.linspace(-60, 60, nodes) for c in MINE]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    grid_nodes = np.stack([m.reshape(-1) for m in mesh], axis=1)
+    print(f"\n4. contour on a {nodes}^3 grid, Hermite fit on 300 points")
+    t0 = time.perf_counter()
+    vol = rbf(grid_nodes).reshape(mesh[0].shape)
+    t_eval = time.perf_counter() - t0
+    step = 120.0 / (nodes - 1)
+    t0 = time.perf_counter()
+    marching_cubes(vol, 0.0, spacing=(step,) * 3, allow_degenerate=True)
+    t_mc = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    surface = rbf.contour(axes)
+    t_all = time.perf_counter() - t0
+    row("field at the nodes", t_eval, t_all)
+    row("marching cubes (scikit-image)", t_mc, t_all)
+    row(
+        "orientation, repairs, closed check, vertex normals",
+        t_all - t_eval - t_mc,
+        t_all,
+    )
+    row(
+        f"contour total ({len(surface.triangles)} triangles, closed={surface.closed})",
+        t_all,
+        t_all,
+    )
+
+
+if __name__ == "__main__":
+    import threadpoolctl
+
+    info = threadpoolctl.threadpool_info()
+    print("BLAS:", [(i["internal_api"], i["num_threads"]) for i in info])
+    print("cores:", os.cpu_count(), "load:", os.getloadavg())
+    print("medians of 3 runs: wall seconds and ratio | process CPU seconds and ratio")
+    bench_fit()
+    bench_eval()
+    bench_max_error()
+    bench_contour()
