@@ -202,7 +202,7 @@ def test_centring_is_what_keeps_mine_grid_volume_exact():
     assert abs(naive - exact) > 1e-6 * abs(exact)
 
 
-def test_volume_matches_trimesh_and_libigl():
+def test_volume_matches_trimesh():
     trimesh = pytest.importorskip("trimesh")
     p, t = icosphere(3, radius=2.0)
     assert signed_volume(p, t) == pytest.approx(
