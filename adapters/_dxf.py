@@ -521,9 +521,14 @@ def read_dxf(path, *, layers=None, inserts=True, progress=None) -> DxfMesh:
             flist = [list(f) for f in e.faces]
         elif kind == "POLYFACE":
             vertices, proxies = e.indexed_faces()
-            verts = np.array([v.dxf.location for v in vertices], dtype=FLOAT).reshape(
-                -1, 3
-            )
+            locations = [v.dxf.location for v in vertices]
+            verts = np.array(locations, dtype=FLOAT).reshape(-1, 3)
+            claim = int(e.dxf.get("m_count", 0) or 0)
+            if claim > verts.shape[0]:
+                raise ValueError(
+                    f"{path}: {what} claims {claim} vertices but holds "
+                    f"{verts.shape[0]}: the entity is corrupt"
+                )
             flist = [list(p.indices) for p in proxies]
         else:  # POLYMESH
             m, n = int(e.dxf.m_count), int(e.dxf.n_count)

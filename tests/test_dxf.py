@@ -475,3 +475,25 @@ def test_an_insert_ezdxf_cannot_expand_is_a_clear_error(tmp_path, monkeypatch):
     monkeypatch.setattr(ezdxf.entities.Insert, "virtual_entities", refuse)
     with pytest.raises(ValueError, match=r"ins\.dxf: INSERT #.* block 'PANEL'"):
         read_dxf(path)
+
+
+def _edit_104(tmp_path, name, nth, value):
+    """104.dxf with the ``nth`` non-zero group-71 value set to ``value``."""
+    lines = (REAL / "104.dxf").read_text(errors="surrogateescape").splitlines()
+    hits = [k for k in range(1, len(lines)) if lines[k - 1] == " 71" and int(lines[k])]
+    lines[hits[nth]] = f"    {value}"
+    path = tmp_path / name
+    path.write_text("\n".join(lines) + "\n", errors="surrogateescape")
+    return path
+
+
+def test_a_polyface_face_indexing_a_missing_vertex_is_a_clear_error(tmp_path):
+    path = _edit_104(tmp_path, "bad104.dxf", 1, 99)  # a face record's corner
+    with pytest.raises(ValueError, match=r"bad104\.dxf: POLYFACE .* vertex 98 .* 24"):
+        read_dxf(path)
+
+
+def test_a_polyface_claiming_more_vertices_than_it_holds_is_a_clear_error(tmp_path):
+    path = _edit_104(tmp_path, "claims104.dxf", 0, 99)  # the POLYLINE's count
+    with pytest.raises(ValueError, match="claims 99 vertices but holds 24"):
+        read_dxf(path)
