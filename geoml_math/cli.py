@@ -58,15 +58,18 @@ steps, in order; nothing is ever added, and vertices are never moved:
      gets its own copies of the edge's vertices, appended after the file's
      vertices (the pieces still touch in space, so a check that welds still
      sees the edge), geoml_math.geometry.split_touching_edges
-  3. orient: every closed component (no open edge) whose signed volume is
-     negative has all its triangles flipped (two corners swapped), so every
-     closed body faces outward; sheets are left as they are (--no-orient
-     skips this)
+  3. orient: every closed component (triangles connected through shared
+     vertices once touching edges are split, with no edge on a single
+     triangle) whose signed volume is negative has all its triangles flipped
+     (two corners swapped), so every closed body faces outward; sheets are
+     left as they are (--no-orient skips this)
   4. with --min-area / --min-triangles, drop components smaller than that
-The output has the input's format and entity types (a MESH stays a MESH with
-its vertices in their order, a POLYMESH becomes a POLYFACE) unless --format or
---entity says otherwise. It is written to a temporary file beside OUT and then
-renamed, and never over the input.
+The format written is OUT's suffix (or --format). A DXF keeps each face's
+layer and entity type unless --entity says otherwise: a MESH stays a MESH
+with its vertices in their order, a POLYFACE a POLYFACE, a POLYMESH becomes a
+POLYFACE, and faces of four or more corners are written as their triangles.
+OUT is written to a temporary file beside it and then renamed, and never
+over the input.
 exit status: 0 written, 2 error.
 """
 
@@ -620,7 +623,11 @@ def _parser() -> argparse.ArgumentParser:
         help="do not flip closed components wound inward",
     )
     clean.add_argument(
-        "--layer", action="append", metavar="NAME", help="only this DXF layer"
+        "--layer",
+        action="append",
+        metavar="NAME",
+        help="clean and write only this DXF layer (repeatable; the other "
+        "layers are not written)",
     )
     common(clean)
 
