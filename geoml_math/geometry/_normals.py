@@ -250,9 +250,11 @@ def point_normals(points, k=12, orient="concave"):
     of its ``k`` neighbours lies off its tangent plane, over the median
     distance ``r`` from the point to them.  On a sphere of radius ``R`` that
     is about ``r / (4 R)``, so a dense sample of a gently curved surface can
-    read as flat; a larger ``k`` reads more of the curvature.  The neighbour graph joins each point to its ``k``
-    nearest; its pieces are its connected components, each oriented from its
-    own root, so two bodies far apart are each oriented on their own.  Tree
+    read as flat; a larger ``k`` reads more of the curvature.
+
+    The neighbour graph joins each point to its ``k`` nearest; its pieces
+    are its connected components, each oriented from its own root, so two
+    bodies far apart are each oriented on their own.  Tree
     weights are ``1 - |n_i . n_j| + 1e-9``, so the sign travels first across
     the edges where the normals agree best.
 

@@ -10,7 +10,10 @@ Run: ``.venv/bin/python tests/benchmarks/bench_declus.py [--peer-n N]``
    (``ncell=23`` from the sweep's smallest to its largest) and 4 offsets,
    against ``declustering_weights`` on the same 2-D subset.  Target: faster.
 
-Times are medians of several runs in this process; the ratio column is
+Times are medians of several runs in this process, run round-robin so that
+the engines share the machine's load; wall-clock and CPU (``process_time``)
+seconds are both given, the CPU figure being the steadier on a shared
+machine (everything here runs on one thread).  The ratio columns are
 time / time of ``declustering_weights`` on the same input.
 """
 
@@ -60,13 +63,20 @@ def plain_passes(xyz, origins=4, n_sizes=24):
             np.bincount(key)
 
 
-def median_time(fn, repeat):
-    times = []
+def interleaved(fns, repeat):
+    """Median wall and CPU seconds of each callable, run round-robin so that
+    all see the same load on a shared machine; and each one's last result."""
+    wall = [[] for _ in fns]
+    cpu = [[] for _ in fns]
+    out = [None] * len(fns)
     for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+        for i, fn in enumerate(fns):
+            t, c = time.perf_counter(), time.process_time()
+            out[i] = fn()
+            cpu[i].append(time.process_time() - c)
+            wall[i].append(time.perf_counter() - t)
+    med = statistics.median
+    return [med(w) for w in wall], [med(c) for c in cpu], out
 
 
 def main(argv=None):
@@ -74,17 +84,20 @@ def main(argv=None):
     parser.add_argument("--n", type=int, default=100_000)
     parser.add_argument("--peer-n", type=int, default=10_000)
     parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--peer-repeat", type=int, default=3)
     args = parser.parse_args(argv)
 
     xyz, values = clustered(args.n, 3)
     declustering_weights(xyz, values)  # warm up
-    t_ours = median_time(lambda: declustering_weights(xyz, values), args.repeat)
-    t_plain = median_time(lambda: plain_passes(xyz), args.repeat)
-    w, cell = declustering_weights(xyz, values)
+    wall, cpu, ((w, cell), _) = interleaved(
+        [lambda: declustering_weights(xyz, values), lambda: plain_passes(xyz)],
+        args.repeat,
+    )
     rows = [
-        (f"declustering_weights, auto cell, {args.n} x 3", t_ours, 1.0),
-        ("floor+key+bincount x 96 (plain)", t_plain, t_plain / t_ours),
-    ]
+        (f"declustering_weights, auto cell, {args.n} x 3", wall[0], cpu[0], 1, 1),
+        ("floor+key+bincount x 96 (plain)", wall[1], cpu[1],
+         wall[1] / wall[0], cpu[1] / cpu[0]),
+    ]  # fmt: skip
     print(
         f"chosen cell {cell:.3f}; naive mean {values.mean():.4f}, "
         f"declustered mean {w @ values / w.sum():.4f}"
@@ -112,24 +125,27 @@ def main(argv=None):
                 contextlib.redirect_stdout(io.StringIO()),
                 contextlib.redirect_stderr(io.StringIO()),
             ):
+                # iminmax=1 keeps the smallest declustered mean (the high
+                # values are the clustered ones); 23 steps = 24 sizes.
                 return gs.declus(df, "X", "Y", "V", 1, 4, 23, cmin, length)
 
-        t_ours2 = median_time(lambda: declustering_weights(xy, v), args.repeat)
-        t_peer = median_time(peer, 3)
-        rows.append((f"declustering_weights, auto cell, {n} x 2", t_ours2, 1.0))
-        rows.append((f"geostatspy declus, same {n} x 2", t_peer, t_peer / t_ours2))
-        w_gs, sizes_gs, means_gs = peer()
-        w_ours, cell_ours = declustering_weights(xy, v)
+        wall, cpu, ((w_ours, cell_ours), (w_gs, sizes_gs, means_gs)) = interleaved(
+            [lambda: declustering_weights(xy, v), peer], args.peer_repeat
+        )
+        rows.append((f"declustering_weights, auto cell, {n} x 2", wall[0], cpu[0],
+                     1, 1))  # fmt: skip
+        rows.append((f"geostatspy declus, same {n} x 2", wall[1], cpu[1],
+                     wall[1] / wall[0], cpu[1] / cpu[0]))  # fmt: skip
+        best = 1 + int(np.argmin(means_gs[1:]))
         print(
             f"2-D subset: ours cell {cell_ours:.2f} declustered mean "
-            f"{w_ours @ v / n:.4f}; geostatspy (min mean, linear sweep) "
-            f"cell {sizes_gs[1:][np.argmin(means_gs[1:])]:.2f} mean "
-            f"{w_gs @ v / n:.4f}; naive {v.mean():.4f}"
+            f"{w_ours @ v / n:.4f}; geostatspy (linear sweep, min mean) cell "
+            f"{sizes_gs[best]:.2f} mean {w_gs @ v / n:.4f}; naive {v.mean():.4f}"
         )
 
-    print(f"{'case':<48} {'median s':>10} {'ratio':>8}")
-    for name, t, r in rows:
-        print(f"{name:<48} {t:>10.4f} {r:>8.2f}")
+    print(f"{'case':<46} {'wall s':>8} {'cpu s':>8} {'wall x':>7} {'cpu x':>7}")
+    for name, w_, c_, rw, rc in rows:
+        print(f"{name:<46} {w_:>8.4f} {c_:>8.4f} {rw:>7.2f} {rc:>7.2f}")
     return 0
 
 

@@ -14,13 +14,17 @@ length is 4x the mean spacing, so the notch of the C stays open.
    alphashape is slow (a Python loop over simplices and a shapely union in
    2-D; a trimesh build in 3-D).  Target: >= 50x faster.
 
-Times are medians of several runs in this process; the ratio column is
-time / time of ``concave_hull`` on the same points.
+Times are medians of several runs in this process, the engines run
+round-robin so that they share the machine's load; both wall-clock and CPU
+(``process_time``) seconds are given, since on a shared machine the CPU time
+is the steadier figure (every engine here runs on one thread).  The ratio
+columns are time / time of ``concave_hull`` on the same points.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import statistics
 import sys
 import time
@@ -49,13 +53,20 @@ def c_shape(n, d, seed=0):
     return out, 4.0 * spacing
 
 
-def median_time(fn, repeat):
-    times, out = [], None
+def interleaved(fns, repeat):
+    """Median wall and CPU seconds of each callable, run round-robin so that
+    all see the same load on a shared machine; and each one's last result."""
+    wall = [[] for _ in fns]
+    cpu = [[] for _ in fns]
+    out = [None] * len(fns)
     for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), out
+        for i, fn in enumerate(fns):
+            t, c = time.perf_counter(), time.process_time()
+            out[i] = fn()
+            cpu[i].append(time.process_time() - c)
+            wall[i].append(time.perf_counter() - t)
+    med = statistics.median
+    return [med(w) for w in wall], [med(c) for c in cpu], out
 
 
 def alphashape_run(points, length):
@@ -70,7 +81,8 @@ def main(argv=None):
     parser.add_argument("--n3", type=int, default=10_000)
     parser.add_argument("--alpha-n2", type=int, default=5_000)
     parser.add_argument("--alpha-n3", type=int, default=2_000)
-    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--alpha-repeat", type=int, default=3)
     args = parser.parse_args(argv)
     from scipy.spatial import Delaunay
 
@@ -78,40 +90,42 @@ def main(argv=None):
     for d, n, n_alpha in ((2, args.n2, args.alpha_n2), (3, args.n3, args.alpha_n3)):
         points, length = c_shape(n, d)
         concave_hull(points[:100], length)  # warm up
-        t_ours, hull = median_time(lambda: concave_hull(points, length), args.repeat)
-        t_del, _ = median_time(lambda: Delaunay(points), args.repeat)
-        rows.append(
-            (f"{d}-D concave_hull, n={n}", t_ours, 1.0, f"{hull.kept.sum()} kept")
+        wall, cpu, (hull, _) = interleaved(
+            [
+                functools.partial(concave_hull, points, length),
+                functools.partial(Delaunay, points),
+            ],
+            args.repeat,
         )
-        rows.append((f"{d}-D scipy Delaunay alone, n={n}", t_del, t_del / t_ours, ""))
+        rows.append((f"{d}-D concave_hull, n={n}", wall[0], cpu[0], 1.0, 1.0,
+                     f"{hull.kept.sum()} kept"))  # fmt: skip
+        rows.append((f"{d}-D scipy Delaunay alone, n={n}", wall[1], cpu[1],
+                     wall[1] / wall[0], cpu[1] / cpu[0], ""))  # fmt: skip
         try:
             import alphashape  # noqa: F401
         except ImportError as exc:
             print(f"alphashape not importable ({exc}): peer skipped")
             continue
         sub, sub_length = c_shape(n_alpha, d, seed=1)
-        t_small, small = median_time(
-            lambda: concave_hull(sub, sub_length), args.repeat
+        wall, cpu, (small, shape) = interleaved(
+            [
+                functools.partial(concave_hull, sub, sub_length),
+                functools.partial(alphashape_run, sub, sub_length),
+            ],
+            args.alpha_repeat,
         )
-        t_alpha, shape = median_time(lambda: alphashape_run(sub, sub_length), 3)
-        if d == 2:
-            kept_area = np.linalg.det(
-                sub[small.simplices[:, 1:]] - sub[small.simplices[:, :1]]
-            ).sum() / 2
-            note = f"area ours {kept_area:.0f}, alphashape {shape.area:.0f}"
-        else:
-            kept_vol = np.linalg.det(
-                sub[small.simplices[:, 1:]] - sub[small.simplices[:, :1]]
-            ).sum() / 6
-            note = f"volume ours {kept_vol:.0f}, alphashape {abs(shape.volume):.0f}"
-        rows.append((f"{d}-D concave_hull, n={n_alpha}", t_small, 1.0, ""))
-        rows.append(
-            (f"{d}-D alphashape, same n={n_alpha}", t_alpha, t_alpha / t_small, note)
-        )
+        e = sub[small.simplices[:, 1:]] - sub[small.simplices[:, :1]]
+        kept = np.linalg.det(e).sum() / (2 if d == 2 else 6)
+        theirs = shape.area if d == 2 else abs(shape.volume)
+        note = f"{'area' if d == 2 else 'volume'} ours {kept:.0f}, theirs {theirs:.0f}"
+        rows.append((f"{d}-D concave_hull, n={n_alpha}", wall[0], cpu[0], 1.0, 1.0,
+                     ""))  # fmt: skip
+        rows.append((f"{d}-D alphashape, same n={n_alpha}", wall[1], cpu[1],
+                     wall[1] / wall[0], cpu[1] / cpu[0], note))  # fmt: skip
 
-    print(f"{'case':<40} {'median s':>9} {'ratio':>8}  note")
-    for name, t, r, note in rows:
-        print(f"{name:<40} {t:>9.4f} {r:>8.2f}  {note}")
+    print(f"{'case':<38} {'wall s':>8} {'cpu s':>8} {'wall x':>7} {'cpu x':>7}  note")
+    for name, w, c, rw, rc, note in rows:
+        print(f"{name:<38} {w:>8.4f} {c:>8.4f} {rw:>7.2f} {rc:>7.2f}  {note}")
     return 0
 
 

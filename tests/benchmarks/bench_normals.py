@@ -17,9 +17,12 @@ normals from 12 neighbours and orients them consistently:
   inside the timer.
 
 Every engine pays its own conversions inside the timer.  Times are medians
-of several runs in this process; the ratio is time / time of
-``point_normals``.  The last column is the fraction of normals pointing
-outward of the body (consistency: 0 or 1 is consistent).
+of several runs in this process, run round-robin so that the engines share
+the machine's load; wall-clock and CPU (``process_time``, summed over
+threads: VTK's SMP backend here is sequential, Open3D may use OpenMP) seconds
+are both given.  The ratios are time / time of ``point_normals``.  The
+last column is the fraction of normals pointing outward of the body (0 or
+1 is consistent; "concave" points inward on a convex body).
 """
 
 from __future__ import annotations
@@ -45,13 +48,20 @@ def bumpy_sphere(n, seed=0):
     return u * r[:, None] + OFFSET, u
 
 
-def median_time(fn, repeat):
-    times, out = [], None
+def interleaved(fns, repeat):
+    """Median wall and CPU seconds of each callable, run round-robin so that
+    all see the same load on a shared machine; and each one's last result."""
+    wall = [[] for _ in fns]
+    cpu = [[] for _ in fns]
+    out = [None] * len(fns)
     for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), out
+        for i, fn in enumerate(fns):
+            t, c = time.perf_counter(), time.process_time()
+            out[i] = fn()
+            cpu[i].append(time.process_time() - c)
+            wall[i].append(time.perf_counter() - t)
+    med = statistics.median
+    return [med(w) for w in wall], [med(c) for c in cpu], out
 
 
 def ours(points):
@@ -109,27 +119,28 @@ def main(argv=None):
     args = parser.parse_args(argv)
     points, u = bumpy_sphere(args.n)
 
+    names = ["geoml_math point_normals (concave)"]
+    fns = [lambda: ours(points)]
     ours(points[:1000])  # warm up imports
-    t0, n0 = median_time(lambda: ours(points), args.repeat)
-    rows = [("geoml_math point_normals (concave)", t0, 1.0, outward(n0, u))]
     try:
         vtk_pca(points[:1000])
-        t1, n1 = median_time(lambda: vtk_pca(points), args.repeat)
-        rows.append(("VTK vtkPCANormalEstimation + graph", t1, t1 / t0, outward(n1, u)))
+        names.append("VTK vtkPCANormalEstimation + graph")
+        fns.append(lambda: vtk_pca(points))
     except ImportError as exc:
         print(f"pyvista/vtk not importable ({exc}): peer skipped")
     o3d = open3d_module()
     if o3d is not None:
         open3d_normals(o3d, points[:1000])
-        t2, n2 = median_time(lambda: open3d_normals(o3d, points), args.repeat)
-        rows.append(
-            ("Open3D estimate_normals + tangent plane", t2, t2 / t0, outward(n2, u))
-        )
+        names.append("Open3D estimate_normals + tangent plane")
+        fns.append(lambda: open3d_normals(o3d, points))
+    wall, cpu, out = interleaved(fns, args.repeat)
 
-    print(f"n = {args.n}, k = 12, median of {args.repeat} runs")
-    print(f"{'engine':<44} {'median s':>9} {'ratio':>7} {'outward':>8}")
-    for name, t, r, o in rows:
-        print(f"{name:<44} {t:>9.3f} {r:>7.2f} {o:>8.3f}")
+    print(f"n = {args.n}, k = 12, median of {args.repeat} runs (round-robin)")
+    print(f"{'engine':<42} {'wall s':>8} {'cpu s':>8} {'wall x':>7} {'cpu x':>7} "
+          f"{'outward':>8}")  # fmt: skip
+    for name, w, c, normals in zip(names, wall, cpu, out):
+        print(f"{name:<42} {w:>8.3f} {c:>8.3f} {w / wall[0]:>7.2f} "
+              f"{c / cpu[0]:>7.2f} {outward(normals, u):>8.3f}")  # fmt: skip
     return 0
 
 
