@@ -133,7 +133,8 @@ def _choose_cell(coords, values, origins, n_sizes):
     best_cell, best_dep, best_w = float(sizes[0]), -np.inf, None
     for size in sizes:
         w = lattices.weights(float(size))
-        dep = abs(float(w @ values) / float(w.sum()) - naive)
+        # einsum, not BLAS: a threaded ddot costs more than it saves here.
+        dep = abs(float(np.einsum("i,i->", w, values)) / float(w.sum()) - naive)
         if dep > best_dep + tie:
             best_cell, best_dep, best_w = float(size), dep, w
     return best_cell, best_w
