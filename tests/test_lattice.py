@@ -475,6 +475,14 @@ def test_one_ring_marks_every_block_sharing_a_corner(seed):
     assert_array_equal(grow(corners, marked, 1), _brute_force_ring(corners, marked))
 
 
+@pytest.mark.parametrize("k", [1, 2, 3, 4, 5, 8, 9])
+def test_one_ring_matches_brute_force_for_any_corner_count(k):
+    rng = np.random.default_rng(k)
+    corners = rng.integers(0, 120, size=(60, k))
+    marked = rng.random(60) < 0.1
+    assert_array_equal(grow(corners, marked, 1), _brute_force_ring(corners, marked))
+
+
 @pytest.mark.parametrize("rings", [1, 2, 3])
 def test_rings_reach_blocks_within_that_many_steps_on_a_regular_grid(rings):
     corners, ijk = _block_grid(9, 8, 7)

@@ -606,11 +606,20 @@ def grow(corners, marked, rings):
         _, slot = np.unique(ids, return_inverse=True)
         slot = slot.reshape(ids.shape)
         n_ids = int(slot.max()) + 1
+    # a row of k bools is k contiguous bytes: for k = 1, 2, 4 or 8 "any" is
+    # one unsigned integer per row being non-zero
+    word = {1: np.uint8, 2: np.uint16, 4: np.uint32, 8: np.uint64}.get(ids.shape[1])
+    hot = np.zeros(n_ids, dtype=bool)
+    frontier = out
     for _ in range(rings):
-        hot = np.zeros(n_ids, dtype=bool)
-        hot[slot[out]] = True
-        new = hot[slot].any(axis=1)
-        if np.array_equal(new, out):
+        hot[slot[frontier]] = True
+        touched = hot[slot]
+        if word is not None:
+            new = touched.view(word).reshape(-1) != 0
+        else:
+            new = touched.any(axis=1)
+        frontier = new & ~out
+        if not frontier.any():
             break
         out = new
     return out
