@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -152,7 +153,7 @@ class _Loaded:
         self.triangles = triangles
         self.layers = layers  # (m,) str per triangle, or None
         self.entities = entities  # (m,) str per triangle, or None
-        self.entity_counts = counts  # {type: faces}, or None
+        self.entity_counts = counts  # {type: {entities, faces}}, or None
 
 
 def _load(path, *, layers=None, progress=None) -> _Loaded:
@@ -164,7 +165,15 @@ def _load(path, *, layers=None, progress=None) -> _Loaded:
         from geoml_math.adapters._dxf import read_dxf
 
         mesh = read_dxf(path, layers=layers, progress=progress)
-        kinds, counts = np.unique(mesh.entity_types, return_counts=True)
+        counts = {}
+        for kind in dict.fromkeys(mesh.entity_types.tolist()):  # file order
+            mine = mesh.entity_types == kind
+            handles = mesh.handles[mine]
+            named = np.unique(handles[handles != ""]).size
+            counts[kind] = {
+                "entities": int(named + (handles == "").sum()),
+                "faces": int(mine.sum()),
+            }
         return _Loaded(
             path,
             fmt,
@@ -172,7 +181,7 @@ def _load(path, *, layers=None, progress=None) -> _Loaded:
             mesh.triangles,
             mesh.triangle_layers,
             mesh.triangle_entity_types,
-            {str(k): int(c) for k, c in zip(kinds, counts)},
+            counts,
         )
     if layers:
         raise ValueError(f"{path}: --layer applies to DXF files only")
@@ -235,7 +244,11 @@ def _table(entry: dict) -> str:
     lines = []
     what = entry["format"].upper()
     if entry.get("entities"):
-        kinds = ", ".join(f"{c} {k}" for k, c in entry["entities"].items())
+        kinds = ", ".join(
+            f"{c['entities']} {k}"
+            + (f" ({c['faces']} faces)" if c["faces"] != c["entities"] else "")
+            for k, c in entry["entities"].items()
+        )
         n_layers = len(entry.get("layers", {}))
         what += f": {kinds} on {n_layers} layer{'s' * (n_layers != 1)}"
     lines.append(f"{entry['file']}  ({what})")
@@ -681,7 +694,13 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # --help, or a usage error (status 2)
         return int(exc.code or 0)
     handler = {"check": _cmd_check, "clean": _cmd_clean, "compare": _cmd_compare}
-    return handler[args.command](args)
+    try:
+        return handler[args.command](args)
+    except BrokenPipeError:  # e.g. ``geoml-math check big.dxf | head``
+        # Python's advice: point stdout at devnull so the exit flush is quiet.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_ERROR
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -447,3 +447,13 @@ def test_clean_surface_says_where_every_kept_triangle_came_from():
     _, out_tri, kept, _ = clean_surface(pts, tri, orient=False)
     np.testing.assert_array_equal(out_tri, tri[kept])
     assert np.all(np.diff(kept) > 0)
+
+
+def test_check_counts_entities_and_their_faces(capsys):
+    status, data = check_json(capsys, REAL / "uncommon.dxf")
+    assert data["files"][0]["entities"] == {
+        "MESH": {"entities": 1, "faces": 54},
+        "POLYFACE": {"entities": 1, "faces": 3},
+    }
+    _, out, _ = run(capsys, "check", REAL / "uncommon.dxf")
+    assert "1 MESH (54 faces), 1 POLYFACE (3 faces) on 1 layer" in out
