@@ -143,7 +143,7 @@ class HermiteRBF:
         inside a convex body); or False, to fit values alone. A single normal
         is enough to pin the field.
     basis : {"cubic", "thin_plate", "linear"}
-        "cubic" (r**3, Hermite), "thin_plate" (r**2 log r) or "linear" (r),
+        "cubic" (``r**3``, Hermite), "thin_plate" (``r**2 log r``) or "linear" (``r``),
         the last two through off-surface points.
     transform : (d, d) array_like or callable, optional
         Applied before distances are measured, for anisotropy: a matrix

@@ -1,6 +1,7 @@
 """Benchmark geoml_math.rbf beside SciPy's RBFInterpolator and LAPACK.
 
-Run: .venv/bin/python tests/benchmarks/bench_rbf.py [--quick]
+Run: .venv/bin/python tests/benchmarks/bench_rbf.py [--quick] [fit] [eval]
+[max_error] [contour] (all sections by default)
 
 Prints medians (seconds) of several runs and ratios, all in this process on
 the same inputs:
@@ -140,7 +141,7 @@ def bench_eval():
     from geoml_math.rbf import HermiteRBF
     from geoml_math.rbf._hermite import DEFAULT_MEMORY_BUDGET
 
-    n = 300 if QUICK else 1000
+    n = 300
     m = 200_000 if QUICK else 1_000_000
     u = fibonacci_sphere(n)
     rbf = HermiteRBF(MINE + 50.0 * u, normals=u)
@@ -160,11 +161,12 @@ def bench_eval():
     t_eval = timed(lambda: rbf.evaluate(q), 3)
     vals = np.sin(u[:, 0])
     scipy_rbf = RBFInterpolator(MINE + 50.0 * u, vals, kernel="cubic", degree=1)
-    t_scipy = timed(lambda: scipy_rbf(q), 3)
+    t_scipy = timed(lambda: scipy_rbf(q[: m // 10]), 3)
+    t_scipy = (10 * t_scipy[0], 10 * t_scipy[1])
     row(f"kernel-matrix rows, {n * 4} columns (NumPy, chunked)", t_rows, t_rows)
     row("HermiteRBF __call__ (value)", t_call, t_rows)
     row("HermiteRBF evaluate (value + gradient)", t_eval, t_rows)
-    row(f"RBFInterpolator cubic call, {n} centres (values only)", t_scipy, t_rows)
+    row(f"RBFInterpolator cubic, {n} centres, values (1e5 pts x 10)", t_scipy, t_rows)
     a = rbf.evaluate(q[:20000], memory_budget=2**20)[0]
     b = rbf.evaluate(q[:20000], memory_budget=2**31)[0]
     print(f"  chunked vs unchunked max |difference|: {np.abs(a - b).max():.2e}")
@@ -202,11 +204,16 @@ def bench_max_error():
         ("sheet3d", 5_000 if QUICK else 20_000, 0.05, "3-D sheet with normals, cubic"),
         ("heights2d", 20_000 if QUICK else 100_000, 0.01, "2-D height values, cubic"),
     ]
-    print("\n3. max_error fits on a smooth surface (fresh process each)")
+    print("\n3. max_error fits on a smooth surface (fresh process each, BLAS 1 thread)")
     for kind, n, budget, label in cases:
         code = _CHILD.format(here=here, kind=kind, n=n, budget=budget)
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
         out = subprocess.run(
-            [sys.executable, "-c", code], capture_output=True, text=True, check=False
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            check=False,
+            env=env,
         )
         line = [s for s in out.stdout.splitlines() if s.startswith("{")]
         if not line:
@@ -264,7 +271,12 @@ if __name__ == "__main__":
     print("BLAS:", [(i["internal_api"], i["num_threads"]) for i in info])
     print("cores:", os.cpu_count(), "load:", os.getloadavg())
     print("medians of 3 runs: wall seconds and ratio | process CPU seconds and ratio")
-    bench_fit()
-    bench_eval()
-    bench_max_error()
-    bench_contour()
+    sections = {
+        "fit": bench_fit,
+        "eval": bench_eval,
+        "max_error": bench_max_error,
+        "contour": bench_contour,
+    }
+    chosen = [a for a in sys.argv[1:] if a in sections] or list(sections)
+    for name in chosen:
+        sections[name]()
