@@ -12,6 +12,7 @@ import numpy as np
 import tensorflow as tf
 
 from geoml_math.interpolate._tensors import as_float64, is_eager
+from geoml_math.interpolate._tensors import no_autograph as _no_autograph
 
 __all__ = [
     "InterpolationMatrix",
@@ -197,6 +198,7 @@ class InterpolationMatrix:
             )
         return x
 
+    @_no_autograph
     def matmul(self, x, power=1.0):
         """The product with node values: ``y[r] = sum_k w[r, k]**power x[i[r, k]]``.
 
@@ -220,6 +222,7 @@ class InterpolationMatrix:
             return tf.reduce_sum(w * g, axis=1)
         return tf.einsum("mk,mkc->mc", w, g)
 
+    @_no_autograph
     def outer_product(self, other):
         """Row-wise outer (Kronecker) product with another matrix.
 
@@ -287,6 +290,7 @@ class _SeparableMatrix(InterpolationMatrix):
     def shape(self):
         return (self._factors[0][0].shape[0], self.full_size)
 
+    @_no_autograph
     def matmul(self, x, power=1.0):
         x = self._check_x(x)
         ws = [w if power == 1.0 else w**power for w, _ in self._factors]
@@ -399,6 +403,7 @@ class _Interpolator:
             for ax, n in enumerate(self._size)
         ]
 
+    @_no_autograph
     def make_interpolation_matrix(self, coordinates, derivative=-1):
         """Sparse matrix from grid values to values at ``coordinates``.
 
@@ -435,6 +440,7 @@ class _Interpolator:
             )
         return values
 
+    @_no_autograph
     def interpolate(self, values, coordinates):
         """Interpolated values at ``coordinates``.
 
@@ -454,6 +460,7 @@ class _Interpolator:
         values = self._check_values(values)
         return self.make_interpolation_matrix(coordinates).matmul(values)
 
+    @_no_autograph
     def interpolate_gradient(self, values, coordinates, directions):
         """Directional derivatives at ``coordinates``, per coordinate unit.
 
@@ -608,6 +615,7 @@ class CubicConv2DFull(_Interpolator):
 
     _ndim = 2
 
+    @_no_autograph
     def make_interpolation_matrix(self, coordinates, derivative=-1):
         """Sparse matrix from grid values to values at ``coordinates``.
 
@@ -655,6 +663,7 @@ class CubicConvND(_Interpolator):
     TensorShape([1, 256])
     """
 
+    @_no_autograph
     def make_interpolation_matrix(self, coordinates, derivative=-1):
         """Sparse matrix from grid values to values at ``coordinates``.
 

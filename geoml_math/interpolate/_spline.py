@@ -9,6 +9,7 @@ import numpy as np
 import tensorflow as tf
 
 from geoml_math.interpolate._tensors import as_float64, is_eager, safe_div
+from geoml_math.interpolate._tensors import no_autograph as _no_autograph
 
 __all__ = ["CubicSpline", "MonotonicCubicSpline"]
 
@@ -136,6 +137,44 @@ def _monotone_bracket(coef, target):
     return a, b
 
 
+def _safeguarded_newton(coef, target, t, a, b, iterations: int):
+    """Newton iterations kept inside the sign-change bracket [a, b] (in s).
+
+    Each step is a Horner pass over the gathered coefficients. The step
+    solves the local quadratic model (second-order Newton, exact to
+    O(step**3) on a cubic), so a root next to a hump converges as fast as
+    any other; a step that would leave the bracket, or that goes the wrong
+    way, is replaced by bisection. Runs as one ``tf.while_loop`` so the
+    graph stays small whatever ``iterations`` is.
+    """
+    c2, c3 = coef[..., 4], coef[..., 5]
+
+    def body(i, t, a, b):
+        g, gp = _horner(coef, t)
+        g = g - target
+        a = tf.where(g < 0.0, t, a)
+        b = tf.where(g > 0.0, t, b)
+        gpp = 2.0 * c2 + 6.0 * c3 * t
+        disc = gp * gp - 2.0 * g * gpp
+        step = tf.where(
+            disc >= 0.0,
+            safe_div(-2.0 * g, gp + tf.sqrt(tf.maximum(disc, 0.0))),
+            -safe_div(g, gp),
+        )
+        tn = t + step
+        ok = (tn >= a) & (tn <= b) & ((step * g < 0.0) | tf.equal(g, 0.0))
+        return i + 1, tf.where(ok, tn, 0.5 * (a + b)), a, b
+
+    if iterations == 0:
+        return t, a, b
+    _, t, a, b = tf.while_loop(
+        lambda i, *_: i < iterations,
+        body,
+        (tf.constant(0), t, a, b),
+    )
+    return t, a, b
+
+
 def _check_steps(steps) -> int:
     if isinstance(steps, (bool, np.bool_)) or not isinstance(steps, (int, np.integer)):
         raise TypeError(f"steps must be an int, got {type(steps).__name__}")
@@ -150,6 +189,7 @@ class _CubicSpline:
     def _slopes(self, x, y):
         raise NotImplementedError  # pragma: no cover
 
+    @_no_autograph
     def interpolate(self, x, y, xnew, grad=False):
         """Optimized cubic spline interpolation.
 
@@ -187,6 +227,7 @@ class _CubicSpline:
             value, slope = value[:, 0], slope[:, 0]
         return (value, slope) if grad else value
 
+    @_no_autograph
     def interpolate_d1(self, x, y, xnew):
         """The derivative dy/dx of the spline at ``xnew``.
 
@@ -204,6 +245,7 @@ class _CubicSpline:
         """
         return self.interpolate(x, y, xnew, grad=True)[1]
 
+    @_no_autograph
     def invert(self, x, y, ynew, steps=12):
         """Solves interpolate(x, y, t) == ynew for t.
 
@@ -286,23 +328,7 @@ class _CubicSpline:
         x_k = coef_d[..., 0]
         a, b = _monotone_bracket(coef_d, yn_d)
         t = tf.clip_by_value(t0 - x_k, a, b)
-        for _ in range(steps - 1):
-            g, gp = _horner(coef_d, t)
-            g = g - yn_d
-            a = tf.where(g < 0.0, t, a)
-            b = tf.where(g > 0.0, t, b)
-            # Newton on the local quadratic model (exact to O(step^3) for a
-            # cubic), so a root next to a hump converges as fast as any other
-            gpp = 2.0 * coef_d[..., 4] + 6.0 * coef_d[..., 5] * t
-            disc = gp * gp - 2.0 * g * gpp
-            step = tf.where(
-                disc >= 0.0,
-                safe_div(-2.0 * g, gp + tf.sqrt(tf.maximum(disc, 0.0))),
-                -safe_div(g, gp),
-            )
-            tn = t + step
-            ok = (tn >= a) & (tn <= b) & ((step * g < 0.0) | tf.equal(g, 0.0))
-            t = tf.where(ok, tn, 0.5 * (a + b))
+        t, a, b = _safeguarded_newton(coef_d, yn_d, t, a, b, steps - 1)
         t = t + x_k
         a = a + x_k
         b = b + x_k

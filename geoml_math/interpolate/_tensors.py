@@ -49,3 +49,12 @@ def is_eager(*tensors) -> bool:
     return tf.executing_eagerly() and all(
         not isinstance(t, tf.Tensor) or hasattr(t, "numpy") for t in tensors
     )
+
+
+def no_autograph(fn):
+    """Keep AutoGraph out of a function made of TensorFlow ops only.
+
+    Our code has no Python control flow on tensors, so converting it buys
+    nothing and costs seconds at the first trace inside ``tf.function``.
+    """
+    return tf.autograph.experimental.do_not_convert(fn)
