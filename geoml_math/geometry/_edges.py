@@ -488,4 +488,4 @@ def _welded(points, triangles, precision):
     if pts.shape[0] == 0:
         return tri, 0
     rep, _, _ = _representatives(pts, precision)
-    return (tri if rep is None else rep[tri]), pts.shape[0]
+    return (tri if rep is None else np.take(rep, tri)), pts.shape[0]

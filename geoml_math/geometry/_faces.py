@@ -180,7 +180,7 @@ def fan_triangulation(faces):
 
 
 def _corners(points: np.ndarray, triangles: np.ndarray):
-    return points[triangles[:, 0]], points[triangles[:, 1]], points[triangles[:, 2]]
+    return tuple(np.take(points, triangles[:, k], axis=0) for k in range(3))
 
 
 _CHUNK = 1 << 14
@@ -197,9 +197,11 @@ def _face_cross(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     for s in range(0, m, _CHUNK):
         e = min(m, s + _CHUNK)
         t = triangles[s:e]
-        p0 = points[t[:, 0]]
-        u = points[t[:, 1]] - p0
-        v = points[t[:, 2]] - p0
+        p0 = np.take(points, t[:, 0], axis=0)
+        u = np.take(points, t[:, 1], axis=0)
+        u -= p0
+        v = np.take(points, t[:, 2], axis=0)
+        v -= p0
         o = out[s:e]
         np.multiply(u[:, 1], v[:, 2], out=o[:, 0])
         o[:, 0] -= u[:, 2] * v[:, 1]

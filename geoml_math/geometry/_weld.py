@@ -262,8 +262,12 @@ def _cells(bins: np.ndarray):
     hb = 63 - _bits(n)
     order, skey = _packed_order(_top_bits(_hash(bins), hb), hb)
     start = _run_starts(skey)
-    sbins = bins[order]
-    mixed = ~start[1:] & (sbins[1:] != sbins[:-1]).any(axis=1)
+    sbins = np.take(bins, order, axis=0)
+    differ = sbins[1:, 0] != sbins[:-1, 0]
+    for a in range(1, bins.shape[1]):
+        differ |= sbins[1:, a] != sbins[:-1, a]
+    mixed = differ
+    mixed &= ~start[1:]
     if mixed.any():
         # Hash collision: split the runs concerned by their exact bins.
         run = np.cumsum(start) - 1
@@ -418,11 +422,29 @@ def _crowded_points(points: np.ndarray, lo: np.ndarray, h: float) -> np.ndarray:
     return np.flatnonzero(rim)
 
 
+def _looks_like_a_soup(points: np.ndarray, lo: np.ndarray, h: float) -> bool:
+    """Whether a quarter or more of the first points repeat an earlier bin.
+
+    A speed choice only (both paths give the same answer): an STL file or a
+    pyvista.Cylinder lists every corner of every triangle, so its first few
+    thousand points are already full of copies.
+    """
+    head = points[:_CHUNK]
+    if head.shape[0] < 64:
+        return False
+    b = ((head - lo) / h).astype(INDEX)
+    k = np.sort(_hash(b))
+    return bool(np.count_nonzero(k[1:] == k[:-1]) * 4 >= head.shape[0])
+
+
 def _first_of_rest(points, rest, lo, h) -> np.ndarray:
     """For the points ``rest``, the lowest input index of their welded vertex."""
-    bins = np.floor((points[rest] - lo) / h).astype(INDEX)
+    sel = points if rest.size == points.shape[0] else np.take(points, rest, axis=0)
+    bins = sel - lo
+    bins /= h
+    bins = bins.astype(INDEX)  # non-negative, so truncation is floor
     cell, g, head = _cells(bins)
-    cell_bins = bins[head]
+    cell_bins = np.take(bins, head, axis=0)
     comp = np.arange(g, dtype=INDEX)
     cand = _candidates(cell_bins)
     if cand.size > 1:
@@ -451,7 +473,12 @@ def _representatives(points: np.ndarray, precision: int):
     lo, hi, h = _check_span(points, precision)
     if n < 2:
         return None, lo, hi
-    rest = _crowded_points(points, lo, h)
+    if _looks_like_a_soup(points, lo, h):
+        # Most points have copies: finding the lone ones would be a wasted
+        # sort; group them all into cells straight away.
+        rest = np.arange(n, dtype=INDEX)
+    else:
+        rest = _crowded_points(points, lo, h)
     if rest.size == 0:
         return None, lo, hi
     rep_rest = _first_of_rest(points, rest, lo, h)
@@ -560,7 +587,7 @@ def _rounded_order(points, first, lo, hi, precision):
     key = np.empty(ng, dtype=INDEX)
     for s in range(0, ng, _CHUNK):
         e = min(ng, s + _CHUNK)
-        x = points[s:e, 0] if first is None else points[first[s:e], 0]
+        x = points[s:e, 0] if first is None else np.take(points[:, 0], first[s:e])
         k = _scaled(x, precision)
         k -= qlo[0]
         k = k.astype(INDEX)
@@ -578,7 +605,9 @@ def _rounded_order(points, first, lo, hi, precision):
 
         def values(items, a=a):
             rows = items if first is None else first[items]
-            return (_scaled(points[rows, a], precision) - qlo[a]).astype(INDEX)
+            return (_scaled(np.take(points[:, a], rows), precision) - qlo[a]).astype(
+                INDEX
+            )
 
         refined = _refine(cur_order, cur_key, values)
         if refined is None:
@@ -639,7 +668,7 @@ def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
     order = _rounded_order(points, first, lo, hi, precision)
     rank = np.empty(ng, dtype=INDEX)
     rank[order] = np.arange(ng, dtype=INDEX)
-    return rank[compact[rep]], first[order]
+    return np.take(rank, np.take(compact, rep)), np.take(first, order)
 
 
 def weld(points, triangles, precision=DEFAULT_PRECISION):
@@ -699,7 +728,7 @@ def weld(points, triangles, precision=DEFAULT_PRECISION):
     precision = _check_precision(precision)
     pts, tri = as_mesh(points, triangles)
     group, first = weld_groups(pts, precision)
-    return pts[first], group[tri]
+    return np.take(pts, first, axis=0), np.take(group, tri)
 
 
 def weld_points(points, precision=DEFAULT_PRECISION):
