@@ -371,10 +371,14 @@ class _Interpolator:
         else:
             checks = [
                 tf.debugging.assert_greater_equal(
-                    u, -tol, message="coordinates lie outside the grid"
+                    u,
+                    tf.constant(-tol, tf.float64),
+                    message="coordinates lie outside the grid",
                 ),
                 tf.debugging.assert_less_equal(
-                    u, top + tol, message="coordinates lie outside the grid"
+                    u,
+                    tf.constant(top + tol, tf.float64),
+                    message="coordinates lie outside the grid",
                 ),
             ]
             with tf.control_dependencies(checks):
