@@ -21,7 +21,7 @@ from scipy.sparse.csgraph import connected_components
 
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
 from geoml_math._validation import as_mesh
-from geoml_math.geometry._weld import _check_precision, _representatives
+from geoml_math.geometry._weld import _check_precision, _packed_order, _representatives
 
 __all__ = ["edge_defects", "open_edges", "reversed_edges", "components"]
 
@@ -133,14 +133,17 @@ def edge_table(triangles: np.ndarray, n_vertices: int) -> EdgeTable:
     -----
     One stable sort of one packed int64 key per half-edge,
     ``(low * n + high) * 2 + backward``, then run-length counting; no Python
-    loop.  The undirected edge of a half-edge is ``key >> 1``, so the sort
-    groups each edge's half-edges with the forward ones first.  Past about
-    2.1e9 vertices the key would overflow and a lexsort is used instead.
+    loop. The sort is an ``np.sort`` of the keys with their position in the
+    low bits (several times cheaper than ``np.argsort``) while both fit in 63
+    bits, and a stable ``np.argsort`` past that. The undirected edge of a
+    half-edge is ``key >> 1``, so the sort groups each edge's half-edges with
+    the forward ones first. Past about 2.1e9 vertices the key would overflow
+    and a lexsort is used instead.
 
     Derived counts: open edges are ``(edge_count == 1).sum()``; the number
     of directed edges walked more than once the same way is
     ``((directed_count > 1) / directed_count).sum()`` (each such directed
-    edge counted once), or more simply :func:`_defect_counts`.  An edge
+    edge counted once), or more simply ``_defect_counts``. An edge
     shared by exactly two triangles walking it in opposite directions has
     ``edge_count == 2`` and ``directed_count == 1`` for both half-edges.
 
@@ -163,8 +166,8 @@ def edge_table(triangles: np.ndarray, n_vertices: int) -> EdgeTable:
     forward = src <= dst
     key = _edge_keys(triangles, int(n_vertices))
     if key is not None:
-        order = np.argsort(key, kind="stable")
-        skey = key[order]
+        # Stable argsort as one np.sort of keys carrying their position.
+        order, skey = _packed_order(key, max(1, int(n_vertices) ** 2).bit_length() + 1)
         ukey = skey >> 1
     else:  # pragma: no cover - needs > 2.1e9 vertices
         lo = np.minimum(src, dst)
