@@ -1,0 +1,151 @@
+"""Run tutorial code when the docs build, and show its output and pictures.
+
+A small Sphinx extension, so that every number and picture in a tutorial is
+computed by the build rather than pasted in.  Within one document the code
+blocks share a namespace, like the cells of a notebook, run in order.
+
+``.. tutorial-run::``
+    Runs its content; shows the code (unless ``:hide-code:``), what it
+    printed (unless ``:hide-output:``) and every figure passed to ``show``.
+    An exception fails the build (an error, which ``-W`` makes fatal).
+
+``show(figure, alt="")``
+    Available to the code: saves a matplotlib figure and puts it in the page
+    after the block.
+
+``:tutorial-value:`expression```
+    Evaluates an expression in the document's namespace and puts its
+    ``str`` in the text (format it in the expression: ``f"{x:.2f}"``).
+
+Code runs in a fresh temporary directory per document, so files a tutorial
+writes go nowhere near the sources and print as short names; a ``fixtures``
+link in it points to the repository's ``fixtures/`` (the repository being the
+``tutorial_run_root`` config value, by default the parent of the docs
+directory), so ``fixtures/real/...`` paths work.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import tempfile
+import traceback
+from pathlib import Path
+
+from docutils import nodes
+from docutils.parsers.rst import directives
+from sphinx.util.docutils import SphinxDirective
+
+_KEY = "tutorial_run_namespace"
+
+
+def _image_dir(env) -> Path:
+    # Beside the doctrees, as matplotlib's plot directive does: outside the
+    # source tree, inside the build.
+    return Path(env.app.doctreedir).parent / "tutorial_images"
+
+
+def _namespace(env) -> dict:
+    """The current document's namespace (temp_data is per document)."""
+    ns = env.temp_data.get(_KEY)
+    if ns is None:
+        cwd = Path(tempfile.mkdtemp(prefix="tutorial-"))
+        root = Path(env.config.tutorial_run_root or Path(env.srcdir).parent)
+        if (root / "fixtures").is_dir():
+            (cwd / "fixtures").symlink_to(root / "fixtures", target_is_directory=True)
+        ns = {"__name__": "__tutorial__", "_cwd": cwd, "_figures": []}
+        env.temp_data[_KEY] = ns
+        env.temp_data[_KEY + "_count"] = 0
+
+        def show(figure, alt=""):
+            ns["_figures"].append((figure, alt))
+
+        ns["show"] = show
+    return ns
+
+
+@contextlib.contextmanager
+def _in_root(env):
+    old = os.getcwd()
+    os.chdir(_namespace(env)["_cwd"])
+    try:
+        yield
+    finally:
+        os.chdir(old)
+
+
+class TutorialRun(SphinxDirective):
+    has_content = True
+    option_spec = {
+        "hide-code": directives.flag,
+        "hide-output": directives.flag,
+        "width": directives.unchanged,
+    }
+
+    def run(self):
+        env = self.env
+        ns = _namespace(env)
+        code = "\n".join(self.content)
+        ns["_figures"] = []
+        out = io.StringIO()
+        try:
+            with _in_root(env), contextlib.redirect_stdout(out):
+                exec(compile(code, f"<{env.docname}:{self.lineno}>", "exec"), ns)
+        except Exception:
+            raise self.error(
+                f"tutorial code failed:\n{code}\n\n{traceback.format_exc()}"
+            ) from None
+        result = []
+        if "hide-code" not in self.options:
+            block = nodes.literal_block(code, code, language="python")
+            result.append(block)
+        text = out.getvalue()
+        if text.strip() and "hide-output" not in self.options:
+            shown = nodes.literal_block(text, text, language="none")
+            shown["classes"].append("tutorial-output")
+            result.append(shown)
+        result += self._figures(ns)
+        return result
+
+    def _figures(self, ns):
+        env = self.env
+        figures, ns["_figures"] = ns["_figures"], []
+        if not figures:
+            return []
+        folder = _image_dir(env) / env.docname
+        folder.mkdir(parents=True, exist_ok=True)
+        doc_dir = Path(env.srcdir, env.docname).parent
+        found = []
+        for figure, alt in figures:
+            count = env.temp_data[_KEY + "_count"] = env.temp_data[_KEY + "_count"] + 1
+            path = folder / f"figure-{count}.png"
+            figure.savefig(path, dpi=100)
+            uri = os.path.relpath(path, doc_dir).replace(os.sep, "/")
+            image = nodes.image(uri=uri, alt=alt or f"figure {count}")
+            if "width" in self.options:
+                image["width"] = self.options["width"]
+            found.append(image)
+        return found
+
+
+def tutorial_value(name, rawtext, text, lineno, inliner, options=None, content=None):
+    env = inliner.document.settings.env
+    ns = _namespace(env)
+    try:
+        with _in_root(env):
+            value = eval(text, ns)
+    except Exception as exc:
+        msg = inliner.reporter.error(
+            f"tutorial value {text!r} failed: {type(exc).__name__}: {exc}",
+            line=lineno,
+        )
+        return [inliner.problematic(rawtext, rawtext, msg)], [msg]
+    return [nodes.Text(str(value))], []
+
+
+def setup(app):
+    app.add_config_value("tutorial_run_root", "", "env", types=[str])
+    app.add_directive("tutorial-run", TutorialRun)
+    app.add_role("tutorial-value", tutorial_value)
+    return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
