@@ -19,6 +19,17 @@ from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
 from geoml_math._validation import as_float, as_int, as_mesh
 from geoml_math.geometry._weld import weld_groups
 
+try:  # the kernels behind edge_defects and components, on welded triangles
+    from geoml_math.geometry._edges import _components, _defect_counts
+except ImportError:  # pragma: no cover - fall back to the public functions
+
+    def _defect_counts(welded, n):
+        return _g.edge_defects(np.zeros((n, 3)) + np.arange(n)[:, None], welded)
+
+    def _components(welded, n):
+        return _g.components(np.zeros((n, 3)) + np.arange(n)[:, None], welded)
+
+
 __all__ = [
     "surface_report",
     "defects",
@@ -102,9 +113,9 @@ def _piece_volumes(points, triangles, labels, count) -> np.ndarray:
     return np.bincount(labels, weights=det, minlength=count) / 6.0
 
 
-def _piece_closed(welded, n, labels, count) -> np.ndarray:
+def _piece_closed(welded, n, labels, count, edges=None) -> np.ndarray:
     """Whether each piece has no edge used by a single triangle."""
-    inverse, counts = _undirected(welded, n)
+    inverse, counts = _undirected(welded, n) if edges is None else edges
     side_open = counts[inverse] == 1
     tri_open = side_open.reshape(-1, 3).any(axis=1)
     open_per_piece = np.bincount(labels, weights=tri_open, minlength=count)
@@ -167,14 +178,13 @@ def surface_report(points, triangles, *, precision=DEFAULT_PRECISION) -> dict:
         bbox = {"min": box[0].tolist(), "max": box[1].tolist(), "diagonal": diagonal}
     else:
         bbox = {"min": None, "max": None, "diagonal": 0.0}
-    # One weld for the report: the edge and component counts are asked of the
-    # welded mesh, whose vertices are far enough apart that the functions'
-    # own welding changes nothing.
+    # One weld for the whole report: the edge and component counts are those
+    # of geometry.edge_defects and geometry.components, asked of the welded
+    # triangles through their kernels (their own welding would repeat it).
     group, first = weld_groups(pts, precision)
     welded, n_welded = group[tri], first.size
-    wpts = pts[first]
-    n_open, n_reversed = _g.edge_defects(wpts, welded, precision)
-    n_comp, labels = _g.components(wpts, welded, precision)
+    n_open, n_reversed = _defect_counts(welded, n_welded)
+    n_comp, labels = _components(welded, n_welded)
 
     a, b, c = welded.T
     degenerate = (a == b) | (b == c) | (c == a)
@@ -186,10 +196,10 @@ def surface_report(points, triangles, *, precision=DEFAULT_PRECISION) -> dict:
     else:
         twinned_groups = twinned_faces = 0
     if m:
-        inverse, counts = _undirected(welded, n_welded)
-        touching = int((counts == 4).sum())
+        edges = _undirected(welded, n_welded)
+        touching = int((edges[1] == 4).sum())
         labels = np.asarray(labels, dtype=INDEX)
-        closed = _piece_closed(welded, n_welded, labels, n_comp)
+        closed = _piece_closed(welded, n_welded, labels, n_comp, edges)
         volumes = _piece_volumes(pts, tri, labels, n_comp)
         inward = int((closed & (volumes < 0)).sum())
         n_closed = int(closed.sum())
