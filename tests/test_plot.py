@@ -514,3 +514,40 @@ def test_a_3d_hull_draws_its_boundary_triangles():
 def test_plot_hull_wants_a_hull():
     with pytest.raises(TypeError, match="ConcaveHull"):
         plot_hull([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+
+
+# --------------------------------------------------------------------------
+# the module
+# --------------------------------------------------------------------------
+
+
+def test_importing_the_module_does_not_import_matplotlib():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, geoml_math.plot; "
+        "print(any(m.split('.')[0] in ('matplotlib', 'mpl_toolkits') "
+        "for m in sys.modules))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == "False"
+
+
+def test_the_declustering_pictures_do_not_write_into_their_inputs(clustered):
+    xy, grade = read_only(*(a.copy() for a in clustered))
+    before = xy.copy(), grade.copy()
+    plot_declustering(xy, grade)
+    plot_cell_size_curve(xy, grade)
+    assert np.array_equal(xy, before[0]) and np.array_equal(grade, before[1])
+
+
+def test_no_pyplot_figure_is_left_behind(clustered):
+    import matplotlib.pyplot as plt
+
+    open_before = plt.get_fignums()
+    plot_defects(*cube_hole())
+    plot_declustering(*clustered)
+    assert plt.get_fignums() == open_before
