@@ -66,8 +66,10 @@ def inside_solid(
         ``check=True``).  It may be
         wound either way, and may hold several disjoint pieces and cavities
         (a cavity is a closed shell inside the body facing into it).
-    coordinates : (n, 3) array_like
-        The locations.
+    coordinates : (n, 3) array_like or dask.array.Array
+        The locations.  A dask array (chunked along the locations) gives a
+        lazy dask array back, mapped block by block with the mesh in the
+        graph once (needs the ``dask`` extra).
     method : {"auto", "embree", "fast_winding_number", "winding_number", "vtk"}
         The engine.  ``"auto"`` (the default) is ``"embree"``, the fastest of
         the exact ones.  ``"embree"``: ray-crossing parity, robust to rays
@@ -86,7 +88,7 @@ def inside_solid(
     Returns
     -------
     inside : (n,) ndarray of bool
-        One boolean per location.
+        One boolean per location (a lazy dask array for dask locations).
 
     Raises
     ------
@@ -150,6 +152,14 @@ def inside_solid(
     >>> inside_solid((pts, inward), [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]])
     array([ True, False])
     """
+    from geoml_math._dask import is_dask_array
+
+    if is_dask_array(coordinates):
+        from geoml_math import _dask
+
+        return _dask.inside_solid(
+            mesh, coordinates, method=method, check=check, chunk_size=chunk_size
+        )
     from geoml_math.adapters._convert import to_arrays
 
     points, triangles = to_arrays(mesh, "mesh")

@@ -1,0 +1,403 @@
+"""Point-wise queries on Dask arrays, mapped block by block.
+
+A dask array of coordinates, ``(n, d)`` and chunked along the points, goes
+through the same NumPy function a block at a time and comes back as a lazy
+dask array: nothing is computed until the caller asks.  The mesh,
+interpolator or fitted model the blocks need (the *payload*) enters the
+graph once, as a single key every block task depends on, so the scheduler
+sends it to each worker once instead of pickling it into every block's task.
+
+Dask is an optional extra (``pip install 'geoml-math[dask]'``): this module
+imports it only inside the functions, and :func:`is_dask_array` recognises a
+dask array without importing dask at all, so ``import geoml_math.geometry``
+stays light and NumPy in, NumPy out is untouched.
+
+Validation splits in two: what the array's metadata tells (number of
+columns, dtype) is checked at once, at the door; what only its values tell
+(NaN, coordinates outside a grid) is checked by the NumPy function on each
+block and raised when the result is computed.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+
+import numpy as np
+
+from geoml_math._lazy import require
+from geoml_math._numeric import FLOAT
+
+__all__ = [
+    "is_dask_array",
+    "map_points",
+    "inside_solid",
+    "map_sheet_elevation",
+    "map_rbf",
+    "map_interpolate",
+]
+
+_EXTRA = "dask"
+#: Key name prefix of the one graph key holding a payload.
+PAYLOAD_PREFIX = "geoml-payload-"
+
+
+def is_dask_array(x) -> bool:
+    """Whether ``x`` is a dask array, without importing dask.
+
+    A dask array can only exist once ``dask.array`` has been imported, so
+    when it has not been, the answer is False at no cost.
+    """
+    module = sys.modules.get("dask.array")
+    if module is None or not type(x).__module__.startswith("dask"):
+        return False
+    return isinstance(x, module.Array)
+
+
+def _dask_modules(feature):
+    dask = require("dask", feature, _EXTRA)
+    da = require("dask.array", feature, _EXTRA)
+    return dask, da
+
+
+def _check_coordinates(coords, name, dims):
+    """A dask (n, d) array of real numbers, rechunked to whole rows."""
+    if coords.ndim != 2 or int(coords.shape[1]) not in dims:
+        want = " or ".join(f"(n, {d})" for d in dims)
+        raise ValueError(
+            f"{name} must be a {want} dask array, got shape {coords.shape}"
+        )
+    dtype = coords.dtype
+    if dtype.kind not in "biufc":
+        raise TypeError(f"{name} must hold numbers, got dtype {dtype}")
+    if dtype.kind == "c":
+        raise TypeError(f"{name} must hold real numbers, got dtype {dtype}")
+    if len(coords.chunks[1]) != 1:
+        coords = coords.rechunk({1: -1})
+    return coords
+
+
+def _ship(payload, feature):
+    """The payload as one graph key (a Delayed every block depends on)."""
+    dask, _ = _dask_modules(feature)
+    from dask.base import tokenize
+
+    name = f"{PAYLOAD_PREFIX}{type(payload).__name__}-{tokenize(payload)}"
+    return dask.delayed(payload, name=name, traverse=False)
+
+
+def _apply(block, payload, kernel):
+    return kernel(payload, block)
+
+
+def map_points(func, coords, payload, *, dtype, columns=None, feature="map_points"):
+    """Map ``func(payload, block)`` over the row blocks of ``coords``.
+
+    Parameters
+    ----------
+    func : callable
+        ``func(payload, block) -> (k,)`` or ``(k, columns)`` ndarray for a
+        ``(k, d)`` NumPy block; a module-level function, so it pickles by
+        reference.
+    coords : (n, d) dask.array.Array
+        Chunked along the rows; the columns must be one chunk.
+    payload : object
+        What every block needs (mesh arrays, an interpolator, a model);
+        entered in the graph once, as a single key.
+    dtype : numpy.dtype
+        The dtype of the result.
+    columns : int, optional
+        Columns of the result; None for a ``(n,)`` result.
+    feature : str
+        Named in the ImportError when dask is missing.
+
+    Returns
+    -------
+    result : (n,) or (n, columns) dask.array.Array
+        Lazy, chunked along the rows like ``coords``.
+    """
+    _, da = _dask_modules(feature)
+    shipped = _ship(payload, feature)
+    dtype = np.dtype(dtype)
+    if columns is None:
+        return da.map_blocks(
+            _apply,
+            coords,
+            shipped,
+            kernel=func,
+            drop_axis=1,
+            dtype=dtype,
+            meta=np.empty((0,), dtype=dtype),
+        )
+    return da.map_blocks(
+        _apply,
+        coords,
+        shipped,
+        func=func,
+        chunks=(coords.chunks[0], (int(columns),)),
+        dtype=dtype,
+        meta=np.empty((0, int(columns)), dtype=dtype),
+    )
+
+
+# --------------------------------------------------------------- inside_solid
+def _inside_block(payload, block):
+    from geoml_math.geometry._inside import inside_solid as numpy_inside
+
+    points, triangles, method, chunk_size = payload
+    return numpy_inside(
+        (points, triangles), block, method=method, chunk_size=chunk_size
+    )
+
+
+def inside_solid(mesh, coordinates, *, method="auto", check=False, chunk_size=None):
+    """:func:`geoml_math.geometry.inside_solid` for a dask array of locations.
+
+    The mesh is converted and checked (and with ``check=True`` tested for a
+    closed manifold) once, here; its ``(points, triangles)`` arrays go into
+    the graph once.  Returns a lazy ``(n,)`` bool dask array.
+    """
+    from geoml_math._validation import as_int, check_choice
+    from geoml_math.adapters._convert import to_arrays
+    from geoml_math.geometry._inside import DEFAULT_CHUNK, METHODS
+
+    feature = "inside_solid on a dask array"
+    points, triangles = to_arrays(mesh, "mesh")
+    query = _check_coordinates(coordinates, "coordinates", (3,))
+    method = check_choice(method, "method", METHODS)
+    if not isinstance(check, (bool, np.bool_)):
+        raise TypeError(f"check must be True or False, got {check!r}")
+    chunk_size = as_int(
+        DEFAULT_CHUNK if chunk_size is None else chunk_size, "chunk_size", minimum=1
+    )
+    if check:
+        # the NumPy function's own check, once, on no locations
+        from geoml_math.geometry._inside import inside_solid as numpy_inside
+
+        numpy_inside((points, triangles), np.zeros((0, 3)), check=True)
+    payload = (points, triangles, method, chunk_size)
+    return map_points(_inside_block, query, payload, dtype=bool, feature=feature)
+
+
+# ------------------------------------------------------------ sheet_elevation
+class _Sheet:
+    """A sheet interpolator that pickles (matplotlib's does not).
+
+    Holds the arrays the interpolator was built from and rebuilds it, once
+    per process, on first use after unpickling.  The rebuilt interpolator
+    is built from the same arrays by the same code, so it answers alike.
+    """
+
+    def __init__(self, interpolator):
+        from matplotlib.tri import LinearTriInterpolator
+
+        if type(interpolator) is not LinearTriInterpolator:
+            raise TypeError(
+                "a dask sheet_elevation needs the LinearTriInterpolator "
+                f"sheet_interpolator returns, got {type(interpolator).__name__}"
+            )
+        own = interpolator._triangulation
+        finder = interpolator._trifinder
+        search = getattr(finder, "_triangulation", own)
+        self._state = {
+            "own": _tri_state(own),
+            "search": _tri_state(search),
+            "z": np.asarray(interpolator._z, dtype=FLOAT),
+            "trapezoid": type(finder).__name__ == "TrapezoidMapTriFinder",
+            "origin": getattr(interpolator, "_geoml_origin", None),
+        }
+        self._built = interpolator
+        self._lock = threading.Lock()
+
+    def __getstate__(self):
+        return self._state
+
+    def __setstate__(self, state):
+        self._state = state
+        self._built = None
+        self._lock = threading.Lock()
+
+    @property
+    def interpolator(self):
+        if self._built is None:
+            with self._lock:
+                if self._built is None:
+                    self._built = self._rebuild()
+        return self._built
+
+    def _rebuild(self):
+        from matplotlib.tri import LinearTriInterpolator, TrapezoidMapTriFinder
+
+        s = self._state
+        own = _tri_from_state(s["own"])
+        finder = (
+            TrapezoidMapTriFinder(_tri_from_state(s["search"]))
+            if s["trapezoid"]
+            else None
+        )
+        interp = LinearTriInterpolator(own, s["z"], trifinder=finder)
+        if s["origin"] is not None:
+            interp._geoml_origin = s["origin"]
+        return interp
+
+
+def _tri_state(t):
+    mask = t.mask
+    return (
+        np.asarray(t.x),
+        np.asarray(t.y),
+        np.asarray(t.triangles),
+        None if mask is None else np.asarray(mask),
+    )
+
+
+def _tri_from_state(state):
+    from matplotlib.tri import Triangulation
+
+    x, y, triangles, mask = state
+    return Triangulation(x, y, triangles, mask=mask)
+
+
+def _sheet_block(payload, block):
+    from geoml_math.geometry._sheet import sheet_elevation
+
+    return sheet_elevation(payload.interpolator, block)
+
+
+def map_sheet_elevation(interpolator, coordinates):
+    """:func:`geoml_math.geometry.sheet_elevation` for a dask array.
+
+    Parameters
+    ----------
+    interpolator : matplotlib.tri.LinearTriInterpolator
+        From :func:`geoml_math.geometry.sheet_interpolator`.
+    coordinates : (n, 2) or (n, 3) dask.array.Array
+        Locations; only the first two columns are read.
+
+    Returns
+    -------
+    elevation : (n,) dask.array.Array of float64
+        Lazy; NaN where the sheet does not reach.
+    """
+    from matplotlib.tri import TriInterpolator
+
+    if not isinstance(interpolator, TriInterpolator):
+        raise TypeError(
+            "interpolator must be a matplotlib.tri.LinearTriInterpolator from "
+            f"sheet_interpolator, got {type(interpolator).__name__}"
+        )
+    query = _check_coordinates(coordinates, "coordinates", (2, 3))
+    return map_points(
+        _sheet_block,
+        query,
+        _Sheet(interpolator),
+        dtype=FLOAT,
+        feature="sheet_elevation on a dask array",
+    )
+
+
+# ----------------------------------------------------------------- HermiteRBF
+_RBF_WHAT = ("value", "gradient", "evaluate")
+
+
+def _rbf_block(payload, block):
+    model, what, budget = payload
+    if what == "value":
+        return model(block, memory_budget=budget)
+    value, gradient = model.evaluate(block, memory_budget=budget)
+    if what == "gradient":
+        return gradient
+    return np.concatenate([value[:, None], gradient], axis=1)
+
+
+def map_rbf(model, coordinates, what="value", *, memory_budget=None):
+    """A fitted HermiteRBF evaluated over a dask array of locations.
+
+    Parameters
+    ----------
+    model : HermiteRBF
+        Fitted; pickled into the graph once (its weights and centres).
+    coordinates : (n, d) dask.array.Array
+        Locations in the caller's frame.
+    what : {"value", "gradient", "evaluate"}
+        ``model(x)``, ``model.gradient(x)`` or ``model.evaluate(x)``.
+    memory_budget : int, optional
+        Bytes per evaluation chunk inside a block; the model's by default.
+
+    Returns
+    -------
+    (n,) dask array, (n, d) dask array, or a pair of them for "evaluate"
+        Lazy float64; "evaluate" computes value and gradient in one pass
+        per block.
+    """
+    from geoml_math._validation import check_choice
+    from geoml_math.rbf import HermiteRBF
+
+    if not isinstance(model, HermiteRBF):
+        raise TypeError(f"model must be a HermiteRBF, got {type(model).__name__}")
+    what = check_choice(what, "what", _RBF_WHAT)
+    d = model._d
+    query = _check_coordinates(coordinates, "x", (d,))
+    payload = (model, what, memory_budget)
+    feature = "HermiteRBF on a dask array"
+    if what == "value":
+        return map_points(_rbf_block, query, payload, dtype=FLOAT, feature=feature)
+    if what == "gradient":
+        return map_points(
+            _rbf_block, query, payload, dtype=FLOAT, columns=d, feature=feature
+        )
+    both = map_points(
+        _rbf_block, query, payload, dtype=FLOAT, columns=d + 1, feature=feature
+    )
+    return both[:, 0], both[:, 1:]
+
+
+# ---------------------------------------------------------- cubic convolution
+def _interp_block(payload, block):
+    interp, values = payload
+    return np.asarray(interp.interpolate(values, block).numpy(), dtype=FLOAT)
+
+
+def map_interpolate(interp, values, coordinates):
+    """A cubic convolution interpolator's ``interpolate`` over a dask array.
+
+    Parameters
+    ----------
+    interp : cubic convolution interpolator
+        ``CubicConv1D``, ``CubicConv2DSeparable``, ``CubicConv3DSeparable``,
+        ``CubicConv2DFull`` or ``CubicConvND``: the grid.
+    values : (full_size,) or (full_size, c) array_like or tf.Tensor
+        Node values in Fortran order; entered in the graph once.
+    coordinates : (m, d) dask.array.Array
+        Query locations, inside the grid (checked per block, raised when
+        computed).
+
+    Returns
+    -------
+    (m,) or (m, c) dask.array.Array of float64
+        Lazy NumPy blocks (not tensors).
+    """
+    from geoml_math.interpolate._cubic_conv import _Interpolator
+
+    if not isinstance(interp, _Interpolator):
+        raise TypeError(
+            f"interp must be a cubic convolution interpolator, got "
+            f"{type(interp).__name__}"
+        )
+    vals = values.numpy() if hasattr(values, "numpy") else np.asarray(values)
+    # the interpolator's own check, at the door rather than per block
+    vals = np.asarray(interp._check_values(vals).numpy(), dtype=FLOAT)
+    d = interp.ndim
+    if d == 1 and coordinates.ndim == 1:
+        coordinates = coordinates[:, None]
+    query = _check_coordinates(coordinates, "coordinates", (d,))
+    feature = "cubic convolution on a dask array"
+    columns = None if vals.ndim == 1 else vals.shape[1]
+    return map_points(
+        _interp_block,
+        query,
+        (interp, vals),
+        dtype=FLOAT,
+        columns=columns,
+        feature=feature,
+    )
