@@ -59,6 +59,9 @@ _LABELS = {
     "twinned_faces": ("twinned face", "twinned faces"),
 }
 
+# Most triangles drawn with a wireframe by default.
+_WIREFRAME_TRIANGLES = 20_000
+
 # Components listed one by one in the legend before "and k more".
 _LEGEND_COMPONENTS = 6
 
@@ -187,7 +190,7 @@ def plot_defects(
     view=(25.0, -60.0),
     figsize=(8.0, 6.0),
     linewidth=2.5,
-    wireframe=True,
+    wireframe=None,
 ):
     """Draw a triangulated surface with its defects marked.
 
@@ -217,8 +220,10 @@ def plot_defects(
         Size in inches of a new figure.
     linewidth : float
         Width of the defect edges, in points.
-    wireframe : bool
-        Draw the triangles' edges thinly in grey.
+    wireframe : bool, optional
+        Draw the triangles' edges thinly in grey. By default only up to
+        20 000 triangles, beyond which the lines fill the picture and cost
+        more than the surface to draw.
 
     Returns
     -------
@@ -327,6 +332,8 @@ def plot_defects(
     )
     surface.set_gid("surface")
     ax.add_collection3d(surface, autolim=False)
+    if wireframe is None:
+        wireframe = faces.shape[0] <= _WIREFRAME_TRIANGLES
     if wireframe:
         wire = Line3DCollection(
             faces[:, [0, 1, 2, 0]],
