@@ -355,8 +355,14 @@ def _assemble(centres, gradient_centres, basis):
     n, d = centres.shape
     m = 0 if gradient_centres is None else gradient_centres.shape[0]
     size = n + m * d + d + 1
-    a = np.empty((size, size), dtype=np.float64)
-    a[:n, :n] = _np_phi(cdist(centres, centres), basis)
+    # Fortran order, so LAPACK can factor it in place (overwrite_a) without a
+    # copy; the value block is filled in row slabs of about 32 MiB so that no
+    # (n, n) temporary doubles the peak memory.
+    a = np.empty((size, size), dtype=np.float64, order="F")
+    slab = max(1, (4 * 2**20) // max(n, 1))
+    for s in range(0, n, slab):
+        e = min(s + slab, n)
+        a[s:e, :n] = _np_phi(cdist(centres[s:e], centres), basis)
     drift = slice(n + m * d, size)
     a[:n, drift] = 1.0
     a[:n, n + m * d + 1 :] = centres
@@ -388,22 +394,31 @@ def _assemble(centres, gradient_centres, basis):
 def _solve_dense(assemble, b, *, what="the RBF system"):
     """Solve the symmetric system, warning and falling back to least squares.
 
-    ``assemble()`` builds the matrix; it is called again for the least-squares
-    fallback, so the direct solve may overwrite its copy (one matrix in memory).
+    LAPACK's ``dsysv`` (Bunch-Kaufman LDL^T) factors the matrix in place, so a
+    fit holds one matrix; ``dsycon`` then estimates its reciprocal condition
+    number. ``assemble()`` builds the matrix; it is called again for the
+    least-squares fallback.
     """
     import scipy.linalg as sla
+    from scipy.linalg import lapack
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", sla.LinAlgWarning)
-        try:
-            x = sla.solve(
-                assemble(), b, assume_a="sym", check_finite=False, overwrite_a=True
-            )
-            if np.isfinite(x).all():
-                return x
-            reason = "the solution was not finite"
-        except (np.linalg.LinAlgError, sla.LinAlgWarning) as exc:
-            reason = str(exc).splitlines()[0]
+    a = assemble()
+    size = a.shape[0]
+    anorm = float(np.abs(a).sum(axis=0).max())
+    lwork = int(lapack.dsysv_lwork(size)[0])
+    lu, ipiv, x, info = lapack.dsysv(
+        a, b, lwork=max(lwork, 1), overwrite_a=True, overwrite_b=False
+    )
+    if info == 0:
+        rcond, _ = lapack.dsycon(lu, ipiv, anorm)
+        if rcond >= np.finfo(float).eps and np.isfinite(x).all():
+            return x
+        reason = f"ill-conditioned, reciprocal condition number {rcond:.1e}"
+    elif info > 0:
+        reason = f"singular: pivot {info} of the LDL^T factorization is zero"
+    else:  # pragma: no cover - an argument error is a bug here
+        raise RuntimeError(f"dsysv argument {-info} was illegal")
+    del a, lu
     warnings.warn(
         f"{what} could not be solved directly ({reason}); falling back to least "
         "squares, so the field may not pass through every point",
