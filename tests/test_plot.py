@@ -121,7 +121,7 @@ def drawn():
     out = {}
     for name, (build, _) in KNOWN.items():
         pts, tri = build()
-        fig = plot_defects(pts, tri, title=name)
+        fig = plot_defects(pts, tri, title=name, figsize=(6.0, 4.5))
         out[name] = (pts, tri, fig, *_drawn(fig))
     return out
 
@@ -185,7 +185,7 @@ def test_a_defect_colour_shows_in_the_axes_exactly_where_that_defect_exists(
 
 def test_a_clean_cube_shows_no_defect_colour():
     pts, tri = box()
-    image, counts = _drawn(plot_defects(pts, tri))
+    image, counts = _drawn(plot_defects(pts, tri, figsize=(6.0, 4.5)))
     assert sum(counts.values()) == 0
     assert all(_pixels_of(image, c) == 0 for c in DEFECT_COLOURS.values())
 
@@ -228,8 +228,9 @@ def test_coarser_precision_welds_more():
     pts = np.vstack([pts, pts[6] + 0.004])
     tri[3] = [4, 8, 7]
     # 4-8 and 8-7, and the edges 4-6 and 6-7 it no longer shares.
-    assert _drawn(plot_defects(pts, tri, precision=6))[1]["open_edges"] == 4
-    assert _drawn(plot_defects(pts, tri, precision=2))[1]["open_edges"] == 0
+    fine = _by_gid(plot_defects(pts, tri, precision=6), "open_edges")
+    coarse = _by_gid(plot_defects(pts, tri, precision=2), "open_edges")
+    assert (len(fine._segments3d), len(coarse._segments3d)) == (4, 0)
 
 
 def test_mine_grid_coordinates_draw_from_a_round_origin_named_on_the_axes():
@@ -327,7 +328,8 @@ def test_the_defects_located_always_number_what_the_geometry_counts(faces):
 
 
 def test_save_figure_writes_a_png_and_leaves_no_temporary(tmp_path):
-    out = save_figure(plot_defects(*cube_hole()), tmp_path / "cube.png", dpi=50)
+    fig = plot_defects(*cube_hole(), figsize=(3.0, 2.0))
+    out = save_figure(fig, tmp_path / "cube.png", dpi=50)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [p.name for p in tmp_path.iterdir()] == ["cube.png"]
 
@@ -551,3 +553,72 @@ def test_no_pyplot_figure_is_left_behind(clustered):
     plot_defects(*cube_hole())
     plot_declustering(*clustered)
     assert plt.get_fignums() == open_before
+
+
+# --------------------------------------------------------------------------
+# the docs extension that runs the tutorials
+# --------------------------------------------------------------------------
+
+DOCS = __import__("pathlib").Path(__file__).resolve().parents[1] / "docs"
+
+_TINY = """\
+Tiny
+====
+
+.. tutorial-run::
+
+   import numpy as np
+   from matplotlib.figure import Figure
+   total = int(np.arange(5).sum())
+   print("total is", total)
+   fig = Figure()
+   fig.add_subplot().plot([0, 1], [0, 1])
+   show(fig, alt="a line")
+
+The total is :tutorial-value:`total * 2` halves.
+
+.. tutorial-run::
+   :hide-code:
+
+   print(open("fixtures/README.md").readline().strip())
+"""
+
+
+def _sphinx(tmp_path, text):
+    """Build a one-page project with the extension; (status, html, warnings)."""
+    import io
+
+    from sphinx.application import Sphinx
+
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "conf.py").write_text(
+        f"import sys\nsys.path.insert(0, {str(DOCS / '_ext')!r})\n"
+        f"extensions = ['tutorial_run']\n"
+        f"tutorial_run_root = {str(DOCS.parent)!r}\n"
+    )
+    (src / "index.rst").write_text(text)
+    warnings = io.StringIO()
+    app = Sphinx(
+        str(src), str(src), str(tmp_path / "out"), str(tmp_path / "doctrees"),
+        "html", status=None, warning=warnings, freshenv=True,
+    )  # fmt: skip
+    app.build()
+    html = (tmp_path / "out" / "index.html").read_text()
+    return app.statuscode, html, warnings.getvalue()
+
+
+def test_tutorial_code_runs_and_its_output_numbers_and_pictures_are_put_in(tmp_path):
+    status, html, warnings = _sphinx(tmp_path, _TINY)
+    assert status == 0 and not warnings, warnings
+    assert "total is 10" in html
+    assert "The total is 20 halves." in html
+    assert "# Test fixtures" in html  # run where fixtures/ is reachable
+    assert 'alt="a line"' in html
+    assert list((tmp_path / "out" / "_images").glob("*.png"))
+
+
+def test_tutorial_code_that_fails_is_a_build_error(tmp_path):
+    _, _, warnings = _sphinx(tmp_path, _TINY.replace("np.arange(5)", "np.nope(5)"))
+    assert "tutorial code failed" in warnings and "np.nope" in warnings
+    assert "tutorial value 'total * 2' failed" in warnings

@@ -43,7 +43,7 @@ _KEY = "tutorial_run_namespace"
 def _image_dir(env) -> Path:
     # Beside the doctrees, as matplotlib's plot directive does: outside the
     # source tree, inside the build.
-    return Path(env.app.doctreedir).parent / "tutorial_images"
+    return Path(env.doctreedir).parent / "tutorial_images"
 
 
 def _namespace(env) -> dict:
