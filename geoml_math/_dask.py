@@ -133,7 +133,7 @@ def map_points(func, coords, payload, *, dtype, columns=None, feature="map_point
         _apply,
         coords,
         shipped,
-        func=func,
+        kernel=func,
         chunks=(coords.chunks[0], (int(columns),)),
         dtype=dtype,
         meta=np.empty((0, int(columns)), dtype=dtype),

@@ -55,10 +55,12 @@ def payload_keys(x):
     return [k for k in graph if str(k).startswith(_dask.PAYLOAD_PREFIX)]
 
 
-def tasks_at_least(x, nbytes):
-    """Keys whose task pickles to at least nbytes."""
+def pickled_sizes(x):
+    """Pickled size of the payload task and of each block task of x."""
     graph = dict(x.__dask_graph__())
-    return [k for k, v in graph.items() if len(pickle.dumps(v)) >= nbytes]
+    (key,) = payload_keys(x)
+    blocks = [len(pickle.dumps(v)) for k, v in graph.items() if k[0] == x.name]
+    return len(pickle.dumps(graph[key])), blocks
 
 
 # ----------------------------------------------------------------- detection
@@ -124,8 +126,9 @@ def test_inside_solid_graph_holds_the_mesh_once(sphere, queries):
     many = inside_solid(sphere, da.from_array(queries, chunks=(200, 3)))
     assert many.npartitions == 30
     assert len(payload_keys(many)) == 1
-    # from_array's blocks are small; the one task as large as the mesh is it
-    assert tasks_at_least(many, mesh_bytes) == payload_keys(many)
+    payload, blocks = pickled_sizes(many)
+    assert payload > mesh_bytes and len(blocks) == 30
+    assert max(blocks) < mesh_bytes / 20
     grow = len(pickle.dumps(dict(many.__dask_graph__()))) - len(
         pickle.dumps(dict(few.__dask_graph__()))
     )
@@ -207,3 +210,88 @@ def test_sheet_payload_rebuilds_the_interpolator_after_pickling():
 def test_sheet_elevation_on_dask_refuses_a_non_interpolator():
     with pytest.raises(TypeError, match="LinearTriInterpolator"):
         _dask.map_sheet_elevation(object(), da.zeros((4, 2), chunks=2))
+
+
+# ---------------------------------------------------------------- HermiteRBF
+@pytest.fixture(scope="module")
+def rbf():
+    from geoml_math.rbf import HermiteRBF
+
+    pts, _ = icosphere(1)
+    return HermiteRBF(pts * [1.0, 0.8, 0.6] + [6e6, 7e6, 100.0], normals=pts)
+
+
+@pytest.fixture(scope="module")
+def rbf_queries():
+    rng = np.random.default_rng(5)
+    return rng.uniform(-1.2, 1.2, (2500, 3)) + [6e6, 7e6, 100.0]
+
+
+def test_hermite_rbf_on_dask_gives_the_numpy_answers(client, rbf, rbf_queries):
+    lazy_x = da.from_array(rbf_queries, chunks=(600, 3))
+    value = _dask.map_rbf(rbf, lazy_x, "value")
+    gradient = _dask.map_rbf(rbf, lazy_x, "gradient")
+    both = _dask.map_rbf(rbf, lazy_x, "evaluate")
+    assert value.shape == (2500,) and gradient.shape == (2500, 3)
+    got = client.gather(client.compute([value, gradient, *both]))
+    v, g = rbf.evaluate(rbf_queries)
+    for out, want in zip(got, [rbf(rbf_queries), g, v, g]):
+        np.testing.assert_array_equal(out, want)
+
+
+def test_hermite_rbf_graph_holds_the_model_once(rbf, rbf_queries):
+    lazy = _dask.map_rbf(rbf, da.from_array(rbf_queries, chunks=(100, 3)))
+    assert lazy.npartitions == 25
+    assert len(payload_keys(lazy)) == 1
+    model_bytes = rbf._alpha.nbytes + rbf._centres.nbytes + rbf._beta.nbytes
+    payload, blocks = pickled_sizes(lazy)
+    assert payload > model_bytes and len(blocks) == 25
+    assert max(blocks) < model_bytes / 4
+
+
+def test_hermite_rbf_on_dask_refuses_the_wrong_dimension(rbf):
+    with pytest.raises(ValueError, match=r"x must be a \(n, 3\)"):
+        _dask.map_rbf(rbf, da.zeros((4, 2), chunks=2))
+
+
+def test_hermite_rbf_on_dask_refuses_an_unknown_request(rbf):
+    with pytest.raises(ValueError, match="what"):
+        _dask.map_rbf(rbf, da.zeros((4, 3), chunks=2), "hessian")
+
+
+# --------------------------------------------------------- cubic convolution
+@pytest.mark.parametrize("columns", [None, 2])
+def test_cubic_convolution_on_dask_gives_the_numpy_answer(client, columns):
+    from geoml_math.interpolate import CubicConv3DSeparable
+
+    axes = [np.linspace(0, 4, 9), np.linspace(-1, 1, 7), np.linspace(10, 13, 5)]
+    interp = CubicConv3DSeparable(axes)
+    x, y, z = np.meshgrid(*axes, indexing="ij")
+    field = np.sin(x) * y + z**2
+    values = field.ravel(order="F")
+    if columns:
+        values = np.column_stack([values, -2.0 * values])
+    q = np.random.default_rng(2).uniform([0, -1, 10], [4, 1, 13], (1500, 3))
+    lazy = _dask.map_interpolate(interp, values, da.from_array(q, chunks=(400, 3)))
+    got = client.compute(lazy).result()
+    np.testing.assert_array_equal(got, interp.interpolate(values, q).numpy())
+    assert got.shape == ((1500,) if columns is None else (1500, columns))
+
+
+def test_cubic_convolution_on_dask_raises_outside_the_grid_when_computed():
+    from geoml_math.interpolate import CubicConv1D
+
+    interp = CubicConv1D([np.linspace(0, 1, 5)])
+    lazy = _dask.map_interpolate(
+        interp, np.arange(5.0), da.from_array(np.array([0.5, 2.0]), chunks=1)
+    )
+    with pytest.raises(ValueError, match="outside the grid"):
+        lazy.compute(scheduler="sync")
+
+
+def test_cubic_convolution_on_dask_checks_values_at_once():
+    from geoml_math.interpolate import CubicConv1D
+
+    interp = CubicConv1D([np.linspace(0, 1, 5)])
+    with pytest.raises(ValueError, match="values must be"):
+        _dask.map_interpolate(interp, np.arange(4.0), da.zeros((3, 1), chunks=1))
