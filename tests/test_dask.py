@@ -295,3 +295,74 @@ def test_cubic_convolution_on_dask_checks_values_at_once():
     interp = CubicConv1D([np.linspace(0, 1, 5)])
     with pytest.raises(ValueError, match="values must be"):
         _dask.map_interpolate(interp, np.arange(4.0), da.zeros((3, 1), chunks=1))
+
+
+# ------------------------------------------------------ declustering_weights
+@pytest.fixture(scope="module")
+def samples():
+    rng = np.random.default_rng(1)
+    xyz = np.vstack([rng.uniform(0, 10, (2000, 3)), rng.normal(5, 0.3, (1500, 3))])
+    values = np.sin(xyz[:, 0]) + (np.arange(len(xyz)) >= 2000)
+    return xyz + [6e6, 7e6, 0.0], values
+
+
+# 1.0: 12**3 cells, counted dense; 0.05: 201**3 cells, counted sparse
+@pytest.mark.parametrize("cell", [1.0, 0.05, 3.3])
+def test_declustering_on_dask_with_a_cell_gives_the_numpy_weights(
+    client, samples, cell
+):
+    from geoml_math.geometry import declustering_weights
+
+    xyz, _ = samples
+    lazy, got_cell = declustering_weights(
+        da.from_array(xyz, chunks=(600, 3)), cell=cell
+    )
+    assert _dask.is_dask_array(lazy) and got_cell == cell
+    got = client.compute(lazy).result()
+    expected, _ = declustering_weights(xyz, cell=cell)
+    # the counts are exact; only the final scale to sum n may round apart
+    np.testing.assert_allclose(got, expected, rtol=1e-14, atol=0)
+    np.testing.assert_array_equal(got / got[0], expected / expected[0])
+    assert got.sum() == pytest.approx(len(xyz), rel=1e-12)
+
+
+@pytest.mark.parametrize("origins, n_sizes", [(4, 24), (2, 7)])
+def test_declustering_on_dask_chooses_the_numpy_cell(client, samples, origins, n_sizes):
+    from geoml_math.geometry import declustering_weights
+
+    xyz, values = samples
+    values = values.copy()
+    values[::97] = np.nan  # ignored for the choice, weighted all the same
+    lazy, cell = declustering_weights(
+        da.from_array(xyz, chunks=(900, 3)),
+        da.from_array(values, chunks=500),
+        origins=origins,
+        n_sizes=n_sizes,
+    )
+    expected, expected_cell = declustering_weights(
+        xyz, values, origins=origins, n_sizes=n_sizes
+    )
+    assert type(cell) is float and cell == expected_cell
+    np.testing.assert_allclose(client.compute(lazy).result(), expected, rtol=1e-14)
+
+
+def test_declustering_on_dask_in_one_place_gives_unit_weights():
+    from geoml_math.geometry import declustering_weights
+
+    lazy, cell = declustering_weights(da.ones((5, 2), chunks=2), cell=2.0)
+    np.testing.assert_array_equal(lazy.compute(scheduler="sync"), np.ones(5))
+    assert cell == 2.0
+
+
+def test_declustering_on_dask_needs_a_cell_or_values():
+    from geoml_math.geometry import declustering_weights
+
+    with pytest.raises(ValueError, match="needs a cell, or values"):
+        declustering_weights(da.zeros((5, 2), chunks=2))
+
+
+def test_declustering_on_dask_refuses_misaligned_values():
+    from geoml_math.geometry import declustering_weights
+
+    with pytest.raises(ValueError, match=r"values must be a \(5,\) array"):
+        declustering_weights(da.zeros((5, 2), chunks=2), np.zeros(4))

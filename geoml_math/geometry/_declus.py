@@ -150,8 +150,11 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
 
     Parameters
     ----------
-    coordinates : (n, d) array_like
-        Sample locations, ``d`` of 1, 2 or 3.
+    coordinates : (n, d) array_like or dask.array.Array
+        Sample locations, ``d`` of 1, 2 or 3.  A dask array (chunked along
+        the samples) gives the weights back as a lazy dask array: the
+        per-cell counts are a reduction over the blocks, the weights a
+        second block-wise pass (needs the ``dask`` extra).
     values : (n,) array_like, optional
         Sample values, needed only to choose ``cell`` automatically.  NaN (and
         infinite) values are ignored for that choice.
@@ -228,6 +231,12 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
     >>> float(w.sum())
     6.0
     """
+    from geoml_math._dask import is_dask_array
+
+    if is_dask_array(coordinates):
+        from geoml_math import _dask
+
+        return _dask.declustering_weights(coordinates, values, cell, origins, n_sizes)
     coords = as_points(coordinates, "coordinates", dims=(1, 2, 3))
     n, d = coords.shape
     origins = as_int(origins, "origins", minimum=1)
