@@ -86,6 +86,17 @@ def _check_grid(grid, ndim: int | None):
     return origin, step, size
 
 
+#: Queries from which the kernels run fused by XLA. XLA compiles once per
+#: query count (about a second), which pays off only on large batches; below
+#: this, and whenever the count is unknown while tracing, plain ops run.
+XLA_MIN_QUERIES = 65536
+
+
+def _use_xla(t) -> bool:
+    m = t.shape[0]
+    return m is not None and m >= XLA_MIN_QUERIES
+
+
 def _keys_weights(t, derivative: bool):
     """Keys' a = -1/2 weights (m, 4) for nodes i-1..i+2 at offset t in [0, 1]."""
     t2 = t * t
@@ -107,7 +118,7 @@ def _keys_weights(t, derivative: bool):
     return w
 
 
-def _axis_stencil(u, n: int, step: float, derivative: bool):
+def _axis_stencil_eager(u, n: int, step: float, derivative: bool):
     """Weights (m, 4) and node indices (m, 4) along one axis.
 
     ``u`` is the position in grid steps from the first node, already inside
@@ -135,12 +146,36 @@ def _axis_stencil(u, n: int, step: float, derivative: bool):
         tf.where(last, w0 + w3, w0),
         tf.where(last, zero, w3),
     )
+    ramp = tf.range(4, dtype=tf.int64)[None, :]
+    if n >= 4:
+        # slide the border stencils so the four nodes are always the window
+        # start..start+3: distinct, contiguous along the axis
+        first_w = [w1, w2, w3, zero]
+        last_w = [zero, w0, w1, w2]
+        w0, w1, w2, w3 = (
+            tf.where(first, f, tf.where(last, g, w))
+            for f, g, w in zip(first_w, last_w, [w0, w1, w2, w3])
+        )
+        start = tf.clip_by_value(tf.cast(i, tf.int64) - 1, 0, n - 4)
+        index = start[:, None] + ramp
+    else:  # three nodes: the emptied slot repeats a node with weight 0
+        index = tf.clip_by_value(tf.cast(i, tf.int64)[:, None] - 1 + ramp, 0, n - 1)
     weights = tf.stack([w0, w1, w2, w3], axis=1)
     if derivative:
         weights = weights / step
-    base = tf.cast(i, tf.int64)[:, None] - 1 + tf.range(4, dtype=tf.int64)[None, :]
-    index = tf.clip_by_value(base, 0, n - 1)
     return weights, index
+
+
+_axis_stencil_xla = tf.function(
+    _axis_stencil_eager, jit_compile=True, reduce_retracing=True
+)
+
+
+def _axis_stencil(u, n: int, step: float, derivative: bool):
+    """:func:`_axis_stencil_eager`, fused by XLA (one trace per axis setup)."""
+    if _use_xla(u):
+        return _axis_stencil_xla(u, int(n), float(step), bool(derivative))
+    return _axis_stencil_eager(u, int(n), float(step), bool(derivative))
 
 
 class InterpolationMatrix:
@@ -254,6 +289,63 @@ class InterpolationMatrix:
         return InterpolationMatrix(w, i, self.full_size * other.full_size)
 
 
+def _separable_apply_eager(x, ws, ids, sizes, col):
+    """``sum over the 4**d stencil of prod(weights) * x[index]``, factored.
+
+    ``ws`` and ``ids`` are the per-axis (m, 4) weights and node indices.
+    Along axis 0 the four nodes are consecutive (grids of 4 or more nodes),
+    so x is read through a table of windows ``x[j : j + 4]``: one 32-byte
+    row gather per stencil line instead of four scattered element gathers.
+    """
+    strides = np.cumprod((1,) + tuple(sizes[:-1]))
+    window = None
+    if sizes[0] >= 4:
+        full = int(np.prod(sizes))
+        window = tf.stack([x[k : full - 3 + k] for k in range(4)], axis=1)
+    w_cols = [tf.unstack(w, axis=1) for w in ws[1:]]
+    o_cols = [tf.unstack(i * int(st), axis=1) for i, st in zip(ids[1:], strides[1:])]
+    total = None
+    for combo in itertools.product(range(4), repeat=len(ws) - 1):
+        scale = None
+        offset = None
+        for ax, c in enumerate(combo):
+            wc, oc = w_cols[ax][c], o_cols[ax][c]
+            scale = wc if scale is None else scale * wc
+            offset = oc if offset is None else offset + oc
+        if window is not None:
+            rows = ids[0][:, 0] if offset is None else ids[0][:, 0] + offset
+            g = tf.gather(window, rows)
+        else:
+            idx = ids[0] if offset is None else ids[0] + offset[:, None]
+            g = tf.gather(x, idx)
+        if col:
+            part = tf.einsum("mk,mkc->mc", ws[0], g)
+            if scale is not None:
+                part = part * scale[:, None]
+        else:
+            part = tf.reduce_sum(ws[0] * g, axis=1)
+            if scale is not None:
+                part = part * scale
+        total = part if total is None else total + part
+    return total
+
+
+# XLA fuses the gathers and the multiply-adds into a few kernels (about 3x
+# faster on CPU than op by op); one trace per grid shape and value rank.
+_separable_apply_xla = tf.function(
+    _separable_apply_eager, jit_compile=True, reduce_retracing=True
+)
+
+
+def _separable_apply(x, ws, ids, sizes):
+    # the value rank is passed as a Python bool: with reduce_retracing the
+    # traced x may not know its rank
+    sizes = tuple(int(n) for n in sizes)
+    if _use_xla(ws[0]):
+        return _separable_apply_xla(x, ws, ids, sizes, x.shape.rank == 2)
+    return _separable_apply_eager(x, ws, ids, sizes, x.shape.rank == 2)
+
+
 class _SeparableMatrix(InterpolationMatrix):
     """An interpolation matrix kept as its per-axis factors.
 
@@ -295,30 +387,7 @@ class _SeparableMatrix(InterpolationMatrix):
         x = self._check_x(x)
         ws = [w if power == 1.0 else w**power for w, _ in self._factors]
         ids = [i for _, i in self._factors]
-        strides = np.cumprod((1,) + self._sizes[:-1])
-        col = x.shape.rank == 2
-        total = None
-        # one (m, 4) gather along axis 0 for each combination of the others
-        for combo in itertools.product(range(4), repeat=len(ws) - 1):
-            scale = None
-            offset = None
-            for ax, c in enumerate(combo, start=1):
-                wc = ws[ax][:, c]
-                oc = ids[ax][:, c] * int(strides[ax])
-                scale = wc if scale is None else scale * wc
-                offset = oc if offset is None else offset + oc
-            idx = ids[0] if offset is None else ids[0] + offset[:, None]
-            g = tf.gather(x, idx)
-            if col:
-                part = tf.einsum("mk,mkc->mc", ws[0], g)
-                if scale is not None:
-                    part = part * scale[:, None]
-            else:
-                part = tf.reduce_sum(ws[0] * g, axis=1)
-                if scale is not None:
-                    part = part * scale
-            total = part if total is None else total + part
-        return total
+        return _separable_apply(x, ws, ids, self._sizes)
 
 
 class _Interpolator:
