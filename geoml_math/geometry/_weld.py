@@ -7,12 +7,16 @@ coordinate never weld unless such a chain links them.
 
 Rounding alone breaks the first promise (two copies 1e-9 apart either side of
 a boundary round apart).  Instead the coordinates are binned on a lattice of
-side ``h`` anchored at the points' minimum corner.  Two points within ``h`` in
-every coordinate fall in the same or in neighbouring bins (26-neighbourhood);
-any two points in neighbouring bins are less than ``2h`` = one unit apart in
+side ``h``, anchored on a coarse fixed grid (multiples of ``2**30 h``) just
+below the points' minimum corner, so that welding the welded points again
+bins them alike (weld is idempotent).  Two points within ``h`` in every
+coordinate fall in the same or in neighbouring bins (26-neighbourhood); any
+two points in neighbouring bins are less than ``2h`` = one unit apart in
 every coordinate.  So uniting every occupied bin with its occupied neighbours
 welds exactly what must weld and nothing that must not, with no distance
-computed: one sort per axis and 13 look-ups per occupied bin.
+computed.  ``_weld_groups_reference`` does that plainly (a sort per axis and
+13 look-ups per occupied bin); ``weld_groups`` gives the same answer with a
+few packed-key sorts (see the comment above it).
 """
 
 from __future__ import annotations
@@ -43,10 +47,23 @@ def _check_precision(precision) -> int:
     return as_int(precision, "precision")
 
 
+def _anchor(lo: np.ndarray, h: float) -> np.ndarray:
+    """Where the lattice starts: a multiple of ``2**30 h`` below the minimum.
+
+    Not the minimum itself: welding can remove the minimum point (it joins a
+    group whose first point lies elsewhere), and a lattice that moved with it
+    would bin the welded points differently, so welding twice could merge
+    more than welding once. Anchored on a coarse fixed grid, the bins of the
+    points that remain do not change, and weld is idempotent.
+    """
+    coarse = h * 2.0**30
+    return (np.floor(lo / coarse) - 1.0) * coarse
+
+
 def _bins(points: np.ndarray, precision: int) -> np.ndarray:
-    """Integer bin coordinates (n, d) of side h from the minimum corner."""
+    """Integer bin coordinates (n, d) of side h from the lattice anchor."""
     h = weld_radius(precision)
-    lo = points.min(axis=0)
+    lo = _anchor(points.min(axis=0), h)
     span = points.max(axis=0) - lo
     if (span / h >= 2.0**62).any():
         raise ValueError(
@@ -364,16 +381,20 @@ def _column_range(points: np.ndarray, block: int = 1024):
 
 
 def _check_span(points: np.ndarray, precision: int):
-    """(minimum corner, maximum corner, h); ValueError if bins would overflow."""
+    """(minimum corner, maximum corner, h, lattice anchor).
+
+    ValueError if the bins would overflow int64.
+    """
     h = weld_radius(precision)
     lo, hi = _column_range(points)
-    if ((hi - lo) / h >= 2.0**62).any():
+    anchor = _anchor(lo, h)
+    if ((hi - anchor) / h >= 2.0**62).any():
         raise ValueError(
             f"precision={precision} is too fine for coordinates spanning "
             f"{(hi - lo).max():g}: the bins would overflow 64-bit integers; use "
             "a smaller precision"
         )
-    return lo, hi, h
+    return lo, hi, h, anchor
 
 
 _CHUNK = 1 << 15
@@ -470,18 +491,18 @@ def _first_of_rest(points, rest, lo, h) -> np.ndarray:
 def _representatives(points: np.ndarray, precision: int):
     """(rep or None for the identity, lo, hi); see weld_representatives."""
     n = points.shape[0]
-    lo, hi, h = _check_span(points, precision)
+    lo, hi, h, anchor = _check_span(points, precision)
     if n < 2:
         return None, lo, hi
-    if _looks_like_a_soup(points, lo, h):
+    if _looks_like_a_soup(points, anchor, h):
         # Most points have copies: finding the lone ones would be a wasted
         # sort; group them all into cells straight away.
         rest = np.arange(n, dtype=INDEX)
     else:
-        rest = _crowded_points(points, lo, h)
+        rest = _crowded_points(points, anchor, h)
     if rest.size == 0:
         return None, lo, hi
-    rep_rest = _first_of_rest(points, rest, lo, h)
+    rep_rest = _first_of_rest(points, rest, anchor, h)
     if rep_rest is None:  # pragma: no cover - a 64-bit hash collision
         group, first = _weld_groups_reference(points, precision)
         return first[group], lo, hi
@@ -564,32 +585,15 @@ def _refine(order: np.ndarray, skey: np.ndarray, values):
     return pos, k2
 
 
-def _rounded_order(points, first, lo, hi, precision):
-    """Order of the groups (first points ``points[first]``, ascending) by the
-    rounded value of their first point, lexicographically, ties by first.
-
-    ``first`` None means every point is a group of its own.
-    """
-    d = points.shape[1]
-    qlo = _scaled(lo, precision)
-    qhi = _scaled(hi, precision)
-    if np.abs(np.concatenate([qlo, qhi])).max() >= 2.0**52:
-        sel = points if first is None else points[first]
-        rounded = np.round(sel, precision)
-        return np.lexsort(tuple(rounded[:, a] for a in range(d - 1, -1, -1)))
+def _x_keys(points, first, qlo0, ib, precision):
+    """Packed (rounded x - its minimum, item) keys, sorted: one np.sort."""
     ng = points.shape[0] if first is None else first.shape[0]
-    ib = _bits(ng)
-    xbits = _bits(int(qhi[0] - qlo[0]) + 1)
-    if xbits + ib > 63:  # pragma: no cover - spans beyond 2**40 last places
-        sel = points if first is None else points[first]
-        q = (_scaled(sel, precision) - qlo).astype(INDEX)
-        return np.lexsort(tuple(q[:, a] for a in range(d - 1, -1, -1)))
     key = np.empty(ng, dtype=INDEX)
     for s in range(0, ng, _CHUNK):
         e = min(ng, s + _CHUNK)
         x = points[s:e, 0] if first is None else np.take(points[:, 0], first[s:e])
         k = _scaled(x, precision)
-        k -= qlo[0]
+        k -= qlo0
         k = k.astype(INDEX)
         k <<= ib
         k |= np.arange(s, e, dtype=INDEX)
@@ -597,14 +601,22 @@ def _rounded_order(points, first, lo, hi, precision):
     key.sort()
     order = key & ((1 << ib) - 1)
     key >>= ib
-    # MSD: break ties in x by y, then the remaining ties by z. Only tied runs
-    # are touched, so distinct x costs nothing more.
+    return order, key
+
+
+def _break_ties(order, key, points, first, qlo, precision):
+    """MSD: break ties in rounded x by y, then the remaining ties by z.
+
+    Only tied runs are touched, so distinct x costs nothing more. ``order``
+    (items sorted by x, stably) is refined in place and returned.
+    """
+    d = points.shape[1]
     positions = None  # the tied positions being refined (None: all)
     cur_order, cur_key = order, key
     for a in range(1, d):
 
         def values(items, a=a):
-            rows = items if first is None else first[items]
+            rows = items if first is None else np.take(first, items)
             return (_scaled(np.take(points[:, a], rows), precision) - qlo[a]).astype(
                 INDEX
             )
@@ -618,6 +630,85 @@ def _rounded_order(points, first, lo, hi, precision):
         positions = p if positions is None else positions[p]
         cur_order, cur_key = order[positions], k2
     return order
+
+
+def _rounding_fits(lo, hi, ng, precision):
+    """(qlo, ib) when rounded keys pack with ``ng`` item numbers, else None."""
+    qlo = _scaled(lo, precision)
+    qhi = _scaled(hi, precision)
+    if np.abs(np.concatenate([qlo, qhi])).max() >= 2.0**52:
+        return None
+    ib = _bits(ng)
+    if _bits(int(qhi[0] - qlo[0]) + 1) + ib > 63:  # pragma: no cover
+        return None
+    return qlo, ib
+
+
+def _rounded_order(points, first, lo, hi, precision):
+    """Order of the groups (first points ``points[first]``, ascending) by the
+    rounded value of their first point, lexicographically, ties by first.
+
+    ``first`` None means every point is a group of its own.
+    """
+    d = points.shape[1]
+    ng = points.shape[0] if first is None else first.shape[0]
+    fits = _rounding_fits(lo, hi, ng, precision)
+    if fits is None:
+        sel = points if first is None else points[first]
+        rounded = np.round(sel, precision)
+        return np.lexsort(tuple(rounded[:, a] for a in range(d - 1, -1, -1)))
+    qlo, ib = fits
+    order, key = _x_keys(points, first, qlo[0], ib, precision)
+    return _break_ties(order, key, points, first, qlo, precision)
+
+
+def _weld_groups_one_sort(points, lo, hi, h, anchor, precision):
+    """weld_groups for points that are mostly vertices of their own.
+
+    The sort by rounded x that numbers the groups also finds most lone
+    points: a point whose rounded x is two or more units from both of its
+    neighbours in that order is at least one unit (two bins) from every
+    other point in x, so nothing welds to it. Only the rest go through the
+    block test and the exact path. None when the keys do not pack.
+    """
+    n = points.shape[0]
+    fits = _rounding_fits(lo, hi, n, precision)
+    if fits is None:
+        return None
+    qlo, ib = fits
+    order, key = _x_keys(points, None, qlo[0], ib, precision)
+    gap = key[1:] - key[:-1] >= 2
+    near = np.zeros(n, dtype=bool)
+    near[1:] |= ~gap
+    near[:-1] |= ~gap
+    cand = np.sort(order[near])
+    rep_rest = None
+    if cand.size > 1:
+        sub = _crowded_points(np.take(points, cand, axis=0), anchor, h)
+        rest = cand[sub]
+        if rest.size:
+            rep_rest = _first_of_rest(points, rest, anchor, h)
+            if rep_rest is None:  # pragma: no cover - a 64-bit hash collision
+                return _weld_groups_reference(points, precision)
+            if (rep_rest == rest).all():
+                rep_rest = None
+    if rep_rest is None:  # every point a vertex of its own
+        order = _break_ties(order, key, points, None, qlo, precision)
+        group = np.empty(n, dtype=INDEX)
+        group[order] = np.arange(n, dtype=INDEX)
+        return group, order
+    rep = np.arange(n, dtype=INDEX)
+    rep[rest] = rep_rest
+    is_first = rep == np.arange(n, dtype=INDEX)
+    first = np.flatnonzero(is_first)
+    compact = np.cumsum(is_first, dtype=INDEX) - 1
+    keep = np.take(is_first, order)
+    gorder = np.take(compact, order[keep])  # groups, stably by x
+    gorder = _break_ties(gorder, key[keep], points, first, qlo, precision)
+    ng = first.size
+    rank = np.empty(ng, dtype=INDEX)
+    rank[gorder] = np.arange(ng, dtype=INDEX)
+    return np.take(rank, np.take(compact, rep)), np.take(first, gorder)
 
 
 def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
@@ -645,16 +736,21 @@ def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
 
     Notes
     -----
-    Bins of side ``h = 0.5 * 10**-precision`` from the points' minimum
-    corner; every occupied bin is united with its occupied neighbours
+    Bins of side ``h = 0.5 * 10**-precision`` (see the module docstring for
+    their anchor); every occupied bin is united with its occupied neighbours
     (26-neighbourhood), transitively. See the module docstring for why that is
     the contract, and the comment above for how it is made fast: in the common
-    case two sorts of packed int64 keys (one to find the lone points, one to
-    number the groups), no per-point Python.
+    case one sort of packed int64 keys (by rounded x, which both numbers the
+    groups and shows most points to be alone), no per-point Python.
     """
     n = points.shape[0]
     if n == 0:
         return np.zeros(0, dtype=INDEX), np.zeros(0, dtype=INDEX)
+    lo, hi, h, anchor = _check_span(points, precision)
+    if n > 1 and points.shape[1] > 1 and not _looks_like_a_soup(points, anchor, h):
+        out = _weld_groups_one_sort(points, lo, hi, h, anchor, precision)
+        if out is not None:
+            return out
     rep, lo, hi = _representatives(points, precision)
     if rep is None:  # every point a vertex of its own
         order = _rounded_order(points, None, lo, hi, precision)
