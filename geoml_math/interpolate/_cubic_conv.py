@@ -290,7 +290,7 @@ class InterpolationMatrix:
 
 
 def _separable_apply_eager(x, ws, ids, sizes, col):
-    """``sum over the 4**d stencil of prod(weights) * x[index]``, factored.
+    """the sum over the 4^d stencil of ``prod(weights) * x[index]``, factored.
 
     ``ws`` and ``ids`` are the per-axis (m, 4) weights and node indices.
     Along axis 0 the four nodes are consecutive (grids of 4 or more nodes),
@@ -349,9 +349,9 @@ def _separable_apply(x, ws, ids, sizes):
 class _SeparableMatrix(InterpolationMatrix):
     """An interpolation matrix kept as its per-axis factors.
 
-    Holds d (m, 4) weight and index pairs instead of the (m, 4**d) product,
-    so memory grows as 8 d per query rather than 4**d (1e6 queries on a
-    200**3 grid: 0.2 GB instead of 1 GB). ``weights`` and ``index`` are the
+    Holds d (m, 4) weight and index pairs instead of the (m, 4^d) product,
+    so memory grows as 8 d per query rather than 4^d (1e6 queries on a
+    200^3 grid: 0.2 GB instead of 1 GB). ``weights`` and ``index`` are the
     full product, built on first use.
     """
 
@@ -491,7 +491,7 @@ class _Interpolator:
         Returns
         -------
         interp : InterpolationMatrix
-            4**d weights and indices per query.
+            4^d weights and indices per query.
 
         Raises
         ------
@@ -619,7 +619,7 @@ class CubicConv2DSeparable(_Interpolator):
     -----
     The interpolant is the tensor product of :class:`CubicConv1D` along each
     axis, so it reproduces any polynomial of degree 2 in each variable
-    (x**2 y**2 included) exactly. Values are in Fortran order, node (i, j)
+    (``x**2 * y**2`` included) exactly. Values are in Fortran order, node (i, j)
     at ``i + n0 * j``. The matrix is kept as its two factors.
 
     Examples
@@ -648,7 +648,7 @@ class CubicConv3DSeparable(_Interpolator):
     -----
     Values are in Fortran order, node (i, j, k) at ``i + n0 * (j + n1 * k)``.
     The matrix is kept as its three (m, 4) factors, and applied as 16
-    gathers of four neighbours along axis 0, so 1e6 queries on a 200**3
+    gathers of four neighbours along axis 0, so 1e6 queries on a 200^3
     grid take 0.2 GB, not the 1 GB of 64 explicit weights and indices.
 
     Examples
@@ -723,9 +723,9 @@ class CubicConvND(_Interpolator):
     Notes
     -----
     The same interpolant as the separable classes in 1, 2 and 3 dimensions.
-    Its matrix holds the 4**d weights and indices of each query explicitly,
+    Its matrix holds the 4^d weights and indices of each query explicitly,
     built by :meth:`InterpolationMatrix.outer_product` of the per-axis
-    stencils, so memory grows as 16 * 4**d bytes per query.
+    stencils, so memory grows as ``16 * 4**d`` bytes per query.
 
     Examples
     --------
@@ -751,7 +751,7 @@ class CubicConvND(_Interpolator):
         Returns
         -------
         interp : InterpolationMatrix
-            4**d weights and indices per query.
+            4^d weights and indices per query.
         """
         stencils = self._stencils(coordinates, derivative)
         mat = InterpolationMatrix(*stencils[0], self._size[0])

@@ -71,7 +71,8 @@ def bench_spline(repeat, rng):
         return CubicHermiteSpline(x, y, slopes)(xnew)
 
     got = ours()[:, 0]
-    err = np.abs(got - scipy_hermite()).max()
+    inside = (xnew >= x[0]) & (xnew <= x[-1])  # SciPy extrapolates the cubic
+    err = np.abs(got - scipy_hermite())[inside].max()
     rows = [
         ("geoml CubicSpline (tf.function)", median_time(ours, repeat)),
         ("scipy CubicSpline fit+eval", median_time(scipy_cubic, repeat)),
@@ -100,9 +101,10 @@ def bench_cubic_conv(repeat, rng):
         idx = ((pts - axis[0]) / step).T
         return map_coordinates(vol, idx, order=3, prefilter=False, mode="nearest")
 
-    # a different interpolant (cubic B-spline smoothing, no prefilter): the
-    # comparison is of speed only; agreement is checked on a quadratic-free
-    # basis elsewhere. Report the RMS difference for the record.
+    # a different interpolant (the cubic B-spline basis applied to the raw
+    # values, a smoothing approximation, not Keys): the comparison is of speed
+    # on the same 64-node stencils; the RMS difference is printed for the
+    # record only.
     diff = np.sqrt(np.mean((ours() - scipy_map()) ** 2))
     rows = [
         ("geoml CubicConv3DSeparable (tf.function)", median_time(ours, repeat)),
