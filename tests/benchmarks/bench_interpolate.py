@@ -24,14 +24,14 @@ import time
 
 os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "2")
 
-import numpy as np  # noqa: E402
-import scipy  # noqa: E402
-import tensorflow as tf  # noqa: E402
-from scipy.interpolate import CubicHermiteSpline  # noqa: E402
-from scipy.interpolate import CubicSpline as SciPyCubicSpline  # noqa: E402
-from scipy.ndimage import map_coordinates  # noqa: E402
+import numpy as np
+import scipy
+import tensorflow as tf
+from scipy.interpolate import CubicHermiteSpline
+from scipy.interpolate import CubicSpline as SciPyCubicSpline
+from scipy.ndimage import map_coordinates
 
-from geoml_math.interpolate import CubicConv3DSeparable, CubicSpline  # noqa: E402
+from geoml_math.interpolate import CubicConv3DSeparable, CubicSpline
 
 
 def median_time(fn, repeat):
