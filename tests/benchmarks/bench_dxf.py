@@ -178,8 +178,10 @@ def main():
         ("python -c 'import geoml_math.geometry, ezdxf'", t_imports),
     ]:
         print(f"  {name:<46}{value[0]:>7.2f}{value[1]:>7.2f}")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6  # kB -> GB
     print(
-        f"\nreport: {report['triangles']} triangles, {report['open_edges']} open edges"
+        f"\nreport: {report['triangles']} triangles, {report['open_edges']} "
+        f"open edges; peak memory of this process {peak:.1f} GB"
     )
 
 
