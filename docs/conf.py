@@ -1,6 +1,11 @@
 """Sphinx configuration for geoml-math."""
 
+import sys
+from pathlib import Path
+
 import geoml_math
+
+sys.path.insert(0, str(Path(__file__).parent / "_ext"))
 
 project = "geoml-math"
 author = "geoml-math developers"
@@ -12,6 +17,7 @@ extensions = [
     "sphinx.ext.mathjax",
     "sphinx.ext.viewcode",
     "numpydoc",
+    "tutorial_run",
 ]
 
 autodoc_default_options = {"members": True, "member-order": "bysource"}
