@@ -366,3 +366,70 @@ def test_declustering_on_dask_refuses_misaligned_values():
 
     with pytest.raises(ValueError, match=r"values must be a \(5,\) array"):
         declustering_weights(da.zeros((5, 2), chunks=2), np.zeros(4))
+
+
+# ------------------------------------------------------------ chunked contour
+def rbf_grid(n=27):
+    return [np.linspace(-1.3, 1.3, n) + o for o in (6e6, 7e6, 100.0)]
+
+
+@pytest.mark.parametrize("chunk", [5, (4, 7, 9), 1000])
+def test_contour_in_chunks_equals_contour_in_one_piece(rbf, chunk):
+    from geoml_math.geometry import open_edges
+    from geoml_math.rbf._chunked import chunked_contour
+    from geoml_math.testing import assert_same_surface
+
+    whole = rbf.contour(rbf_grid(), name="ore")
+    pieces = chunked_contour(rbf, rbf_grid(), chunk=chunk, name="ore")
+    assert_same_surface(whole.points, whole.triangles, pieces.points, pieces.triangles)
+    assert pieces.closed and open_edges(pieces.points, pieces.triangles) == 0
+    assert pieces.name == "ore" and len(pieces.normals) == len(pieces.points)
+    np.testing.assert_allclose(np.linalg.norm(pieces.normals, axis=1), 1.0)
+
+
+def octahedron_field(x):
+    return 3.0 - np.abs(x).sum(axis=1)
+
+
+@pytest.mark.parametrize("chunk", [1, 2, 3, (2, 5, 4)])
+def test_contour_vertices_on_block_faces_change_nothing(chunk):
+    from geoml_math.geometry import open_edges, signed_volume
+    from geoml_math.rbf._chunked import chunked_contour
+    from geoml_math.testing import assert_same_surface
+
+    # integer nodes: the surface passes exactly through nodes on block faces
+    axes = [np.arange(-4.0, 4.5, 0.5)] * 3
+    whole = chunked_contour(octahedron_field, axes, chunk=1000)
+    pieces = chunked_contour(octahedron_field, axes, chunk=chunk)
+    assert_same_surface(whole.points, whole.triangles, pieces.points, pieces.triangles)
+    assert open_edges(pieces.points, pieces.triangles) == 0 and pieces.closed
+    # normals toward increasing field: inward, so the volume is negative
+    assert signed_volume(pieces.points, pieces.triangles) == pytest.approx(-36.0)
+
+
+def test_contour_in_chunks_of_a_field_missing_zero_is_empty():
+    from geoml_math.rbf._chunked import chunked_contour
+
+    axes = [np.linspace(0, 1, 5)] * 3
+    out = chunked_contour(lambda x: 1.0 + x[:, 0], axes, chunk=2)
+    assert out.points.shape == (0, 3) and out.triangles.shape == (0, 3)
+    assert out.closed is False
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"grid": [np.linspace(0, 1, 4)] * 2}, ValueError, "3 axes"),
+        ({"chunk": 0}, ValueError, "at least 1 cell"),
+        ({"chunk": 2.5}, TypeError, "int or three ints"),
+        ({"evaluate": 3.0}, TypeError, "evaluate must be callable"),
+        ({"grid": [np.array([0.0, 1, 3])] * 3}, ValueError, "evenly spaced"),
+    ],
+)
+def test_contour_in_chunks_refuses_bad_arguments(kwargs, error, match):
+    from geoml_math.rbf._chunked import chunked_contour
+
+    args = {"evaluate": octahedron_field, "grid": [np.linspace(-4, 4, 5)] * 3}
+    args.update(kwargs)
+    with pytest.raises(error, match=match):
+        chunked_contour(args.pop("evaluate"), args.pop("grid"), **args)

@@ -1,0 +1,201 @@
+"""The zero level set of a field over a grid too large to hold: block by block.
+
+The grid's cells are cut into blocks that share their boundary nodes (an
+overlap of one node).  Each block's node values are evaluated, marching
+cubes runs on the block alone, and the pieces are joined.  A vertex on a
+face two blocks share lies on an edge of that face, so both blocks compute
+it from the same two node values; and every block's vertices are put in
+global grid-index coordinates (block offset plus marching cubes' local
+index) before being scaled, so the two copies are the same float64 numbers
+and merge exactly: no seam, no welding tolerance.  The joined mesh then goes
+through the clean-up :meth:`HermiteRBF.contour` applies.
+"""
+
+from __future__ import annotations
+
+import itertools
+import numbers
+
+import numpy as np
+
+from geoml_math._validation import as_vector
+
+__all__ = ["chunked_contour"]
+
+#: Cells per block side by default (129**3 nodes, 17 MB of values a block).
+DEFAULT_CHUNK = 128
+
+
+def _axes(grid):
+    axes = getattr(grid, "grid", grid)
+    if isinstance(axes, (str, bytes)) or not hasattr(axes, "__len__"):
+        raise TypeError("grid must be a sequence of 1-D axes or have .grid")
+    if len(axes) != 3:
+        raise ValueError(f"grid must have 3 axes, got {len(axes)}")
+    out = []
+    for i, a in enumerate(axes):
+        a = as_vector(a, f"grid axis {i}")
+        if a.size < 2:
+            raise ValueError(f"grid axis {i} needs at least 2 nodes, got {a.size}")
+        step = np.diff(a)
+        if not (step > 0).all() or np.ptp(step) > 1e-6 * abs(step.mean()):
+            raise ValueError(f"grid axis {i} must be increasing and evenly spaced")
+        out.append(a)
+    return out
+
+
+def _chunks(chunk):
+    if isinstance(chunk, numbers.Integral):
+        sizes = (chunk,) * 3
+    elif isinstance(chunk, (tuple, list)):
+        sizes = tuple(chunk)
+    else:
+        sizes = ()
+    if len(sizes) != 3 or not all(
+        isinstance(c, numbers.Integral) and not isinstance(c, bool) for c in sizes
+    ):
+        raise TypeError(f"chunk must be an int or three ints, got {chunk!r}")
+    if min(sizes) < 1:
+        raise ValueError(f"chunk must be at least 1 cell per axis, got {chunk!r}")
+    return tuple(int(c) for c in sizes)
+
+
+def _starts(n_nodes, cells):
+    """First node of each block along an axis; blocks share their end node."""
+    return list(range(0, max(n_nodes - 1, 1), cells))
+
+
+def chunked_contour(
+    evaluate, grid, *, chunk=DEFAULT_CHUNK, gradient=None, name="implicit"
+):
+    """The zero level set of a field over a 3-D grid, evaluated block by block.
+
+    The same surface as :meth:`HermiteRBF.contour` gives in one piece (up
+    to vertex and triangle order), with the memory of one block of node
+    values rather than of the whole grid.
+
+    Parameters
+    ----------
+    evaluate : callable or HermiteRBF
+        ``evaluate(x) -> (q,)`` field values at ``(q, 3)`` locations, e.g. a
+        fitted :class:`HermiteRBF`.
+    grid : sequence of 3 1-D array_like, or an object with ``.grid``
+        Evenly spaced axes; the field is evaluated at their nodes.
+    chunk : int or (3,) ints
+        Cells per block side; a block holds ``(chunk + 1)**3`` nodes.
+    gradient : callable, optional
+        ``gradient(x) -> (q, 3)``, for the winding and the normals;
+        ``evaluate.gradient`` when it has one, else central differences of
+        ``evaluate`` at a hundredth of the grid step.
+    name : str
+        The variable's name, carried on the result.
+
+    Returns
+    -------
+    Contour
+        ``(points, triangles, normals, closed, name)`` as
+        :meth:`HermiteRBF.contour` returns: marching cubes at zero
+        (scikit-image), wound so that normals point toward increasing field,
+        then :func:`~geoml_math.geometry.drop_degenerate_faces` and
+        :func:`~geoml_math.geometry.split_touching_edges`.
+
+    Notes
+    -----
+    Blocks overlap by one node, so every cell of the grid is in exactly one
+    block and marching cubes sees each cell's eight corner values, as it
+    does in one piece.  scikit-image's marching cubes (Lewiner) settles an
+    ambiguous face from that face's four values alone, so two blocks
+    sharing a face cut it alike.  A block whose values do not reach zero is
+    skipped once evaluated.  Vertices shared by two blocks are merged when
+    they are bitwise equal, which they are by construction (see the module
+    notes); nothing else is merged before the clean-up.
+    """
+    from geoml_math._lazy import require
+    from geoml_math.geometry import (
+        drop_degenerate_faces,
+        open_edges,
+        split_touching_edges,
+    )
+    from geoml_math.rbf._hermite import Contour
+
+    if not callable(evaluate):
+        raise TypeError(f"evaluate must be callable, got {type(evaluate).__name__}")
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a string, got {type(name).__name__}")
+    ax = _axes(grid)
+    cells = _chunks(chunk)
+    if gradient is None:
+        gradient = getattr(evaluate, "gradient", None)
+    if gradient is None:
+        gradient = _central_differences(evaluate, ax)
+    elif not callable(gradient):
+        raise TypeError(f"gradient must be callable, got {type(gradient).__name__}")
+    measure = require("skimage.measure", "chunked_contour", "tf")
+
+    shape = tuple(a.size for a in ax)
+    steps = np.array([float((a[-1] - a[0]) / (a.size - 1)) for a in ax])
+    origin = np.array([a[0] for a in ax])
+    lo, hi = np.inf, -np.inf
+    verts, faces, count = [], [], 0
+    starts = [_starts(n, c) for n, c in zip(shape, cells)]
+    for corner in itertools.product(*starts):
+        stop = [min(s + c, n - 1) for s, c, n in zip(corner, cells, shape)]
+        sub = [a[s : e + 1] for a, s, e in zip(ax, corner, stop)]
+        mesh = np.meshgrid(*sub, indexing="ij")
+        nodes = np.stack([m.reshape(-1) for m in mesh], axis=1)
+        vol = np.asarray(evaluate(nodes), dtype=np.float64).reshape(mesh[0].shape)
+        vmin, vmax = float(vol.min()), float(vol.max())
+        lo, hi = min(lo, vmin), max(hi, vmax)
+        if not (vmin <= 0.0 <= vmax) or vmin == vmax:
+            continue
+        try:
+            v, f, _, _ = measure.marching_cubes(vol, level=0.0, allow_degenerate=True)
+        except RuntimeError:  # "No surface found": zero only at corners
+            continue
+        # global grid-index coordinates: exact on shared faces
+        verts.append(v.astype(np.float64) + np.asarray(corner, dtype=np.float64))
+        faces.append(f.astype(np.int64) + count)
+        count += len(v)
+    if not (lo < 0.0 < hi) or not faces:
+        empty = np.zeros((0, 3))
+        return Contour(empty, np.zeros((0, 3), np.int64), empty, False, name)
+    index_space = np.concatenate(verts)
+    tri = np.concatenate(faces)
+    unique, inverse = np.unique(index_space, axis=0, return_inverse=True)
+    tri = inverse.reshape(-1)[tri]
+    pts = unique * steps + origin
+    # orient: normals (right-hand rule) along increasing field; marching
+    # cubes winds every face of every block alike, so a sample decides
+    sample = tri[:: max(1, len(tri) // 1000)]
+    e = np.cross(
+        pts[sample[:, 1]] - pts[sample[:, 0]], pts[sample[:, 2]] - pts[sample[:, 0]]
+    )
+    g = np.asarray(gradient(pts[sample].mean(axis=1)), dtype=np.float64)
+    if np.einsum("ij,ij->", e, g) < 0:
+        tri = tri[:, ::-1].copy()
+    pts, tri = drop_degenerate_faces(pts, tri)
+    pts, tri = split_touching_edges(pts, tri)
+    pts = np.asarray(pts, dtype=np.float64)
+    tri = np.asarray(tri, dtype=np.int64)
+    closed = bool(open_edges(pts, tri) == 0) if len(tri) else False
+    grad = np.asarray(gradient(pts), dtype=np.float64) if len(pts) else np.zeros((0, 3))
+    norm = np.linalg.norm(grad, axis=1, keepdims=True)
+    normals = np.divide(grad, norm, out=np.zeros_like(grad), where=norm > 0)
+    return Contour(pts, tri, normals, closed, name)
+
+
+def _central_differences(evaluate, ax):
+    h = np.array([0.01 * (a[-1] - a[0]) / (a.size - 1) for a in ax])
+
+    def gradient(x):
+        x = np.asarray(x, dtype=np.float64)
+        out = np.empty_like(x)
+        for i in range(3):
+            dx = np.zeros(3)
+            dx[i] = h[i]
+            out[:, i] = (
+                np.asarray(evaluate(x + dx)) - np.asarray(evaluate(x - dx))
+            ) / (2.0 * h[i])
+        return out
+
+    return gradient
