@@ -290,8 +290,9 @@ class _CubicSpline:
         the bisection point: the iterate never wanders where the spline is
         nearly flat. On six samples of lognormal data (sigma 3, normal-score
         knots, 11 to 161 knots) with :class:`MonotonicCubicSpline` the worst
-        error is below 1e-8 after three steps and at the rounding floor after
-        four; twelve is a generous default for non-monotone cubics.
+        error in t is 4e-3 after two steps and 7e-12, the rounding floor,
+        from three on; :class:`CubicSpline`, whose cubics overshoot wildly on
+        such data, reaches a residual of 3e-15 by eight. Twelve is generous.
 
         The last correction is taken from a detached iterate, so the
         derivative reported is the implicit one, ``dt/dynew = 1/f'(t)``
