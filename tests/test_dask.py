@@ -227,16 +227,35 @@ def rbf_queries():
     return rng.uniform(-1.2, 1.2, (2500, 3)) + [6e6, 7e6, 100.0]
 
 
-def test_hermite_rbf_on_dask_gives_the_numpy_answers(client, rbf, rbf_queries):
-    lazy_x = da.from_array(rbf_queries, chunks=(600, 3))
+def rbf_requests(rbf, x, chunks=(600, 3)):
+    lazy_x = da.from_array(x, chunks=chunks)
     value = _dask.map_rbf(rbf, lazy_x, "value")
     gradient = _dask.map_rbf(rbf, lazy_x, "gradient")
     both = _dask.map_rbf(rbf, lazy_x, "evaluate")
-    assert value.shape == (2500,) and gradient.shape == (2500, 3)
-    got = client.gather(client.compute([value, gradient, *both]))
-    v, g = rbf.evaluate(rbf_queries)
-    for out, want in zip(got, [rbf(rbf_queries), g, v, g]):
+    v, g = rbf.evaluate(x)
+    return [value, gradient, *both], [rbf(x), g, v, g]
+
+
+def test_hermite_rbf_on_dask_gives_the_numpy_answers(rbf, rbf_queries):
+    lazy, expected = rbf_requests(rbf, rbf_queries)
+    assert lazy[0].shape == (2500,) and lazy[1].shape == (2500, 3)
+    for out, want in zip(da.compute(*lazy, scheduler="sync"), expected):
         np.testing.assert_array_equal(out, want)
+
+
+@pytest.mark.slow  # each worker imports TensorFlow
+def test_tensorflow_paths_on_the_cluster_agree_with_numpy(client, rbf, rbf_queries):
+    # TensorFlow's reductions depend on its thread count, which differs in
+    # a dask worker (one thread) from this process: rounding apart, not more
+    from geoml_math.interpolate import CubicConv3DSeparable
+
+    lazy, expected = rbf_requests(rbf, rbf_queries)
+    interp, values, q = cubic_case(2)
+    lazy.append(_dask.map_interpolate(interp, values, da.from_array(q, chunks=400)))
+    expected.append(interp.interpolate(values, q).numpy())
+    assert isinstance(interp, CubicConv3DSeparable)
+    for out, want in zip(client.gather(client.compute(lazy)), expected):
+        np.testing.assert_allclose(out, want, rtol=4e-16, atol=1e-13)
 
 
 def test_hermite_rbf_graph_holds_the_model_once(rbf, rbf_queries):
@@ -260,20 +279,24 @@ def test_hermite_rbf_on_dask_refuses_an_unknown_request(rbf):
 
 
 # --------------------------------------------------------- cubic convolution
-@pytest.mark.parametrize("columns", [None, 2])
-def test_cubic_convolution_on_dask_gives_the_numpy_answer(client, columns):
+def cubic_case(columns):
     from geoml_math.interpolate import CubicConv3DSeparable
 
     axes = [np.linspace(0, 4, 9), np.linspace(-1, 1, 7), np.linspace(10, 13, 5)]
     interp = CubicConv3DSeparable(axes)
     x, y, z = np.meshgrid(*axes, indexing="ij")
-    field = np.sin(x) * y + z**2
-    values = field.ravel(order="F")
+    values = (np.sin(x) * y + z**2).ravel(order="F")
     if columns:
         values = np.column_stack([values, -2.0 * values])
     q = np.random.default_rng(2).uniform([0, -1, 10], [4, 1, 13], (1500, 3))
+    return interp, values, q
+
+
+@pytest.mark.parametrize("columns", [None, 2])
+def test_cubic_convolution_on_dask_gives_the_numpy_answer(columns):
+    interp, values, q = cubic_case(columns)
     lazy = _dask.map_interpolate(interp, values, da.from_array(q, chunks=(400, 3)))
-    got = client.compute(lazy).result()
+    got = lazy.compute(scheduler="sync")
     np.testing.assert_array_equal(got, interp.interpolate(values, q).numpy())
     assert got.shape == ((1500,) if columns is None else (1500, columns))
 
