@@ -250,8 +250,11 @@ def edge_defects(points, triangles, precision=DEFAULT_PRECISION):
         Vertex coordinates.
     triangles : (m, 3) array_like of int
         Vertex indices.
-    precision : int, default 6
+    precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
+        None reads the indices as given, without welding: how to judge the
+        output of :func:`split_touching_edges`, whose copies sit exactly on
+        their originals and would weld back.
 
     Returns
     -------
@@ -315,8 +318,11 @@ def open_edges(points, triangles, precision=DEFAULT_PRECISION):
         Vertex coordinates.
     triangles : (m, 3) array_like of int
         Vertex indices.
-    precision : int, default 6
+    precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
+        None reads the indices as given, without welding: how to judge the
+        output of :func:`split_touching_edges`, whose copies sit exactly on
+        their originals and would weld back.
 
     Returns
     -------
@@ -359,8 +365,11 @@ def reversed_edges(points, triangles, precision=DEFAULT_PRECISION):
         Vertex coordinates.
     triangles : (m, 3) array_like of int
         Vertex indices.
-    precision : int, default 6
+    precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
+        None reads the indices as given, without welding: how to judge the
+        output of :func:`split_touching_edges`, whose copies sit exactly on
+        their originals and would weld back.
 
     Returns
     -------
@@ -407,8 +416,11 @@ def components(points, triangles, precision=DEFAULT_PRECISION):
         Vertex coordinates.
     triangles : (m, 3) array_like of int
         Vertex indices.
-    precision : int, default 6
+    precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
+        None reads the indices as given, without welding: how to judge the
+        output of :func:`split_touching_edges`, whose copies sit exactly on
+        their originals and would weld back.
 
     Returns
     -------
@@ -486,6 +498,9 @@ def _welded(points, triangles, precision):
     The triangles index each welded vertex by its first point, so they
     address ``n`` (not the welded count) vertices; counts do not care.
     """
+    if precision is None:  # trust the caller's indices: no welding
+        pts, tri = as_mesh(points, triangles)
+        return tri, pts.shape[0]
     precision = _check_precision(precision)
     pts, tri = as_mesh(points, triangles)
     if pts.shape[0] == 0:
