@@ -187,6 +187,15 @@ def atomic_output(path, *, source=None) -> Iterator[Path]:
     )
     os.close(fd)
     tmp = Path(tmp)
+    # mkstemp makes the file private (0600); give the output the permissions
+    # a plain open() would: those of the file it replaces, else the umask's.
+    try:
+        mode = path.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = 0o666 & ~umask
+    os.chmod(tmp, mode)
     try:
         yield tmp
         os.replace(tmp, path)

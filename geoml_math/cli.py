@@ -226,6 +226,18 @@ def _check_one(path, args, progress) -> dict:
                 "report": r,
                 "defects": defects(r, require_closed=args.require_closed),
             }
+    if getattr(args, "plot", None):
+        from geoml_math.plot import plot_defects, save_figure
+
+        progress("drawing", 0, 1)
+        figure = plot_defects(
+            loaded.points,
+            loaded.triangles,
+            precision=args.precision,
+            title=Path(path).name,
+        )
+        save_figure(figure, args.plot, source=path)
+        entry["plot"] = str(args.plot)
     progress("checking", 1, 1)
     return entry
 
@@ -367,6 +379,9 @@ def _rows(r: dict, found: list[str], indent: str) -> list[str]:
 
 def _cmd_check(args) -> int:
     entries, failed = [], False
+    if args.plot and len(args.files) != 1:
+        print("geoml-math check: --plot takes one FILE only", file=sys.stderr)
+        return EXIT_ERROR
     for path in args.files:
         progress = _Progress.for_file(path, args.quiet)
         try:
@@ -600,6 +615,11 @@ def _parser() -> argparse.ArgumentParser:
         "--require-closed",
         action="store_true",
         help="count open edges as defects (for bodies, not sheets)",
+    )
+    check.add_argument(
+        "--plot",
+        metavar="OUT.png",
+        help="draw the mesh with its defects marked (format by suffix); one FILE only",
     )
     common(check)
 

@@ -457,3 +457,20 @@ def test_check_counts_entities_and_their_faces(capsys):
     }
     _, out, _ = run(capsys, "check", REAL / "uncommon.dxf")
     assert "1 MESH (54 faces), 1 POLYFACE (3 faces) on 1 layer" in out
+
+
+def test_check_plot_draws_the_defects_to_a_png(capsys, tmp_path):
+    out = tmp_path / "fault.png"
+    status, _, _ = run(capsys, "check", "-q", REAL / "Fault.dxf", "--plot", out)
+    assert status == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob(".*.part*"))
+
+
+def test_check_plot_refuses_several_files(capsys, tmp_path):
+    out = tmp_path / "two.png"
+    fault = REAL / "Fault.dxf"
+    status, _, err = run(capsys, "check", "-q", fault, fault, "--plot", out)
+    assert status == 2
+    assert "one FILE only" in err
+    assert not out.exists()

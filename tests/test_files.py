@@ -135,3 +135,23 @@ def test_an_atomic_write_replaces_the_old_file_only_when_done(tmp_path):
         assert out.read_text() == "old"
     assert out.read_text() == "new"
     assert [p.name for p in tmp_path.iterdir()] == ["o.ply"]
+
+
+def test_a_written_file_gets_the_permissions_open_would_give(tmp_path):
+    import os
+
+    from geoml_math.adapters import write_mesh
+
+    umask = os.umask(0o022)
+    try:
+        out = write_mesh(tmp_path / "box.obj", *_box_for_mode())
+    finally:
+        os.umask(umask)
+    assert (out.stat().st_mode & 0o777) == 0o644
+
+
+def _box_for_mode():
+    import numpy as np
+
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    return points, np.array([[0, 1, 2]])
