@@ -1,7 +1,8 @@
 """Geometry: rotations, triangulated surfaces, lattices, declustering.
 
-Arrays in, arrays out. Importing this module loads NumPy, SciPy and
-matplotlib's triangulation only: never TensorFlow, VTK or scikit-image.
+Arrays in, arrays out. Importing this module loads NumPy and SciPy only:
+matplotlib, trimesh, libigl, embree and manifold3d are imported by the
+functions that use them, and TensorFlow, VTK and scikit-image never.
 """
 
 from geoml_math.geometry._declus import declustering_weights
