@@ -488,6 +488,55 @@ def _first_of_rest(points, rest, lo, h) -> np.ndarray:
     return first[grp]
 
 
+def _exact_copies(points: np.ndarray):
+    """(distinct, inv): the points that repeat no earlier point exactly.
+
+    ``distinct`` (ascending input indices) keeps the first of every set of
+    bit-identical points, ``points[distinct[inv]] == points``. One packed
+    sort of a hash of the coordinates' bits; a hash collision is caught by
+    comparing the coordinates and only leaves a copy among the distinct
+    points (harmless: welding merges it). Since copies share a bin, welding
+    the distinct points and mapping back through ``inv`` is the weld of all,
+    with the same first points (each copy maps to an earlier one).
+    """
+    n, d = points.shape
+    ib = _bits(n)
+    shift = np.uint64(64 - (63 - ib))
+    key = np.empty(n, dtype=INDEX)
+    for s in range(0, n, _CHUNK):
+        e = min(n, s + _CHUNK)
+        u = points[s:e].view(np.uint64)
+        k = u[:, 0] * _MIX[0]
+        for a in range(1, d):
+            k += u[:, a] * _MIX[a]
+        k ^= k >> np.uint64(29)
+        k *= _MIX[1]
+        k >>= shift
+        k = k.view(INDEX)
+        k <<= ib
+        k |= np.arange(s, e, dtype=INDEX)
+        key[s:e] = k
+    key.sort()
+    order = key & ((1 << ib) - 1)
+    key >>= ib
+    start = _run_starts(key)
+    del key
+    heads = order[start]
+    rep = np.empty(n, dtype=INDEX)
+    rep[order] = np.take(heads, np.cumsum(start, dtype=INDEX) - 1)
+    del order, start, heads
+    for s in range(0, n, _CHUNK):
+        e = min(n, s + _CHUNK)
+        r = rep[s:e]
+        bad = (np.take(points, r, axis=0) != points[s:e]).any(axis=1)
+        if bad.any():  # a hash collision: keep those points as distinct
+            r[bad] = np.arange(s, e, dtype=INDEX)[bad]
+    is_head = rep == np.arange(n, dtype=INDEX)
+    distinct = np.flatnonzero(is_head)
+    compact = np.cumsum(is_head, dtype=INDEX) - 1
+    return distinct, np.take(compact, rep)
+
+
 def _representatives(points: np.ndarray, precision: int):
     """(rep or None for the identity, lo, hi); see weld_representatives."""
     n = points.shape[0]
@@ -495,22 +544,39 @@ def _representatives(points: np.ndarray, precision: int):
     if n < 2:
         return None, lo, hi
     if _looks_like_a_soup(points, anchor, h):
+        # Most points have exact copies (an STL file): weld the distinct ones.
+        distinct, inv = _exact_copies(np.ascontiguousarray(points))
+        if distinct.size < n:
+            sub = np.take(points, distinct, axis=0)
+            rep_sub = _representatives_of(sub, anchor, h, precision)
+            if rep_sub is not None:
+                distinct = np.take(distinct, rep_sub)
+            return np.take(distinct, inv), lo, hi
+    return _representatives_of(points, anchor, h, precision), lo, hi
+
+
+def _representatives_of(points, anchor, h, precision):
+    """rep or None for the identity, on points with few exact copies."""
+    n = points.shape[0]
+    if n < 2:
+        return None
+    if _looks_like_a_soup(points, anchor, h):
         # Most points have copies: finding the lone ones would be a wasted
         # sort; group them all into cells straight away.
         rest = np.arange(n, dtype=INDEX)
     else:
         rest = _crowded_points(points, anchor, h)
     if rest.size == 0:
-        return None, lo, hi
+        return None
     rep_rest = _first_of_rest(points, rest, anchor, h)
     if rep_rest is None:  # pragma: no cover - a 64-bit hash collision
         group, first = _weld_groups_reference(points, precision)
-        return first[group], lo, hi
+        return first[group]
     if (rep_rest == rest).all():
-        return None, lo, hi
+        return None
     rep = np.arange(n, dtype=INDEX)
     rep[rest] = rep_rest
-    return rep, lo, hi
+    return rep
 
 
 def weld_representatives(points: np.ndarray, precision: int = DEFAULT_PRECISION):
@@ -743,11 +809,25 @@ def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
     case one sort of packed int64 keys (by rounded x, which both numbers the
     groups and shows most points to be alone), no per-point Python.
     """
+    return _weld_groups(points, precision)
+
+
+def _weld_groups(points, precision, dedupe=True):
+    """weld_groups; ``dedupe=False`` for points known to hold no exact copies."""
     n = points.shape[0]
     if n == 0:
         return np.zeros(0, dtype=INDEX), np.zeros(0, dtype=INDEX)
     lo, hi, h, anchor = _check_span(points, precision)
-    if n > 1 and points.shape[1] > 1 and not _looks_like_a_soup(points, anchor, h):
+    soup = n > 1 and _looks_like_a_soup(points, anchor, h)
+    if soup and dedupe:
+        # Most points have exact copies (an STL file): weld the distinct ones.
+        distinct, inv = _exact_copies(np.ascontiguousarray(points))
+        if distinct.size < n:
+            group, first = _weld_groups(
+                np.take(points, distinct, axis=0), precision, dedupe=False
+            )
+            return np.take(group, inv), np.take(distinct, first)
+    if n > 1 and points.shape[1] > 1 and not soup:
         out = _weld_groups_one_sort(points, lo, hi, h, anchor, precision)
         if out is not None:
             return out
