@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import resource
 import statistics
+import threading
 import time
 
 import numpy as np
@@ -34,6 +35,38 @@ import numpy as np
 
 def peak_rss_mb():
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+class MemoryWatch:
+    """Largest worker memory the scheduler reports while a block runs.
+
+    Polls ``scheduler_info()`` (the workers' heartbeat metrics) on a thread.
+    """
+
+    def __init__(self, client, every=0.2):
+        self.client, self.every = client, every
+        self.peak = {}
+        self._stop = threading.Event()
+
+    def _poll(self):
+        while not self._stop.is_set():
+            info = self.client.scheduler_info()["workers"]
+            for addr, w in info.items():
+                mem = w["metrics"]["memory"] / 2**20
+                self.peak[addr] = max(self.peak.get(addr, 0.0), mem)
+            self._stop.wait(self.every)
+
+    def __enter__(self):
+        self._thread = threading.Thread(target=self._poll, daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+
+    def text(self):
+        return ", ".join(f"{v:.0f}" for v in self.peak.values())
 
 
 def median_time(fn, repeat):
@@ -121,12 +154,14 @@ def main():
         row("cluster, 1e6 points (one block, result back)", f"{t_dk1:.3f}", "s")
         row("  overhead", f"{t_dk1 - t_np1:+.3f}", "s")
 
+        dq = ds = None  # release the slices held on the workers
         n_big = int(args.inside_n)
         big = da.random.default_rng(1).uniform(
             -1.2, 1.2, size=(n_big, 3), chunks=(chunk, 3)
         )
         t = time.perf_counter()
-        count = int(inside_solid(mesh, big).sum().compute())
+        with MemoryWatch(client) as watch:
+            count = int(inside_solid(mesh, big).sum().compute())
         t_big = time.perf_counter() - t
         row(
             f"cluster, {n_big:.0e} lazy points (1 run)",
@@ -135,9 +170,10 @@ def main():
         )
         row("  wall", f"{t_big:.1f}", "s")
         row("  inside fraction (sphere / cube = 0.303)", f"{count / n_big:.4f}", "")
+        row("  peak worker memory during the run", watch.text(), "MB")
         peaks = client.run(peak_rss_mb)
         row(
-            "  peak RSS per worker",
+            "  peak RSS per worker, whole session",
             ", ".join(f"{v:.0f}" for v in peaks.values()),
             "MB",
         )
@@ -175,8 +211,10 @@ def main():
         row("NumPy (TF), 1e6 nodes", f"{t_np1:.3f}", "s")
         row("cluster, 1e6 nodes (one block, result back)", f"{t_dk1:.3f}", "s")
         row("  overhead", f"{t_dk1 - t_np1:+.3f}", "s")
+        ds = d1 = None
         t = time.perf_counter()
-        total = float(_dask.map_rbf(model, nodes).sum().compute())
+        with MemoryWatch(client) as watch:
+            total = float(_dask.map_rbf(model, nodes).sum().compute())
         t_big = time.perf_counter() - t
         row(
             f"cluster, {n}^3 = {n**3:.2e} lazy nodes (1 run)",
@@ -185,9 +223,10 @@ def main():
         )
         row("  wall", f"{t_big:.1f}", "s")
         row("  sum of the field (finite)", f"{np.isfinite(total)}", "")
+        row("  peak worker memory during the run", watch.text(), "MB")
         peaks = client.run(peak_rss_mb)
         row(
-            "  peak RSS per worker (with TensorFlow)",
+            "  peak RSS per worker, whole session (with TF)",
             ", ".join(f"{v:.0f}" for v in peaks.values()),
             "MB",
         )
