@@ -268,10 +268,16 @@ def vertex_normals(points, triangles):
         shape=(n, m),
     )
     normals = np.asarray(incidence @ cross, dtype=FLOAT)
-    length = np.sqrt(np.einsum("ij,ij->i", normals, normals))
-    ok = length > 0
-    normals[ok] /= length[ok, None]
-    normals[~ok] = 0.0
+    # Normalize in cache-sized blocks, dividing in place (no boolean
+    # gathers): several times cheaper than whole-array masked division.
+    for s in range(0, n, _CHUNK):
+        o = normals[s : s + _CHUNK]
+        length = np.einsum("ij,ij->i", o, o)
+        np.sqrt(length, out=length)
+        ok = length > 0
+        np.divide(o, length[:, None], out=o, where=ok[:, None])
+        if not ok.all():  # unused, or the squares underflowed: no normal
+            o[~ok] = 0.0
     return normals
 
 
