@@ -27,6 +27,5 @@ numpydoc_xref_param_type = False
 numpydoc_validation_checks = set()
 
 html_theme = "alabaster"
-html_static_path = ["_static"]
 exclude_patterns = ["_build"]
 nitpicky = False
