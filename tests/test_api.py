@@ -123,9 +123,7 @@ def test_spec_name_has_the_spec_signature(module, name):
     if params is not None:
         _check_signature(obj.__init__, params, f"{name}.__init__", skip_self=True)
     for meth, mparams in methods.items():
-        _check_signature(
-            getattr(obj, meth), mparams, f"{name}.{meth}", skip_self=True
-        )
+        _check_signature(getattr(obj, meth), mparams, f"{name}.{meth}", skip_self=True)
 
 
 @pytest.mark.parametrize(
