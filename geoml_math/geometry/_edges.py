@@ -63,7 +63,8 @@ def _half_edges(triangles: np.ndarray):
     return src, dst
 
 
-_CHUNK = 1 << 15
+_CHUNK = 1 << 13
+_COUNT_CHUNK = 1 << 15
 
 
 def _edge_keys(triangles: np.ndarray, n_vertices: int) -> np.ndarray | None:
@@ -78,16 +79,22 @@ def _edge_keys(triangles: np.ndarray, n_vertices: int) -> np.ndarray | None:
     m = triangles.shape[0]
     key = np.empty(3 * m, dtype=INDEX)
     out = key.reshape(m, 3)
+    n2 = 2 * n_vertices
     for s in range(0, m, _CHUNK):
         e = min(m, s + _CHUNK)
-        src = triangles[s:e]
-        dst = np.roll(src, -1, axis=1)
-        k = np.minimum(src, dst)
-        k *= n_vertices
-        k += np.maximum(src, dst)
-        k <<= 1
-        k |= src > dst
-        out[s:e] = k
+        # One contiguous row per corner: the arithmetic runs on contiguous
+        # vectors, not on strided columns (faster than np.roll of the block).
+        corner = triangles[s:e].T.copy()
+        for j in range(3):
+            src, dst = corner[j], corner[(j + 1) % 3]
+            k = np.minimum(src, dst)
+            backward = k != src
+            k *= n2
+            high = np.maximum(src, dst)
+            high <<= 1
+            high |= backward
+            k += high
+            out[s:e, j] = k
     return key
 
 
@@ -222,17 +229,29 @@ def _defect_counts(triangles: np.ndarray, n_vertices: int) -> tuple[int, int]:
         first = np.unique(t.edge * 2 + ~t.forward, return_counts=True)[1]
         return int((t.edge_count == 1).sum()), int((first > 1).sum())
     key.sort()
-    # same[i]: sorted key i equals key i + 1 (the same directed edge).
-    same = key[1:] == key[:-1]
-    # A directed edge walked twice or more: a run of equal keys, counted once
-    # at its start.
-    n_reversed = int(same[0]) + int(np.count_nonzero(same[1:] > same[:-1]))
-    key >>= 1
-    np.equal(key[1:], key[:-1], out=same)
-    # An open edge: an undirected key equal to neither neighbour.
-    alone = ~same
-    n_open = int(np.count_nonzero(alone[1:] & alone[:-1]))
-    n_open += int(alone[0]) + int(alone[-1])
+    # In cache-sized blocks of the sorted keys (with a neighbour either side):
+    # new[j] is True where key j differs from key j - 1, and at both ends.
+    # A directed edge walked twice or more is a run of equal keys, counted
+    # once at its start (new, then not new); an open edge is an undirected
+    # key (key >> 1) differing from both neighbours.
+    n_open = n_reversed = 0
+    new = np.empty(_COUNT_CHUNK + 3, dtype=bool)
+    for s in range(0, n_half, _COUNT_CHUNK):
+        e = min(n_half, s + _COUNT_CHUNK)
+        base = max(s - 1, 0)
+        a = key[base : e + 1]
+        size = a.shape[0]
+        off, width = s - base, e - s
+        for shifted in (False, True):
+            if shifted:
+                a = a >> 1
+            new[0] = new[size] = True
+            np.not_equal(a[1:], a[:-1], out=new[1:size])
+            d = new[off : off + width + 1]
+            if shifted:
+                n_open += int(np.count_nonzero(d[:-1] & d[1:]))
+            else:
+                n_reversed += int(np.count_nonzero(d[:-1] > d[1:]))
     return n_open, n_reversed
 
 
