@@ -543,24 +543,26 @@ def _representatives(points: np.ndarray, precision: int):
     lo, hi, h, anchor = _check_span(points, precision)
     if n < 2:
         return None, lo, hi
-    if _looks_like_a_soup(points, anchor, h):
+    soup = _looks_like_a_soup(points, anchor, h)
+    if soup:
         # Most points have exact copies (an STL file): weld the distinct ones.
         distinct, inv = _exact_copies(np.ascontiguousarray(points))
         if distinct.size < n:
             sub = np.take(points, distinct, axis=0)
-            rep_sub = _representatives_of(sub, anchor, h, precision)
+            soup = sub.shape[0] > 1 and _looks_like_a_soup(sub, anchor, h)
+            rep_sub = _representatives_of(sub, anchor, h, precision, soup)
             if rep_sub is not None:
                 distinct = np.take(distinct, rep_sub)
             return np.take(distinct, inv), lo, hi
-    return _representatives_of(points, anchor, h, precision), lo, hi
+    return _representatives_of(points, anchor, h, precision, soup), lo, hi
 
 
-def _representatives_of(points, anchor, h, precision):
-    """rep or None for the identity, on points with few exact copies."""
+def _representatives_of(points, anchor, h, precision, soup):
+    """rep or None for the identity; ``soup``: whether most points have copies."""
     n = points.shape[0]
     if n < 2:
         return None
-    if _looks_like_a_soup(points, anchor, h):
+    if soup:
         # Most points have copies: finding the lone ones would be a wasted
         # sort; group them all into cells straight away.
         rest = np.arange(n, dtype=INDEX)
