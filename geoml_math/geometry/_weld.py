@@ -414,21 +414,28 @@ def _crowded_points(points: np.ndarray, lo: np.ndarray, h: float) -> np.ndarray:
     key = np.empty(n, dtype=INDEX)
     rim = np.empty(n, dtype=bool)
     clear = ~np.uint64((1 << ib) - 1)
+    # One contiguous row per axis (the points' block transposed once), so
+    # that the arithmetic below runs on contiguous vectors.
+    buf = np.empty((d, min(n, _CHUNK)), dtype=points.dtype)
+    lo_col = lo[:, None]
     for s in range(0, n, _CHUNK):
         e = min(n, s + _CHUNK)
-        t = points[s:e] - lo
+        t = np.subtract(points[s:e].T, lo_col, out=buf[:, : e - s])
         t /= h
         b = t.astype(INDEX)  # t >= 0, so truncation is floor
         # On the rim: low bits 0 or 1023, i.e. (low + 1) mod 1024 below 2.
         low = b + 1
         low &= _BLOCK_MASK - 1
-        low = low == 0
-        r = low[:, 0]
+        r = low[0] == 0
         for a in range(1, d):
-            r |= low[:, a]
+            r |= low[a] == 0
         rim[s:e] = r
         b >>= _BLOCK_BITS
-        k = _hash(b)
+        u = b.view(np.uint64)  # the hash of _hash, on rows
+        k = u[0] * _MIX[0]
+        for a in range(1, d):
+            u[a] *= _MIX[a]
+            k += u[a]
         k >>= one  # top 63 bits, then clear the index bits and put the index
         k &= clear
         k = k.view(INDEX)
