@@ -142,13 +142,82 @@ def map_points(func, coords, payload, *, dtype, columns=None, feature="map_point
 
 
 # --------------------------------------------------------------- inside_solid
-def _inside_block(payload, block):
-    from geoml_math.geometry._inside import inside_solid as numpy_inside
+class _Body:
+    """A checked mesh whose engine is built once per worker, then reused.
 
-    points, triangles, method, chunk_size = payload
-    return numpy_inside(
-        (points, triangles), block, method=method, chunk_size=chunk_size
-    )
+    The block-wise twin of the tail of
+    :func:`geoml_math.geometry.inside_solid`: the same bounding-box cut, the
+    same centring, the same engine and the same chunks of candidates, but
+    the engine (an Embree scene, say) is built on a worker's first block and
+    kept for the next, instead of once per block.  It is not pickled: a
+    worker receives the arrays and builds its own.
+    """
+
+    def __init__(self, points, triangles, method, chunk_size):
+        self.points = points
+        self.triangles = triangles
+        self.method = "embree" if method == "auto" else method
+        self.chunk_size = chunk_size
+        used = np.zeros(points.shape[0], dtype=bool)
+        used[triangles.reshape(-1)] = True
+        self.lo = points[used].min(axis=0)
+        self.hi = points[used].max(axis=0)
+        self.centre = (self.lo + self.hi) / 2.0
+        self._engine = None
+        self._lock = threading.Lock()
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_engine"] = None
+        del state["_lock"]
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+
+    def engine(self):
+        from geoml_math.geometry._inside import _engine
+
+        if self._engine is None:
+            with self._lock:
+                if self._engine is None:
+                    self._engine = _engine(
+                        self.method, self.points - self.centre, self.triangles
+                    )
+        return self._engine
+
+    def inside(self, coordinates):
+        from concurrent.futures import ThreadPoolExecutor
+
+        from geoml_math._validation import as_points
+
+        query = as_points(coordinates, "coordinates")
+        inside = np.zeros(query.shape[0], dtype=bool)
+        candidates = np.flatnonzero(
+            ((query >= self.lo) & (query <= self.hi)).all(axis=1)
+        )
+        if not candidates.size:
+            return inside
+        engine, threads = self.engine()
+        centre = self.centre
+        size = min(self.chunk_size, -(-candidates.size // threads))
+        pieces = [candidates[i : i + size] for i in range(0, candidates.size, size)]
+
+        def run(rows):
+            inside[rows] = engine(query[rows] - centre)
+
+        if threads > 1 and len(pieces) > 1:
+            with ThreadPoolExecutor(min(threads, len(pieces))) as pool:
+                list(pool.map(run, pieces))
+        else:
+            for rows in pieces:
+                run(rows)
+        return inside
+
+
+def _inside_block(body, block):
+    return body.inside(block)
 
 
 def inside_solid(mesh, coordinates, *, method="auto", check=False, chunk_size=None):
@@ -176,8 +245,8 @@ def inside_solid(mesh, coordinates, *, method="auto", check=False, chunk_size=No
         from geoml_math.geometry._inside import inside_solid as numpy_inside
 
         numpy_inside((points, triangles), np.zeros((0, 3)), check=True)
-    payload = (points, triangles, method, chunk_size)
-    return map_points(_inside_block, query, payload, dtype=bool, feature=feature)
+    body = _Body(points, triangles, method, chunk_size)
+    return map_points(_inside_block, query, body, dtype=bool, feature=feature)
 
 
 # ------------------------------------------------------------ sheet_elevation
@@ -405,9 +474,11 @@ def map_interpolate(interp, values, coordinates):
 
 
 # ------------------------------------------------------- declustering_weights
-#: Lattices with at most this many cells are counted with a dense bincount
-#: per block (summed); finer ones with sorted (key, count) pairs (merged).
-_DENSE_TABLE = 1 << 22
+#: Lattices with at most this many cells (and at most 8 per sample, as in
+#: the NumPy path) are counted with a dense bincount per block, summed; finer
+#: ones with sorted (key, count) pairs per block, merged.  Every block of
+#: every lattice holds a table that size, so it is kept small (8 MB).
+_DENSE_TABLE = 1 << 20
 
 
 def _lattice_plan(span, cell):
@@ -528,9 +599,10 @@ def _count_tables(dask, coords, mask, plan, n):
     return dask.delayed(_Tables, pure=True)(plan, parts[0], n)
 
 
-def _plan(lo, span, cell, origins):
+def _plan(lo, span, cell, origins, n):
     total, strides = _lattice_plan(span, cell)
-    return (lo, float(cell), origins, strides, total, total <= _DENSE_TABLE)
+    dense = total <= min(_DENSE_TABLE, max(8 * n, 1 << 16))
+    return (lo, float(cell), origins, strides, total, dense)
 
 
 def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes=24):
@@ -539,12 +611,19 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
     The coordinates' minimum corner and span are computed first (one pass),
     so the lattices are keyed globally.  Per-cell counts are then a
     reduction (per block a bincount of the packed keys, or sorted unique
-    keys for lattices of more than 2**22 cells, merged in a tree) and the
+    keys for lattices of more than 2**20 cells, merged in a tree) and the
     weights a second, lazy block-wise pass with the count tables in the
     graph once.  Without ``cell`` the sweep over ``n_sizes`` sizes is
     computed the same way (all sizes in one compute: the counts, then the
     declustered means) before the weights.  Returns ``(weights, cell)``: a
     lazy ``(n,)`` dask array and a float.
+
+    The weights are the NumPy path's raw weights, bit for bit; the final
+    scale to sum ``n`` divides by the occupied cells (what the raw weights
+    sum to, exactly) rather than by their float sum, so it needs no third
+    pass and may differ from the NumPy weights in the last bit.  A count
+    table holds one entry per occupied cell (at most ``n``) and goes to
+    every worker: the memory bound of this design.
     """
     from geoml_math._validation import as_float, as_int
 
@@ -609,7 +688,7 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
         )
         if cell == 0.0:
             return ones, 0.0
-    plan = _plan(lo, span, cell, origins)
+    plan = _plan(lo, span, cell, origins, n)
     tables = _count_tables(dask, coords, None, plan, n)
     return (
         da.map_blocks(
@@ -659,7 +738,7 @@ def _choose_cell(dask, coords, vals, finite, lo, hi, n, vsum, vmax, origins, n_s
     mblocks = finite.to_delayed().ravel()
     sums = []
     for size in sizes:
-        plan = _plan(lo, span, float(size), origins)
+        plan = _plan(lo, span, float(size), origins, n)
         tables = _count_tables(dask, coords, finite, plan, n)
         parts = [
             dask.delayed(_sums_block, pure=True)(b, v, m, tables)
