@@ -136,6 +136,34 @@ def test_inside_solid_graph_holds_the_mesh_once(sphere, queries):
     assert grow < mesh_bytes
 
 
+def test_inside_solid_on_dask_builds_the_engine_once_per_process(
+    monkeypatch, sphere, queries
+):
+    from geoml_math.geometry import _inside
+
+    built = []
+    engine = _inside._engine
+
+    def counting(*args):
+        built.append(args[0])
+        return engine(*args)
+
+    monkeypatch.setattr(_inside, "_engine", counting)
+    lazy = inside_solid(sphere, da.from_array(queries, chunks=(1000, 3)))
+    got = lazy.compute(scheduler="sync")
+    assert built == ["embree"] and lazy.npartitions == 6
+    np.testing.assert_array_equal(got, inside_solid(sphere, queries))
+
+
+def test_inside_solid_payload_travels_without_its_engine(sphere, queries):
+    body = _dask._Body(*sphere, "auto", 1000)
+    np.testing.assert_array_equal(body.inside(queries), inside_solid(sphere, queries))
+    assert body._engine is not None
+    clone = pickle.loads(pickle.dumps(body))
+    assert clone._engine is None
+    np.testing.assert_array_equal(clone.inside(queries), body.inside(queries))
+
+
 def test_inside_solid_on_dask_joins_column_chunks(client, sphere, queries):
     lazy = inside_solid(sphere, da.from_array(queries, chunks=(1000, 1)))
     np.testing.assert_array_equal(
