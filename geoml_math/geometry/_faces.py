@@ -263,8 +263,15 @@ def vertex_normals(points, triangles):
     cross = _face_cross(pts, tri)
     # Vertex-by-triangle incidence (column t holds t's three corners) times
     # the cross products: the per-vertex sums in one compiled pass.
+    # 32-bit indices when they fit, as SciPy would store them anyway: built
+    # here, SciPy need not convert (copy) them.
+    idx = np.int32 if max(n, 3 * m + 1) < 2**31 else INDEX
     incidence = csc_matrix(
-        (np.ones(3 * m, dtype=FLOAT), tri.reshape(-1), np.arange(0, 3 * m + 1, 3)),
+        (
+            np.ones(3 * m, dtype=FLOAT),
+            tri.reshape(-1).astype(idx),
+            np.arange(0, 3 * m + 1, 3, dtype=idx),
+        ),
         shape=(n, m),
     )
     normals = np.asarray(incidence @ cross, dtype=FLOAT)
