@@ -282,8 +282,11 @@ def vertex_normals(points, triangles):
         length = np.einsum("ij,ij->i", o, o)
         np.sqrt(length, out=length)
         ok = length > 0
-        np.divide(o, length[:, None], out=o, where=ok[:, None])
-        if not ok.all():  # unused, or the squares underflowed: no normal
+        if ok.all():
+            o /= length[:, None]
+        else:  # unused, or the squares underflowed: no normal
+            length[~ok] = 1.0
+            o /= length[:, None]
             o[~ok] = 0.0
     return normals
 
