@@ -535,8 +535,9 @@ def _exact_copies(points: np.ndarray):
     for s in range(0, n, _CHUNK):
         e = min(n, s + _CHUNK)
         r = rep[s:e]
-        bad = (np.take(points, r, axis=0) != points[s:e]).any(axis=1)
-        if bad.any():  # a hash collision: keep those points as distinct
+        differ = np.take(points, r, axis=0) != points[s:e]
+        if differ.any():  # a hash collision: keep those points as distinct
+            bad = differ.any(axis=1)
             r[bad] = np.arange(s, e, dtype=INDEX)[bad]
     is_head = rep == np.arange(n, dtype=INDEX)
     distinct = np.flatnonzero(is_head)
