@@ -484,3 +484,31 @@ def test_contour_in_chunks_refuses_bad_arguments(kwargs, error, match):
     args.update(kwargs)
     with pytest.raises(error, match=match):
         chunked_contour(args.pop("evaluate"), args.pop("grid"), **args)
+
+
+# ------------------------------------------- the public methods dispatch here
+def test_sheet_elevation_dispatches_a_dask_array():
+    f = sheet_interpolator(*grid_sheet(4, 4, z=lambda x, y: x - y))
+    q = np.array([[0.5, 0.5], [2.5, 1.0], [9.0, 9.0]])
+    lazy = sheet_elevation(f, da.from_array(q, chunks=2))
+    assert _dask.is_dask_array(lazy)
+    np.testing.assert_array_equal(lazy.compute(scheduler="sync"), sheet_elevation(f, q))
+
+
+def test_hermite_rbf_methods_dispatch_a_dask_array(rbf, rbf_queries):
+    x = da.from_array(rbf_queries, chunks=(1000, 3))
+    value, gradient = rbf.evaluate(x)
+    lazy = [rbf(x), rbf.gradient(x), value, gradient]
+    assert all(_dask.is_dask_array(a) for a in lazy)
+    v, g = rbf.evaluate(rbf_queries)
+    for out, want in zip(da.compute(*lazy, scheduler="sync"), [v, g, v, g]):
+        np.testing.assert_array_equal(out, want)
+
+
+def test_cubic_convolution_interpolate_dispatches_a_dask_array():
+    interp, values, q = cubic_case(None)
+    lazy = interp.interpolate(values, da.from_array(q, chunks=(500, 3)))
+    assert _dask.is_dask_array(lazy)
+    np.testing.assert_array_equal(
+        lazy.compute(scheduler="sync"), interp.interpolate(values, q).numpy()
+    )

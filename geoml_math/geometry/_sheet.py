@@ -145,6 +145,12 @@ def sheet_elevation(interpolator, coordinates):
             "interpolator must be a matplotlib.tri.LinearTriInterpolator from "
             f"sheet_interpolator, got {type(interpolator).__name__}"
         )
+    from geoml_math._dask import is_dask_array
+
+    if is_dask_array(coordinates):  # a lazy dask array back, block by block
+        from geoml_math._dask import map_sheet_elevation
+
+        return map_sheet_elevation(interpolator, coordinates)
     xy = as_points(coordinates, "coordinates", dims=(2, 3))[:, :2]
     origin = getattr(interpolator, _ORIGIN, None)
     if origin is not None:

@@ -529,7 +529,15 @@ class _Interpolator:
         -------
         (m,) or (m, c) tf.Tensor
             Differentiable with respect to ``values`` and ``coordinates``.
+            For a dask array of coordinates, a lazy dask array of NumPy
+            blocks (the values in the graph once; not differentiable).
         """
+        from geoml_math._dask import is_dask_array
+
+        if is_dask_array(coordinates):
+            from geoml_math._dask import map_interpolate
+
+            return map_interpolate(self, values, coordinates)
         values = self._check_values(values)
         return self.make_interpolation_matrix(coordinates).matmul(values)
 

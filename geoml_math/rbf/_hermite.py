@@ -9,6 +9,7 @@ import warnings
 import numpy as np
 import tensorflow as tf
 
+from geoml_math import _dask
 from geoml_math._validation import as_float, as_int, as_points, as_vector
 from geoml_math.rbf._system import _assemble, _check_basis, _field, _solve_dense
 
@@ -605,6 +606,8 @@ class HermiteRBF:
         value : (q,) ndarray
         gradient : (q, d) ndarray
         """
+        if _dask.is_dask_array(x):  # lazy dask arrays back, block by block
+            return _dask.map_rbf(self, x, "evaluate", memory_budget=memory_budget)
         x = self._check_x(x)
         w = (self._tr.forward(x) - self._mean) / self._scale
         value, gw = self._eval_working(w, True, memory_budget)
@@ -621,10 +624,14 @@ class HermiteRBF:
 
     def gradient(self, x, *, memory_budget=None):
         """The field's gradient at x, (q, d), in the original coordinates."""
+        if _dask.is_dask_array(x):
+            return _dask.map_rbf(self, x, "gradient", memory_budget=memory_budget)
         return self.evaluate(x, memory_budget=memory_budget)[1]
 
     def __call__(self, x, *, memory_budget=None):
         """The field's value at x, (q,)."""
+        if _dask.is_dask_array(x):
+            return _dask.map_rbf(self, x, "value", memory_budget=memory_budget)
         x = self._check_x(x)
         w = (self._tr.forward(x) - self._mean) / self._scale
         return self._eval_working(w, False, memory_budget)[0]
