@@ -431,11 +431,33 @@ def test_contour_in_chunks_equals_contour_in_one_piece(rbf, chunk):
     from geoml_math.testing import assert_same_surface
 
     whole = rbf.contour(rbf_grid(), name="ore")
-    pieces = chunked_contour(rbf, rbf_grid(), chunk=chunk, name="ore")
+    pieces = rbf.contour(rbf_grid(), name="ore", chunk=chunk)
+    direct = chunked_contour(rbf, rbf_grid(), chunk=chunk, name="ore")
     assert_same_surface(whole.points, whole.triangles, pieces.points, pieces.triangles)
+    np.testing.assert_array_equal(pieces.triangles, direct.triangles)
     assert pieces.closed and open_edges(pieces.points, pieces.triangles) == 0
     assert pieces.name == "ore" and len(pieces.normals) == len(pieces.points)
     np.testing.assert_allclose(np.linalg.norm(pieces.normals, axis=1), 1.0)
+
+
+def test_contour_of_a_grid_too_large_for_one_piece_runs_in_blocks(rbf, monkeypatch):
+    import geoml_math.rbf._chunked as chunked
+    import geoml_math.rbf._hermite as hermite
+    from geoml_math.testing import assert_same_surface
+
+    whole = rbf.contour(rbf_grid(), name="ore")
+    calls = []
+    real = chunked.chunked_contour
+
+    def spy(*args, **kwargs):
+        calls.append(kwargs)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(chunked, "chunked_contour", spy)
+    monkeypatch.setattr(hermite, "_ONE_PIECE_NODES", 1000)
+    blocks = rbf.contour(rbf_grid(), name="ore")
+    assert [c["chunk"] for c in calls] == [hermite._DEFAULT_CONTOUR_CHUNK]
+    assert_same_surface(whole.points, whole.triangles, blocks.points, blocks.triangles)
 
 
 def octahedron_field(x):

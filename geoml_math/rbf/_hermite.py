@@ -13,6 +13,10 @@ from geoml_math import _dask
 from geoml_math._validation import as_float, as_int, as_points, as_vector
 from geoml_math.rbf._system import _assemble, _check_basis, _field, _solve_dense
 
+# Grids larger than this many nodes are contoured in blocks by default.
+_ONE_PIECE_NODES = 2**22
+_DEFAULT_CONTOUR_CHUNK = 128
+
 __all__ = ["HermiteRBF", "Contour"]
 
 _DT = tf.float64
@@ -678,7 +682,7 @@ class HermiteRBF:
         return self._scale
 
     # ---------------------------------------------------------------- contour
-    def contour(self, grid, name="implicit"):
+    def contour(self, grid, name="implicit", *, chunk=None):
         """The zero level set of the field over a grid, as a mesh.
 
         Parameters
@@ -687,6 +691,13 @@ class HermiteRBF:
             Evenly spaced axes; the field is evaluated at their nodes.
         name : str
             The variable's name, carried on the result.
+        chunk : int or (3,) ints, optional
+            In 3-D, evaluate the field and run marching cubes block by block,
+            ``chunk`` cells a side, blocks overlapping by one node, so the
+            grid never has to fit in memory; the pieces weld into the same
+            surface as one piece gives. By default grids of more than
+            ``2**22`` nodes are done in blocks of 128 cells, smaller ones in
+            one piece.
 
         Returns
         -------
@@ -722,6 +733,14 @@ class HermiteRBF:
             if not (step > 0).all() or np.ptp(step) > 1e-6 * abs(step.mean()):
                 raise ValueError(f"grid axis {i} must be increasing and evenly spaced")
             ax.append(a)
+        if self._d == 3:
+            n_nodes = int(np.prod([a.size for a in ax]))
+            if chunk is None and n_nodes > _ONE_PIECE_NODES:
+                chunk = _DEFAULT_CONTOUR_CHUNK
+            if chunk is not None:
+                from geoml_math.rbf._chunked import chunked_contour
+
+                return chunked_contour(self, ax, chunk=chunk, name=name)
         mesh = np.meshgrid(*ax, indexing="ij")
         nodes = np.stack([m.reshape(-1) for m in mesh], axis=1)
         vol = self(nodes).reshape(mesh[0].shape)
