@@ -22,11 +22,10 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
-import statistics
 import sys
-import time
 
 import numpy as np
+from _timing import interleaved
 
 from geoml_math.geometry import declustering_weights
 
@@ -61,22 +60,6 @@ def plain_passes(xyz, origins=4, n_sizes=24):
                 mult *= extent[j - 1]
                 key = key + idx[:, j] * mult
             np.bincount(key)
-
-
-def interleaved(fns, repeat):
-    """Median wall and CPU seconds of each callable, run round-robin so that
-    all see the same load on a shared machine; and each one's last result."""
-    wall = [[] for _ in fns]
-    cpu = [[] for _ in fns]
-    out = [None] * len(fns)
-    for _ in range(repeat):
-        for i, fn in enumerate(fns):
-            t, c = time.perf_counter(), time.process_time()
-            out[i] = fn()
-            cpu[i].append(time.process_time() - c)
-            wall[i].append(time.perf_counter() - t)
-    med = statistics.median
-    return [med(w) for w in wall], [med(c) for c in cpu], out
 
 
 def main(argv=None):

@@ -25,11 +25,10 @@ from __future__ import annotations
 
 import argparse
 import functools
-import statistics
 import sys
-import time
 
 import numpy as np
+from _timing import interleaved
 
 from geoml_math.geometry import concave_hull
 
@@ -51,22 +50,6 @@ def c_shape(n, d, seed=0):
     volume = np.pi * (500**2 - 300**2) * 300 / 360 * (200.0 if d == 3 else 1.0)
     spacing = (volume / n) ** (1 / d)
     return out, 4.0 * spacing
-
-
-def interleaved(fns, repeat):
-    """Median wall and CPU seconds of each callable, run round-robin so that
-    all see the same load on a shared machine; and each one's last result."""
-    wall = [[] for _ in fns]
-    cpu = [[] for _ in fns]
-    out = [None] * len(fns)
-    for _ in range(repeat):
-        for i, fn in enumerate(fns):
-            t, c = time.perf_counter(), time.process_time()
-            out[i] = fn()
-            cpu[i].append(time.process_time() - c)
-            wall[i].append(time.perf_counter() - t)
-    med = statistics.median
-    return [med(w) for w in wall], [med(c) for c in cpu], out
 
 
 def alphashape_run(points, length):

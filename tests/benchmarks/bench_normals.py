@@ -28,12 +28,11 @@ last column is the fraction of normals pointing outward of the body (0 or
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 import warnings
 
 import numpy as np
+from _timing import interleaved
 
 from geoml_math.geometry import point_normals
 
@@ -46,22 +45,6 @@ def bumpy_sphere(n, seed=0):
     u /= np.linalg.norm(u, axis=1)[:, None]
     r = 100.0 * (1.0 + 0.1 * np.sin(3 * u[:, 0]) * np.cos(4 * u[:, 1]))
     return u * r[:, None] + OFFSET, u
-
-
-def interleaved(fns, repeat):
-    """Median wall and CPU seconds of each callable, run round-robin so that
-    all see the same load on a shared machine; and each one's last result."""
-    wall = [[] for _ in fns]
-    cpu = [[] for _ in fns]
-    out = [None] * len(fns)
-    for _ in range(repeat):
-        for i, fn in enumerate(fns):
-            t, c = time.perf_counter(), time.process_time()
-            out[i] = fn()
-            cpu[i].append(time.process_time() - c)
-            wall[i].append(time.perf_counter() - t)
-    med = statistics.median
-    return [med(w) for w in wall], [med(c) for c in cpu], out
 
 
 def ours(points):
