@@ -10,7 +10,7 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
-__all__ = ["require", "available"]
+__all__ = ["require"]
 
 
 def require(module: str, feature: str, extra: str | None = None) -> ModuleType:
@@ -39,12 +39,3 @@ def require(module: str, feature: str, extra: str | None = None) -> ModuleType:
             f"{feature} needs the optional package {module!r}, which could not be "
             f"imported ({exc}); install it with: {hint}"
         ) from exc
-
-
-def available(module: str) -> bool:
-    """Whether ``module`` imports, without raising."""
-    try:
-        importlib.import_module(module)
-    except ImportError:
-        return False
-    return True

@@ -26,7 +26,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX, weld_radius
-from geoml_math._validation import as_int, as_mesh, as_points
+from geoml_math._validation import as_int, as_mesh
 
 __all__ = ["weld", "weld_groups"]
 
@@ -915,9 +915,3 @@ def weld(points, triangles, precision=DEFAULT_PRECISION):
     pts, tri = as_mesh(points, triangles)
     group, first = weld_groups(pts, precision)
     return np.take(pts, first, axis=0), np.take(group, tri)
-
-
-def weld_points(points, precision=DEFAULT_PRECISION):
-    """Validated :func:`weld_groups` on a bare point array (private helper)."""
-    precision = _check_precision(precision)
-    return weld_groups(as_points(points), precision)
