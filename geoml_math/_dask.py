@@ -145,24 +145,21 @@ def map_points(func, coords, payload, *, dtype, columns=None, feature="map_point
 class _Body:
     """A checked mesh whose engine is built once per worker, then reused.
 
-    The block-wise twin of the tail of
-    :func:`geoml_math.geometry.inside_solid`: the same bounding-box cut, the
-    same centring, the same engine and the same chunks of candidates, but
-    the engine (an Embree scene, say) is built on a worker's first block and
+    The block-wise form of :func:`geoml_math.geometry.inside_solid`: the
+    same box, centre and classification (``_inside._classify``), but the
+    engine (an Embree scene, say) is built on a worker's first block and
     kept for the next, instead of once per block.  It is not pickled: a
     worker receives the arrays and builds its own.
     """
 
     def __init__(self, points, triangles, method, chunk_size):
+        from geoml_math.geometry._inside import _extent
+
         self.points = points
         self.triangles = triangles
         self.method = "embree" if method == "auto" else method
         self.chunk_size = chunk_size
-        used = np.zeros(points.shape[0], dtype=bool)
-        used[triangles.reshape(-1)] = True
-        self.lo = points[used].min(axis=0)
-        self.hi = points[used].max(axis=0)
-        self.centre = (self.lo + self.hi) / 2.0
+        self.lo, self.hi, self.centre = _extent(points, triangles)
         self._engine = None
         self._lock = threading.Lock()
 
@@ -188,32 +185,13 @@ class _Body:
         return self._engine
 
     def inside(self, coordinates):
-        from concurrent.futures import ThreadPoolExecutor
-
         from geoml_math._validation import as_points
+        from geoml_math.geometry._inside import _classify
 
         query = as_points(coordinates, "coordinates")
-        inside = np.zeros(query.shape[0], dtype=bool)
-        candidates = np.flatnonzero(
-            ((query >= self.lo) & (query <= self.hi)).all(axis=1)
+        return _classify(
+            query, self.lo, self.hi, self.centre, self.engine, self.chunk_size
         )
-        if not candidates.size:
-            return inside
-        engine, threads = self.engine()
-        centre = self.centre
-        size = min(self.chunk_size, -(-candidates.size // threads))
-        pieces = [candidates[i : i + size] for i in range(0, candidates.size, size)]
-
-        def run(rows):
-            inside[rows] = engine(query[rows] - centre)
-
-        if threads > 1 and len(pieces) > 1:
-            with ThreadPoolExecutor(min(threads, len(pieces))) as pool:
-                list(pool.map(run, pieces))
-        else:
-            for rows in pieces:
-                run(rows)
-        return inside
 
 
 def _inside_block(body, block):

@@ -182,17 +182,40 @@ def inside_solid(
     if method == "auto":
         method = "embree"
 
-    inside = np.zeros(query.shape[0], dtype=bool)
+    lo, hi, centre = _extent(points, triangles)
+    return _classify(
+        query,
+        lo,
+        hi,
+        centre,
+        lambda: _engine(method, points - centre, triangles),
+        chunk_size,
+    )
+
+
+def _extent(points, triangles):
+    """The box of the vertices the triangles use, and its centre."""
     used = np.zeros(points.shape[0], dtype=bool)
     used[triangles.reshape(-1)] = True
     lo = points[used].min(axis=0)
     hi = points[used].max(axis=0)
+    return lo, hi, (lo + hi) / 2.0
+
+
+def _classify(query, lo, hi, centre, get_engine, chunk_size):
+    """Inside flags of ``query``: False outside the box ``lo``..``hi``, the
+    engine's answer (on coordinates less ``centre``) for the rest.
+
+    ``get_engine()`` gives ``(engine, threads)`` and is called only when some
+    row is in the box, so a query that misses the body builds no engine.
+    The candidates go in chunks of at most ``chunk_size``, at least one per
+    thread.
+    """
+    inside = np.zeros(query.shape[0], dtype=bool)
     candidates = np.flatnonzero(((query >= lo) & (query <= hi)).all(axis=1))
     if not candidates.size:
         return inside
-    centre = (lo + hi) / 2.0
-    engine, threads = _engine(method, points - centre, triangles)
-    # at least one chunk per thread, none larger than chunk_size
+    engine, threads = get_engine()
     size = min(chunk_size, -(-candidates.size // threads))
     pieces = [candidates[i : i + size] for i in range(0, candidates.size, size)]
 
