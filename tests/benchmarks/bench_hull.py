@@ -10,9 +10,20 @@ length is 4x the mean spacing, so the notch of the C stays open.
    ``scipy.spatial.Delaunay`` on the same points (the triangulation the hull
    is built from; target: within 1.5x).
 2. The ``alphashape`` package at the same radius (``alpha = 1 / length``,
-   its circumradius test) against ``concave_hull``, on a subset, because
-   alphashape is slow (a Python loop over simplices and a shapely union in
-   2-D; a trimesh build in 3-D).  Target: >= 50x faster.
+   its circumradius test) against ``concave_hull``, at the same sizes by
+   default; ``--alpha-n2`` / ``--alpha-n3`` take a smaller subset, since
+   alphashape is slow (a Python loop over simplices, then a shapely union in
+   2-D and a trimesh build in 3-D).  Target: >= 50x faster.
+3. The ceiling on (2): alphashape starts from ``scipy.spatial.Delaunay``
+   too, so no hull built on SciPy's Delaunay (the triangulation
+   CONVENTIONS.md pins) can beat alphashape by more than
+   alphashape / Delaunay alone; that ratio is printed on the same subset.
+4. For scale only, when importable (neither is a dependency, and neither
+   licence suits this library: Triangle forbids commercial use without the
+   author's permission, CGAL's triangulations are GPL): Shewchuk's Triangle
+   (``triangle`` package, 2-D) and CGAL's ``Delaunay_triangulation_3``
+   (``cgal`` package, 3-D, points passed one by one as CGAL objects), each
+   on the full-size points.
 
 Times are medians of several runs in this process, the engines run
 round-robin so that they share the machine's load; both wall-clock and CPU
@@ -58,18 +69,47 @@ def alphashape_run(points, length):
     return alphashape.alphashape(points, 1.0 / length)
 
 
+def triangle_run(points):
+    import triangle
+
+    return len(triangle.triangulate({"vertices": points}, "Q")["triangles"])
+
+
+def cgal_run(points):
+    from CGAL.CGAL_Kernel import Point_3
+    from CGAL.CGAL_Triangulation_3 import Delaunay_triangulation_3
+
+    tri = Delaunay_triangulation_3([Point_3(*map(float, p)) for p in points])
+    return tri.number_of_finite_cells()
+
+
+def other_triangulator(d):
+    """(name, callable) of a non-SciPy triangulator if one is importable."""
+    try:
+        if d == 2:
+            import triangle  # noqa: F401
+
+            return "Triangle (not a dependency)", triangle_run
+        import CGAL.CGAL_Triangulation_3  # noqa: F401
+
+        return "CGAL Delaunay_3 (not a dependency)", cgal_run
+    except ImportError:
+        return None
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--n2", type=int, default=100_000)
     parser.add_argument("--n3", type=int, default=10_000)
-    parser.add_argument("--alpha-n2", type=int, default=5_000)
-    parser.add_argument("--alpha-n3", type=int, default=2_000)
+    parser.add_argument("--alpha-n2", type=int, default=100_000)
+    parser.add_argument("--alpha-n3", type=int, default=10_000)
     parser.add_argument("--repeat", type=int, default=7)
     parser.add_argument("--alpha-repeat", type=int, default=3)
     args = parser.parse_args(argv)
     from scipy.spatial import Delaunay
 
     rows = []
+    ceilings = []
     for d, n, n_alpha in ((2, args.n2, args.alpha_n2), (3, args.n3, args.alpha_n3)):
         points, length = c_shape(n, d)
         concave_hull(points[:100], length)  # warm up
@@ -84,15 +124,22 @@ def main(argv=None):
                      f"{hull.kept.sum()} kept"))  # fmt: skip
         rows.append((f"{d}-D scipy Delaunay alone, n={n}", wall[1], cpu[1],
                      wall[1] / wall[0], cpu[1] / cpu[0], ""))  # fmt: skip
+        other = other_triangulator(d)
+        if other is not None:
+            name, fn = other
+            w, c, (count,) = interleaved([functools.partial(fn, points)], args.repeat)
+            rows.append((f"{d}-D {name}", w[0], c[0], w[0] / wall[0], c[0] / cpu[0],
+                         f"{count} simplices, scipy {len(hull.kept)}"))  # fmt: skip
         try:
             import alphashape  # noqa: F401
         except ImportError as exc:
             print(f"alphashape not importable ({exc}): peer skipped")
             continue
         sub, sub_length = c_shape(n_alpha, d, seed=1)
-        wall, cpu, (small, shape) = interleaved(
+        wall, cpu, (small, _, shape) = interleaved(
             [
                 functools.partial(concave_hull, sub, sub_length),
+                functools.partial(Delaunay, sub),
                 functools.partial(alphashape_run, sub, sub_length),
             ],
             args.alpha_repeat,
@@ -103,12 +150,20 @@ def main(argv=None):
         note = f"{'area' if d == 2 else 'volume'} ours {kept:.0f}, theirs {theirs:.0f}"
         rows.append((f"{d}-D concave_hull, n={n_alpha}", wall[0], cpu[0], 1.0, 1.0,
                      ""))  # fmt: skip
-        rows.append((f"{d}-D alphashape, same n={n_alpha}", wall[1], cpu[1],
-                     wall[1] / wall[0], cpu[1] / cpu[0], note))  # fmt: skip
+        rows.append((f"{d}-D alphashape, same n={n_alpha}", wall[2], cpu[2],
+                     wall[2] / wall[0], cpu[2] / cpu[0], note))  # fmt: skip
+        rows.append((f"{d}-D scipy Delaunay alone, n={n_alpha}", wall[1], cpu[1],
+                     wall[1] / wall[0], cpu[1] / cpu[0], ""))  # fmt: skip
+        ceilings.append((d, n_alpha, wall[2] / wall[1], cpu[2] / cpu[1]))
 
     print(f"{'case':<38} {'wall s':>8} {'cpu s':>8} {'wall x':>7} {'cpu x':>7}  note")
     for name, w, c, rw, rc, note in rows:
         print(f"{name:<38} {w:>8.4f} {c:>8.4f} {rw:>7.2f} {rc:>7.2f}  {note}")
+    for d, n, rw, rc in ceilings:
+        print(
+            f"{d}-D ceiling on the alphashape ratio of a hull built on SciPy's "
+            f"Delaunay, n={n}: alphashape / Delaunay = {rw:.1f}x wall, {rc:.1f}x cpu"
+        )
     return 0
 
 
