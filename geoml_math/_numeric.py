@@ -22,6 +22,7 @@ __all__ = [
     "DEFAULT_PRECISION",
     "SINGLE_VALUED_TOLERANCE",
     "weld_radius",
+    "MAX_PRECISION",
 ]
 
 #: dtype of every coordinate array the core hands back.
@@ -30,6 +31,10 @@ FLOAT = np.float64
 INDEX = np.int64
 #: Decimal places coordinates are matched to when welding.
 DEFAULT_PRECISION = 6
+#: Largest magnitude of ``precision``: the decimal places welding accepts.
+#: Beyond it half a unit of the last place over- or underflows the arithmetic
+#: of the bins, and no coordinate in float64 carries such places anyway.
+MAX_PRECISION = 100
 #: Projected areas this much smaller than the largest count as flat.
 SINGLE_VALUED_TOLERANCE = 1e-9
 

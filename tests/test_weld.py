@@ -76,6 +76,73 @@ def test_a_chain_of_close_neighbours_is_one_vertex():
     assert len(wp) == 1
 
 
+def _components_within_half_a_unit(points, precision):
+    """The contract by brute force: points within half a unit in every
+    coordinate are linked, a vertex is a connected component; each point is
+    labelled by the lowest input index of its component."""
+    h = 0.5 * 10.0**-precision
+    near = (np.abs(points[:, None, :] - points[None, :, :]) <= h).all(axis=2)
+    label = np.arange(len(points))
+    while True:  # each point takes its neighbours' lowest label, to a fixed point
+        new = np.where(near, label[None, :], len(points)).min(axis=1)
+        if (new == label).all():
+            return label
+        label = new
+
+
+@pytest.mark.parametrize("precision", [0, 2, 6])
+@pytest.mark.parametrize("direction", [(1, 0, 0), (1, 1, 0), (1, 1, 1)])
+def test_a_chain_of_points_just_over_half_a_unit_apart_does_not_weld(
+    precision, direction
+):
+    # Neighbouring bins, but no two points within half a unit: uniting
+    # neighbouring bins would make all forty one vertex, 20 units long.
+    h = 0.5 * 10.0**-precision
+    steps = np.arange(40)[:, None] * 1.02 * h * np.array(direction, float)
+    pts = np.array([7.1e6, 5.3e6, 300.0]) + steps
+    wp, _ = weld(pts, np.zeros((0, 3), dtype=int), precision)
+    assert len(wp) == 40
+    np.testing.assert_array_equal(_weld_groups_reference(pts, precision)[0].size, 40)
+
+
+@given(
+    st.integers(1, 40),
+    st.integers(1, 3),
+    st.sampled_from([0.3, 0.45, 0.55, 0.7, 1.2]),
+    st.sampled_from([0.0, 7.1e6]),
+    st.sampled_from([0, 3, 6]),
+    st.integers(0, 2**32 - 1),
+)
+def test_welded_vertices_are_the_components_of_within_half_a_unit(
+    n, d, step, offset, precision, seed
+):
+    # Pair distances are multiples of the step, at least 10 % away from h,
+    # so rounding cannot decide a pair; several points share bins.
+    h = 0.5 * 10.0**-precision
+    rng = np.random.default_rng(seed)
+    pts = offset + rng.integers(0, 8, (n, d)) * step * h
+    expected = _components_within_half_a_unit(pts, precision)
+    np.testing.assert_array_equal(weld_representatives(pts, precision), expected)
+    group, first = weld_groups(pts, precision)
+    np.testing.assert_array_equal(first[group], expected)
+    ref_group, ref_first = _weld_groups_reference(pts, precision)
+    np.testing.assert_array_equal(ref_first[ref_group], expected)
+
+
+def test_crowded_neighbouring_bins_are_judged_point_by_point(monkeypatch):
+    # Diagonal neighbour bins (side h = 0.5 at precision 0): each axis alone
+    # has a pair within h (0.45 apart), but no one pair is within h on both.
+    lone = np.array([[0.45, 0.05, 0.0], [0.05, 0.45, 0.0], [0.9, 0.9, 0.0]])
+    # Many points per bin, diagonal neighbours everywhere.
+    rng = np.random.default_rng(7)
+    dense = rng.integers(0, 10, (400, 3)) * 0.3 * 0.5e-6
+    for block in (1 << 20, 16, 1):  # in blocks, and through the k-d tree
+        monkeypatch.setattr(weld_module, "_PAIR_BLOCK", block)
+        np.testing.assert_array_equal(weld_representatives(lone, 0), [0, 0, 2])
+        expected = _components_within_half_a_unit(dense, 6)
+        np.testing.assert_array_equal(weld_representatives(dense, 6), expected)
+
+
 def test_weld_never_moves_coordinates():
     p, t = _jitter_across_boundaries(*icosphere(2, centre=(6e6, 6e6, 1e3)))
     wp, _ = weld(p, t)
@@ -210,6 +277,17 @@ def test_bad_input_is_refused_naming_the_argument(points, triangles, exc, match)
 def test_precision_must_be_an_integer(precision):
     with pytest.raises(TypeError, match="precision"):
         weld(np.eye(3), [[0, 1, 2]], precision)
+
+
+@pytest.mark.parametrize("precision", [101, -101, 400, -400])
+def test_precision_out_of_range_is_refused_naming_it(precision):
+    pts, tri = np.eye(3), [[0, 1, 2]]
+    with pytest.raises(
+        ValueError, match=f"precision must be from -100 to 100.*{precision}"
+    ):
+        weld(pts, tri, precision)
+    with pytest.raises(ValueError, match="precision must be from"):
+        open_edges(pts, tri, precision)
 
 
 def test_too_fine_a_precision_for_the_span_is_refused():

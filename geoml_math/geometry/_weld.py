@@ -8,15 +8,19 @@ coordinate never weld unless such a chain links them.
 Rounding alone breaks the first promise (two copies 1e-9 apart either side of
 a boundary round apart).  Instead the coordinates are binned on a lattice of
 side ``h``, anchored on a coarse fixed grid (multiples of ``2**30 h``) just
-below the points' minimum corner, so that welding the welded points again
-bins them alike (weld is idempotent).  Two points within ``h`` in every
-coordinate fall in the same or in neighbouring bins (26-neighbourhood); any
-two points in neighbouring bins are less than ``2h`` = one unit apart in
-every coordinate.  So uniting every occupied bin with its occupied neighbours
-welds exactly what must weld and nothing that must not, with no distance
-computed.  ``_weld_groups_reference`` does that plainly (a sort per axis and
-13 look-ups per occupied bin); ``weld_groups`` gives the same answer with a
-few packed-key sorts (see the comment above it).
+below the points' minimum corner.  Two points in one bin are within ``h`` in
+every coordinate, so they weld; two points within ``h`` of each other fall in
+the same or in neighbouring bins (26-neighbourhood).  Neighbouring bins are
+united only where some point of one is within ``h`` of some point of the
+other (``_within_reach``): points in neighbouring bins can be nearly ``2h``
+apart, and uniting every occupied neighbour would chain points 0.51 units
+apart into one vertex however far the chain runs.  So the welded vertices
+are exactly the connected components of "within ``h`` in every coordinate",
+which keeps both promises; and since no two welded vertices are then within
+``h`` of each other, welding again changes nothing.
+``_weld_groups_reference`` computes those components plainly (a k-d tree);
+``weld_groups`` gives the same answer with a few packed-key sorts (see the
+comment above it).
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from geoml_math._numeric import DEFAULT_PRECISION, INDEX, weld_radius
+from geoml_math._numeric import DEFAULT_PRECISION, INDEX, MAX_PRECISION, weld_radius
 from geoml_math._validation import as_int, as_mesh
 
 __all__ = ["weld", "weld_groups"]
@@ -44,7 +48,13 @@ _FORWARD = np.array(
 
 
 def _check_precision(precision) -> int:
-    return as_int(precision, "precision")
+    precision = as_int(precision, "precision")
+    if abs(precision) > MAX_PRECISION:
+        raise ValueError(
+            f"precision must be from {-MAX_PRECISION} to {MAX_PRECISION} decimal "
+            f"places, got {precision}"
+        )
+    return precision
 
 
 def _anchor(lo: np.ndarray, h: float) -> np.ndarray:
@@ -60,45 +70,13 @@ def _anchor(lo: np.ndarray, h: float) -> np.ndarray:
     return (np.floor(lo / coarse) - 1.0) * coarse
 
 
-def _bins(points: np.ndarray, precision: int) -> np.ndarray:
-    """Integer bin coordinates (n, d) of side h from the lattice anchor."""
-    h = weld_radius(precision)
-    lo = _anchor(points.min(axis=0), h)
-    span = points.max(axis=0) - lo
-    if (span / h >= 2.0**62).any():
-        raise ValueError(
-            f"precision={precision} is too fine for coordinates spanning "
-            f"{span.max():g}: the bins would overflow 64-bit integers; use a "
-            "smaller precision"
-        )
-    return np.floor((points - lo) / h).astype(INDEX)
-
-
-def _pack(bins: np.ndarray):
-    """Ranks per axis and one int64 key per row, or None if keys overflow."""
-    uniq, ranks = [], []
-    for col in bins.T:
-        u, r = np.unique(col, return_inverse=True)
-        uniq.append(u)
-        ranks.append(r.astype(INDEX))
-    sizes = [len(u) for u in uniq]
-    total = 1.0
-    for s in sizes:
-        total *= s
-    if total >= 2.0**62:
-        return uniq, ranks, sizes, None
-    key = np.zeros(bins.shape[0], dtype=INDEX)
-    mult = 1
-    for r, s in zip(ranks, sizes):
-        key += r * mult
-        mult *= s
-    return uniq, ranks, sizes, key
-
-
 def _weld_groups_reference(points: np.ndarray, precision: int = DEFAULT_PRECISION):
     """Reference twin of :func:`weld_groups`: slower, simpler, same answer.
 
-    Kept for the tests to cross-check the fast path, and as its fallback.
+    The contract read literally: every pair of points within ``h`` in every
+    coordinate (a k-d tree in the maximum norm) is an edge, and the welded
+    vertices are the connected components.  Kept for the tests to
+    cross-check the fast path, and as its fallback.
 
     Parameters
     ----------
@@ -119,68 +97,15 @@ def _weld_groups_reference(points: np.ndarray, precision: int = DEFAULT_PRECISIO
     n, d = points.shape
     if n == 0:
         return np.zeros(0, dtype=INDEX), np.zeros(0, dtype=INDEX)
-    bins = _bins(points, precision)
-    uniq, ranks, sizes, key = _pack(bins)
-    if key is None:  # too many distinct values per axis to pack: sort rows
-        cell_bins, cell_of_point = np.unique(bins, axis=0, return_inverse=True)
-        cell_of_point = cell_of_point.reshape(-1).astype(INDEX)
-        order_key = None
-    else:
-        cell_keys, cell_of_point = np.unique(key, return_inverse=True)
-        cell_of_point = cell_of_point.reshape(-1).astype(INDEX)
-        first_pt = np.zeros(len(cell_keys), dtype=INDEX)
-        first_pt[cell_of_point[::-1]] = np.arange(n - 1, -1, -1, dtype=INDEX)
-        cell_bins = bins[first_pt]
-        order_key = cell_keys
-    n_cells = cell_bins.shape[0]
+    h = _check_span(points, precision)[2]
+    from scipy.spatial import cKDTree
 
-    # Unite occupied neighbouring bins.
-    rows, cols = [], []
-    offsets = _FORWARD if d == 3 else np.unique(_FORWARD[:, :d], axis=0)
-    offsets = offsets[(offsets != 0).any(axis=1)]
-    if order_key is not None:
-        for off in offsets:
-            nkey = np.zeros(n_cells, dtype=INDEX)
-            ok = np.ones(n_cells, dtype=bool)
-            mult = 1
-            for a in range(d):
-                target = cell_bins[:, a] + off[a]
-                pos = np.searchsorted(uniq[a], target)
-                pos_c = np.minimum(pos, sizes[a] - 1)
-                ok &= uniq[a][pos_c] == target
-                nkey += pos_c * mult
-                mult *= sizes[a]
-            idx = np.searchsorted(order_key, nkey)
-            idx_c = np.minimum(idx, n_cells - 1)
-            ok &= order_key[idx_c] == nkey
-            if ok.any():
-                rows.append(np.flatnonzero(ok))
-                cols.append(idx_c[ok])
-    else:
-        view = np.ascontiguousarray(cell_bins)
-        for off in offsets:
-            target = view + off
-            both = np.concatenate([view, target])
-            _, inv = np.unique(both, axis=0, return_inverse=True)
-            inv = inv.reshape(-1)
-            lookup = np.full(inv.max() + 1, -1, dtype=INDEX)
-            lookup[inv[:n_cells]] = np.arange(n_cells, dtype=INDEX)
-            hit = lookup[inv[n_cells:]]
-            ok = hit >= 0
-            if ok.any():
-                rows.append(np.flatnonzero(ok))
-                cols.append(hit[ok])
-
-    if rows:
-        r = np.concatenate(rows)
-        c = np.concatenate(cols)
-        graph = coo_matrix(
-            (np.ones(len(r), dtype=np.int8), (r, c)), shape=(n_cells, n_cells)
-        )
-        _, comp_of_cell = connected_components(graph, directed=False)
-        comp_of_point = comp_of_cell[cell_of_point].astype(INDEX)
-    else:
-        comp_of_point = cell_of_point
+    pairs = cKDTree(points).query_pairs(h, p=np.inf, output_type="ndarray")
+    graph = coo_matrix(
+        (np.ones(len(pairs), dtype=np.int8), (pairs[:, 0], pairs[:, 1])), shape=(n, n)
+    )
+    _, comp_of_point = connected_components(graph, directed=False)
+    comp_of_point = comp_of_point.astype(INDEX)
 
     # First input point of each component.
     n_comp = int(comp_of_point.max()) + 1
@@ -197,8 +122,9 @@ def _weld_groups_reference(points: np.ndarray, precision: int = DEFAULT_PRECISIO
 
 
 # ---------------------------------------------------------------------------
-# Fast path.  The same lattice and the same rule as the reference (unite every
-# occupied bin with its occupied neighbours), organised around NumPy's
+# Fast path.  The same rule as the reference (points within h in every
+# coordinate weld, transitively), on a lattice of bins of side h, organised
+# around NumPy's
 # vectorized ``np.sort`` of int64 keys carrying the row index in their low
 # bits: a stable argsort at the price of a sort, several times cheaper than
 # ``np.argsort``.
@@ -361,6 +287,77 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     return np.concatenate(rows), np.concatenate(cols)
 
 
+_PAIR_BLOCK = 1 << 20
+
+
+def _within_reach(points, cell, a, b, cell_bins, h):
+    """Which neighbouring cells ``a[i]``, ``b[i]`` hold a point each within
+    ``h`` of the other in every coordinate: the pairs that weld.
+
+    Neighbouring bins alone do not decide it: their points can be up to
+    ``2h`` apart, and uniting such bins would chain points that are never
+    within ``h`` of each other.  Per axis, the least distance between the
+    two cells' points is the gap between their coordinate ranges; where the
+    bins differ along one axis only, or both cells hold one point, that test
+    is exact (along an axis where the bins agree every pair is within ``h``).
+    The rest (diagonal neighbours with several points in a cell) compare
+    their point pairs.
+    """
+    g = cell_bins.shape[0]
+    involved = np.zeros(g, dtype=bool)
+    involved[a] = True
+    involved[b] = True
+    rows = np.flatnonzero(involved[cell])
+    rows = rows[np.argsort(cell[rows], kind="stable")]
+    pts = np.take(points, rows, axis=0)
+    start = np.flatnonzero(_run_starts(cell[rows]))
+    count = np.diff(np.append(start, rows.size))
+    slot = np.empty(g, dtype=INDEX)
+    slot[cell[rows][start]] = np.arange(start.size, dtype=INDEX)
+    lo = np.minimum.reduceat(pts, start, axis=0)
+    hi = np.maximum.reduceat(pts, start, axis=0)
+    sa, sb = slot[a], slot[b]
+    gap = np.maximum(lo[sa] - hi[sb], lo[sb] - hi[sa])
+    ok = (gap <= h).all(axis=1)
+    axes = (cell_bins[a] != cell_bins[b]).sum(axis=1)
+    unsure = np.flatnonzero(ok & (axes > 1) & ((count[sa] > 1) | (count[sb] > 1)))
+    if unsure.size:
+        ok[unsure] = _any_pair_within(pts, start, count, sa[unsure], sb[unsure], h)
+    return ok
+
+
+def _any_pair_within(pts, start, count, sa, sb, h):
+    """For each pair of cells (slots ``sa``, ``sb``): some point of one within
+    ``h`` of some point of the other in every coordinate."""
+    out = np.zeros(sa.size, dtype=bool)
+    na, nb = count[sa], count[sb]
+    work = na * nb
+    big = work > _PAIR_BLOCK
+    for i in np.flatnonzero(big):  # a crowded pair of cells: a k-d tree
+        from scipy.spatial import cKDTree
+
+        pa = pts[start[sa[i]] : start[sa[i]] + na[i]]
+        pb = pts[start[sb[i]] : start[sb[i]] + nb[i]]
+        hits = cKDTree(pa).query_ball_point(pb, h, p=np.inf, return_length=True)
+        out[i] = bool((hits > 0).any())
+    small = np.flatnonzero(~big)
+    ends = np.cumsum(work[small])
+    lo = 0
+    while lo < small.size:  # every point pair, in blocks of bounded size
+        base = ends[lo - 1] if lo else 0
+        hi = max(lo + 1, int(np.searchsorted(ends, base + _PAIR_BLOCK, "right")))
+        idx = small[lo:hi]
+        w = work[idx]
+        pair = np.repeat(np.arange(idx.size), w)
+        k = np.arange(int(w.sum()), dtype=INDEX) - np.repeat(np.cumsum(w) - w, w)
+        ia = start[sa[idx]][pair] + k // nb[idx][pair]
+        ib = start[sb[idx]][pair] + k % nb[idx][pair]
+        near = (np.abs(pts[ia] - pts[ib]) <= h).all(axis=1)
+        out[idx] = np.bincount(pair[near], minlength=idx.size) > 0
+        lo = hi
+    return out
+
+
 def _column_range(points: np.ndarray, block: int = 1024):
     """Per-column minimum and maximum of an (n, d) array.
 
@@ -480,6 +477,9 @@ def _first_of_rest(points, rest, lo, h) -> np.ndarray:
         if pairs is None:  # pragma: no cover - a 64-bit hash collision
             return None
         r, c = pairs
+        if r.size:
+            reach = _within_reach(sel, cell, cand[r], cand[c], cell_bins, h)
+            r, c = r[reach], c[reach]
         if r.size:
             k = cand.size
             graph = coo_matrix((np.ones(r.size, dtype=np.int8), (r, c)), shape=(k, k))
@@ -813,11 +813,13 @@ def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
     Notes
     -----
     Bins of side ``h = 0.5 * 10**-precision`` (see the module docstring for
-    their anchor); every occupied bin is united with its occupied neighbours
-    (26-neighbourhood), transitively. See the module docstring for why that is
-    the contract, and the comment above for how it is made fast: in the common
-    case one sort of packed int64 keys (by rounded x, which both numbers the
-    groups and shows most points to be alone), no per-point Python.
+    their anchor); the points of a bin weld, and a bin is united with an
+    occupied neighbour (26-neighbourhood) where a point of each is within
+    ``h`` of the other in every coordinate, transitively. See the module
+    docstring for why that is the contract, and the comment above for how it
+    is made fast: in the common case one sort of packed int64 keys (by
+    rounded x, which both numbers the groups and shows most points to be
+    alone), no per-point Python.
     """
     return _weld_groups(points, precision)
 
