@@ -245,7 +245,13 @@ def _parse(path: Path, content: bytes, binary: bool, progress):
     if binary:  # the recovering reader takes ASCII only
         try:
             return ezdxf.readfile(path)
-        except (DXFError, OSError, UnicodeDecodeError, ValueError) as exc:
+        except (
+            DXFError,
+            OSError,
+            UnicodeDecodeError,
+            ValueError,
+            OverflowError,
+        ) as exc:
             raise ValueError(
                 f"{path}: could not be read as binary DXF ({type(exc).__name__}: {exc})"
             ) from None
@@ -262,7 +268,16 @@ def _parse(path: Path, content: bytes, binary: bool, progress):
 
         poller = threading.Thread(target=poll, daemon=True)
         poller.start()
-    errors = (DXFError, UnicodeDecodeError, ValueError, TypeError, IndexError)
+    # OverflowError: ezdxf stores a MESH's face indices as unsigned integers,
+    # and a negative (or beyond 64-bit) index fails there, at load time.
+    errors = (
+        DXFError,
+        UnicodeDecodeError,
+        ValueError,
+        TypeError,
+        IndexError,
+        OverflowError,
+    )
     try:
         try:
             encoding = dxf_file_info(path).encoding
@@ -273,6 +288,8 @@ def _parse(path: Path, content: bytes, binary: bool, progress):
         try:
             doc, _auditor = recover.read(stream)
         except errors as exc:
+            if isinstance(exc, OverflowError):
+                _check_mesh_face_indices(path, content)  # names the MESH
             raise ValueError(
                 f"{path}: could not be read as DXF ({type(exc).__name__}: {exc})"
             ) from None
@@ -318,6 +335,64 @@ def _mesh_vertex_claims(content: bytes) -> dict[str, tuple[int, int]]:
         else:
             i += 2
     return claims
+
+
+def _check_mesh_face_indices(path: Path, content: bytes) -> None:
+    """ValueError naming the first MESH whose face lists a vertex it lacks.
+
+    ezdxf fails on a negative MESH face index while loading, before there is
+    an entity to name (OverflowError), so this reads the raw group codes of
+    MESH entities: ``8`` the layer, ``92`` the vertex count then ``10``
+    vertices, ``93`` the face list then ``90`` tags, each face's size before
+    its indices.  Returns quietly when it finds nothing wrong.
+    """
+    lines = [ln.strip() for ln in content.splitlines()]
+    i, n = 0, len(lines) - 1
+    while i < n:
+        if not (lines[i] == b"0" and lines[i + 1] == b"MESH"):
+            i += 2
+            continue
+        j = i + 2
+        handle, layer, in_sub, held, faces = "", "0", False, 0, None
+        while j < n and lines[j] != b"0":
+            code, value = lines[j], lines[j + 1]
+            if code == b"5" and not handle:
+                handle = value.decode("latin-1")
+            elif code == b"8" and not in_sub:
+                layer = value.decode("latin-1")
+            elif code == b"100" and value == b"AcDbSubDMesh":
+                in_sub = True
+            elif in_sub and code == b"92" and not held:
+                k = j + 2
+                while k < n and lines[k] == b"10":
+                    held += 1
+                    k += 6  # 10 x, 20 y, 30 z
+                j = k
+                continue
+            elif in_sub and code == b"93" and faces is None:
+                faces, face, left = [], [], 0
+                k = j + 2
+                try:
+                    while k < n and lines[k] == b"90":
+                        v = int(lines[k + 1])
+                        if left:
+                            face.append(v)
+                            left -= 1
+                        else:
+                            if face:
+                                faces.append(face)
+                            face, left = [], v
+                        k += 2
+                except ValueError:  # not an integer: the loader said so
+                    break
+                if face:
+                    faces.append(face)
+                j = k
+                continue
+            j += 2
+        if faces:
+            _check_indices(path, _describe("MESH", handle, layer), faces, held)
+        i = j
 
 
 def _describe(kind: str, handle: str, layer: str) -> str:

@@ -27,9 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
+from geoml_math._numeric import MAX_PRECISION
+
 __all__ = ["main"]
 
 EXIT_OK, EXIT_DEFECTS, EXIT_ERROR = 0, 1, 2
+#: The --precision values accepted: the library's (``weld`` refuses others).
+PRECISION_RANGE = (-MAX_PRECISION, MAX_PRECISION)
 
 _EPILOG_CHECK = """\
 what is counted (vertices are first welded: copies within half a unit of the
@@ -577,6 +581,22 @@ def _print_compare(args, result) -> None:
 # --------------------------------------------------------------------------
 
 
+def _precision(text: str) -> int:
+    """``--precision``: an integer in ``PRECISION_RANGE`` (else a usage error)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"precision must be an integer, got {text!r}"
+        ) from None
+    lo, hi = PRECISION_RANGE
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(
+            f"precision must be between {lo} and {hi} decimal places, got {value}"
+        )
+    return value
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="geoml-math",
@@ -588,9 +608,10 @@ def _parser() -> argparse.ArgumentParser:
     def common(p):
         p.add_argument(
             "--precision",
-            type=int,
+            type=_precision,
             default=6,
-            help="decimal places vertices are welded to (default 6)",
+            help="decimal places vertices are welded to, "
+            f"{PRECISION_RANGE[0]}..{PRECISION_RANGE[1]} (default 6)",
         )
         p.add_argument(
             "-q", "--quiet", action="store_true", help="no progress bar or summary"
@@ -706,7 +727,9 @@ def main(argv=None) -> int:
     Returns
     -------
     status : int
-        0 nothing found, 1 defects found or beyond tolerance, 2 error.
+        0 nothing found, 1 defects found or beyond tolerance, 2 error: a
+        file that cannot be read, a bad argument, or an internal error (its
+        traceback printed on stderr).
     """
     parser = _parser()
     try:
@@ -720,6 +743,20 @@ def main(argv=None) -> int:
         # Python's advice: point stdout at devnull so the exit flush is quiet.
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_ERROR
+    except Exception:
+        # Readers and the library report bad input as OSError or ValueError,
+        # which the commands turn into one-line messages.  Anything else is a
+        # bug: its traceback is shown in full, but the status is the error
+        # status, never 1, which a script would read as "defects found".
+        import traceback
+
+        traceback.print_exc(file=sys.stderr)
+        print(
+            f"geoml-math {args.command}: INTERNAL ERROR (a bug in geoml-math or "
+            "a library it uses; the traceback above says where)",
+            file=sys.stderr,
+        )
         return EXIT_ERROR
 
 

@@ -67,6 +67,106 @@ def test_a_usage_error_exits_2(capsys):
     assert run(capsys, "check")[0] == 2
 
 
+def _negative_mesh_index_dxf(tmp_path):
+    """A MESH whose first face's first index is -5 (ezdxf: OverflowError)."""
+    path = write_dxf(tmp_path / "neg.dxf", *box(), entity="mesh")
+    lines = path.read_text().splitlines()
+    i = next(k for k in range(len(lines)) if lines[k].strip() == "93")
+    lines[i + 5] = "-5"  # 93, count, 90, size, 90, first index
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _argv(command, path, tmp_path):
+    if command == "check":
+        return ["check", path]
+    if command == "clean":
+        return ["clean", path, "-o", tmp_path / "out.obj"]
+    return ["compare", path, REAL / "Fault.dxf", "--tolerance", "1"]
+
+
+@pytest.mark.parametrize("command", ["check", "clean", "compare"])
+def test_a_mesh_face_index_ezdxf_overflows_on_exits_2_in_one_line(
+    capsys, tmp_path, command
+):
+    path = _negative_mesh_index_dxf(tmp_path)
+    status, _, err = run(capsys, *_argv(command, path, tmp_path))
+    assert status == 2
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "neg.dxf" in err and "MESH #" in err and "vertex -5" in err
+
+
+@pytest.mark.parametrize("command", ["check", "clean", "compare"])
+@pytest.mark.parametrize("value", ["400", "-400", "101", "-101", "1e9", "1.5"])
+def test_a_precision_out_of_range_is_a_usage_error(capsys, tmp_path, command, value):
+    argv = _argv(command, REAL / "Fault.dxf", tmp_path)
+    status, out, err = run(capsys, *argv, f"--precision={value}")
+    assert status == 2 and out == ""
+    assert "Traceback" not in err
+    assert "argument --precision" in err and value in err
+    assert not (tmp_path / "out.obj").exists()
+
+
+@pytest.mark.parametrize(
+    ("value", "status", "message"),
+    [
+        # Half a unit of 1e100 m: the whole fault welds to one point, which
+        # is a defect, not a usage error.
+        ("-100", 1, None),
+        ("0", 0, None),
+        # Accepted by the parser, refused by weld for these coordinates.
+        ("100", 2, "precision=100 is too fine"),
+    ],
+)
+def test_a_precision_at_the_ends_of_its_range_is_accepted(
+    capsys, value, status, message
+):
+    got, _, err = run(capsys, "check", "-q", REAL / "Fault.dxf", "--precision", value)
+    assert got == status
+    assert "argument --precision" not in err and "Traceback" not in err
+    if message:
+        assert message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    ("command", "function"),
+    [
+        ("check", "surface_report"),
+        ("clean", "clean_surface"),
+        ("compare", "compare_surfaces"),
+    ],
+)
+def test_a_value_error_from_the_library_exits_2_in_one_line(
+    capsys, tmp_path, monkeypatch, command, function
+):
+    import geoml_math._report
+
+    def refuse(*args, **kwargs):
+        raise ValueError("precision must be from -100 to 100 decimal places, got 400")
+
+    monkeypatch.setattr(geoml_math._report, function, refuse)
+    status, _, err = run(capsys, *_argv(command, REAL / "Fault.dxf", tmp_path))
+    assert status == 2
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "precision must be" in err
+
+
+@pytest.mark.parametrize("command", ["check", "clean", "compare"])
+def test_an_internal_error_exits_2_not_1_and_shows_its_traceback(
+    capsys, tmp_path, monkeypatch, command
+):
+    import geoml_math.cli
+
+    def broken(*args, **kwargs):
+        raise OverflowError("a reader bug")
+
+    monkeypatch.setattr(geoml_math.cli, "_load", broken)
+    status, _, err = run(capsys, *_argv(command, REAL / "Fault.dxf", tmp_path))
+    assert status == 2  # 1 would read as "defects found"
+    assert "Traceback" in err and "OverflowError: a reader bug" in err
+    assert f"geoml-math {command}: INTERNAL ERROR" in err
+
+
 def test_help_exits_0_and_says_how_clean_orients(capsys):
     status, out, _ = run(capsys, "clean", "--help")
     assert status == 0

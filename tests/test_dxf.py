@@ -367,6 +367,18 @@ def _missing_vertex(tmp_path):
     return path
 
 
+def _negative_mesh_index(tmp_path, value="-5"):
+    """A MESH whose second face's second index is ``value`` (ezdxf: overflow)."""
+    path = _mesh_dxf(tmp_path / "neg.dxf", PYRAMID_V, [(0, 1, 4), (1, 2, 4)])
+    text = path.read_text().splitlines()
+    i = next(k for k in range(len(text)) if text[k].strip() == "93")
+    # 93, count, then per face 90 size and three 90 index pairs (8 lines)
+    assert text[i + 15].strip() == "2"
+    text[i + 15] = value
+    path.write_text("\n".join(text) + "\n")
+    return path
+
+
 def _claims_more(tmp_path):
     path = _mesh_dxf(tmp_path / "claims.dxf", PYRAMID_V, PYRAMID_F)
     text = path.read_text().splitlines()
@@ -407,6 +419,10 @@ MALFORMED = {
     "nan corner": (_nan_3dface, "3DFACE #.*not finite"),
     "missing vertex": (_missing_vertex, "face 0 indexes vertex 7 but .* holds 5"),
     "claims more": (_claims_more, "claims 8 vertices but holds 5"),
+    "negative mesh index": (
+        _negative_mesh_index,
+        r"MESH #\w+ on layer 'ore': face 1 indexes vertex -5 but .* holds 5",
+    ),
 }
 
 
@@ -497,3 +513,13 @@ def test_a_polyface_claiming_more_vertices_than_it_holds_is_a_clear_error(tmp_pa
     path = _edit_104(tmp_path, "claims104.dxf", 0, 99)  # the POLYLINE's count
     with pytest.raises(ValueError, match="claims 99 vertices but holds 24"):
         read_dxf(path)
+
+
+@pytest.mark.parametrize("value", ["-5", "-1", str(2**64)])
+def test_a_mesh_face_index_ezdxf_overflows_on_is_a_clear_error(tmp_path, value):
+    # ezdxf stores MESH face indices unsigned and raises OverflowError while
+    # loading; read_dxf names the file and the entity instead.
+    path = _negative_mesh_index(tmp_path, value)
+    with pytest.raises(ValueError, match=r"neg\.dxf: MESH #\w+ on layer 'ore'") as info:
+        read_dxf(path)
+    assert f"face 1 indexes vertex {value} " in str(info.value)
