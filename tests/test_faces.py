@@ -92,6 +92,77 @@ def test_bad_faces_are_refused(faces, exc, match):
         fan_triangulation(faces)
 
 
+@pytest.mark.parametrize(
+    ("faces", "match"),
+    [
+        ([[0, 1, 2], []], r"faces\[1\] has 0"),
+        ([[], []], r"faces\[0\] has 0"),
+        (np.zeros((2, 0), int), r"faces\[0\] has 0"),
+        (np.zeros((2, 0)), r"faces\[0\] has 0"),
+        ([np.zeros(0, int)], r"faces\[0\] has 0"),
+    ],
+    ids=["list-then-empty", "empty-lists", "int-2x0", "float-2x0", "empty-array"],
+)
+def test_faces_with_no_indices_are_refused_like_short_ones(faces, match):
+    # Only no faces at all give (0, 3); a face of no indices is a short face.
+    with pytest.raises(ValueError, match=r"at least 3 indices each.*" + match):
+        fan_triangulation(faces)
+
+
+@pytest.mark.parametrize(
+    ("make", "expected"),
+    [
+        (lambda: (f for f in [[0, 1, 2]]), [[0, 1, 2]]),
+        (lambda: iter([[0, 1, 2, 3], [4, 5, 6]]), [[0, 1, 2], [0, 2, 3], [4, 5, 6]]),
+        (lambda: map(list, [(4, 5, 6, 7)]), [[4, 5, 6], [4, 6, 7]]),
+        (lambda: (np.arange(k) for k in (3, 4)), [[0, 1, 2], [0, 1, 2], [0, 2, 3]]),
+        (lambda: iter([]), np.zeros((0, 3), int)),
+    ],
+    ids=["generator", "iterator", "map", "arrays", "empty"],
+)
+def test_an_iterable_of_faces_is_read_once(make, expected):
+    out = fan_triangulation(make())
+    assert out.dtype == np.int64 and out.shape == np.shape(expected)
+    np.testing.assert_array_equal(out, expected)
+
+
+def test_a_bad_face_in_a_generator_is_still_named():
+    with pytest.raises(ValueError, match=r"faces\[1\] has 2"):
+        fan_triangulation(f for f in [[0, 1, 2], [3, 4]])
+
+
+@pytest.mark.parametrize(
+    ("faces", "face", "value"),
+    [
+        (np.array([[0, 1, 2, 2**63]], np.uint64), 0, 2**63),
+        (np.array([[0, 1, 2], [0, 1, 2**64 - 1]], np.uint64), 1, 2**64 - 1),
+        ([[0, 1, 2, 2**63]], 0, 2**63),
+        ([[0, 1, 2, 3], [0, 1, 2**63]], 1, 2**63),
+        ([[0, 1, 2, 3], [0, 1, 2**64]], 1, 2**64),
+        ([[0, 1, 2], [-1, 1, 2**63]], 1, 2**63),
+        ([np.array([0, 1, 2, 3]), np.array([0, 1, 2**63], np.uint64)], 1, 2**63),
+    ],
+    ids=["u64", "u64-max", "list", "ragged", "ragged-2**64", "with-negative", "arrays"],
+)
+def test_an_index_beyond_int64_is_too_large_not_negative(faces, face, value):
+    # uint64 would wrap to a negative int64 on casting: checked before.
+    with pytest.raises(
+        ValueError, match=rf"too large for int64 \(first at face {face}: {value}\)"
+    ):
+        fan_triangulation(faces)
+
+
+def test_uint64_faces_within_int64_are_fanned():
+    faces = np.array([[0, 1, 2, 2**63 - 1]], np.uint64)
+    np.testing.assert_array_equal(
+        fan_triangulation(faces), [[0, 1, 2], [0, 2, 2**63 - 1]]
+    )
+    ragged = [np.array([0, 1, 2], np.uint64), np.array([3, 4, 5, 6], np.uint64)]
+    np.testing.assert_array_equal(
+        fan_triangulation(ragged), [[0, 1, 2], [3, 4, 5], [3, 5, 6]]
+    )
+
+
 # ---------------------------------------------------------------- normals
 
 

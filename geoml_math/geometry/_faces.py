@@ -31,6 +31,15 @@ def _check_index_dtype(arr: np.ndarray, name: str) -> None:
         )
 
 
+_INDEX_MAX = int(np.iinfo(INDEX).max)
+
+
+def _too_large(face: int, value) -> ValueError:
+    return ValueError(
+        f"faces hold an index too large for int64 (first at face {face}: {int(value)})"
+    )
+
+
 def _flatten_faces(faces):
     """Ragged faces as (flat int64 indices, (f,) lengths)."""
     lengths = []
@@ -54,18 +63,40 @@ def _flatten_faces(faces):
             "faces must be sequences of single vertex indices, got nested "
             f"entries of shape {flat.shape[1:]}"
         )
+    ends = np.cumsum(lengths)
     if flat.size and (flat.dtype == bool or not np.issubdtype(flat.dtype, np.integer)):
         bad = next(
-            i
-            for i, v in enumerate(items)
-            if isinstance(v, (bool, np.bool_))
-            or not isinstance(v, (numbers.Integral, np.integer))
+            (
+                i
+                for i, v in enumerate(items)
+                if isinstance(v, (bool, np.bool_))
+                or not isinstance(v, (numbers.Integral, np.integer))
+            ),
+            None,
         )
-        face = int(np.searchsorted(np.cumsum(lengths), bad, side="right"))
-        raise TypeError(
-            f"faces must hold integer vertex indices, but faces[{face}] holds "
-            f"{items[bad]!r}"
+        if bad is not None:
+            face = int(np.searchsorted(ends, bad, side="right"))
+            raise TypeError(
+                f"faces must hold integer vertex indices, but faces[{face}] holds "
+                f"{items[bad]!r}"
+            )
+        # All integers, yet no integer dtype holds them all: some lie beyond
+        # int64 (NumPy then falls back to float64 or object).
+        big = next((i for i, v in enumerate(items) if int(v) > _INDEX_MAX), None)
+        if big is not None:
+            face = int(np.searchsorted(ends, big, side="right"))
+            raise _too_large(face, items[big])
+        neg = next((i for i, v in enumerate(items) if int(v) < 0), None)
+        if neg is not None:
+            face = int(np.searchsorted(ends, neg, side="right"))
+            raise ValueError(f"faces hold a negative index (first at face {face})")
+        raise TypeError(  # not expected: integers NumPy could not type
+            f"faces must hold integer vertex indices, got dtype {flat.dtype}"
         )
+    if flat.size and flat.dtype.kind == "u" and flat.max() > _INDEX_MAX:
+        big = int(np.argmax(flat > _INDEX_MAX))
+        face = int(np.searchsorted(ends, big, side="right"))
+        raise _too_large(face, flat[big])
     return flat.astype(INDEX, copy=False), lengths
 
 
@@ -79,9 +110,10 @@ def fan_triangulation(faces):
 
     Parameters
     ----------
-    faces : (f, k) array_like of int, or sequence of sequences of int
+    faces : (f, k) array_like of int, or iterable of sequences of int
         One sequence of vertex indices per face, of any length of at least 3;
-        a ragged list of lists is accepted.
+        a ragged list of lists is accepted, and so is a generator of faces
+        (read once).
 
     Returns
     -------
@@ -89,12 +121,13 @@ def fan_triangulation(faces):
         Face ``(f0, f1, ..., fk)`` becomes ``(f0, f1, f2), (f0, f2, f3), ...,
         (f0, fk-1, fk)``; the triangles of each face are consecutive and the
         faces keep their order. Triangle input comes back as an (n, 3) copy;
-        no faces give a (0, 3) array.
+        no faces (zero rows) give a (0, 3) array.
 
     Raises
     ------
     ValueError
-        A face with fewer than three indices, or a negative index.
+        A face with fewer than three indices (none at all included), a
+        negative index, or one too large for int64.
     TypeError
         Indices that are not integers.
 
@@ -118,6 +151,13 @@ def fan_triangulation(faces):
         raise TypeError(
             f"faces must be a sequence of faces, got {type(faces).__name__}"
         )
+    if (
+        not isinstance(faces, np.ndarray)
+        and not hasattr(faces, "__array__")
+        and not hasattr(faces, "__len__")
+        and hasattr(faces, "__iter__")
+    ):
+        faces = list(faces)  # a generator or iterator: read it once
     arr = None
     if isinstance(faces, np.ndarray) and faces.dtype != object:
         arr = faces
@@ -126,9 +166,14 @@ def fan_triangulation(faces):
             arr = np.asarray(faces)
         except ValueError:  # ragged: NumPy refuses to build the array
             arr = None
-        if arr is not None and arr.dtype == object:
+        if arr is not None and (
+            arr.dtype == object
+            # Lists of non-integers, or of integers beyond int64 (which NumPy
+            # reads as float64): the face-by-face reading says which.
+            or (arr.ndim == 2 and arr.size and arr.dtype.kind not in "iu")
+        ):
             arr = None
-    if arr is not None and arr.size == 0:
+    if arr is not None and arr.ndim >= 1 and arr.shape[0] == 0:
         return np.zeros((0, 3), dtype=INDEX)
     if arr is not None:
         if arr.ndim != 2:
@@ -136,11 +181,16 @@ def fan_triangulation(faces):
                 "faces must be an (f, k) array or a list of faces, "
                 f"got shape {arr.shape}"
             )
-        _check_index_dtype(arr, "faces")
+        if arr.size:  # with no indices at all the dtype says nothing
+            _check_index_dtype(arr, "faces")
         if arr.shape[1] < 3:
             raise ValueError(
-                f"faces must have at least 3 indices each, got shape {arr.shape}"
+                f"faces must have at least 3 indices each, but faces[0] has "
+                f"{arr.shape[1]} (faces has shape {arr.shape})"
             )
+        if arr.dtype.kind == "u" and arr.max() > _INDEX_MAX:
+            row = int(np.flatnonzero((arr > _INDEX_MAX).any(axis=1))[0])
+            raise _too_large(row, arr[row].max())
         arr = arr.astype(INDEX, copy=False)
         if arr.size and arr.min() < 0:
             row = int(np.flatnonzero((arr < 0).any(axis=1))[0])
