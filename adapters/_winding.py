@@ -1,8 +1,13 @@
 """Generalized winding numbers through libigl.
 
-The winding number of a closed surface is +1 inside a body wound outward, -1
-inside one wound inward and 0 outside, so ``|w| > 0.5`` answers inside/outside
-whichever way the body is wound.
+The winding number of a closed surface counts, with sign, how many times the
+surface wraps a location: +1 inside a body wound outward, -1 inside one wound
+inward, 0 outside, 0 in a cavity that faces into the hollow, and +-2 where
+two shells overlap or a cavity faces the wrong way.  ``inside_by_winding``
+answers "inside" for an odd rounded ``|w|``: the parity of the crossings a
+ray from the location makes, which is what the ray engines (Embree, VTK)
+count, so every engine agrees on every closed mesh however each of its
+shells is wound.
 
 * :func:`fast_winding_number` is libigl's Barnes-Hut approximation (Barill et
   al. 2018).  Its tree is built in single precision (float), so the caller
@@ -73,7 +78,12 @@ def winding_number(points, triangles, queries):
 
 
 def inside_by_winding(points, triangles, queries, *, exact=False):
-    """Whether ``|winding number| > 0.5`` at each query.
+    """Whether the winding number at each query rounds to an odd number.
+
+    On a closed surface that is the parity of the crossings of any ray from
+    the query (a valid solid gives 0 or +-1, so this is ``|w| > 0.5``
+    there); where shells overlap, or a cavity faces outward, ``w`` is +-2
+    and the location is outside, as a ray engine says.
 
     Parameters
     ----------
@@ -90,4 +100,5 @@ def inside_by_winding(points, triangles, queries, *, exact=False):
     inside : (k,) ndarray of bool
     """
     engine = winding_number if exact else fast_winding_number
-    return np.abs(engine(points, triangles, queries)) > 0.5
+    turns = np.rint(np.abs(engine(points, triangles, queries)))
+    return np.fmod(turns, 2.0) == 1.0

@@ -130,6 +130,41 @@ def test_a_float32_engine_without_centring_is_wrong_at_mine_grid():
 
 
 @pytest.mark.parametrize("method", ENGINES)
+def test_a_cavity_wound_the_wrong_way_is_still_a_cavity(method):
+    # Both shells wound outward (a cavity facing away from the hollow): the
+    # exact winding number is 2 in the hollow, yet a ray out of it crosses
+    # two shells, so every engine calls it outside (and so it does, by every
+    # engine, when the cavity is wound the right way: the test above).
+    outer, t_outer = icosphere(2, radius=1.0)
+    inner, t_inner = icosphere(2, radius=0.5)
+    points = np.concatenate([outer, inner])
+    q = np.array([[0, 0, 0], [0.1, -0.2, 0.05], [0.7, 0, 0], [0, 0, 1.2]])
+    want = np.array([False, False, True, False])
+    for a, b in [(t_outer, t_inner), (inward(t_outer), inward(t_inner))]:
+        triangles = np.concatenate([a, b + len(outer)])
+        assert np.abs(igl.winding_number(points, triangles, q[:1]))[0] > 1.5
+        np.testing.assert_array_equal(
+            inside_solid((points, triangles), q, method=method), want
+        )
+
+
+@pytest.mark.parametrize("method", ENGINES)
+def test_overlapping_shells_read_by_parity_in_every_engine(method):
+    # Two unit cubes overlapping in a slab, both wound outward: the overlap
+    # is crossed twice on the way out (parity, as VTK counts), so it reads
+    # outside for every engine, and the parts covered once read inside.
+    a, t = box()
+    b = a + np.array([0.5, 0.0, 0.0])
+    points = np.concatenate([a, b])
+    triangles = np.concatenate([t, t + len(a)])
+    q = np.array([[0.25, 0.5, 0.5], [0.75, 0.5, 0.5], [1.25, 0.5, 0.5], [2, 2, 2]])
+    np.testing.assert_array_equal(
+        inside_solid((points, triangles), q, method=method),
+        [True, False, True, False],
+    )
+
+
+@pytest.mark.parametrize("method", ENGINES)
 def test_cavity_between_nested_spheres_is_outside(method):
     outer, t_outer = icosphere(2, radius=1.0)
     inner, t_inner = icosphere(2, radius=0.5)

@@ -65,7 +65,7 @@ def inside_solid(
         is the caller's business (``open_edges`` tells, or pass
         ``check=True``).  It may be
         wound either way, and may hold several disjoint pieces and cavities
-        (a cavity is a closed shell inside the body facing into it).
+        (a cavity is a closed shell inside the body, wound either way).
     coordinates : (n, 3) array_like or dask.array.Array
         The locations.  A dask array (chunked along the locations) gives a
         lazy dask array back, mapped block by block with the mesh in the
@@ -107,12 +107,15 @@ def inside_solid(
 
     Notes
     -----
-    The answer does not depend on which way the body is wound: ray engines
-    take the parity of the crossings, winding-number engines test
-    ``|w| > 0.5``.  The engines agree on every location not within rounding
-    of the surface.  (A body whose inner shell faces the same way as the outer
-    one is not a body with a cavity: parity calls the hollow outside, the
-    winding number, 2 there, inside.)
+    Inside means an odd number of crossings of the surface on the way out,
+    as VTK counts them: the ray engines take the parity of the crossings,
+    the winding-number engines test for an odd rounded winding number, which
+    is the same thing on a closed surface.  So the engines agree on every
+    location not within rounding of the surface, and the answer does not
+    depend on which way the body, or any one of its shells, is wound.  Where
+    two closed shells overlap (two stope wireframes in one file, say), the
+    overlap is crossed twice and reads outside; join such bodies into one
+    surface first if their union is meant.
 
     Locations outside the bounding box of the mesh are outside, decided in
     float64 without asking an engine.  The others, and the mesh, are shifted
