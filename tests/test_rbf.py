@@ -155,6 +155,27 @@ def test_contour_in_2d_gives_the_zero_contour_lines():
     np.testing.assert_array_equal(lines[0][0], lines[0][-1])
 
 
+def test_contour_in_one_piece_is_welded_like_the_chunked_contour():
+    # a plane through grid nodes (z = 100): marching cubes repeats each vertex
+    # that sits on a node (312 vertices, 306 distinct) unless they are merged
+    g = np.linspace(-10, 10, 9)
+    x, y = np.meshgrid(g, g)
+    plane = np.column_stack([x.ravel(), y.ravel(), 0.1 * x.ravel()]) + [7e6, 7e6, 100]
+    rbf = HermiteRBF(plane, normals=(plane[:1], np.array([[0, 0, 1.0]])))
+    axes = [np.linspace(7e6 - 8, 7e6 + 8, 17)] * 2 + [np.linspace(90, 110, 21)]
+    whole = rbf.contour(axes)
+    pieces = rbf.contour(axes, chunk=5)
+    assert len(whole.points) == len(pieces.points) == 306
+    assert len(np.unique(whole.points, axis=0)) == len(whole.points)
+    assert len(whole.triangles) == len(pieces.triangles)
+    assert geometry.open_edges(
+        whole.points, whole.triangles, precision=None
+    ) == geometry.open_edges(pieces.points, pieces.triangles, precision=None)
+    np.testing.assert_allclose(
+        np.sort(whole.points, axis=0), np.sort(pieces.points, axis=0), atol=1e-6
+    )
+
+
 def test_contour_refuses_an_uneven_axis(mine_sphere):
     axes = sphere_axes(MINE)
     axes[1] = np.concatenate([axes[1][:10], axes[1][11:]])
@@ -198,6 +219,56 @@ def test_duplicated_points_with_equal_values_are_merged_with_a_warning():
     assert 7 not in rbf.kept
     assert np.isfinite(rbf(pts)).all()
     assert rbf.max_residual < 1e-9
+
+
+@pytest.mark.parametrize("basis", BASES)
+def test_a_duplicate_without_a_normal_merges_with_the_copy_that_has_one(basis, unit):
+    pts = MINE + RADIUS * unit
+    doubled = np.vstack([pts, pts[:3]])
+    # the copies at the end carry the normals, the originals NaN rows
+    normals = np.vstack([unit, unit[:3]])
+    normals[:3] = np.nan
+    with pytest.warns(UserWarning, match="duplicate points"):
+        rbf = HermiteRBF(doubled, normals=normals, basis=basis)
+    np.testing.assert_array_equal(rbf.kept, np.arange(3, 303))
+    np.testing.assert_array_equal(rbf.gradient_points, doubled[3:])
+    assert np.abs(rbf(doubled)).max() <= 1e-8 * rbf.scale
+    g = rbf.gradient(pts[:3])
+    cos = np.einsum("ij,ij->i", g, unit[:3]) / np.linalg.norm(g, axis=1)
+    assert cos.min() > (0.999999 if basis == "cubic" else 0.95)
+
+
+@pytest.mark.parametrize("basis", BASES)
+def test_a_single_point_with_a_normal_pins_a_field(basis):
+    point = np.array([[1.0, 2.0, 3.0]])
+    normal = np.array([[0.0, 0.6, 0.8]])
+    if basis == "cubic":
+        rbf = HermiteRBF(point, normals=normal, basis=basis)
+    else:  # off-surface points along the normal: a line, so warn and fall back
+        with pytest.warns(UserWarning, match="collinear|coplanar"):
+            rbf = HermiteRBF(point, normals=normal, basis=basis)
+    value, gradient = rbf.evaluate(np.vstack([point, point + 2.0 * normal]))
+    assert abs(value[0]) < 1e-12
+    assert value[1] > 0  # positive ahead of the normal
+    unit_g = gradient / np.linalg.norm(gradient, axis=1, keepdims=True)
+    np.testing.assert_allclose(unit_g, np.vstack([normal, normal]), atol=1e-9)
+    np.testing.assert_allclose(gradient[0], normal[0], atol=1e-9)
+    assert rbf(point - 2.0 * normal)[0] < 0
+
+
+@pytest.mark.parametrize("basis", ["thin_plate", "linear"])
+def test_coplanar_points_and_normals_fit_with_a_warning(basis):
+    # points on a line in 3-D, normals all along z: centres and off-surface
+    # points lie in the x-z plane, so the drift in y is left open
+    pts = np.column_stack([np.linspace(0.0, 10.0, 6), np.zeros(6), np.zeros(6)])
+    normals = np.tile([0.0, 0.0, 1.0], (6, 1))
+    with pytest.warns(UserWarning, match="coplanar.*least squares"):
+        rbf = HermiteRBF(pts + MINE, normals=normals, basis=basis)
+    assert rbf.max_residual < 1e-9
+    assert rbf(MINE + [[5.0, 0.0, 1.0]])[0] > 0
+    assert rbf(MINE + [[5.0, 0.0, -1.0]])[0] < 0
+    g = rbf.gradient(MINE + [[5.0, 0.0, 0.0]])
+    assert abs(g[0, 1]) < 1e-9 and g[0, 2] > 0
 
 
 @pytest.mark.parametrize("basis", BASES)

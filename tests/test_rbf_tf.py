@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import tensorflow as tf
@@ -41,6 +43,170 @@ def test_singular_system_in_solve_hermite_warns_and_never_gives_nan():
         alpha, _, drift = solve_hermite(c, v)
     value, _ = field(c, c, alpha, None, None, drift)
     assert np.isfinite(value.numpy()).all()
+    # the least-squares answer: the two copies, asked for 0 and 1, get the
+    # mean, the other centres their values, with weights of the data's size
+    np.testing.assert_allclose(value.numpy(), [0.5, 0.5, 1.0, 2.0], atol=1e-12)
+    assert np.abs(alpha.numpy()).max() < 1e-6
+
+
+def duplicated_centre(same_value=True):
+    """15 random centres and a copy of the first; the reviewer's case."""
+    rng = np.random.default_rng(4)
+    p = rng.normal(size=(15, 3))
+    v = rng.normal(size=15)
+    copy = v[0] if same_value else v[0] + 1.0
+    return np.vstack([p, p[:1]]), np.append(v, copy)
+
+
+def test_near_singular_solve_with_huge_finite_weights_warns_and_falls_back():
+    # LU returns finite weights of 1e15 here, which miss the centres by 10
+    c, v = duplicated_centre()
+    with pytest.warns(UserWarning, match="residual.*least squares"):
+        alpha, _, drift = solve_hermite(c, v)
+    value, _ = field(c, c, alpha, None, None, drift)
+    assert np.abs(value.numpy() - v).max() < 1e-8
+    assert np.abs(alpha.numpy()).max() < 1e3
+
+
+def test_near_singular_solve_falls_back_inside_tf_function_too():
+    @tf.function
+    def fit_and_evaluate(c, v):
+        alpha, _, drift = solve_hermite(c, v)
+        return alpha, field(c, c, alpha, None, None, drift)[0]
+
+    c, v = duplicated_centre()
+    # silently there: a traced graph cannot raise a Python warning at run time
+    alpha, value = fit_and_evaluate(tf.constant(c), tf.constant(v))
+    assert np.abs(value.numpy() - v).max() < 1e-8
+    assert np.abs(alpha.numpy()).max() < 1e3
+    # conflicting copies (1e15 off before): least squares splits the difference
+    c, v = duplicated_centre(same_value=False)
+    alpha, value = fit_and_evaluate(tf.constant(c), tf.constant(v))
+    np.testing.assert_allclose(value.numpy()[[0, -1]], v[0] + 0.5, atol=1e-9)
+    np.testing.assert_allclose(value.numpy()[1:-1], v[1:-1], atol=1e-9)
+
+
+def test_a_well_posed_solve_does_not_warn():
+    rng = np.random.default_rng(13)
+    c = rng.uniform(size=(60, 3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        alpha, _, drift = solve_hermite(c, np.sin(3.0 * c[:, 0]))
+    value, _ = field(c, c, alpha, None, None, drift)
+    np.testing.assert_allclose(value.numpy(), np.sin(3.0 * c[:, 0]), atol=1e-10)
+
+
+# --------------------------------------------------------------- validation
+SHAPES = np.random.default_rng(14).normal(size=(15, 3))
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        ((SHAPES, np.zeros(5)), r"values must be \(15,\).*got shape \(5,\)"),
+        ((SHAPES, np.zeros((15, 1))), r"values must be \(15,\).*\(15, 1\)"),
+        (
+            (SHAPES, np.zeros(15), SHAPES, np.zeros((15, 2))),
+            r"gradients must be \(m, d\) = \(15, 3\).*got shape \(15, 2\)",
+        ),
+        (
+            (SHAPES, np.zeros(15), SHAPES[:, :2], np.zeros((15, 2))),
+            r"gradient_centres must be \(m, 3\).*got shape \(15, 2\)",
+        ),
+        (
+            (SHAPES, np.zeros(15), SHAPES[:4], np.zeros((5, 3))),
+            r"gradients must be \(m, d\) = \(4, 3\).*got shape \(5, 3\)",
+        ),
+        ((SHAPES[0], np.zeros(1)), r"centres must be an \(n, d\).*\(3,\)"),
+    ],
+)
+def test_solve_hermite_refuses_mismatched_shapes_naming_the_argument(args, message):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no misleading least-squares warning
+        with pytest.raises(ValueError, match=message):
+            solve_hermite(*args)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (
+            (np.zeros((2, 2)), SHAPES, np.zeros(15), None, None, np.zeros(4)),
+            r"u must be \(q, 3\).*got shape \(2, 2\)",
+        ),
+        (
+            (np.zeros((2, 3)), SHAPES, np.zeros(14), None, None, np.zeros(4)),
+            r"alpha must be \(15,\).*got shape \(14,\)",
+        ),
+        (
+            (np.zeros((2, 3)), SHAPES, np.zeros(15), None, None, np.zeros(3)),
+            r"drift must be \(4,\).*got shape \(3,\)",
+        ),
+        (
+            (
+                np.zeros((2, 3)),
+                SHAPES,
+                np.zeros(15),
+                SHAPES,
+                np.zeros((14, 3)),
+                [0] * 4,
+            ),
+            r"beta must be \(n, d\) = \(15, 3\).*got shape \(14, 3\)",
+        ),
+        (
+            (
+                np.zeros((2, 3)),
+                SHAPES,
+                np.zeros(15),
+                SHAPES[:3],
+                np.zeros((3, 2)),
+                [0] * 4,
+            ),
+            r"beta must be \(m, d\) = \(3, 3\).*got shape \(3, 2\)",
+        ),
+    ],
+)
+def test_field_refuses_mismatched_shapes_naming_the_argument(args, message):
+    with pytest.raises(ValueError, match=message):
+        field(*args)
+
+
+def test_static_shapes_are_checked_while_tracing():
+    traced = tf.function(lambda c, v: solve_hermite(c, v))
+    with pytest.raises(ValueError, match=r"values must be \(15,\)"):
+        traced(tf.constant(SHAPES), tf.zeros(5, tf.float64))
+    # unknown dimensions pass the trace and solve as usual
+    loose = tf.function(
+        solve_hermite,
+        input_signature=[
+            tf.TensorSpec([None, 3], tf.float64),
+            tf.TensorSpec([None], tf.float64),
+        ],
+    )
+    v = SHAPES @ [1.0, 2.0, 3.0] + 4.0
+    np.testing.assert_allclose(loose(SHAPES, v)[2].numpy(), [4, 1, 2, 3], atol=1e-9)
+
+
+def test_float32_inputs_are_cast_to_float64():
+    c32 = tf.constant(SHAPES, tf.float32)
+    v32 = tf.constant(SHAPES[:, 0] ** 2, tf.float32)
+    alpha, _, drift = solve_hermite(c32, v32)
+    assert alpha.dtype == tf.float64 and drift.dtype == tf.float64
+    c64 = tf.cast(c32, tf.float64)
+    expected, _, _ = solve_hermite(c64, tf.cast(v32, tf.float64))
+    np.testing.assert_allclose(alpha.numpy(), expected.numpy(), rtol=0, atol=0)
+    value, grad = field(c32[:2], c32, alpha, None, None, drift)
+    assert value.dtype == tf.float64 and grad.dtype == tf.float64
+    np.testing.assert_allclose(value.numpy(), v32.numpy()[:2], atol=1e-9)
+
+
+def test_non_real_inputs_raise_a_type_error_naming_the_argument():
+    with pytest.raises(TypeError, match="values must .*dtype bool"):
+        solve_hermite(SHAPES, tf.constant(SHAPES[:, 0] > 0))
+    with pytest.raises(TypeError, match="centres must hold real numbers"):
+        solve_hermite(SHAPES > 0, np.zeros(15))
+    with pytest.raises(TypeError, match="u must .*complex"):
+        field(SHAPES.astype(complex), SHAPES, np.zeros(15), None, None, np.zeros(4))
 
 
 def test_gradients_with_a_basis_other_than_cubic_raise():

@@ -20,7 +20,7 @@ import numpy as np
 
 from geoml_math._validation import as_vector
 
-__all__ = ["chunked_contour"]
+__all__ = ["chunked_contour", "weld_exact"]
 
 #: Cells per block side by default (129**3 nodes, 17 MB of values a block).
 DEFAULT_CHUNK = 128
@@ -63,6 +63,36 @@ def _chunks(chunk):
 def _starts(n_nodes, cells):
     """First node of each block along an axis; blocks share their end node."""
     return list(range(0, max(n_nodes - 1, 1), cells))
+
+
+def weld_exact(points, triangles, *, stable=False):
+    """Merge bitwise-equal vertices: no tolerance, nothing else merged.
+
+    Parameters
+    ----------
+    points : (v, 3) ndarray of float64
+    triangles : (t, 3) ndarray of int64, indices into points
+    stable : bool
+        Keep the vertices in the order of their first appearance, so a mesh
+        without repeats comes back unchanged; by default they come back sorted
+        (``np.unique``'s order).
+
+    Returns
+    -------
+    points : (u, 3) ndarray, each distinct row once
+    triangles : (t, 3) ndarray of int64, re-indexed
+    """
+    unique, first, inverse = np.unique(
+        points, axis=0, return_index=True, return_inverse=True
+    )
+    inverse = inverse.reshape(-1)
+    if stable:
+        order = np.argsort(first, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        unique = unique[order]
+        inverse = rank[inverse]
+    return unique, inverse[triangles]
 
 
 def chunked_contour(
@@ -159,10 +189,7 @@ def chunked_contour(
     if not (lo < 0.0 < hi) or not faces:
         empty = np.zeros((0, 3))
         return Contour(empty, np.zeros((0, 3), np.int64), empty, False, name)
-    index_space = np.concatenate(verts)
-    tri = np.concatenate(faces)
-    unique, inverse = np.unique(index_space, axis=0, return_inverse=True)
-    tri = inverse.reshape(-1)[tri]
+    unique, tri = weld_exact(np.concatenate(verts), np.concatenate(faces))
     pts = unique * steps + origin
     # orient: normals (right-hand rule) along increasing field; marching
     # cubes winds every face of every block alike, so a sample decides

@@ -11,7 +11,13 @@ import tensorflow as tf
 
 from geoml_math import _dask
 from geoml_math._validation import as_float, as_int, as_points, as_vector
-from geoml_math.rbf._system import _assemble, _check_basis, _field, _solve_dense
+from geoml_math.rbf._system import (
+    _assemble,
+    _check_basis,
+    _field,
+    _solve_dense,
+    _solve_min_norm_drift,
+)
 
 # Grids larger than this many nodes are contoured in blocks by default.
 _ONE_PIECE_NODES = 2**22
@@ -173,9 +179,19 @@ class HermiteRBF:
     ------
     ValueError
         When the data cannot pin a field: all values zero with no normal;
-        two copies of a point with different values (or normals); values
-        alone at coplanar (collinear in 2-D) points, where the linear drift
-        is undetermined.
+        two copies of a point with different values (or two different
+        normals); values alone at coplanar (collinear in 2-D) points, where
+        the linear drift is undetermined and nothing says how the field
+        leaves that plane.
+
+    Warns
+    -----
+    UserWarning
+        When duplicate points are merged; when the centres and off-surface
+        points of the thin-plate or linear basis are coplanar (collinear in
+        2-D), as with a single point and its normal, so the system is
+        singular and its minimum-norm least-squares solution is used; when
+        the dense solve fails otherwise and falls back to least squares.
 
     See Also
     --------
@@ -200,8 +216,19 @@ class HermiteRBF:
     none is. Kept points carry their aligned normals with them; normals given
     as a (locations, vectors) pair are always kept. For the off-surface
     bases, a pair's locations are taken as lying on the surface (value 0).
-    Exact duplicate points with equal values (and normals) are merged with a
-    warning.
+    Exact duplicate points with equal values (and equal normals where both
+    copies have one) are merged with a warning; a NaN normal row is no
+    normal, so a copy without one merges with a copy that has one, and the
+    normal is kept.
+
+    With the thin-plate and linear bases the drift ``[1, x, y(, z)]`` is
+    pinned by the centres and off-surface points alone, which can all lie in
+    one plane (a single point with its normal: a line along it). The system
+    is then singular; the fit warns and takes its minimum-norm least-squares
+    solution, solved on the drift terms the centres do determine, so the
+    drift has no slope in the directions the data leave open: one point with
+    a normal gives a field that is zero at the point and increases along the
+    normal.
 
     References
     ----------
@@ -370,7 +397,16 @@ class HermiteRBF:
 
     # ------------------------------------------------------------------ checks
     def _duplicates_checked(self, wpts, vals):
-        """Merge exact duplicate points; refuse conflicting ones."""
+        """Merge exact duplicate points; refuse conflicting ones.
+
+        Copies of a point (within 1e-12 of the working frame) must carry
+        equal values and, where more than one carries a normal, equal
+        normals: a NaN normal row is no normal, so it is compatible with any.
+        Each group of copies keeps one point, the first with a normal if any
+        copy has one (so the normal is kept), else the first.
+        """
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
         from scipy.spatial import cKDTree
 
         n = len(wpts)
@@ -381,11 +417,11 @@ class HermiteRBF:
             vscale = max(float(np.abs(vals).max()), self._scale) * 1e-12
             i, j = pairs.min(axis=1), pairs.max(axis=1)
             conflict = np.abs(vals[i] - vals[j]) > vscale
+            row = np.full(n, -1)
             if self._owner is not None and len(self._owner):
-                row = np.full(n, -1)
                 row[self._owner] = np.arange(len(self._owner))
                 gi, gj = row[i], row[j]
-                has = (gi >= 0) & (gj >= 0)
+                has = (gi >= 0) & (gj >= 0)  # both carry a normal: compare
                 diff = np.zeros(len(i), dtype=bool)
                 diff[has] = (
                     np.abs(self._wgrad_all[gi[has]] - self._wgrad_all[gj[has]]).max(
@@ -393,7 +429,7 @@ class HermiteRBF:
                     )
                     > 1e-12 * self._scale
                 )
-                conflict |= diff | ((gi >= 0) != (gj >= 0))
+                conflict |= diff
             if conflict.any():
                 a, b = int(i[conflict][0]), int(j[conflict][0])
                 raise ValueError(
@@ -402,10 +438,21 @@ class HermiteRBF:
                     "no field passes through both, so the system is singular; "
                     "remove or average one of them"
                 )
-            unique[j] = False
+            graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
+            _, label = connected_components(graph, directed=False)
+            # one point per group: the first with a normal, else the first
+            key = np.where(row >= 0, 0, 1) * n + np.arange(n)
+            order = np.lexsort((key, label))
+            first = np.ones(n, dtype=bool)
+            first[1:] = label[order[1:]] != label[order[:-1]]
+            unique[:] = False
+            unique[order[first]] = True
+            dropped = np.flatnonzero(~unique)
             warnings.warn(
-                f"{int((~unique).sum())} duplicate points (e.g. {int(i[0])} and "
-                f"{int(j[0])}) carry equal values; the later copies are ignored",
+                f"{len(dropped)} duplicate points (e.g. {int(i[0])} and "
+                f"{int(j[0])}) carry equal values and compatible normals; one "
+                "copy of each is kept (one with a normal where a copy has one) "
+                "and the others are ignored",
                 UserWarning,
                 stacklevel=3,
             )
@@ -457,17 +504,34 @@ class HermiteRBF:
                 values = np.concatenate([vc, base[ok] + dv, base[ok] - dv])
             else:
                 centres, values = wc, vc
+        drift_basis = None  # (d + 1, r) orthonormal columns when rank-deficient
         if gcentres is None:
             p = np.hstack([np.ones((len(centres), 1)), centres])
-            rank = np.linalg.matrix_rank(p, tol=1e-10 * max(1.0, np.abs(p).max()))
+            _, sv, vt = np.linalg.svd(p, full_matrices=False)
+            rank = int((sv > 1e-10 * max(1.0, np.abs(p).max())).sum())
             if rank < d + 1:
                 shape = "collinear" if d == 2 else "coplanar"
-                raise ValueError(
-                    f"the centres are {shape} (drift matrix [1, x, ...] has rank "
-                    f"{rank} < {d + 1}), so the linear drift is undetermined and "
-                    "the system singular: add points off that "
-                    f"{'line' if d == 2 else 'plane'}, or normals"
+                where = "line" if d == 2 else "plane"
+                off_surface = len(centres) > len(vc)  # points from normals
+                if not off_surface:
+                    raise ValueError(
+                        f"the centres are {shape} (drift matrix [1, x, ...] has "
+                        f"rank {rank} < {d + 1}), so the linear drift is "
+                        "undetermined and the system singular: with values "
+                        f"alone nothing says how the field leaves that {where}; "
+                        f"add points off that {where}, or normals"
+                    )
+                warnings.warn(
+                    f"the centres and off-surface points are {shape} (drift "
+                    f"matrix [1, x, ...] has rank {rank} < {d + 1}): the linear "
+                    "drift across them is undetermined, so the system is "
+                    "singular; falling back to least squares, the minimum-norm "
+                    "solution, whose drift has no slope in the directions the "
+                    "data leave open",
+                    UserWarning,
+                    stacklevel=3,
                 )
+                drift_basis = vt[:rank].T
         size = len(centres) + (0 if grads is None else grads.size) + d + 1
         if 8.0 * size * size > MAX_SYSTEM_BYTES:
             raise ValueError(
@@ -483,11 +547,19 @@ class HermiteRBF:
                 np.zeros(d + 1),
             ]
         )
-        x = _solve_dense(
-            lambda: _assemble(centres, gcentres, self._basis),
-            b,
-            what="the HermiteRBF system",
-        )
+        if drift_basis is None:
+            x = _solve_dense(
+                lambda: _assemble(centres, gcentres, self._basis),
+                b,
+                what="the HermiteRBF system",
+            )
+        else:
+            x = _solve_min_norm_drift(
+                lambda: _assemble(centres, gcentres, self._basis),
+                b,
+                drift_basis,
+                what="the HermiteRBF system",
+            )
         n_c = len(centres)
         self._centres = centres
         self._alpha = x[:n_c]
@@ -703,8 +775,9 @@ class HermiteRBF:
         -------
         Contour or list of (k, 2) ndarray
             In 3-D, a named tuple ``(points, triangles, normals, closed,
-            name)``: marching cubes at zero (scikit-image), mapped to the
-            caller's coordinates, then
+            name)``: marching cubes at zero (scikit-image), its bitwise-equal
+            vertices merged (it repeats one wherever the surface passes
+            through a grid node), mapped to the caller's coordinates, then
             :func:`~geoml_math.geometry.drop_degenerate_faces` and
             :func:`~geoml_math.geometry.split_touching_edges`. Triangles are
             wound so that their normals point toward increasing field (along
@@ -754,6 +827,7 @@ class HermiteRBF:
             return [origin + line * np.array(steps) for line in lines]
         from geoml_math._lazy import require
         from geoml_math.geometry import drop_degenerate_faces, split_touching_edges
+        from geoml_math.rbf._chunked import weld_exact
 
         measure = require("skimage.measure", "HermiteRBF.contour", "tf")
         if not (vol.min() < 0.0 < vol.max()):
@@ -762,8 +836,12 @@ class HermiteRBF:
         verts, faces, _, _ = measure.marching_cubes(
             vol, level=0.0, spacing=tuple(steps), allow_degenerate=True
         )
+        # marching cubes repeats a vertex wherever the surface passes through
+        # a grid node; merge the bitwise-equal copies, as the chunked path does
+        verts, tri = weld_exact(
+            np.asarray(verts, dtype=np.float64), faces.astype(np.int64), stable=True
+        )
         pts = verts + origin
-        tri = faces.astype(np.int64)
         # orient: normals (right-hand rule) along increasing field
         # (marching cubes winds every face alike: a sample decides for all)
         sample = tri[:: max(1, len(tri) // 1000)]

@@ -40,6 +40,92 @@ def _check_basis(basis):
     return basis
 
 
+def _as_f64(x, name):
+    """x as a float64 tensor: float64 passes, other real dtypes are cast.
+
+    Float32, float16 and integer tensors or arrays are cast up to float64
+    (exactly, so gradients flow through the cast); booleans, complex numbers,
+    strings and objects raise a TypeError naming the argument.
+    """
+    if isinstance(x, (tf.Tensor, tf.Variable)):
+        dt = x.dtype
+        if dt == _DT:
+            return tf.convert_to_tensor(x)
+        if dt.is_floating or dt.is_integer:
+            return tf.cast(x, _DT)
+        raise TypeError(
+            f"{name} must be a float64 tensor (other real dtypes are cast), got "
+            f"dtype {dt.name}"
+        )
+    try:
+        arr = np.asarray(x)
+    except (TypeError, ValueError):  # pragma: no cover - exotic containers
+        arr = None
+    if arr is None or arr.dtype == object:
+        try:  # e.g. a list of symbolic tensors inside tf.function
+            return tf.convert_to_tensor(x, _DT)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(
+                f"{name} must be a float64 tensor or array, got "
+                f"{type(x).__name__}: {str(exc).splitlines()[0]}"
+            ) from None
+    if arr.dtype.kind not in "fiu":
+        raise TypeError(
+            f"{name} must hold real numbers (float64; float32 and integers are "
+            f"cast), got dtype {arr.dtype}"
+        )
+    return tf.convert_to_tensor(arr, _DT)
+
+
+def _shape_str(shape):
+    dims = ["None" if s is None else str(s) for s in shape.as_list()]
+    return "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
+
+
+def _check_shape(t, name, want, what):
+    """Refuse a static shape that cannot be ``want`` (ints, None = any).
+
+    Only what is known statically is checked: eagerly every dimension, inside
+    ``tf.function`` those the trace knows; a rank unknown at trace time passes.
+    """
+    shape = t.shape
+    if shape.rank is None:
+        return
+    ok = shape.rank == len(want) and all(
+        w is None or s is None or s == w for s, w in zip(shape.as_list(), want)
+    )
+    if not ok:
+        raise ValueError(f"{name} must be {what}, got shape {_shape_str(shape)}")
+
+
+def _centres_checked(centres, name="centres"):
+    """centres as an (n, d) float64 tensor with d known statically; (t, n, d)."""
+    centres = _as_f64(centres, name)
+    if centres.shape.rank != 2 or centres.shape[-1] is None:
+        seen = "unknown" if centres.shape.rank is None else _shape_str(centres.shape)
+        raise ValueError(
+            f"{name} must be an (n, d) tensor with d known, got shape {seen}"
+        )
+    return centres, centres.shape[0], int(centres.shape[-1])
+
+
+def _pair_checked(locations, weights, d, loc_name, w_name):
+    """(m, d) locations and (m, d) vectors on them, shapes checked."""
+    locations = _as_f64(locations, loc_name)
+    _check_shape(
+        locations, loc_name, (None, d), f"(m, {d}), with d = {d} as the centres"
+    )
+    m = locations.shape[0] if locations.shape.rank == 2 else None
+    weights = _as_f64(weights, w_name)
+    _check_shape(
+        weights,
+        w_name,
+        (m, d),
+        f"(m, d) = ({'m' if m is None else m}, {d}), one row per row of {loc_name}",
+    )
+    return locations, weights
+
+
 # --------------------------------------------------------------------------
 # TensorFlow kernels.  Every square root and division is guarded with the
 # "double where" so that r = 0 gives finite values and finite gradients.
@@ -70,7 +156,7 @@ def _sq_dist(u, c):
     Explicit differences rather than |u|^2 - 2 u.c + |c|^2: a query on a
     centre gets exactly 0, which the linear kernel needs to reproduce values.
     """
-    d = u.shape[-1] if u.shape[-1] is not None else tf.shape(u)[-1]
+    d = c.shape[-1] if c.shape[-1] is not None else u.shape[-1]
     total = None
     for a in range(int(d)):
         diff = u[:, a : a + 1] - c[None, :, a]
@@ -140,6 +226,18 @@ def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
     value : (q,) float64 tensor
     gradient : (q, d) float64 tensor
 
+    Raises
+    ------
+    ValueError
+        For a shape that does not fit the centres' (n, d): u not (q, d),
+        alpha not (n,), gradient_centres and beta not (m, d) alike, drift not
+        (d + 1,); the message names the argument and the shape seen. Only
+        static shapes are checked, so inside ``tf.function`` dimensions the
+        trace does not know pass here.
+    TypeError
+        For an argument that is not real numbers. Float64 is the dtype of the
+        module; float32 and integer inputs are cast to it.
+
     See Also
     --------
     solve_hermite : The weights.
@@ -163,24 +261,34 @@ def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
             f"gradient centres need basis 'cubic' (r**3), got {basis!r}: the "
             "thin-plate and linear bases are not twice differentiable at 0"
         )
-    u = tf.convert_to_tensor(u, _DT)
     same = gradient_centres is centres
-    centres = tf.convert_to_tensor(centres, _DT)
-    if gradient_centres is not None:
-        gradient_centres = (
-            centres if same else tf.convert_to_tensor(gradient_centres, _DT)
-        )
-        beta = tf.convert_to_tensor(beta, _DT)
-    return _field(
-        u,
-        centres,
-        tf.convert_to_tensor(alpha, _DT),
-        gradient_centres,
-        beta,
-        tf.convert_to_tensor(drift, _DT),
-        basis,
-        True,
+    centres, n, d = _centres_checked(centres)
+    u = _as_f64(u, "u")
+    _check_shape(u, "u", (None, d), f"(q, {d}), with d = {d} as the centres")
+    alpha = _as_f64(alpha, "alpha")
+    _check_shape(
+        alpha, "alpha", (n,), f"({'n' if n is None else n},), one weight per centre"
     )
+    drift = _as_f64(drift, "drift")
+    _check_shape(
+        drift, "drift", (d + 1,), f"({d + 1},), the coefficients of [1, x, ...]"
+    )
+    if gradient_centres is not None:
+        if same:
+            gradient_centres = centres
+            beta = _as_f64(beta, "beta")
+            _check_shape(
+                beta,
+                "beta",
+                (n, d),
+                f"(n, d) = ({'n' if n is None else n}, {d}), one row per centre "
+                "(gradient_centres is centres)",
+            )
+        else:
+            gradient_centres, beta = _pair_checked(
+                gradient_centres, beta, d, "gradient_centres", "beta"
+            )
+    return _field(u, centres, alpha, gradient_centres, beta, drift, basis, True)
 
 
 def _tf_matrix(centres, gradient_centres, basis):
@@ -252,8 +360,16 @@ def solve_hermite(
     Raises
     ------
     ValueError
-        For gradients with a basis other than "cubic", or only one of
-        ``gradient_centres`` and ``gradients``.
+        For gradients with a basis other than "cubic", only one of
+        ``gradient_centres`` and ``gradients``, or a shape that does not fit
+        the centres' (n, d): values not (n,), gradient_centres and gradients
+        not (m, d) alike. The message names the argument and the shape seen.
+        Shapes are checked before anything is assembled, as far as they are
+        known statically (all of them eagerly; inside ``tf.function``, what
+        the trace knows).
+    TypeError
+        For an argument that is not real numbers. Float64 is the dtype of the
+        module; float32 and integer inputs are cast to it.
 
     See Also
     --------
@@ -263,9 +379,21 @@ def solve_hermite(
     Notes
     -----
     The matrix is solved by LU with partial pivoting (TensorFlow has no
-    symmetric indefinite solver). Run eagerly, a solve that fails or returns
-    a non-finite answer warns and falls back to least squares; inside
-    ``tf.function`` a non-finite answer falls back the same way, silently.
+    symmetric indefinite solver), and the answer is checked: it is kept when
+    it is finite and its residual ``max|A x - b|`` is at most
+    ``RESIDUAL_TOLERANCE`` (1e-8) times ``max|b|``. Otherwise, as with
+    duplicate centres, where LU returns finite but huge weights that do not
+    reproduce the data, the minimum-norm least-squares solution
+    (``tf.linalg.pinv``) is used instead, which for a consistent singular
+    system (duplicates with equal values) still passes through every centre.
+
+    Run eagerly, the fallback issues a ``UserWarning`` saying why. Inside
+    ``tf.function`` the same check chooses the branch with ``tf.cond`` at run
+    time, where no Python warning can be raised: the fallback is silent
+    there (compare ``field`` at the centres with the values to detect it).
+    Also inside ``tf.function``, a matrix with an exactly zero LU pivot makes
+    ``tf.linalg.solve`` raise ``InvalidArgumentError`` at run time, which a
+    graph cannot catch; eagerly that error is caught and falls back too.
 
     Examples
     --------
@@ -286,16 +414,32 @@ def solve_hermite(
             "thin-plate and linear bases are not twice differentiable at 0; "
             "HermiteRBF turns normals into off-surface points for them"
         )
-    centres = tf.convert_to_tensor(centres, _DT)
-    values = tf.convert_to_tensor(values, _DT)
-    if centres.shape.rank != 2 or centres.shape[-1] is None:
-        raise ValueError(f"centres must be an (n, d) tensor, got shape {centres.shape}")
-    d = int(centres.shape[-1])
+    same = gradient_centres is centres
+    centres, n_static, d = _centres_checked(centres)
+    values = _as_f64(values, "values")
+    _check_shape(
+        values,
+        "values",
+        (n_static,),
+        f"({'n' if n_static is None else n_static},), one value per centre",
+    )
     n = tf.shape(centres)[0]
     rhs = [values]
     if gradients is not None:
-        gradient_centres = tf.convert_to_tensor(gradient_centres, _DT)
-        gradients = tf.convert_to_tensor(gradients, _DT)
+        if same:
+            gradient_centres = centres
+            gradients = _as_f64(gradients, "gradients")
+            _check_shape(
+                gradients,
+                "gradients",
+                (n_static, d),
+                f"(m, d) = ({'m' if n_static is None else n_static}, {d}), one row "
+                "per row of gradient_centres",
+            )
+        else:
+            gradient_centres, gradients = _pair_checked(
+                gradient_centres, gradients, d, "gradient_centres", "gradients"
+            )
         rhs.append(tf.reshape(gradients, [-1]))
     rhs.append(tf.zeros([d + 1], _DT))
     b = tf.concat(rhs, axis=0)[:, None]
@@ -309,13 +453,52 @@ def solve_hermite(
     return alpha, beta, x[-(d + 1) :]
 
 
+#: The largest residual ``max|A x - b| / max|b|`` a direct solve may leave.
+RESIDUAL_TOLERANCE = 1e-8
+
+
+def _residual(a, b, x):
+    """max|A x - b| / max|b| (0 for b = 0 and x = 0; NaN for a non-finite x)."""
+    res = tf.reduce_max(tf.abs(tf.matmul(a, x) - b))
+    scale = tf.reduce_max(tf.abs(b))
+    positive = scale > 0
+    return tf.where(positive, res / tf.where(positive, scale, tf.ones_like(scale)), res)
+
+
+def _accepted(a, b, x):
+    """Whether the direct solution is finite and reproduces the system."""
+    x = tf.stop_gradient(x)
+    res = _residual(tf.stop_gradient(a), tf.stop_gradient(b), x)
+    return tf.reduce_all(tf.math.is_finite(x)) & (res <= RESIDUAL_TOLERANCE), res
+
+
+def _least_squares(a, b):
+    return tf.linalg.pinv(a) @ b
+
+
 def _tf_solve(a, b):
+    """LU solve, checked by its residual; least squares (pinv) when it fails.
+
+    LU with partial pivoting is backward stable, so on a singular matrix it
+    returns huge finite weights whose backward error ``|A x - b| / (|A||x|)``
+    is still about 1e-17; what gives them away is the residual against the
+    right-hand side, which rounding in ``A x`` makes as large as ``b`` once
+    the weights are ``1 / eps`` times the data. A direct solution is kept when
+    it is finite and ``max|A x - b| <= RESIDUAL_TOLERANCE * max|b|``.
+    """
     if tf.executing_eagerly():
         try:
             x = tf.linalg.solve(a, b)
-            if bool(tf.reduce_all(tf.math.is_finite(x))):
+            ok, res = _accepted(a, b, x)
+            if bool(ok):
                 return x
-            reason = "the solution was not finite"
+            if not bool(tf.reduce_all(tf.math.is_finite(x))):
+                reason = "the solution was not finite"
+            else:
+                reason = (
+                    f"its residual is {float(res):.1e} of the right-hand side, "
+                    f"above {RESIDUAL_TOLERANCE:.0e}"
+                )
         except tf.errors.InvalidArgumentError as exc:
             reason = str(exc).splitlines()[0]
         warnings.warn(
@@ -325,10 +508,13 @@ def _tf_solve(a, b):
             UserWarning,
             stacklevel=3,
         )
-        return tf.linalg.pinv(a) @ b
+        return _least_squares(a, b)
+    # Traced: no Python warning can be raised at run time, so the fallback is
+    # silent; tf.cond runs only the branch taken, so the pinv costs nothing
+    # when the direct solve is accepted.
     x = tf.linalg.solve(a, b)
-    ok = tf.reduce_all(tf.math.is_finite(x))
-    return tf.cond(ok, lambda: x, lambda: tf.linalg.pinv(a) @ b)
+    ok, _ = _accepted(a, b, x)
+    return tf.cond(ok, lambda: x, lambda: _least_squares(a, b))
 
 
 # --------------------------------------------------------------------------
@@ -426,3 +612,30 @@ def _solve_dense(assemble, b, *, what="the RBF system"):
         stacklevel=3,
     )
     return sla.lstsq(assemble(), b, check_finite=False)[0]
+
+
+def _solve_min_norm_drift(assemble, b, drift_basis, *, what="the RBF system"):
+    """The minimum-norm solution of a system whose drift block is rank-deficient.
+
+    With the drift matrix ``P`` of rank ``r < d + 1`` the system is singular:
+    the drift coefficients ``c`` are fixed only up to the null space of ``P``.
+    Writing ``c = V z`` with ``V`` the ``(d + 1, r)`` orthonormal basis of
+    ``P``'s row space (``drift_basis``) gives the least-squares solution of
+    least norm, which is what ``lstsq`` would return, but from a nonsingular
+    system of ``r`` drift unknowns solved like any other (no cut-off on small
+    singular values to choose).
+    """
+    k = len(b) - drift_basis.shape[0]
+    r = drift_basis.shape[1]
+
+    def reduced():
+        a = assemble()
+        out = np.empty((k + r, k + r), dtype=np.float64, order="F")
+        out[:k, :k] = a[:k, :k]
+        out[:k, k:] = a[:k, k:] @ drift_basis
+        out[k:, :k] = out[:k, k:].T
+        out[k:, k:] = 0.0
+        return out
+
+    z = _solve_dense(reduced, np.concatenate([b[:k], drift_basis.T @ b[k:]]), what=what)
+    return np.concatenate([z[:k], drift_basis @ z[k:]])
