@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull, Delaunay
 
-from geoml_math.geometry import ConcaveHull, concave_hull
+from geoml_math.geometry import ConcaveHull, concave_hull, open_edges
 from tests._meshes import read_only
 
 
@@ -60,6 +62,49 @@ def boundary_measure(points, boundary):
     return np.linalg.det(f).sum() / 6
 
 
+def boundary_size(points, boundary):
+    """Total length (2-D) or area (3-D) of the boundary facets."""
+    f = points[boundary]
+    if points.shape[1] == 2:
+        return np.linalg.norm(f[:, 1] - f[:, 0], axis=1).sum()
+    return (
+        0.5
+        * np.linalg.norm(np.cross(f[:, 1] - f[:, 0], f[:, 2] - f[:, 0]), axis=1).sum()
+    )
+
+
+def assert_closed(points, boundary):
+    """Every boundary edge (3-D) or vertex (2-D) is shared: no open ends."""
+    if points.shape[1] == 3:
+        assert open_edges(points, boundary) == 0
+    else:
+        n = len(points)
+        starts = np.bincount(boundary[:, 0], minlength=n)
+        np.testing.assert_array_equal(starts, np.bincount(boundary[:, 1], minlength=n))
+
+
+def lattice(*axes):
+    """The points of a rectilinear grid, one per row."""
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(axes))
+
+
+def drill_holes():
+    """25 vertical holes on a 10 m collar grid, a sample every 2 m."""
+    return lattice(
+        np.arange(0, 50, 10.0), np.arange(0, 50, 10.0), np.arange(0, 40, 2.0)
+    )
+
+
+def rotated(points, seed=0):
+    q = np.linalg.qr(np.random.default_rng(seed).normal(size=(points.shape[1],) * 2))[0]
+    return points @ q
+
+
+MINE = np.array([7.1e6, 5.3e6, 300.0])
+GRID_5 = lattice(*[np.arange(5.0)] * 3)
+GRID_2D = lattice(np.arange(0, 60, 10.0), np.arange(0, 50, 10.0))
+
+
 def circumradius(points, simplices):
     """Independently: solve 2 (p_i - p_0) . c = |p_i|^2 - |p_0|^2."""
     p = points[simplices]
@@ -95,6 +140,126 @@ def test_a_length_beyond_the_spread_gives_the_convex_hull(d):
     assert sorted(map(sorted, hull.boundary.tolist())) == sorted(
         map(sorted, convex.simplices.tolist())
     )
+
+
+@pytest.mark.parametrize("length", [1e6, 1e12, np.inf])
+@pytest.mark.parametrize(
+    "points",
+    [
+        drill_holes(),
+        drill_holes() + MINE,
+        GRID_5,
+        GRID_5 + MINE,
+        rotated(drill_holes()) + MINE,
+        rotated(GRID_5 * 10.0) + MINE,
+        GRID_2D,
+        GRID_2D + MINE[:2],
+        rotated(GRID_2D) + MINE[:2],
+    ],
+    ids=[
+        "drill-holes",
+        "drill-holes-mine-grid",
+        "grid-5x5x5",
+        "grid-5x5x5-mine-grid",
+        "rotated-drill-holes-mine-grid",
+        "rotated-grid-mine-grid",
+        "grid-2d",
+        "grid-2d-mine-grid",
+        "rotated-grid-2d-mine-grid",
+    ],
+)
+def test_gridded_data_at_a_length_beyond_the_spread_gives_the_convex_hull(
+    points, length
+):
+    # Delaunay on a grid holds flat simplices (four coplanar corners of a
+    # cell face; at rounding level once rotated to mine-grid coordinates).
+    # They have no thickness, so the kept simplices either side of one meet
+    # and no facet inside the body is boundary.
+    hull = concave_hull(points, length)
+    convex = ConvexHull(points - points.mean(axis=0))
+    assert boundary_size(points, hull.boundary) == pytest.approx(convex.area, rel=1e-9)
+    assert_closed(points, hull.boundary)
+    assert boundary_measure(points, hull.boundary) == pytest.approx(
+        convex.volume, rel=1e-9
+    )
+    assert measure(points, hull.simplices) == pytest.approx(convex.volume, rel=1e-9)
+
+
+@pytest.mark.parametrize("offset", [0.0, MINE], ids=["local", "mine-grid"])
+def test_a_notch_in_a_grid_is_left_out_and_the_boundary_is_its_surface(offset):
+    # A 4 m cube of 1 m cells less the samples at x = 2, y >= 2: the cells
+    # bridging the notch are 2 x 1 x 1 boxes (circumradius 1.22), the others
+    # unit cubes (0.87) and, at the foot of the notch, prisms over right
+    # triangles (0.87 and 1.12).  At length 1.2 the hull is the U prism:
+    # volume 64 - 16, area 2 * 12 (the U's ends) + 20 * 4 (its sides).
+    points = GRID_5[~((GRID_5[:, 0] == 2) & (GRID_5[:, 1] >= 2))] + offset
+    hull = concave_hull(points, 1.2)
+    assert_closed(points, hull.boundary)
+    kept = measure(points, hull.simplices)
+    assert kept == pytest.approx(48.0, rel=1e-9)
+    assert boundary_measure(points, hull.boundary) == pytest.approx(kept, rel=1e-9)
+    assert boundary_size(points, hull.boundary) == pytest.approx(104.0, rel=1e-9)
+    probes = np.array([[2.0, 3.0, 2.0], [2.0, 1.0, 2.0], [0.5, 3.5, 0.5]]) + offset
+    assert hull.contains(probes).tolist() == [False, True, True]
+
+
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    d=st.sampled_from([2, 3]),
+    keep=st.floats(0.4, 1.0),
+    length=st.floats(0.6, 3.0) | st.just(np.inf),
+    far=st.booleans(),
+)
+def test_on_grid_subsets_the_boundary_is_closed_and_encloses_the_kept_simplices(
+    seed, d, keep, length, far
+):
+    rng = np.random.default_rng(seed)
+    grid = lattice(*[np.arange(5.0 if d == 3 else 7.0)] * d)
+    points = grid[rng.uniform(size=len(grid)) < keep] + (MINE[:d] if far else 0.0)
+    centred = points - points.mean(axis=0)
+    assume(len(points) > d and np.linalg.matrix_rank(centred) == d)
+    hull = concave_hull(points, length)
+    assert_closed(points, hull.boundary)
+    kept = measure(points, hull.simplices)
+    assert boundary_measure(points, hull.boundary) == pytest.approx(kept, abs=1e-9)
+    if length == np.inf:
+        convex = ConvexHull(points - points.mean(axis=0))
+        assert kept == pytest.approx(convex.volume, rel=1e-9)
+        assert boundary_size(points, hull.boundary) == pytest.approx(
+            convex.area, rel=1e-9
+        )
+
+
+@given(seed=st.integers(0, 2**32 - 1), p=st.floats(0.3, 0.95), far=st.booleans())
+def test_whatever_is_kept_beside_flat_simplices_the_boundary_stays_closed(seed, p, far):
+    # Arbitrary kept masks on a grid, not only those a length gives: a side
+    # of a flat face may then be part kept, part not.  The boundary must stay
+    # closed, enclose the kept volume, and be no larger than the one that
+    # counts every flat simplex as unkept.
+    import geoml_math.geometry._hull as module
+
+    orient = module._orient_and_circumradius
+    rng = np.random.default_rng(seed)
+
+    def random_radii(*args):
+        oriented, radius, neg, flat = orient(*args)
+        radius = np.where(rng.uniform(size=len(radius)) < p, 0.5, 2.0)
+        radius[flat] = np.inf
+        return oriented, radius, neg, flat
+
+    points = GRID_5 + (MINE if far else 0.0)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(module, "_orient_and_circumradius", random_radii)
+        hull = concave_hull(points, 1.0)
+    assert_closed(points, hull.boundary)
+    kept = measure(points, hull.simplices)
+    assert boundary_measure(points, hull.boundary) == pytest.approx(kept, abs=1e-9)
+    nb = hull._delaunay.neighbors
+    walls = hull.kept[:, None] & ~np.where(nb >= 0, hull.kept[nb], False)
+    s, j = np.nonzero(walls)
+    others = np.array([[k for k in range(4) if k != i] for i in range(4)])
+    plain = hull._delaunay.simplices[s[:, None], others[j]]
+    assert boundary_size(points, hull.boundary) <= boundary_size(points, plain) + 1e-9
 
 
 @pytest.mark.parametrize(("d", "spacing", "length"), [(2, 0.25, 0.5), (3, 0.5, 0.8)])
@@ -273,6 +438,35 @@ def test_points_that_do_not_span_their_space_raise(points, match):
         concave_hull(points, 1.0)
 
 
+@pytest.mark.parametrize("d", [2, 3])
+@pytest.mark.parametrize("n", [0, 1])
+def test_too_few_points_raise_before_any_arithmetic(d, n):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(
+            ValueError,
+            match=rf"points do not span.*at least {d + 1} points, got {n}.*"
+            rf"\({n}, {d}\)",
+        ):
+            concave_hull(np.zeros((n, d)), 1.0)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_an_infinite_length_keeps_every_simplex_but_the_flat_ones(d):
+    points = ball(d)
+    hull = concave_hull(points, np.inf)
+    assert hull.length == np.inf and "length=inf" in repr(hull)
+    assert hull.kept.all()
+    np.testing.assert_array_equal(hull.boundary, concave_hull(points, 3.0).boundary)
+    grid = GRID_5 if d == 3 else GRID_2D
+    on_grid = concave_hull(grid, float("inf"))
+    e = (
+        grid[on_grid._delaunay.simplices[:, 1:]]
+        - grid[on_grid._delaunay.simplices[:, :1]]
+    )
+    np.testing.assert_array_equal(on_grid.kept, np.linalg.det(e) != 0)
+
+
 def test_a_qhull_failure_is_a_value_error(monkeypatch):
     import scipy.spatial
 
@@ -291,6 +485,8 @@ def test_a_qhull_failure_is_a_value_error(monkeypatch):
         ([[0.0, 0.0], [1.0, np.nan], [0.0, 1.0]], 1.0, ValueError, "finite"),
         ([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], 0.0, ValueError, "positive"),
         ([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], -2.0, ValueError, "positive"),
+        ([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], -np.inf, ValueError, "positive"),
+        ([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], np.nan, ValueError, "length.*nan"),
         ([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], "1", TypeError, "length"),
         ("points", 1.0, TypeError, "points"),
     ],

@@ -7,9 +7,18 @@ that faces an unkept simplex or nothing; ``contains`` is "inside a kept
 simplex".  The coordinates are centred on their mean before Qhull sees them,
 so a small cloud at mine-grid coordinates (7.1e6 m) is triangulated with the
 resolution it has near the origin instead of losing its slivers to rounding.
+
+Flat simplices have no thickness, so for the boundary they separate nothing:
+on gridded data (drill holes on a collar grid) Qhull fills each face shared
+by two cells with one, and counting them as walls would put the grid's every
+interior face on the boundary.  A connected flat region is counted as kept
+or unkept for the boundary alone, whichever leaves less of it as boundary;
+``kept`` and ``contains`` are unchanged (see `ConcaveHull`, Notes).
 """
 
 from __future__ import annotations
+
+import numbers
 
 import numpy as np
 
@@ -27,6 +36,40 @@ _FACETS = {
 }
 
 
+# A simplex is flat when one of its vertices lies within this many units of
+# rounding (eps times the coordinates' magnitude) of the opposite facet: its
+# volume is then zero to the precision the coordinates are known to.  Qhull's
+# triangulated output on gridded data holds such simplices, exactly flat on
+# an axis-aligned grid and flat to within about one unit once rotated.
+_FLAT_ULPS = 16.0
+
+
+def _check_length(length) -> float:
+    """``length`` as a float: positive, or +inf for the convex hull."""
+    if isinstance(length, numbers.Real) and not isinstance(length, bool):
+        x = float(length)
+        if np.isnan(x):
+            raise ValueError(f"length must be a positive number, got {x}")
+        if not x > 0:
+            raise ValueError(
+                f"length must be positive (or inf for the convex hull), got {x}"
+            )
+        if x == np.inf:
+            return x
+    return as_float(length, "length", positive=True)
+
+
+def _check_count(points: np.ndarray) -> None:
+    """Raise ValueError if there are too few points for one simplex."""
+    n, d = points.shape
+    if n < d + 1:
+        raise ValueError(
+            f"points do not span their space: a {d}-D hull needs at least "
+            f"{d + 1} points, got {n} (points of shape {points.shape}), which "
+            "leaves nothing to triangulate"
+        )
+
+
 def _check_spans(centred: np.ndarray, scale: float) -> None:
     """Raise ValueError unless the points span their space.
 
@@ -36,11 +79,6 @@ def _check_spans(centred: np.ndarray, scale: float) -> None:
     """
     n, d = centred.shape
     what = {2: "a line", 3: "a plane"}[d]
-    if n < d + 1:
-        raise ValueError(
-            f"points do not span their space: a {d}-D hull needs at least "
-            f"{d + 1} points, got {n}, which leaves nothing to triangulate"
-        )
     s = np.linalg.svd(centred, compute_uv=False)
     tol = max(n, d) * np.finfo(FLOAT).eps * (s[0] + np.sqrt(n) * scale)
     if not s[-1] > tol:
@@ -50,8 +88,12 @@ def _check_spans(centred: np.ndarray, scale: float) -> None:
         )
 
 
-def _orient_and_circumradius(centred: np.ndarray, simplices: np.ndarray):
-    """Positively oriented simplices and their circumradii (inf when flat)."""
+def _orient_and_circumradius(centred: np.ndarray, simplices: np.ndarray, tol):
+    """Positively oriented simplices, their circumradii and which are flat.
+
+    A simplex is flat when its smallest height, ``|det E|`` over its largest
+    facet, is at most ``tol``; flat simplices get an infinite radius.
+    """
     d = centred.shape[1]
     p0 = centred[simplices[:, 0]]
     edges = [centred[simplices[:, j]] - p0 for j in range(1, d + 1)]
@@ -68,13 +110,121 @@ def _orient_and_circumradius(centred: np.ndarray, simplices: np.ndarray):
         det = np.einsum("ij,ij->i", a, bc)
         u = sq[0][:, None] * bc + sq[1][:, None] * ca + sq[2][:, None] * ab
         num = np.sqrt(np.einsum("ij,ij->i", u, u))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         radius = num / (2.0 * np.abs(det))
-    radius[~(det != 0) | ~np.isfinite(radius)] = np.inf
+    # Every edge is at most twice the longest from vertex 0, so a facet's
+    # (squared) size is at most 4 M in 2-D and 16 M^2 in 3-D, its area
+    # doubled: a cheap first test, exact sizes only for the few it leaves.
+    longest = np.maximum(sq[0], sq[1])
+    if d == 3:
+        np.maximum(longest, sq[2], out=longest)
+        longest *= longest
+    det2 = det * det
+    flat = ~(det2 > (tol * tol * (4.0 if d == 2 else 16.0)) * longest)
+    maybe = np.flatnonzero(flat)
+    if len(maybe):
+        v = centred[simplices[maybe]]
+        facets = v[:, _FACETS[d]]  # (k, d + 1, d, d)
+        if d == 2:
+            size = facets[:, :, 1] - facets[:, :, 0]
+        else:
+            size = np.cross(
+                facets[:, :, 1] - facets[:, :, 0], facets[:, :, 2] - facets[:, :, 0]
+            )
+        largest = np.einsum("ijk,ijk->ij", size, size).max(axis=1)
+        flat[maybe] = ~(det2[maybe] > tol * tol * largest)
+    flat |= ~np.isfinite(radius)
+    radius[flat] = np.inf
     oriented = simplices.copy()
     neg = det < 0
     oriented[neg, 0], oriented[neg, 1] = simplices[neg, 1], simplices[neg, 0]
-    return oriented, radius, neg
+    return oriented, radius, neg, flat
+
+
+def _facet_sizes(centred: np.ndarray, facets: np.ndarray) -> np.ndarray:
+    """Lengths (2-D) or areas (3-D) of facets given as vertex indices."""
+    v = centred[facets]
+    if facets.shape[1] == 2:
+        return np.linalg.norm(v[:, 1] - v[:, 0], axis=1)
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    return 0.5 * np.sqrt(np.einsum("ij,ij->i", n, n))
+
+
+def _filled_flats(centred, oriented, neighbours, kept, flat):
+    """Which flat simplices the boundary treats as kept.
+
+    Flat simplices sharing a facet form a flat region with no thickness
+    (coplanar in 3-D, collinear in 2-D, when the points are exact).  The
+    non-flat simplices on either side of a region each cover it once with
+    their facets.  Counting the region as kept or as unkept both leave a
+    boundary that is closed and encloses the kept volume; the region is
+    counted as kept when the kept simplices facing it cover more of it than
+    the unkept ones do, which is exact when either side is all kept or all
+    unkept (so always at a length beyond the spread) and otherwise leaves the
+    smaller area of internal facets (see `ConcaveHull`).  A region that
+    faces nothing lies on the convex hull and is never counted as kept.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    d = centred.shape[1]
+    which = np.flatnonzero(flat)
+    nb = neighbours[which]
+    local = np.full(len(flat), -1, dtype=INDEX)
+    local[which] = np.arange(len(which), dtype=INDEX)
+    # Components of the flat simplices, adjacent across a shared facet.
+    inner = nb >= 0
+    inner[inner] = flat[nb[inner]]
+    r, c = np.nonzero(inner)
+    graph = coo_matrix(
+        (np.ones(len(r), dtype=np.int8), (r, local[nb[r, c]])),
+        shape=(len(which), len(which)),
+    )
+    count, label = connected_components(graph, directed=False)
+    # The external facets of each component, and what lies beyond them.
+    r, c = np.nonzero(~inner)
+    beyond = nb[r, c]
+    facets = np.take_along_axis(oriented[which[r]], _FACETS[d][c], axis=1)
+    size = _facet_sizes(centred, facets)
+    void = beyond < 0
+    kept_beyond = ~void
+    kept_beyond[kept_beyond] = kept[beyond[kept_beyond]]
+    comp = label[r]
+    kept_size = np.bincount(comp, weights=size * kept_beyond, minlength=count)
+    other_size = np.bincount(comp, weights=size * ~kept_beyond, minlength=count)
+    faces_void = np.bincount(comp, weights=void, minlength=count) > 0
+    # The margin keeps a region covered by kept facets on one side and
+    # unkept on the other (a tie) unkept, whichever way rounding goes.
+    fill = ~faces_void & (other_size < (1.0 - 1e-9) * kept_size)
+    return fill[label]
+
+
+def _boundary(centred, oriented, neighbours, kept, flat):
+    """The boundary facets, wound outward (see `ConcaveHull`)."""
+    d = centred.shape[1]
+    filled = np.zeros(len(kept), dtype=bool)
+    if flat.any():
+        filled[flat] = _filled_flats(centred, oriented, neighbours, kept, flat)
+    solid = kept | filled if filled.any() else kept
+    # Facets of kept simplices facing nothing, or neither a kept simplex
+    # nor a flat region counted as kept.
+    kept_nb = neighbours[kept]
+    facing_out = kept_nb < 0
+    facing_out[~facing_out] = ~solid[kept_nb[~facing_out]]
+    s, j = np.nonzero(facing_out)
+    out = np.take_along_axis(oriented[kept][s], _FACETS[d][j], axis=1)
+    if not filled.any():
+        return out
+    # Across a flat region counted as kept, the kept simplices beyond it
+    # meet the unkept simplices on this side: their facets facing the region
+    # are boundary, wound into them (outward from the kept region).
+    open_ = ~kept & ~flat
+    open_nb = neighbours[open_]
+    facing_in = open_nb >= 0
+    facing_in[facing_in] = filled[open_nb[facing_in]]
+    s, j = np.nonzero(facing_in)
+    inward = np.take_along_axis(oriented[open_][s], _FACETS[d][j][:, ::-1], axis=1)
+    return np.concatenate([out, inward])
 
 
 def _barycentric_transforms(centred: np.ndarray, simplices: np.ndarray):
@@ -124,7 +274,8 @@ class ConcaveHull:
     points : (n_points, n_dim) array_like
         Sample locations, ``n_dim`` of 2 or 3.
     length : float
-        The largest circumradius a kept simplex may have, positive.
+        The largest circumradius a kept simplex may have, positive; ``inf``
+        keeps every simplex that is not flat, which is the convex hull.
 
     Attributes
     ----------
@@ -139,17 +290,22 @@ class ConcaveHull:
         positively oriented (counter-clockwise triangles in 2D, tetrahedra
         of positive volume in 3D).
     boundary : (n_facets, n_dim) ndarray of int64
-        The facets of kept simplices that face an unkept one or nothing:
+        The facets of kept simplices that face an unkept one or nothing,
+        flat simplices counting as no thickness between the two (Notes):
         segments in 2D, triangles in 3D, wound outward (the kept region on
         the left of each segment in 2D, so the outer boundary runs
         counter-clockwise and holes clockwise; outward normals by the
-        right-hand rule in 3D).
+        right-hand rule in 3D).  Closed, and enclosing the volume (area in
+        2D) of the kept simplices.
 
     Raises
     ------
     ValueError
         If the points do not span their space (fewer than ``n_dim + 1`` of
-        them, or all on a line or plane), or Qhull fails on them.
+        them, or all on a line or plane), or Qhull fails on them; if
+        ``length`` is NaN, zero or negative.
+    TypeError
+        If ``length`` is not a real number.
 
     See Also
     --------
@@ -159,10 +315,39 @@ class ConcaveHull:
     Notes
     -----
     The circumradius of a simplex with edge vectors ``e_i = p_i - p_0`` is
-    ``|u| / (2 |det E|)`` with ``u`` the closed-form circumcentre numerator,
-    so a flat simplex (``det E = 0``) has an infinite circumradius and is
-    never kept.  Points Qhull sets aside (exact duplicates) belong to no
+    ``|u| / (2 |det E|)`` with ``u`` the closed-form circumcentre numerator.
+    A simplex is flat when one of its vertices lies within rounding of the
+    opposite facet: 16 ``eps`` times the coordinates' magnitude (the largest
+    before centring plus the largest after), about 3e-8 m at 7.1e6 m.  A flat
+    simplex has an infinite circumradius and is never kept, whatever
+    ``length``.  Points Qhull sets aside (exact duplicates) belong to no
     simplex.
+
+    Qhull's triangulation of gridded points holds flat simplices: where the
+    cells either side of a grid face split it along different diagonals, a
+    simplex of the face's four coplanar corners fills the mismatch (exactly
+    flat on an axis-aligned grid, to rounding on a rotated one).  They have
+    no volume, so ``contains`` is unaffected; for the boundary they have no
+    thickness either.  The flat simplices that share facets form connected
+    flat regions, each covered once by the facets of the simplices on either
+    side.  A region is counted as kept, for the boundary only, when the kept
+    simplices facing it cover more of it than the unkept ones, and nothing
+    faces it (a region on the convex hull never is).  The boundary is then
+    the facets of kept simplices facing an unkept simplex, nothing, or a
+    flat region counted as unkept; and, across a flat region counted as
+    kept, the facets of the unkept simplices facing it, wound into them:
+    those are where the kept simplices beyond the region meet the unkept
+    ones.  Either way the boundary is that of a set of whole simplices, so
+    it is closed and encloses the kept volume.  It is exact when the
+    simplices on one side of each flat region are all kept or all unkept,
+    which includes every flat region at a length beyond the points' spread
+    (the boundary is then the convex hull's) and, on a complete rectilinear
+    grid, every length (each side of a face is one cell, whose simplices
+    share a circumsphere).  Where both sides are part kept, part unkept, the
+    true boundary cuts the region's facets and is no union of Delaunay
+    facets: the boundary then also holds a double layer of facets, wound
+    both ways, where both sides are kept (region counted as unkept) or both
+    unkept (counted as kept), whichever is smaller.
 
     Examples
     --------
@@ -176,18 +361,30 @@ class ConcaveHull:
     [True, False]
     >>> int(ConcaveHull([[0, 0], [1, 0], [1, 1], [0, 1]], 0.5).kept.sum())
     0
+
+    A 3 x 3 x 3 grid: its flat simplices are not kept, but they are no
+    walls, so at an infinite length the boundary is the cube's six faces,
+    each of four squares in two triangles:
+
+    >>> import numpy as np
+    >>> grid = np.stack(np.meshgrid(*[range(3)] * 3), -1).reshape(-1, 3)
+    >>> hull = ConcaveHull(grid, np.inf)
+    >>> bool(hull.kept.all()), len(hull.boundary)
+    (False, 48)
     """
 
     def __init__(self, points, length):
         from scipy.spatial import Delaunay, QhullError
 
         pts = as_points(points, "points", dims=(2, 3))
-        self.length = as_float(length, "length", positive=True)
+        _check_count(pts)
+        self.length = _check_length(length)
         self.points = np.array(pts, dtype=FLOAT, copy=True)
         self.points.flags.writeable = False
         self._centre = self.points.mean(axis=0)
         centred = self.points - self._centre
-        _check_spans(centred, float(np.abs(self.points).max()))
+        magnitude = float(np.abs(self.points).max())
+        _check_spans(centred, magnitude)
         try:
             tri = Delaunay(centred)
         except QhullError as exc:
@@ -195,9 +392,13 @@ class ConcaveHull:
                 f"Qhull could not triangulate the {len(centred)} points: {exc}"
             ) from None
         self._delaunay = tri
-        d = centred.shape[1]
         raw = tri.simplices.astype(INDEX, copy=False)
-        oriented, radius, neg = _orient_and_circumradius(centred, raw)
+        # Centred coordinates carry the rounding of the originals, and of
+        # the subtraction: heights within a few units of it are no heights.
+        unit = np.finfo(FLOAT).eps * (magnitude + float(np.abs(centred).max()))
+        oriented, radius, neg, flat = _orient_and_circumradius(
+            centred, raw, _FLAT_ULPS * unit
+        )
         self.kept = radius < self.length
         self.simplices = oriented[self.kept]
         # Neighbour j of a simplex lies opposite its vertex j.  Swapping
@@ -207,12 +408,7 @@ class ConcaveHull:
             tri.neighbors[neg, 1],
             tri.neighbors[neg, 0],
         )
-        kept_nb = neighbours[self.kept]
-        facing_out = kept_nb < 0
-        facing_out[~facing_out] = ~self.kept[kept_nb[~facing_out]]
-        s, j = np.nonzero(facing_out)
-        local = _FACETS[d][j]
-        self.boundary = np.take_along_axis(self.simplices[s], local, axis=1)
+        self.boundary = _boundary(centred, oriented, neighbours, self.kept, flat)
 
     def contains(self, coordinates):
         """Whether each location lies inside a kept simplex.
@@ -262,7 +458,7 @@ def concave_hull(points, length):
         The largest circumradius a Delaunay simplex may have and still be
         part of the hull: a length in the coordinates' units, so a hull "at
         100 m" spans gaps in the data narrower than that and stops at wider
-        ones.
+        ones.  Positive; ``inf`` asks for the convex hull.
 
     Returns
     -------
@@ -275,7 +471,10 @@ def concave_hull(points, length):
     ValueError
         If the points do not span their space (fewer than ``n_dim + 1`` of
         them, or all on a line or plane), which leaves nothing to
-        triangulate.
+        triangulate; if Qhull fails on them; if ``length`` is NaN, zero or
+        negative.
+    TypeError
+        If ``length`` is not a real number.
 
     See Also
     --------
@@ -283,9 +482,12 @@ def concave_hull(points, length):
 
     Notes
     -----
-    A simplex is kept when its circumradius is strictly below ``length``.  A
-    length larger than the points' spread keeps every simplex, which is the
-    convex hull; the alpha of the alpha-shape literature is ``1 / length``.
+    A simplex is kept when its circumradius is strictly below ``length``,
+    flat simplices never.  A length larger than the points' spread keeps
+    every simplex but the flat ones, which is the convex hull: flat
+    simplices have no volume and are no walls for the boundary, which is
+    the convex hull's surface (see `ConcaveHull`, Notes).  The alpha of the
+    alpha-shape literature is ``1 / length``.
 
     Examples
     --------
