@@ -526,10 +526,22 @@ def test_the_report_ignores_triangle_order_vertex_labels_and_mine_grid_offsets(
 
 def test_the_report_counts_each_constructed_defect():
     r = surface_report(*read_only(*_defective_mesh()))
-    assert r["degenerate_faces"] == 1
-    assert r["twinned_face_groups"] == 1
-    assert r["inward_components"] == 1
-    assert r["reversed_edges"] > 0
+    assert {k: r[k] for k in _COUNTS} == {
+        "welded_vertices": 16,  # two boxes apart, 8 corners each
+        # the degenerate face [1, 1, 2]'s self-edge (1, 1) is on it alone
+        "open_edges": 1,
+        # the flipped triangle walks its 3 edges as its neighbours do, and
+        # the twin walks the 3 of the face it copies
+        "reversed_edges": 6,
+        "degenerate_faces": 1,
+        "twinned_face_groups": 1,
+        # edge {1, 2}: triangle 0, its neighbour, and the degenerate face
+        # walking it both ways, four uses
+        "touching_edges": 1,
+        "components": 2,
+        "closed_components": 1,  # the inward box; the first is not closed
+        "inward_components": 1,
+    }
 
 
 def test_clean_surface_leaves_its_inputs_alone_and_is_idempotent():

@@ -203,14 +203,14 @@ def test_inserts_are_expanded_into_their_blocks_faces(tmp_path):
 # --- the fan ---------------------------------------------------------------
 
 
-def test_the_adapter_fan_equals_geometry_fan_triangulation():
+@given(st.lists(st.integers(3, 8), min_size=1, max_size=25), st.integers(0, 2**32 - 1))
+def test_the_adapter_fan_equals_geometry_fan_triangulation(sizes, seed):
     from geoml_math.geometry import fan_triangulation
 
-    faces = Faces([0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11], [0, 3, 7, 12])
-    try:
-        expected = fan_triangulation(list(faces))
-    except NotImplementedError:
-        pytest.skip("geometry.fan_triangulation is not built yet")
+    offsets = np.concatenate([[0], np.cumsum(sizes)])
+    indices = np.random.default_rng(seed).permutation(int(offsets[-1]))
+    faces = Faces(indices, offsets)
+    expected = fan_triangulation([indices[a:b] for a, b in zip(offsets, offsets[1:])])
     np.testing.assert_array_equal(fan(faces)[0], expected)
 
 

@@ -102,7 +102,7 @@ def test_a_chain_of_points_just_over_half_a_unit_apart_does_not_weld(
     pts = np.array([7.1e6, 5.3e6, 300.0]) + steps
     wp, _ = weld(pts, np.zeros((0, 3), dtype=int), precision)
     assert len(wp) == 40
-    np.testing.assert_array_equal(_weld_groups_reference(pts, precision)[0].size, 40)
+    assert len(_weld_groups_reference(pts, precision)[1]) == 40
 
 
 @given(
