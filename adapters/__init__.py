@@ -10,8 +10,9 @@ Reading and writing files:
 
 * :func:`read_dxf` / :func:`write_dxf`: DXF 3DFACE, MESH, POLYFACE and
   POLYMESH entities (ezdxf), the file's own vertices in the file's own order.
-* :func:`read_mesh` / :func:`write_mesh`: OBJ, PLY, STL and OFF (trimesh),
-  never merging vertices behind the caller's back.
+* :func:`read_mesh` / :func:`write_mesh`: OBJ, PLY, STL and OFF, never
+  merging vertices behind the caller's back (OBJ read here in file order;
+  OBJ and OFF written here so coordinates round-trip; the rest by trimesh).
 
 Converting meshes:
 

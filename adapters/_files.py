@@ -1,16 +1,23 @@
-"""Mesh files other than DXF (OBJ, PLY, STL, OFF) through trimesh, and safe output.
+"""Mesh files other than DXF (OBJ, PLY, STL, OFF), and safe output.
 
-Reading keeps the file's own vertices: trimesh is asked not to process the
-mesh (``process=False``) and, for OBJ, to keep the order of the ``v`` lines
-(``maintain_order=True``), so nothing is merged or reordered behind the
-caller's back.  An STL file stores every triangle's corners separately, so its
-vertices come back unwelded (three per triangle): welding is the business of
-the functions that need it.
+Reading keeps the file's own vertices, so nothing is merged or reordered
+behind the caller's back.  OBJ is parsed here, line by line: every ``v`` line
+becomes a point, in the file's order (unused ones too), and every ``f`` line
+its triangles, in the file's order, whatever ``usemtl``, ``g``, ``o`` or ``s``
+lines come between them (trimesh's loader splits a file by material and
+copies the vertices of each part).  PLY, STL and OFF go through trimesh
+without processing (``process=False``).  An STL file stores every triangle's
+corners separately, so its vertices come back unwelded (three per triangle):
+welding is the business of the functions that need it.
 
-Writing goes to a temporary file in the destination's directory which is then
-renamed over the destination (:func:`os.replace`), so an interrupted or
-failed write leaves either the old file or nothing, never half a file, and the
-file a mesh was read from is never overwritten.
+Writing keeps every coordinate to the last bit of its float64: OBJ and OFF
+are written here with the shortest decimal that reads back as the same
+float64 (Python's ``repr``), PLY binary with float64 coordinates, and STL
+binary when float32 holds the coordinates exactly, else ASCII with every
+digit.  The file goes to a temporary file in the destination's directory
+which is then renamed over the destination (:func:`os.replace`), so an
+interrupted or failed write leaves either the old file or nothing, never half
+a file, and the file a mesh was read from is never overwritten.
 """
 
 from __future__ import annotations
@@ -87,22 +94,41 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     points : (n, 3) ndarray of float64
-        The file's vertices in the file's order, none merged (an STL file has
-        three per triangle).
+        The file's vertices in the file's order, none merged or dropped (an
+        STL file has three per triangle).  For OBJ, one point per ``v`` line,
+        its first three numbers (a weight or colour after them is ignored).
     triangles : (m, 3) ndarray of int64
-        Polygons with more corners are split by trimesh as a fan.
+        Indices into ``points``.  For OBJ, the faces in the file's order, a
+        polygon split in place as a fan: ``f a b c d ...`` gives
+        ``(a, b, c), (a, c, d), ...``.  PLY and OFF polygons are split by
+        trimesh, which puts the triangles of a file's quads and larger
+        polygons after its triangles (quads as ``(a, b, c)`` then, after all
+        of those, ``(c, d, a)``).
 
     Raises
     ------
     FileNotFoundError
         If there is no such file.
     ValueError
-        If the file is empty, cannot be parsed, holds no triangle or holds
-        non-finite coordinates; the message names the file.
+        If the file is empty, cannot be parsed, holds no triangle, holds
+        non-finite coordinates or a face index with no vertex; the message
+        names the file (and for OBJ the line).
 
     See Also
     --------
     write_mesh, geoml_math.adapters._dxf.read_dxf
+
+    Notes
+    -----
+    OBJ is read without trimesh.  Only ``v`` and ``f`` lines are used: an
+    ``f`` corner may be ``a``, ``a/t``, ``a//n`` or ``a/t/n`` (only ``a`` is
+    kept), positive indices count from 1 and negative ones back from the last
+    ``v`` line above the face.  ``usemtl``, ``mtllib``, ``g``, ``o``, ``s``,
+    ``vt``, ``vn``, lines and curves are ignored, text from ``#`` to the end
+    of a line is a comment, a line ending with ``\\`` (outside a comment)
+    continues on the next, and a UTF-8 byte-order mark is skipped.  A face
+    index with no vertex (0, beyond the last ``v`` line, or negative beyond
+    the first) raises ValueError naming the line.
 
     Examples
     --------
@@ -113,6 +139,15 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     >>> points, triangles = read_mesh(d / "t.obj")
     >>> points.shape, triangles.tolist()
     ((4, 3), [[0, 1, 2]])
+
+    Materials, groups and objects neither copy vertices nor reorder faces:
+
+    >>> text = "v 0 0 0\\nv 1 0 0\\nv 0 1 0\\nv 1 1 0\\nusemtl a\\nf 1 2 3\\n"
+    >>> text += "usemtl b\\nf 2 4 3\\nusemtl a\\nf -1 -3 -4 -2\\n"
+    >>> _ = (d / "m.obj").write_text(text)
+    >>> points, triangles = read_mesh(d / "m.obj")
+    >>> points.shape, triangles.tolist()
+    ((4, 3), [[0, 1, 2], [1, 3, 2], [3, 1, 0], [3, 0, 2]])
     """
     path = Path(path)
     fmt = mesh_format(path, format)
@@ -122,13 +157,25 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
         raise FileNotFoundError(f"{path}: no such file")
     if path.stat().st_size == 0:
         raise ValueError(f"{path}: the file is empty (0 bytes)")
+    if fmt == "obj":
+        points, triangles = _read_obj(path)
+    else:
+        points, triangles = _read_trimesh(path, fmt)
+    if len(triangles) == 0:
+        raise ValueError(f"{path}: holds no triangles (read as {fmt.upper()})")
+    try:
+        points, triangles = as_mesh(points, triangles)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    return points, triangles
+
+
+def _read_trimesh(path: Path, fmt: str) -> tuple[np.ndarray, np.ndarray]:
+    """PLY, STL or OFF through trimesh, unprocessed."""
     import trimesh
 
-    kwargs = {"maintain_order": True} if fmt == "obj" else {}
     try:
-        mesh = trimesh.load(
-            str(path), file_type=fmt, process=False, force="mesh", **kwargs
-        )
+        mesh = trimesh.load(str(path), file_type=fmt, process=False, force="mesh")
     except Exception as exc:  # trimesh raises many kinds on bad input
         raise ValueError(
             f"{path}: could not be read as {fmt.upper()} ({type(exc).__name__}: {exc})"
@@ -136,14 +183,126 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     points = getattr(mesh, "vertices", None)
     faces = getattr(mesh, "faces", None)
     if points is None or faces is None or len(faces) == 0:
-        raise ValueError(f"{path}: holds no triangles (read as {fmt.upper()})")
-    points = np.array(points, dtype=FLOAT)
-    triangles = np.array(faces, dtype=INDEX)
+        return np.zeros((0, 3), dtype=FLOAT), np.zeros((0, 3), dtype=INDEX)
+    return np.array(points, dtype=FLOAT), np.array(faces, dtype=INDEX)
+
+
+def _obj_lines(text: str) -> Iterator[tuple[int, list[str]]]:
+    """``(line number, words)`` of every OBJ statement, comments removed.
+
+    A line whose text before any ``#`` ends with a backslash continues on the
+    next line (a backslash inside a comment does not); the statement is
+    numbered by its first line.
+    """
+    words: list[str] = []
+    start = 0
+    for number, line in enumerate(text.splitlines(), start=1):
+        if "#" in line:
+            line = line.split("#", 1)[0]
+        if not words:
+            start = number
+        if "\\" in line:
+            stripped = line.rstrip()
+            if stripped.endswith("\\"):
+                words.extend(stripped[:-1].split())
+                continue
+        words.extend(line.split())
+        if words:
+            yield start, words
+        words = []
+    if words:
+        yield start, words
+
+
+def _read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The ``v`` lines in order and the ``f`` lines' triangles in order."""
+    # utf-8-sig drops a byte-order mark; names in other encodings only
+    # matter on lines that are ignored.
+    text = path.read_bytes().decode("utf-8-sig", errors="replace")
+    coords: list[list[str]] = []
+    v_lines: list[int] = []
+    corners: list[int] = []  # every face's corners as written, one list
+    counts: list[int] = []  # corners per face
+    above: list[int] = []  # v lines above each face
+    f_lines: list[int] = []
+    for number, words in _obj_lines(text):
+        keyword = words[0]
+        if keyword == "v":
+            if len(words) < 4:
+                raise ValueError(
+                    f"{path}: line {number}: a v line needs three coordinates, "
+                    f"got {' '.join(words)!r}"
+                )
+            coords.append(words[1:4])
+            v_lines.append(number)
+        elif keyword == "f":
+            if len(words) < 4:
+                raise ValueError(
+                    f"{path}: line {number}: a face needs at least three "
+                    f"corners, got {' '.join(words)!r}"
+                )
+            try:
+                corners.extend([int(w.partition("/")[0]) for w in words[1:]])
+            except ValueError:
+                bad = next(w for w in words[1:] if not _is_int(w.partition("/")[0]))
+                raise ValueError(
+                    f"{path}: line {number}: {bad!r} is not a vertex index"
+                ) from None
+            counts.append(len(words) - 1)
+            above.append(len(coords))
+            f_lines.append(number)
     try:
-        points, triangles = as_mesh(points, triangles)
-    except ValueError as exc:
-        raise ValueError(f"{path}: {exc}") from None
-    return points, triangles
+        points = np.array(coords, dtype=FLOAT).reshape(-1, 3)
+    except ValueError:
+        for number, xyz in zip(v_lines, coords):
+            if not all(_is_float(x) for x in xyz):
+                raise ValueError(
+                    f"{path}: line {number}: the coordinates {' '.join(xyz)!r} "
+                    "are not numbers"
+                ) from None
+        raise
+    return points, _fan(path, corners, counts, above, f_lines, len(points))
+
+
+def _is_int(word: str) -> bool:
+    try:
+        int(word)
+    except ValueError:
+        return False
+    return True
+
+
+def _is_float(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+def _fan(path, corners, counts, above, f_lines, n_points) -> np.ndarray:
+    """OBJ face corners (from 1, or negative from the last v line above) as
+    0-based triangles, each polygon fanned from its first corner, in order."""
+    written = np.array(corners, dtype=INDEX)
+    counts = np.array(counts, dtype=INDEX)
+    face = np.repeat(np.arange(len(counts)), counts)
+    seen = np.asarray(above, dtype=INDEX)[face]
+    index = np.where(written > 0, written - 1, seen + written)
+    bad = (written == 0) | (index < 0) | (index >= n_points)
+    if bad.any():
+        k = int(np.argmax(bad))
+        number = f_lines[face[k]]
+        raise ValueError(
+            f"{path}: line {number}: vertex index {int(written[k])} refers to no "
+            f"vertex ({int(seen[k])} v lines above it, {n_points} in the file)"
+        )
+    starts = np.cumsum(counts) - counts  # each face's first corner
+    fans = counts - 2
+    tri_face = np.repeat(np.arange(len(counts)), fans)
+    step = np.arange(len(tri_face)) - np.repeat(np.cumsum(fans) - fans, fans) + 1
+    first = starts[tri_face]
+    rows = np.column_stack([first, first + step, first + step + 1])
+    return index[rows].reshape(-1, 3)
 
 
 def check_not_source(path, source) -> None:
@@ -212,10 +371,13 @@ def write_mesh(path, points, triangles, *, format=None, source=None) -> Path:
     path : str or os.PathLike
         The destination; replaced only once the whole file is written.
     points : (n, 3) array_like
-        Vertex coordinates, written in order (STL stores corners per triangle).
-        PLY is written binary with float64 coordinates; STL binary when
-        float32 holds the coordinates exactly, else ASCII with every digit
-        (binary STL is float32: half-metre steps at mine-grid coordinates).
+        Vertex coordinates, written in order (STL stores corners per triangle)
+        so that reading the file back gives the same float64 values, bit for
+        bit.  OBJ and OFF are text with the shortest decimal that reads back
+        as the same float64 (``repr``, up to 17 significant digits); PLY is
+        binary with float64 coordinates; STL binary when float32 holds the
+        coordinates exactly, else ASCII with every digit (binary STL is
+        float32: half-metre steps at mine-grid coordinates).
     triangles : (m, 3) array_like of int
         Vertex indices.
     format : str, optional
@@ -247,8 +409,12 @@ def write_mesh(path, points, triangles, *, format=None, source=None) -> Path:
         with open(tmp, "wb") as stream:
             if fmt == "ply":
                 _write_ply(stream, points, triangles)
+            elif fmt == "obj":
+                _write_obj(stream, points, triangles)
+            elif fmt == "off":
+                _write_off(stream, points, triangles)
             else:
-                _export_trimesh(stream, points, triangles, fmt)
+                _write_stl(stream, points, triangles)
     return Path(path)
 
 
@@ -269,15 +435,42 @@ def _write_ply(stream, points: np.ndarray, triangles: np.ndarray) -> None:
     stream.write(face.tobytes())
 
 
-def _export_trimesh(stream, points, triangles, fmt: str) -> None:
+def _rows(prefix: str, rows: np.ndarray, chunk: int = 1 << 16) -> Iterator[bytes]:
+    """``prefix`` and the row's values, one row a line, in encoded chunks.
+
+    Floats are written as ``repr`` writes them: the shortest decimal that
+    reads back as the same float64.
+    """
+    for start in range(0, len(rows), chunk):
+        block = rows[start : start + chunk].tolist()
+        text = "".join(prefix + " ".join(map(repr, row)) + "\n" for row in block)
+        yield text.encode("ascii")
+
+
+def _write_obj(stream, points: np.ndarray, triangles: np.ndarray) -> None:
+    """OBJ ``v`` lines with every digit and ``f`` lines counting from 1."""
+    stream.write(b"# written by geoml-math\n")
+    stream.writelines(_rows("v ", points))
+    stream.writelines(_rows("f ", triangles + 1))
+
+
+def _write_off(stream, points: np.ndarray, triangles: np.ndarray) -> None:
+    """OFF with every digit (trimesh writes ten decimals)."""
+    stream.write(f"OFF\n{points.shape[0]} {triangles.shape[0]} 0\n".encode("ascii"))
+    stream.writelines(_rows("", points))
+    stream.writelines(_rows("3 ", triangles))
+
+
+def _write_stl(stream, points: np.ndarray, triangles: np.ndarray) -> None:
     import trimesh
 
     mesh = trimesh.Trimesh(
         vertices=points, faces=triangles, process=False, validate=False
     )
-    if fmt == "stl" and not np.array_equal(points.astype(np.float32), points):
+    if not np.array_equal(points.astype(np.float32), points):
         # Binary STL is float32: 0.5 m steps at mine-grid coordinates.
-        # Such coordinates go out as ASCII STL, which keeps every digit.
+        # Such coordinates go out as ASCII STL, which trimesh writes with
+        # str(), the shortest decimal that reads back as the same float64.
         stream.write(trimesh.exchange.stl.export_stl_ascii(mesh).encode("ascii"))
         return
-    mesh.export(file_obj=stream, file_type=fmt)
+    mesh.export(file_obj=stream, file_type="stl")

@@ -155,3 +155,155 @@ def _box_for_mode():
 
     points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
     return points, np.array([[0, 1, 2]])
+
+
+# OBJ read line by line: every v line, every face, in the file's order.
+
+_TETRAHEDRON = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n"
+
+
+def _read_obj_text(tmp_path, text, name="m.obj"):
+    path = tmp_path / name
+    path.write_bytes(text.encode("utf-8") if isinstance(text, str) else text)
+    return read_mesh(path)
+
+
+def test_an_obj_with_two_materials_keeps_its_four_vertices_and_face_order(tmp_path):
+    text = _TETRAHEDRON + "usemtl a\nf 1 3 2\nf 1 2 4\nusemtl b\nf 2 3 4\nf 1 4 3\n"
+    points, triangles = _read_obj_text(tmp_path, text)
+    np.testing.assert_array_equal(points, [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    np.testing.assert_array_equal(
+        triangles, [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]
+    )
+    assert points.dtype == np.float64 and triangles.dtype == np.int64
+
+
+def test_obj_faces_interleaved_between_materials_stay_in_file_order(tmp_path):
+    text = (
+        "mtllib nothere.mtl\n"
+        "v 0 0 0\nv 1 0 0\nv 9 9 9\nv 0 1 0\nv 1 1 0\n"
+        "usemtl a\nf 1 2 4\n"
+        "usemtl b\nf 2 5 4\n"
+        "usemtl a\nf 4 5 1\n"
+        "usemtl b\nf 5 2 1\n"
+    )
+    points, triangles = _read_obj_text(tmp_path, text)
+    # the unused vertex 9 9 9 is kept, in its place
+    np.testing.assert_array_equal(
+        points, [[0, 0, 0], [1, 0, 0], [9, 9, 9], [0, 1, 0], [1, 1, 0]]
+    )
+    np.testing.assert_array_equal(
+        triangles, [[0, 1, 3], [1, 4, 3], [3, 4, 0], [4, 1, 0]]
+    )
+
+
+def test_obj_objects_groups_and_smoothing_neither_copy_nor_reorder(tmp_path):
+    text = (
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+        "o A\ng top\ns 1\nv 5 5 5\nv 6 5 5\nv 5 6 5\nf 4 5 6\n"
+        "o B\ng bottom\ns off\nf 1 2 3\n"
+        "g top\ns 2\nf 3 2 5\n"
+    )
+    points, triangles = _read_obj_text(tmp_path, text)
+    np.testing.assert_array_equal(
+        points,
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [5, 5, 5], [6, 5, 5], [5, 6, 5]],
+    )
+    np.testing.assert_array_equal(triangles, [[3, 4, 5], [0, 1, 2], [2, 1, 4]])
+
+
+def test_obj_negative_indices_count_back_from_the_last_v_line_above(tmp_path):
+    text = (
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+        "f -3 -2 -1\n"  # 0 1 2
+        "v 0 0 1\nv 1 1 1\n"
+        "f -1 -2 -5\n"  # 4 3 0
+        "f 2 -1 -3/1/1\n"  # 1 4 2
+        "f -4//2 3 -2\n"  # 1 2 3
+    )
+    points, triangles = _read_obj_text(tmp_path, text)
+    assert points.shape == (5, 3)
+    np.testing.assert_array_equal(
+        triangles, [[0, 1, 2], [4, 3, 0], [1, 4, 2], [1, 2, 3]]
+    )
+
+
+def test_obj_corner_forms_polygons_comments_and_continuations(tmp_path):
+    text = (
+        "# a comment line \\\n"
+        "v 0 0 0 1\n"  # a weight, ignored
+        "v 1 0 0 0.5 0.5 0.5\n"  # a colour, ignored
+        "v 1 1 0   # inline comment\r\n"
+        "v 0 \\\n  1 \\\n 0\n"  # one v line continued over three
+        "vt 0 0\nvn 0 0 1\n"
+        "v 0.5 1.5 0\n"
+        "f 1/1/1 2/1/1 3/1/1\n"
+        "f 1//1 3//1 4//1\n"
+        "f 1/1 2/1 \\\n 3/1 5/1 4/1\n"  # a pentagon fanned from its first corner
+        "l 1 2\np 3\n"
+    )
+    points, triangles = _read_obj_text(tmp_path, text)
+    np.testing.assert_array_equal(
+        points, [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0.5, 1.5, 0]]
+    )
+    np.testing.assert_array_equal(
+        triangles,
+        [[0, 1, 2], [0, 2, 3], [0, 1, 2], [0, 2, 4], [0, 4, 3]],
+    )
+
+
+def test_an_obj_starting_with_a_byte_order_mark_is_read(tmp_path):
+    text = "\ufeffv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    points, triangles = _read_obj_text(tmp_path, text)
+    np.testing.assert_array_equal(points, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    np.testing.assert_array_equal(triangles, [[0, 1, 2]])
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n", "line 4: vertex index 7"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "line 4: vertex index 0 "),
+        ("v 0 0 0\nv 1 0 0\nf -3 -2 -1\nv 0 1 0\n", "line 3: vertex index -3 "),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", "line 4: a face needs at least"),
+        ("v 0 0 0\nv 1 0\nv 0 1 0\nf 1 2 3\n", "line 2: a v line needs three"),
+        ("v 0 0 0\nv 1 x 0\nv 0 1 0\nf 1 2 3\n", "line 2: the coordinates '1 x 0'"),
+        ("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 a 3\n", "line 4: 'a' is not a vertex"),
+    ],
+)
+def test_a_bad_obj_line_is_named_in_the_error(tmp_path, body, message):
+    with pytest.raises(ValueError, match=message) as info:
+        _read_obj_text(tmp_path, body, name="bad.obj")
+    assert "bad.obj" in str(info.value)
+
+
+def _mine_grid_points():
+    """Coordinates at 7.1e6 m whose last bits (0.93 nm at 7.1e6) all matter."""
+    rng = np.random.default_rng(7)
+    x = 7.1e6 + np.arange(6) * np.spacing(7.1e6)  # steps of one ulp, 0.93 nm
+    y = 7.1e6 + rng.random(6)  # random mantissa bits
+    z = np.array([0.1 + 0.2, 1e-9 / 3, -1.2345678901234567e-12, 0.0, -0.0, 5e-324])
+    return np.column_stack([x, y, z])
+
+
+@pytest.mark.parametrize("fmt", ["obj", "ply", "stl", "off"])
+def test_every_written_format_round_trips_coordinates_exactly(tmp_path, fmt):
+    pts = _mine_grid_points()
+    assert len(np.unique(pts[:, 0])) == 6  # the sub-nanometre steps are there
+    tri = np.array([[0, 1, 2], [2, 1, 3], [3, 4, 5], [5, 0, 3]])
+    out = write_mesh(tmp_path / f"g.{fmt}", *read_only(pts, tri))
+    back_pts, back_tri = read_mesh(out)
+    if fmt == "stl":  # corners stored per triangle
+        np.testing.assert_array_equal(back_pts[back_tri], pts[tri])
+    else:
+        np.testing.assert_array_equal(back_pts, pts)
+        np.testing.assert_array_equal(back_tri, tri)
+    assert [p.name for p in tmp_path.iterdir()] == [f"g.{fmt}"]
+
+
+def test_an_obj_is_written_with_the_shortest_exact_decimals(tmp_path):
+    pts = np.array([[7.1e6 + np.spacing(7.1e6), 0.1, 1.0], [1, 0, 0], [0, 1, 0]])
+    out = write_mesh(tmp_path / "t.obj", pts, [[0, 1, 2]])
+    lines = out.read_text().splitlines()
+    assert "v 7100000.000000001 0.1 1.0" in lines
+    assert lines[-1] == "f 1 2 3"
