@@ -1,9 +1,10 @@
 """Is a triangle mesh a closed, oriented 2-manifold?  Asking manifold3d.
 
-Coincident vertices along open edges are merged first (manifold3d's own
-``Mesh.merge``, within its bounding-box tolerance), so a body closed in space
-counts as closed however its corners are indexed.  Nothing is changed in the
-caller's arrays.
+The triangles are read as indexed: nothing is merged here.  Welding is the
+caller's business (``inside_solid(check=True)`` welds as ``open_edges`` does
+before asking), because manifold3d's own ``Mesh.merge`` joins only vertices
+within its tiny bounding-box tolerance and so would call open a body that the
+library's edge counts call closed.  Nothing is changed in the caller's arrays.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ def manifold_status(points, triangles):
     ----------
     points : (n, 3) ndarray of float64
     triangles : (m, 3) ndarray of int64
+        Already welded: corners at one place must share one index.
 
     Returns
     -------
@@ -39,7 +41,6 @@ def manifold_status(points, triangles):
         np.ascontiguousarray(points - centre, dtype=np.float64),
         np.ascontiguousarray(triangles, dtype=np.uint64),
     )
-    mesh.merge()
     status = manifold3d.Manifold(mesh).status()
     name = getattr(status, "name", str(status).rsplit(".", 1)[-1])
     return name == "NoError", name

@@ -416,6 +416,40 @@ def test_check_refuses_a_body_that_is_not_a_closed_manifold(mesh):
         inside_solid(mesh, [[0.5, 0.5, 0.5]], check=True)
 
 
+def jittered_soup_cube(offset, jitter, seed=0):
+    """A 10 m cube as a triangle soup, each corner copy moved by up to jitter."""
+    points, triangles = soup(*box((0, 0, 0), (10, 10, 10)))
+    rng = np.random.default_rng(seed)
+    moved = points + offset + rng.uniform(-jitter, jitter, points.shape)
+    return moved, triangles
+
+
+@pytest.mark.parametrize("jitter", [1e-10, 1e-9, 1e-8, 1e-7])
+@pytest.mark.parametrize("offset", [0.0, 7.1e6], ids=["origin", "mine-grid"])
+def test_check_agrees_with_the_edge_counts_on_a_jittered_soup(offset, jitter):
+    from geoml_math.geometry import open_edges, reversed_edges
+
+    points, triangles = jittered_soup_cube(offset, jitter)
+    assert open_edges(points, triangles) == reversed_edges(points, triangles) == 0
+    before = points.copy(), triangles.copy()
+    q = np.array([[5, 5, 5], [5, 5, 11], [0.5, 9.5, 0.5], [-0.5, 5, 5]]) + offset
+    got = inside_solid((points, triangles), q, check=True)
+    np.testing.assert_array_equal(got, [True, False, True, False])
+    for now, then in zip((points, triangles), before):
+        np.testing.assert_array_equal(now, then)  # only the check saw the weld
+
+
+@pytest.mark.parametrize("offset", [0.0, 7.1e6], ids=["origin", "mine-grid"])
+def test_check_still_refuses_a_jittered_soup_missing_a_face(offset):
+    from geoml_math.geometry import open_edges
+
+    points, triangles = jittered_soup_cube(offset, 1e-8)
+    open_box = (points, triangles[2:])  # the bottom face's two triangles gone
+    assert open_edges(*open_box) == 4
+    with pytest.raises(ValueError, match="mesh is not a closed manifold"):
+        inside_solid(open_box, [[5 + offset, 5, 5]], check=True)
+
+
 def test_without_check_an_open_body_is_still_answered():
     points, triangles = box()
     assert inside_solid((points, triangles[2:]), [[5, 5, 5]]).tolist() == [False]

@@ -7,6 +7,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from geoml_math._numeric import DEFAULT_PRECISION
 from geoml_math._validation import as_int, as_points, check_choice
 
 __all__ = ["inside_solid"]
@@ -79,8 +80,14 @@ def inside_solid(
         reference.  ``"vtk"``: VTK's vtkSelectEnclosedPoints (needs the
         ``vtk`` extra, pyvista).
     check : bool
-        When True, first ask manifold3d whether the body is a closed manifold
-        (coincident vertices merged), and raise ``ValueError`` if not.
+        When True, first ask manifold3d whether the body is a closed manifold,
+        and raise ``ValueError`` if not.  The question is put of the mesh
+        welded as :func:`open_edges` and :func:`reversed_edges` weld it
+        (:func:`weld`'s rule at its default precision, 6 decimal places), so
+        a body those call closed and consistently wound passes, however its
+        corners are indexed (a triangle soup, copies a few nanometres apart).
+        Only the check sees the welded mesh: the engines are given the
+        arrays as passed.
     chunk_size : int
         How many locations an engine is given at a time, bounding its
         temporary memory; the answer does not depend on it.
@@ -172,16 +179,7 @@ def inside_solid(
         raise TypeError(f"check must be True or False, got {check!r}")
     chunk_size = as_int(chunk_size, "chunk_size", minimum=1)
     if check:
-        from geoml_math.adapters._manifold import manifold_status
-
-        closed, status = manifold_status(points, triangles)
-        if not closed:
-            raise ValueError(
-                "mesh is not a closed manifold (manifold3d reports "
-                f"{status!r}): some edge is not shared by exactly two triangles "
-                "walking it in opposite directions, so inside is not defined; "
-                "open_edges and reversed_edges say where"
-            )
+        _check_closed(points, triangles)
     if method == "auto":
         method = "embree"
 
@@ -194,6 +192,29 @@ def inside_solid(
         lambda: _engine(method, points - centre, triangles),
         chunk_size,
     )
+
+
+def _check_closed(points, triangles):
+    """Raise ``ValueError`` unless manifold3d calls the welded mesh closed.
+
+    Welded exactly as ``open_edges`` welds (each corner replaced by the first
+    point of its welded vertex), so the two agree; manifold3d is handed the
+    welded indices and merges nothing itself.  The caller's arrays are not
+    changed.
+    """
+    from geoml_math.adapters._manifold import manifold_status
+    from geoml_math.geometry._weld import weld_representatives
+
+    if points.shape[0]:
+        triangles = np.take(weld_representatives(points, DEFAULT_PRECISION), triangles)
+    closed, status = manifold_status(points, triangles)
+    if not closed:
+        raise ValueError(
+            "mesh is not a closed manifold (manifold3d reports "
+            f"{status!r}): some edge is not shared by exactly two triangles "
+            "walking it in opposite directions, so inside is not defined; "
+            "open_edges and reversed_edges say where"
+        )
 
 
 def _extent(points, triangles):
