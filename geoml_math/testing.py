@@ -17,13 +17,28 @@ from geoml_math.geometry._weld import weld_groups
 __all__ = ["assert_same_surface"]
 
 
+def _lex_less(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row by row, whether ``a`` comes before ``b`` lexicographically."""
+    return (a[:, 0] < b[:, 0]) | (
+        (a[:, 0] == b[:, 0])
+        & ((a[:, 1] < b[:, 1]) | ((a[:, 1] == b[:, 1]) & (a[:, 2] < b[:, 2])))
+    )
+
+
 def _canonical(triangles: np.ndarray, oriented: bool) -> np.ndarray:
-    """Rows rotated to start at their smallest index (sorted if unoriented)."""
+    """Each row as the least of its three cyclic rotations (sorted if unoriented).
+
+    The least rotation, not the one starting at the smallest index: a
+    degenerate row such as ``(0, 0, 1)`` has two rotations starting at 0, and
+    only the lexicographic minimum names all three rotations alike.
+    """
     if not oriented:
         return np.sort(triangles, axis=1)
-    start = np.argmin(triangles, axis=1)
-    cols = (start[:, None] + np.arange(3)) % 3
-    return np.take_along_axis(triangles, cols, axis=1)
+    best = triangles
+    for shift in (1, 2):
+        turned = np.roll(triangles, -shift, axis=1)
+        best = np.where(_lex_less(turned, best)[:, None], turned, best)
+    return best
 
 
 def _multiset_difference(a: np.ndarray, b: np.ndarray):
@@ -80,6 +95,9 @@ def assert_same_surface(
         When a triangle of one surface has no counterpart in the other; the
         message gives the counts and the corners of the first unmatched
         triangles of each.
+    ValueError
+        On a bad mesh or option, or a ``tolerance`` too small for the
+        coordinates' span to be compared in 64-bit integers.
 
     See Also
     --------
@@ -92,9 +110,12 @@ def assert_same_surface(
     corners within ``tolerance`` in every coordinate are one place and
     corners more than twice ``tolerance`` apart in some coordinate never
     are (unless a chain of close corners links them). Each triangle is then
-    a triple of shared place numbers, rotated to start at its lowest one
-    (sorted when ``oriented=False``), and the two multisets of triples must
-    be equal.
+    a triple of shared place numbers, taken as the lexicographically least
+    of its three cyclic rotations (sorted when ``oriented=False``), and the
+    two multisets of triples must be equal.  So a triangle matches any
+    rotation of itself, a degenerate one too (two corners on one place,
+    given by one index or by two vertices that weld), but not its reverse;
+    a degenerate triangle is its own reverse.
 
     Examples
     --------
@@ -127,7 +148,21 @@ def assert_same_surface(
         centre = both.mean(axis=0)
         # weld_groups at precision 0 welds within 0.5 units: scale so 0.5
         # units are ``tolerance``.
-        group, _ = weld_groups((both - centre) * (0.5 / tolerance), 0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            scaled = (both - centre) * (0.5 / tolerance)
+        group = None
+        if np.isfinite(scaled).all():
+            try:
+                group, _ = weld_groups(scaled, 0)
+            except ValueError:  # the lattice would overflow int64
+                pass
+        if group is None:
+            span = float((both.max(axis=0) - both.min(axis=0)).max())
+            raise ValueError(
+                f"tolerance={tolerance!r} is too small for coordinates spanning "
+                f"{span:g}: corners cannot be compared that finely in 64-bit "
+                "integers; give a larger tolerance"
+            ) from None
     else:
         group = np.zeros(0, dtype=INDEX)
     ca = _canonical(group[: len(pa)][ta], oriented)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from _meshes import box, icosphere, read_only, soup
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 import geoml_math.testing
 from geoml_math.geometry import weld
@@ -102,3 +104,86 @@ def test_bad_meshes_are_refused_naming_the_argument():
 def test_read_only_inputs_are_left_alone():
     p, t = read_only(*box())
     assert_same_surface(p, t, p, t)
+
+
+# --- which corner a triangle starts at ---------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("a", "b"),
+    [([0, 0, 1], [0, 1, 0]), ([0, 0, 1], [1, 0, 0]), ([0, 1, 0], [1, 0, 0])],
+)
+def test_a_degenerate_triangle_matches_its_rotations(a, b):
+    p = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
+    assert_same_surface(p, [a], p, [b])
+    assert_same_surface(p, [b], p, [a])
+
+
+def test_a_triangle_degenerate_after_the_weld_matches_its_rotations():
+    p = [[0, 0, 0], [0, 0, 0], [1, 0, 0]]  # two distinct vertices, one place
+    for b in ([1, 2, 0], [2, 0, 1]):
+        assert_same_surface(p, [[0, 1, 2]], p, [b])
+    p = [[0, 0, 0], [1e-9, 0, 0], [1, 0, 0]]  # within tolerance
+    assert_same_surface(p, [[0, 1, 2]], p, [[1, 2, 0]])
+
+
+def test_a_tolerance_too_small_is_refused_naming_tolerance():
+    p, t = box((7.1e6, 5.3e5, 300), (7.1e6 + 10, 5.3e5 + 10, 310))
+    for tolerance in (1e-300, 5e-324):
+        with pytest.raises(ValueError, match=f"tolerance={tolerance!r} is too small"):
+            assert_same_surface(p, t, p, t, tolerance=tolerance)
+    with pytest.raises(ValueError) as info:
+        assert_same_surface(p, t, p, t, tolerance=1e-300)
+    assert "precision" not in str(info.value)
+
+
+_CORNERS = st.lists(
+    st.tuples(*[st.integers(0, 3)] * 3), min_size=1, max_size=8
+)  # a small lattice: repeats are distinct vertices at one place
+
+
+@st.composite
+def _surfaces(draw):
+    """A random surface, and the same one renumbered, reordered and rotated."""
+    points = np.array(draw(_CORNERS), dtype=float)
+    n = len(points)
+    corner = st.integers(0, n - 1)
+    triangles = np.array(
+        draw(st.lists(st.tuples(corner, corner, corner), min_size=1, max_size=10)),
+        dtype=np.int64,
+    ).reshape(-1, 3)
+    m = len(triangles)
+    vertex_order = np.array(draw(st.permutations(range(n))), dtype=np.int64)
+    triangle_order = np.array(draw(st.permutations(range(m))), dtype=np.int64)
+    shifts = np.array(draw(st.lists(st.integers(0, 2), min_size=m, max_size=m)))
+    rotated = np.stack([np.roll(row, -k) for row, k in zip(triangles, shifts)])
+    renumber = np.argsort(vertex_order)  # old index -> new index
+    same = renumber[rotated][triangle_order]
+    return points, triangles, points[vertex_order], same
+
+
+@settings(max_examples=300, deadline=None)
+@given(_surfaces())
+def test_renumbered_reordered_rotated_is_the_same_surface(case):
+    points, triangles, points_b, triangles_b = case
+    assert_same_surface(points, triangles, points_b, triangles_b)
+    assert_same_surface(points_b, triangles_b, points, triangles)
+
+
+@settings(max_examples=300, deadline=None)
+@given(_surfaces(), st.data())
+def test_a_reversed_triangle_is_another_surface(case, data):
+    points, triangles, points_b, triangles_b = case
+    corners = points_b[triangles_b]  # (m, 3, 3)
+    distinct = (
+        (corners[:, 0] != corners[:, 1]).any(axis=1)
+        & (corners[:, 1] != corners[:, 2]).any(axis=1)
+        & (corners[:, 2] != corners[:, 0]).any(axis=1)
+    )
+    assume(distinct.any())  # a degenerate triangle is its own reverse
+    k = data.draw(st.sampled_from(np.flatnonzero(distinct).tolist()))
+    flipped = triangles_b.copy()
+    flipped[k] = flipped[k, ::-1]
+    with pytest.raises(AssertionError, match="have no match"):
+        assert_same_surface(points, triangles, points_b, flipped)
+    assert_same_surface(points, triangles, points_b, flipped, oriented=False)
