@@ -13,13 +13,21 @@ dask array without importing dask at all, so ``import geoml_math.geometry``
 stays light and NumPy in, NumPy out is untouched.
 
 Validation splits in two: what the array's metadata tells (number of
-columns, dtype) is checked at once, at the door; what only its values tell
-(NaN, coordinates outside a grid) is checked by the NumPy function on each
-block and raised when the result is computed.
+dimensions and columns, dtype) is checked at once, at the door, with the
+NumPy messages; what only its values tell (NaN, coordinates outside a grid)
+is checked by the NumPy function on each block and raised when the result is
+computed.  A block's ``ValueError`` is re-raised in the terms of the whole
+array: the rows it names are counted from the array's first row, and the
+shape it names is the array's, so the message reads as the NumPy function's
+would on the whole array.  One thing a block cannot know is what other blocks
+hold: where a message counts bad rows (cubic convolution's "k of n queries
+lie outside the grid"), it counts those of the block that raised, and says
+so when the array has more than one block.
 """
 
 from __future__ import annotations
 
+import re
 import sys
 import threading
 
@@ -65,9 +73,7 @@ def _check_coordinates(coords, name, dims):
     """A dask (n, d) array of real numbers, rechunked to whole rows."""
     if coords.ndim != 2 or int(coords.shape[1]) not in dims:
         want = " or ".join(f"(n, {d})" for d in dims)
-        raise ValueError(
-            f"{name} must be a {want} dask array, got shape {coords.shape}"
-        )
+        raise ValueError(f"{name} must be a {want} array, got shape {coords.shape}")
     dtype = coords.dtype
     if dtype.kind not in "biufc":
         raise TypeError(f"{name} must hold numbers, got dtype {dtype}")
@@ -78,17 +84,88 @@ def _check_coordinates(coords, name, dims):
     return coords
 
 
-def _ship(payload, feature):
-    """The payload as one graph key (a Delayed every block depends on)."""
+def _ship(payload, feature, layout=None):
+    """The payload as one graph key (a Delayed every block depends on).
+
+    The key holds ``(payload, layout)``: ``layout``, the coordinates' row
+    chunks and shape, is what a block needs to name its rows in the whole
+    array's terms, carried once with the payload rather than in every
+    block's task.
+    """
     dask, _ = _dask_modules(feature)
     from dask.base import tokenize
 
-    name = f"{PAYLOAD_PREFIX}{type(payload).__name__}-{tokenize(payload)}"
-    return dask.delayed(payload, name=name, traverse=False)
+    name = f"{PAYLOAD_PREFIX}{type(payload).__name__}-{tokenize(payload, layout)}"
+    return dask.delayed((payload, layout), name=name, traverse=False)
 
 
-def _apply(block, payload, kernel):
-    return kernel(payload, block)
+def _block_ids(coords):
+    """Each block's index, as a blockwise argument costing a few bytes a task.
+
+    ``map_blocks(block_id=...)`` would do, but wraps every task in a
+    keyword-passing layer several times the size; ``None`` (no index, the
+    errors then name the block's rows) if this dask lacks the class.
+    """
+    try:
+        from dask.layers import ArrayBlockIdDep
+    except ImportError:  # pragma: no cover - a dask without it
+        return None
+    return ArrayBlockIdDep(coords.chunks)
+
+
+def _apply(block, shipped, index=None, *, kernel):
+    """``kernel(payload, block)``; a ValueError in the terms of the whole array.
+
+    ``shipped`` is ``(payload, layout)``, ``layout`` the array's ``(row
+    chunks, shape)``; ``index`` the block's index (its first entry the row
+    block; not named ``block_id``, which would make ``map_blocks`` pass it
+    its costly way).  Without them the error passes as raised.
+    """
+    payload, layout = shipped
+    try:
+        return kernel(payload, block)
+    except ValueError as exc:
+        known = layout is not None and index is not None
+        if known and type(exc) is ValueError and len(exc.args) == 1:
+            # the same exception (type and traceback), in the array's terms
+            message = _in_array_terms(str(exc), block.shape, layout, index[0])
+            exc.args = (message,)
+        raise
+
+
+_ROW = re.compile(r"\brow (\d+)\b")
+_COUNT = re.compile(r"\b(\d+) of (\d+) queries\b")
+
+
+def _in_array_terms(message, block_shape, layout, index):
+    """Block ``index``'s error message as the NumPy function's on the array.
+
+    ``row k`` becomes the array's row (the block's first row plus ``k``),
+    ``shape <block shape>`` the array's shape, and ``c of <block rows>
+    queries`` ``c of <array rows> queries``, with a note that ``c`` counts
+    this block's rows only when there are other blocks.  With unknown chunk
+    sizes the block's place is unknown: the message says the rows and shape
+    are the block's instead.
+    """
+    chunks, shape = layout
+    if any(np.isnan(n) for n in chunks[:index]) or any(np.isnan(n) for n in shape):
+        return (
+            f"{message} [rows and shape are those of a block of the array, whose "
+            "chunk sizes are unknown]"
+        )
+    start = int(sum(chunks[:index]))
+    rows = block_shape[0]
+    stop = start + rows
+    shape = tuple(int(n) for n in shape)
+    out = _ROW.sub(lambda m: f"row {start + int(m.group(1))}", message)
+    out = out.replace(f"shape {tuple(block_shape)}", f"shape {shape}")
+    counted = _COUNT.search(out)
+    if counted and int(counted.group(2)) == rows:
+        out = _COUNT.sub(lambda m: f"{m.group(1)} of {shape[0]} queries", out, 1)
+        if len(chunks) > 1:
+            note = f"counted in rows {start} to {stop - 1} only, the block that raised"
+            out = f"{out} [{note}]"
+    return out
 
 
 def map_points(func, coords, payload, *, dtype, columns=None, feature="map_points"):
@@ -99,7 +176,9 @@ def map_points(func, coords, payload, *, dtype, columns=None, feature="map_point
     func : callable
         ``func(payload, block) -> (k,)`` or ``(k, columns)`` ndarray for a
         ``(k, d)`` NumPy block; a module-level function, so it pickles by
-        reference.
+        reference.  A ``ValueError`` it raises reaches the caller with the
+        rows and shape it names turned into the whole array's (see the
+        module docstring).
     coords : (n, d) dask.array.Array
         Chunked along the rows; the columns must be one chunk.
     payload : object
@@ -118,13 +197,15 @@ def map_points(func, coords, payload, *, dtype, columns=None, feature="map_point
         Lazy, chunked along the rows like ``coords``.
     """
     _, da = _dask_modules(feature)
-    shipped = _ship(payload, feature)
+    shipped = _ship(payload, feature, (tuple(coords.chunks[0]), tuple(coords.shape)))
+    ids = _block_ids(coords)
     dtype = np.dtype(dtype)
     if columns is None:
         return da.map_blocks(
             _apply,
             coords,
             shipped,
+            ids,
             kernel=func,
             drop_axis=1,
             dtype=dtype,
@@ -134,6 +215,7 @@ def map_points(func, coords, payload, *, dtype, columns=None, feature="map_point
         _apply,
         coords,
         shipped,
+        ids,
         kernel=func,
         chunks=(coords.chunks[0], (int(columns),)),
         dtype=dtype,
@@ -203,7 +285,10 @@ def inside_solid(mesh, coordinates, *, method="auto", check=False, chunk_size=No
 
     The mesh is converted and checked (and with ``check=True`` tested for a
     closed manifold) once, here; its ``(points, triangles)`` arrays go into
-    the graph once.  Returns a lazy ``(n,)`` bool dask array.
+    the graph once.  The coordinates' shape and dtype are checked here too;
+    NaN or infinite rows when the result is computed, with the NumPy
+    message (the row and shape named are the whole array's).  Returns a
+    lazy ``(n,)`` bool dask array.
     """
     from geoml_math._validation import as_int, check_choice
     from geoml_math.adapters._convert import to_arrays
@@ -418,7 +503,8 @@ def map_interpolate(interp, values, coordinates):
         Node values in Fortran order; entered in the graph once.
     coordinates : (m, d) dask.array.Array
         Query locations, inside the grid (checked per block, raised when
-        computed).
+        computed, naming the array's row; the count of queries outside is
+        the raising block's, as the message says when there are others).
 
     Returns
     -------
@@ -546,7 +632,7 @@ class _Tables:
         return acc
 
 
-def _weights_block(tables, block):
+def _weights_block(block, tables):
     return tables.raw(block) * tables.scale
 
 
@@ -670,10 +756,9 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
     tables = _count_tables(dask, coords, None, plan, n)
     return (
         da.map_blocks(
-            _apply,
+            _weights_block,
             coords,
             tables,
-            kernel=_weights_block,
             drop_axis=1,
             dtype=FLOAT,
             meta=np.empty((0,), dtype=FLOAT),

@@ -245,8 +245,10 @@ def test_interpolation_is_traceable_inside_tf_function():
 def test_a_query_outside_the_grid_is_a_value_error():
     axis = np.linspace(0.0, 4.0, 5)
     f = CubicConv2DSeparable([axis, axis])
-    with pytest.raises(ValueError, match=r"1 of 2 queries lie outside the grid"):
+    with pytest.raises(ValueError, match=r"1 of 2 queries lie outside the grid") as e:
         f.interpolate(np.zeros(25), [[1.0, 1.0], [1.0, 4.01]])
+    # plain numbers, not NumPy reprs
+    assert "row 1, axis 1, value 4.01, grid spans [0.0, 4.0]" in str(e.value)
 
 
 def test_a_query_outside_the_grid_fails_inside_tf_function_too():

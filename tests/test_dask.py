@@ -213,7 +213,74 @@ def test_nan_in_a_block_is_raised_when_computed(sphere):
         lazy.compute(scheduler="sync")
 
 
+def nan_at_row_500(columns=3, offset=0.0):
+    q = np.random.default_rng(11).uniform(-0.9, 0.9, (1000, columns)) + offset
+    q[500, 1] = np.nan
+    return q
+
+
+def numpy_and_dask_messages(numpy_call, dask_call, q, chunks=137, compute=None):
+    """str() of the ValueError from the NumPy path and from the computed dask one."""
+    with pytest.raises(ValueError) as numpy_error:
+        numpy_call(q)
+    lazy = dask_call(da.from_array(q, chunks=(chunks, q.shape[1])))
+    with pytest.raises(ValueError) as dask_error:
+        if compute is None:
+            da.compute(lazy, scheduler="sync")
+        else:
+            compute(lazy)
+    return str(numpy_error.value), str(dask_error.value)
+
+
+def test_nan_in_a_block_names_the_row_and_shape_of_the_array(sphere):
+    q = nan_at_row_500()
+    want, got = numpy_and_dask_messages(
+        lambda x: inside_solid(sphere, x), lambda x: inside_solid(sphere, x), q
+    )
+    assert "row 500 is [" in want and "(shape (1000, 3))" in want
+    assert got == want
+
+
+def test_nan_in_a_block_names_the_array_row_on_the_cluster(client, sphere):
+    q = nan_at_row_500()
+    want, got = numpy_and_dask_messages(
+        lambda x: inside_solid(sphere, x),
+        lambda x: inside_solid(sphere, x, method="fast_winding_number"),
+        q,
+        compute=lambda lazy: client.compute(lazy).result(),
+    )
+    assert got == want
+
+
+def test_nan_in_a_block_of_unknown_place_says_the_row_is_the_blocks(sphere):
+    q = np.zeros((10, 3))
+    q[8, 0] = np.nan
+    lazy_q = da.from_array(q, chunks=(4, 3))
+    lazy_q = lazy_q[da.from_array(np.arange(10) % 2 == 0, chunks=4)]  # rows unknown
+    with pytest.raises(ValueError, match=r"row 0 is \[nan.*chunk sizes are unknown"):
+        inside_solid(sphere, lazy_q).compute(scheduler="sync")
+
+
+def test_coordinates_of_the_wrong_shape_get_the_numpy_message_at_once(sphere):
+    with pytest.raises(ValueError) as numpy_error:
+        inside_solid(sphere, np.zeros((10, 2)))
+    with pytest.raises(ValueError) as dask_error:
+        inside_solid(sphere, da.zeros((10, 2), chunks=5))
+    assert str(dask_error.value) == str(numpy_error.value)
+
+
 # ----------------------------------------------------------- sheet_elevation
+@pytest.mark.parametrize("columns", [2, 3])
+def test_sheet_elevation_nan_in_a_block_names_the_array_row(columns):
+    f = sheet_interpolator(*grid_sheet(4, 4, z=lambda x, y: x + y))
+    q = nan_at_row_500(columns, offset=1.5)
+    want, got = numpy_and_dask_messages(
+        lambda x: sheet_elevation(f, x), lambda x: sheet_elevation(f, x), q
+    )
+    assert "row 500 is [" in want and f"(shape (1000, {columns}))" in want
+    assert got == want
+
+
 def test_sheet_elevation_on_dask_gives_the_numpy_answer(client):
     pts, tri = grid_sheet(7, 6, z=lambda x, y: 0.3 * x - 0.2 * y * y)
     pts = pts + np.array([6e6, 7e6, 0.0])
@@ -306,6 +373,20 @@ def test_hermite_rbf_on_dask_refuses_an_unknown_request(rbf):
         _dask.map_rbf(rbf, da.zeros((4, 3), chunks=2), "hessian")
 
 
+@pytest.mark.parametrize("what", ["value", "gradient", "evaluate"])
+def test_hermite_rbf_nan_in_a_block_names_the_array_row(rbf, what):
+    q = nan_at_row_500(offset=np.array([6e6, 7e6, 100.0]))
+    call = {
+        "value": lambda x: rbf(x),
+        "gradient": lambda x: rbf.gradient(x),
+        "evaluate": lambda x: rbf.evaluate(x),
+    }[what]
+    want, got = numpy_and_dask_messages(call, call, q)
+    assert want.startswith("x must be finite, but row 500 is [")
+    assert want.endswith("(shape (1000, 3))")
+    assert got == want
+
+
 # --------------------------------------------------------- cubic convolution
 def cubic_case(columns):
     from geoml_math.interpolate import CubicConv3DSeparable
@@ -338,6 +419,50 @@ def test_cubic_convolution_on_dask_raises_outside_the_grid_when_computed():
     )
     with pytest.raises(ValueError, match="outside the grid"):
         lazy.compute(scheduler="sync")
+
+
+def outside_at_rows_500_and_510():
+    interp, values, q = cubic_case(None)
+    q = q[:1000].copy()
+    q[500, 0] = 4.5  # past the grid's end, 4
+    q[510, 2] = 9.0  # before its start, 10
+    return interp, values, q
+
+
+def test_cubic_convolution_outside_the_grid_names_the_array_rows():
+    interp, values, q = outside_at_rows_500_and_510()
+    want, got = numpy_and_dask_messages(
+        lambda x: interp.interpolate(values, x),
+        lambda x: _dask.map_interpolate(interp, values, x),
+        q,
+    )
+    assert want.startswith("coordinates: 2 of 1000 queries lie outside the grid ")
+    assert "(first: row 500, axis 0, value " in want
+    # rows 411 to 547 are the fourth block of 137; the others were not counted
+    assert got == f"{want} [counted in rows 411 to 547 only, the block that raised]"
+
+
+def test_cubic_convolution_outside_the_grid_in_one_block_is_the_numpy_message():
+    interp, values, q = outside_at_rows_500_and_510()
+    want, got = numpy_and_dask_messages(
+        lambda x: interp.interpolate(values, x),
+        lambda x: _dask.map_interpolate(interp, values, x),
+        q,
+        chunks=1000,
+    )
+    assert got == want
+
+
+def test_cubic_convolution_nan_in_a_block_is_the_numpy_message():
+    interp, values, q = outside_at_rows_500_and_510()
+    q[[500, 510]] = [2.0, 0.0, 11.0]
+    q[700, 1] = np.nan
+    want, got = numpy_and_dask_messages(
+        lambda x: interp.interpolate(values, x),
+        lambda x: _dask.map_interpolate(interp, values, x),
+        q,
+    )
+    assert got == want
 
 
 def test_cubic_convolution_on_dask_checks_values_at_once():

@@ -434,8 +434,9 @@ class _Interpolator:
                 raise ValueError(
                     f"coordinates: {int(out.any(axis=1).sum())} of {len(uv)} "
                     f"queries lie outside the grid (first: row {r}, axis {ax}, "
-                    f"value {coords.numpy()[r, ax]!r}, grid spans [{lo!r}, "
-                    f"{hi!r}]); cubic convolution does not extrapolate"
+                    f"value {float(coords.numpy()[r, ax])!r}, grid spans "
+                    f"[{float(lo)!r}, {float(hi)!r}]); cubic convolution does not "
+                    "extrapolate"
                 )
         else:
             checks = [
