@@ -300,51 +300,19 @@ def _parse(path: Path, content: bytes, binary: bool, progress):
             poller.join()
 
 
-def _mesh_vertex_claims(content: bytes) -> dict[str, tuple[int, int]]:
-    """Per MESH handle, (vertex count the entity claims, vertices it lists).
+def _raw_meshes(content: bytes, *, faces: bool):
+    """``(handle, layer, claimed vertex count, vertices listed, faces)`` of
+    every MESH entity, read from the raw group codes.
 
-    ezdxf takes the vertices a MESH lists and drops the count that goes
-    before them, so a MESH claiming more vertices than it holds would pass
-    unnoticed; this reads the raw group codes of MESH entities only.
-    """
-    lines = [ln.strip() for ln in content.splitlines()]
-    claims: dict[str, tuple[int, int]] = {}
-    i, n = 0, len(lines) - 1
-    while i < n:
-        if lines[i] == b"0" and lines[i + 1] == b"MESH":
-            j = i + 2
-            handle, in_sub, claim, held = "", False, None, 0
-            while j < n and lines[j] != b"0":
-                code, value = lines[j], lines[j + 1]
-                if code == b"5" and not handle:
-                    handle = value.decode("latin-1").upper()
-                elif code == b"100" and value == b"AcDbSubDMesh":
-                    in_sub = True
-                elif in_sub and claim is None and code == b"92":
-                    claim = int(value)
-                    k = j + 2
-                    while k < n and lines[k] == b"10":
-                        held += 1
-                        k += 6  # 10 x, 20 y, 30 z
-                    j = k
-                    continue
-                j += 2
-            if claim is not None:
-                claims[handle] = (claim, held)
-            i = j
-        else:
-            i += 2
-    return claims
-
-
-def _check_mesh_face_indices(path: Path, content: bytes) -> None:
-    """ValueError naming the first MESH whose face lists a vertex it lacks.
-
-    ezdxf fails on a negative MESH face index while loading, before there is
-    an entity to name (OverflowError), so this reads the raw group codes of
-    MESH entities: ``8`` the layer, ``92`` the vertex count then ``10``
+    ezdxf hides two things a MESH's group codes say: the vertex count that
+    goes before its vertices (it keeps the vertices only, so a MESH claiming
+    more than it holds would pass unnoticed), and face indices it cannot
+    store (a negative one fails the whole load, an OverflowError, before
+    there is an entity to name).  Codes: ``5`` the handle, ``8`` the layer,
+    ``100 AcDbSubDMesh`` the subclass, ``92`` the vertex count then ``10``
     vertices, ``93`` the face list then ``90`` tags, each face's size before
-    its indices.  Returns quietly when it finds nothing wrong.
+    its indices.  The claimed count is None where there is none; the faces
+    are read only when asked for, else None.
     """
     lines = [ln.strip() for ln in content.splitlines()]
     i, n = 0, len(lines) - 1
@@ -353,7 +321,7 @@ def _check_mesh_face_indices(path: Path, content: bytes) -> None:
             i += 2
             continue
         j = i + 2
-        handle, layer, in_sub, held, faces = "", "0", False, 0, None
+        handle, layer, in_sub, claim, held, face_list = "", "0", False, None, 0, None
         while j < n and lines[j] != b"0":
             code, value = lines[j], lines[j + 1]
             if code == b"5" and not handle:
@@ -362,37 +330,61 @@ def _check_mesh_face_indices(path: Path, content: bytes) -> None:
                 layer = value.decode("latin-1")
             elif code == b"100" and value == b"AcDbSubDMesh":
                 in_sub = True
-            elif in_sub and code == b"92" and not held:
+            elif in_sub and claim is None and code == b"92":
+                claim = int(value)
                 k = j + 2
                 while k < n and lines[k] == b"10":
                     held += 1
                     k += 6  # 10 x, 20 y, 30 z
                 j = k
                 continue
-            elif in_sub and code == b"93" and faces is None:
-                faces, face, left = [], [], 0
-                k = j + 2
-                try:
-                    while k < n and lines[k] == b"90":
-                        v = int(lines[k + 1])
-                        if left:
-                            face.append(v)
-                            left -= 1
-                        else:
-                            if face:
-                                faces.append(face)
-                            face, left = [], v
-                        k += 2
-                except ValueError:  # not an integer: the loader said so
-                    break
-                if face:
-                    faces.append(face)
-                j = k
+            elif faces and in_sub and code == b"93" and face_list is None:
+                face_list, j = _raw_faces(lines, j + 2, n)
                 continue
             j += 2
+        yield handle, layer, claim, held, face_list
+        i = j
+
+
+def _raw_faces(lines: list[bytes], k: int, n: int):
+    """A MESH's faces from its ``90`` tags at line ``k``; and the next line."""
+    faces, face, left = [], [], 0
+    try:
+        while k < n and lines[k] == b"90":
+            v = int(lines[k + 1])
+            if left:
+                face.append(v)
+                left -= 1
+            else:
+                if face:
+                    faces.append(face)
+                face, left = [], v
+            k += 2
+    except ValueError:  # not an integer: the loader said so
+        pass
+    if face:
+        faces.append(face)
+    return faces, k
+
+
+def _mesh_vertex_claims(content: bytes) -> dict[str, tuple[int, int]]:
+    """Per MESH handle, (vertex count the entity claims, vertices it lists)."""
+    return {
+        handle.upper(): (claim, held)
+        for handle, _, claim, held, _ in _raw_meshes(content, faces=False)
+        if claim is not None
+    }
+
+
+def _check_mesh_face_indices(path: Path, content: bytes) -> None:
+    """ValueError naming the first MESH whose face lists a vertex it lacks.
+
+    For the load ezdxf fails on a negative MESH face index; returns quietly
+    when the raw faces show nothing wrong.
+    """
+    for handle, layer, _, held, faces in _raw_meshes(content, faces=True):
         if faces:
             _check_indices(path, _describe("MESH", handle, layer), faces, held)
-        i = j
 
 
 def _describe(kind: str, handle: str, layer: str) -> str:

@@ -107,7 +107,7 @@ SHAPES = np.random.default_rng(14).normal(size=(15, 3))
         ((SHAPES, np.zeros((15, 1))), r"values must be \(15,\).*\(15, 1\)"),
         (
             (SHAPES, np.zeros(15), SHAPES, np.zeros((15, 2))),
-            r"gradients must be \(m, d\) = \(15, 3\).*got shape \(15, 2\)",
+            r"gradients must be \(n, d\) = \(15, 3\).*got shape \(15, 2\)",
         ),
         (
             (SHAPES, np.zeros(15), SHAPES[:, :2], np.zeros((15, 2))),

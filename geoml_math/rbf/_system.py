@@ -126,6 +126,23 @@ def _pair_checked(locations, weights, d, loc_name, w_name):
     return locations, weights
 
 
+def _vectors_checked(centres, n, d, locations, vectors, name):
+    """``(gradient_centres, vectors)`` checked: ``vectors`` (m, d), one row per
+    gradient centre; ``locations`` None when the gradient centres are the
+    centres themselves (``n`` rows, maybe unknown)."""
+    if locations is not None:
+        return _pair_checked(locations, vectors, d, "gradient_centres", name)
+    vectors = _as_f64(vectors, name)
+    rows = "n" if n is None else n
+    _check_shape(
+        vectors,
+        name,
+        (n, d),
+        f"(n, d) = ({rows}, {d}), one row per centre (gradient_centres is centres)",
+    )
+    return centres, vectors
+
+
 # --------------------------------------------------------------------------
 # TensorFlow kernels.  Every square root and division is guarded with the
 # "double where" so that r = 0 gives finite values and finite gradients.
@@ -274,20 +291,9 @@ def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
         drift, "drift", (d + 1,), f"({d + 1},), the coefficients of [1, x, ...]"
     )
     if gradient_centres is not None:
-        if same:
-            gradient_centres = centres
-            beta = _as_f64(beta, "beta")
-            _check_shape(
-                beta,
-                "beta",
-                (n, d),
-                f"(n, d) = ({'n' if n is None else n}, {d}), one row per centre "
-                "(gradient_centres is centres)",
-            )
-        else:
-            gradient_centres, beta = _pair_checked(
-                gradient_centres, beta, d, "gradient_centres", "beta"
-            )
+        gradient_centres, beta = _vectors_checked(
+            centres, n, d, None if same else gradient_centres, beta, "beta"
+        )
     return _field(u, centres, alpha, gradient_centres, beta, drift, basis, True)
 
 
@@ -426,20 +432,14 @@ def solve_hermite(
     n = tf.shape(centres)[0]
     rhs = [values]
     if gradients is not None:
-        if same:
-            gradient_centres = centres
-            gradients = _as_f64(gradients, "gradients")
-            _check_shape(
-                gradients,
-                "gradients",
-                (n_static, d),
-                f"(m, d) = ({'m' if n_static is None else n_static}, {d}), one row "
-                "per row of gradient_centres",
-            )
-        else:
-            gradient_centres, gradients = _pair_checked(
-                gradient_centres, gradients, d, "gradient_centres", "gradients"
-            )
+        gradient_centres, gradients = _vectors_checked(
+            centres,
+            n_static,
+            d,
+            None if same else gradient_centres,
+            gradients,
+            "gradients",
+        )
         rhs.append(tf.reshape(gradients, [-1]))
     rhs.append(tf.zeros([d + 1], _DT))
     b = tf.concat(rhs, axis=0)[:, None]
