@@ -96,6 +96,33 @@ def test_a_well_posed_solve_does_not_warn():
     np.testing.assert_allclose(value.numpy(), np.sin(3.0 * c[:, 0]), atol=1e-10)
 
 
+def tight_clusters(spread=1e-4, n=150):
+    """Gradients on centres in ten tight clusters: ill-conditioned, regular."""
+    rng = np.random.default_rng(0)
+    middles = rng.random((10, 3))
+    p = middles[rng.integers(0, 10, n)] + rng.normal(scale=spread, size=(n, 3))
+    return p, 3.0 * np.cos(3.0 * p)
+
+
+@pytest.mark.parametrize("traced", [False, True])
+def test_tight_clusters_keep_the_direct_solve(traced):
+    # LU leaves a residual of about 1e-5 of the data here and fits to that;
+    # least squares would fit 100x worse (the reviewer's case, smaller).
+    p, g = tight_clusters()
+    c, zero = tf.constant(p), tf.constant(np.zeros(len(p)))
+
+    def fit(c, zero, g):
+        alpha, beta, drift = solve_hermite(c, zero, c, g)
+        return field(c, c, alpha, c, beta, drift)
+
+    run = tf.function(fit) if traced else fit
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        value, gradient = run(c, zero, tf.constant(g))
+    assert np.abs(value.numpy()).max() < 1e-4
+    assert np.abs(gradient.numpy() - g).max() < 1e-3
+
+
 # --------------------------------------------------------------- validation
 SHAPES = np.random.default_rng(14).normal(size=(15, 3))
 

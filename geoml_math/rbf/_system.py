@@ -387,11 +387,13 @@ def solve_hermite(
     The matrix is solved by LU with partial pivoting (TensorFlow has no
     symmetric indefinite solver), and the answer is checked: it is kept when
     it is finite and its residual ``max|A x - b|`` is at most
-    ``RESIDUAL_TOLERANCE`` (1e-8) times ``max|b|``. Otherwise, as with
-    duplicate centres, where LU returns finite but huge weights that do not
-    reproduce the data, the minimum-norm least-squares solution
-    (``tf.linalg.pinv``) is used instead, which for a consistent singular
-    system (duplicates with equal values) still passes through every centre.
+    ``RESIDUAL_TOLERANCE`` (1e-3) times ``max|b|``, which tight clusters of
+    centres stay well within. Otherwise, as with duplicate centres, where LU
+    returns finite but huge weights that do not reproduce the data, the
+    minimum-norm least-squares solution (``tf.linalg.pinv``) is computed too
+    and whichever leaves the smaller residual is returned; for a consistent
+    singular system (duplicates with equal values) that is least squares,
+    which still passes through every centre.
 
     Run eagerly, the fallback issues a ``UserWarning`` saying why. Inside
     ``tf.function`` the same check chooses the branch with ``tf.cond`` at run
@@ -453,8 +455,10 @@ def solve_hermite(
     return alpha, beta, x[-(d + 1) :]
 
 
-#: The largest residual ``max|A x - b| / max|b|`` a direct solve may leave.
-RESIDUAL_TOLERANCE = 1e-8
+#: The largest residual ``max|A x - b| / max|b|`` a direct solve may leave
+#: before least squares is tried: far above what tight clusters of centres
+#: leave (1e-6 to 1e-4), far below a singular system's (order 1).
+RESIDUAL_TOLERANCE = 1e-3
 
 
 def _residual(a, b, x):
@@ -477,14 +481,19 @@ def _least_squares(a, b):
 
 
 def _tf_solve(a, b):
-    """LU solve, checked by its residual; least squares (pinv) when it fails.
+    """LU solve, checked by its residual; least squares (pinv) if it does better.
 
     LU with partial pivoting is backward stable, so on a singular matrix it
     returns huge finite weights whose backward error ``|A x - b| / (|A||x|)``
     is still about 1e-17; what gives them away is the residual against the
     right-hand side, which rounding in ``A x`` makes as large as ``b`` once
-    the weights are ``1 / eps`` times the data. A direct solution is kept when
-    it is finite and ``max|A x - b| <= RESIDUAL_TOLERANCE * max|b|``.
+    the weights are ``1 / eps`` times the data (duplicate centres: 3.9 times
+    ``max|b|``).  An ill-conditioned but regular system (tight clusters of
+    centres) leaves far less (1e-6 to 1e-4 of ``max|b|`` measured) and its LU
+    answer is still the better one.  So a direct solution is kept when it is
+    finite and ``max|A x - b| <= RESIDUAL_TOLERANCE * max|b|``; otherwise
+    the minimum-norm least-squares solution is computed too and the one with
+    the smaller residual is returned.
     """
     if tf.executing_eagerly():
         try:
@@ -500,7 +509,12 @@ def _tf_solve(a, b):
                     f"above {RESIDUAL_TOLERANCE:.0e}"
                 )
         except tf.errors.InvalidArgumentError as exc:
-            reason = str(exc).splitlines()[0]
+            x, res, reason = None, None, str(exc).splitlines()[0]
+        y = _least_squares(a, b)
+        if x is not None and bool(tf.reduce_all(tf.math.is_finite(x))):
+            _, res_y = _accepted(a, b, y)
+            if not bool(res_y < res):  # LU is as good as it gets
+                return x
         warnings.warn(
             f"solve_hermite: the system could not be solved directly ({reason}); "
             "falling back to least squares. Duplicate centres, or coplanar "
@@ -508,13 +522,20 @@ def _tf_solve(a, b):
             UserWarning,
             stacklevel=3,
         )
-        return _least_squares(a, b)
+        return y
     # Traced: no Python warning can be raised at run time, so the fallback is
     # silent; tf.cond runs only the branch taken, so the pinv costs nothing
     # when the direct solve is accepted.
     x = tf.linalg.solve(a, b)
-    ok, _ = _accepted(a, b, x)
-    return tf.cond(ok, lambda: x, lambda: _least_squares(a, b))
+    ok, res = _accepted(a, b, x)
+
+    def fallback():
+        y = _least_squares(a, b)
+        _, res_y = _accepted(a, b, y)
+        lu_better = tf.reduce_all(tf.math.is_finite(x)) & ~(res_y < res)
+        return tf.where(lu_better, x, y)
+
+    return tf.cond(ok, lambda: x, fallback)
 
 
 # --------------------------------------------------------------------------
