@@ -136,8 +136,10 @@ def test_crowded_neighbouring_bins_are_judged_point_by_point(monkeypatch):
     # Many points per bin, diagonal neighbours everywhere.
     rng = np.random.default_rng(7)
     dense = rng.integers(0, 10, (400, 3)) * 0.3 * 0.5e-6
-    for block in (1 << 20, 16, 1):  # in blocks, and through the k-d tree
+    # in one block, in many, and through the k-d tree
+    for block, tree in ((1 << 20, 1 << 12), (16, 1 << 12), (1, 0)):
         monkeypatch.setattr(weld_module, "_PAIR_BLOCK", block)
+        monkeypatch.setattr(weld_module, "_TREE_WORK", tree)
         np.testing.assert_array_equal(weld_representatives(lone, 0), [0, 0, 2])
         expected = _components_within_half_a_unit(dense, 6)
         np.testing.assert_array_equal(weld_representatives(dense, 6), expected)

@@ -17,7 +17,10 @@ apart, and uniting every occupied neighbour would chain points 0.51 units
 apart into one vertex however far the chain runs.  So the welded vertices
 are exactly the connected components of "within ``h`` in every coordinate",
 which keeps both promises; and since no two welded vertices are then within
-``h`` of each other, welding again changes nothing.
+``h`` of each other, welding again changes nothing.  Up to rounding: the bins
+are computed in float64 up to ``2**31`` bins from the anchor, so a pair whose
+distance is within about ``3e-7 h`` of exactly ``h`` may fall either way
+(the reference, comparing coordinates directly, may decide it otherwise).
 ``_weld_groups_reference`` computes those components plainly (a k-d tree);
 ``weld_groups`` gives the same answer with a few packed-key sorts (see the
 comment above it).
@@ -287,7 +290,8 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     return np.concatenate(rows), np.concatenate(cols)
 
 
-_PAIR_BLOCK = 1 << 20
+_PAIR_BLOCK = 1 << 20  # point pairs compared at once
+_TREE_WORK = 1 << 12  # above this many point pairs, a k-d tree per cell pair
 
 
 def _within_reach(points, cell, a, b, cell_bins, h):
@@ -322,7 +326,19 @@ def _within_reach(points, cell, a, b, cell_bins, h):
     axes = (cell_bins[a] != cell_bins[b]).sum(axis=1)
     unsure = np.flatnonzero(ok & (axes > 1) & ((count[sa] > 1) | (count[sb] > 1)))
     if unsure.size:
-        ok[unsure] = _any_pair_within(pts, start, count, sa[unsure], sb[unsure], h)
+        # Cells the sure links already join need no point pairs (in a dense
+        # cloud that is nearly all of them): leave those unsure links in.
+        sure = ok.copy()
+        sure[unsure] = False
+        k = start.size
+        graph = coo_matrix(
+            (np.ones(int(sure.sum()), dtype=np.int8), (sa[sure], sb[sure])),
+            shape=(k, k),
+        )
+        _, comp = connected_components(graph, directed=False)
+        rest = unsure[comp[sa[unsure]] != comp[sb[unsure]]]
+        if rest.size:
+            ok[rest] = _any_pair_within(pts, start, count, sa[rest], sb[rest], h)
     return ok
 
 
@@ -332,14 +348,16 @@ def _any_pair_within(pts, start, count, sa, sb, h):
     out = np.zeros(sa.size, dtype=bool)
     na, nb = count[sa], count[sb]
     work = na * nb
-    big = work > _PAIR_BLOCK
-    for i in np.flatnonzero(big):  # a crowded pair of cells: a k-d tree
+    big = work > _TREE_WORK
+    if big.any():
         from scipy.spatial import cKDTree
 
+        reach = np.nextafter(h, np.inf)
+    for i in np.flatnonzero(big):  # a crowded pair of cells: nearest neighbours
         pa = pts[start[sa[i]] : start[sa[i]] + na[i]]
         pb = pts[start[sb[i]] : start[sb[i]] + nb[i]]
-        hits = cKDTree(pa).query_ball_point(pb, h, p=np.inf, return_length=True)
-        out[i] = bool((hits > 0).any())
+        near, _ = cKDTree(pa).query(pb, k=1, p=np.inf, distance_upper_bound=reach)
+        out[i] = bool((near <= h).any())
     small = np.flatnonzero(~big)
     ends = np.cumsum(work[small])
     lo = 0
