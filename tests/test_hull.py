@@ -9,8 +9,9 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull, Delaunay
+from scipy.spatial.transform import Rotation
 
-from geoml_math.geometry import ConcaveHull, concave_hull, open_edges
+from geoml_math.geometry import ConcaveHull, concave_hull, edge_defects, open_edges
 from tests._meshes import read_only
 
 
@@ -228,6 +229,55 @@ def test_on_grid_subsets_the_boundary_is_closed_and_encloses_the_kept_simplices(
         assert boundary_size(points, hull.boundary) == pytest.approx(
             convex.area, rel=1e-9
         )
+
+
+def assert_convex_hull_surface(points, hull, rel=1e-9):
+    """Closed, each directed edge walked once, and the convex hull's area
+    and volume: what an infinite length promises (3-D)."""
+    assert edge_defects(points, hull.boundary, precision=None) == (0, 0)
+    e = hull.boundary[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    assert sorted(map(tuple, e.tolist())) == sorted(map(tuple, e[:, ::-1].tolist()))
+    convex = ConvexHull(points - points.mean(axis=0))
+    assert boundary_size(points, hull.boundary) == pytest.approx(convex.area, rel=rel)
+    assert boundary_measure(points, hull.boundary) == pytest.approx(
+        convex.volume, rel=rel
+    )
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_needles_along_a_rotated_grid_line_are_flat(seed):
+    # Rotated to mine-grid coordinates, Qhull's tetrahedra on a grid include
+    # "needles": four vertices along one grid line.  Every facet of one is
+    # rounding noise, so its height |det E| / largest facet is noise over
+    # noise and need not be small; it is flat all the same, and must not be
+    # kept (radius ~1e8) and wound by the sign of the noise, which left the
+    # convex hull's surface with unmatched edges.
+    grid = lattice(*[np.arange(6.0)] * 3)
+    matrix = Rotation.random(random_state=seed).as_matrix()
+    points = grid @ matrix.T * 10.0 + np.array([7.1e6, 5.3e5, 1200.0])
+    hull = concave_hull(points, np.inf)
+    assert_convex_hull_surface(points, hull)
+    # Every kept simplex is a piece of a 10 m cell: none is a needle.
+    assert circumradius(points - points.mean(axis=0), hull.simplices).max() < 9.0
+
+
+@given(
+    sizes=st.tuples(*[st.integers(3, 6)] * 3),
+    seed=st.integers(0, 2**32 - 1),
+    scale=st.floats(0.01, 1000.0),
+    offset=st.sampled_from([(0.0, 0.0, 0.0), (7.1e6, 5.3e5, 1200.0), tuple(MINE)]),
+)
+def test_rotated_grids_at_an_infinite_length_give_the_convex_hull(
+    sizes, seed, scale, offset
+):
+    grid = lattice(*[np.arange(float(n)) for n in sizes])
+    matrix = Rotation.random(random_state=seed).as_matrix()
+    points = grid @ matrix.T * scale + np.array(offset)
+    hull = concave_hull(points, np.inf)
+    # The input coordinates are rounded to eps |offset|, which moves the
+    # grid's faces off their planes by that over a cell of ``scale``.
+    rel = 1e-9 + 16 * np.finfo(float).eps * max(offset) / scale
+    assert_convex_hull_surface(points, hull, rel)
 
 
 @given(seed=st.integers(0, 2**32 - 1), p=st.floats(0.3, 0.95), far=st.booleans())

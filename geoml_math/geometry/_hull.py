@@ -40,7 +40,9 @@ _FACETS = {
 # rounding (eps times the coordinates' magnitude) of the opposite facet: its
 # volume is then zero to the precision the coordinates are known to.  Qhull's
 # triangulated output on gridded data holds such simplices, exactly flat on
-# an axis-aligned grid and flat to within about one unit once rotated.
+# an axis-aligned grid and flat to within about one unit once rotated.  So
+# is one whose vertices all lie within as much of one line (3-D; of one
+# point in 2-D): its facets are themselves flat, its height rounding.
 _FLAT_ULPS = 16.0
 
 
@@ -92,7 +94,10 @@ def _orient_and_circumradius(centred: np.ndarray, simplices: np.ndarray, tol):
     """Positively oriented simplices, their circumradii and which are flat.
 
     A simplex is flat when its smallest height, ``|det E|`` over its largest
-    facet, is at most ``tol``; flat simplices get an infinite radius.
+    facet, is at most ``tol``, or when that facet is itself flat to ``tol``
+    (its doubled size at most ``2 tol`` times the longest edge in 3-D; the
+    longest edge at most ``2 tol`` in 2-D), since the height is then rounding
+    over rounding; flat simplices get an infinite radius.
     """
     d = centred.shape[1]
     p0 = centred[simplices[:, 0]]
@@ -132,7 +137,22 @@ def _orient_and_circumradius(centred: np.ndarray, simplices: np.ndarray, tol):
                 facets[:, :, 1] - facets[:, :, 0], facets[:, :, 2] - facets[:, :, 0]
             )
         largest = np.einsum("ijk,ijk->ij", size, size).max(axis=1)
-        flat[maybe] = ~(det2[maybe] > tol * tol * largest)
+        low = ~(det2[maybe] > tol * tol * largest)
+        # A simplex whose facets are all within rounding of flat has a height
+        # that is rounding over rounding, of any size: it is flat too.  In
+        # 3-D these are "needles", four vertices along one line of a rotated
+        # grid: every facet's doubled area is at most 2 ``tol`` times the
+        # longest edge (every vertex within about ``tol`` of that edge's
+        # line).  In 2-D, the three vertices within ``tol`` of one another:
+        # the longest edge at most 2 ``tol``.  Either way ``det2`` is below
+        # the cheap bound, so such simplices are among the candidates here.
+        if d == 2:
+            low |= ~(largest > 4.0 * tol * tol)
+        else:
+            ends = v[:, [0, 0, 0, 1, 1, 2]] - v[:, [1, 2, 3, 2, 3, 3]]
+            edge2 = np.einsum("ijk,ijk->ij", ends, ends).max(axis=1)
+            low |= ~(largest > 4.0 * tol * tol * edge2)
+        flat[maybe] = low
     flat |= ~np.isfinite(radius)
     radius[flat] = np.inf
     oriented = simplices.copy()
@@ -318,10 +338,12 @@ class ConcaveHull:
     ``|u| / (2 |det E|)`` with ``u`` the closed-form circumcentre numerator.
     A simplex is flat when one of its vertices lies within rounding of the
     opposite facet: 16 ``eps`` times the coordinates' magnitude (the largest
-    before centring plus the largest after), about 3e-8 m at 7.1e6 m.  A flat
-    simplex has an infinite circumradius and is never kept, whatever
-    ``length``.  Points Qhull sets aside (exact duplicates) belong to no
-    simplex.
+    before centring plus the largest after), about 3e-8 m at 7.1e6 m; or when
+    all its vertices lie within about that of one line in 3-D (its largest
+    facet is itself flat: a "needle" along a rotated grid line, whose height
+    is rounding over rounding), or of one point in 2-D.  A flat simplex has
+    an infinite circumradius and is never kept, whatever ``length``.  Points
+    Qhull sets aside (exact duplicates) belong to no simplex.
 
     Qhull's triangulation of gridded points holds flat simplices: where the
     cells either side of a grid face split it along different diagonals, a
