@@ -11,8 +11,9 @@ Reading and writing files:
 * :func:`read_dxf` / :func:`write_dxf`: DXF 3DFACE, MESH, POLYFACE and
   POLYMESH entities (ezdxf), the file's own vertices in the file's own order.
 * :func:`read_mesh` / :func:`write_mesh`: OBJ, PLY, STL and OFF, never
-  merging vertices behind the caller's back (OBJ read here in file order;
-  OBJ and OFF written here so coordinates round-trip; the rest by trimesh).
+  merging or reordering anything behind the caller's back (OBJ, PLY and OFF
+  read here in file order, polygons fanned in place; STL through trimesh;
+  OBJ and OFF written so that coordinates round-trip).
 
 Converting meshes:
 
