@@ -604,7 +604,7 @@ def test_a_truncated_binary_ply_gets_an_error_naming_the_file(tmp_path, cut):
 
 
 def test_obj_text_beyond_space_tab_cr_and_lf_is_left_to_the_general_reader():
-    from geoml_math.adapters._files import _ODD_SPACE
+    from geoml_math.adapters._obj import _ODD_SPACE
 
     odd = set()
     for code in range(0x110000):
@@ -627,7 +627,7 @@ def test_obj_text_beyond_space_tab_cr_and_lf_is_left_to_the_general_reader():
     ],
 )
 def test_the_fast_obj_reader_reads_the_usual_files(text):
-    from geoml_math.adapters._files import _obj_fast, _obj_general
+    from geoml_math.adapters._obj import _obj_fast, _obj_general
 
     data = text.encode("ascii")
     fast = _obj_fast(data)
@@ -652,7 +652,7 @@ def test_the_fast_obj_reader_reads_the_usual_files(text):
     ],
 )
 def test_an_unusual_obj_is_left_to_the_general_reader(tmp_path, text):
-    from geoml_math.adapters._files import _obj_fast, _obj_general
+    from geoml_math.adapters._obj import _obj_fast, _obj_general
 
     data = text.encode("utf-8")
     assert _obj_fast(data) is None
@@ -741,7 +741,7 @@ def _obj_text(draw):
 
 @given(_obj_text())
 def test_the_fast_obj_readers_give_what_the_general_one_gives(case):
-    from geoml_math.adapters._files import (
+    from geoml_math.adapters._obj import (
         _obj_fast,
         _obj_general,
         _obj_table,

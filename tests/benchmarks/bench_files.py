@@ -41,10 +41,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _timing import interleaved
 from geoml_math.adapters._files import (
-    _obj_general,
     read_mesh,
     write_mesh,
 )
+from geoml_math.adapters._obj import _obj_general
 
 
 def sheet(faces: int):
