@@ -20,18 +20,19 @@ import numpy as np
 
 from geoml_math._validation import as_vector
 
-__all__ = ["chunked_contour", "weld_exact"]
+__all__ = ["chunked_contour", "grid_axes", "weld_exact"]
 
 #: Cells per block side by default (129**3 nodes, 17 MB of values a block).
 DEFAULT_CHUNK = 128
 
 
-def _axes(grid):
+def grid_axes(grid, d=3):
+    """The ``d`` axes of a contour grid, each increasing and evenly spaced."""
     axes = getattr(grid, "grid", grid)
     if isinstance(axes, (str, bytes)) or not hasattr(axes, "__len__"):
         raise TypeError("grid must be a sequence of 1-D axes or have .grid")
-    if len(axes) != 3:
-        raise ValueError(f"grid must have 3 axes, got {len(axes)}")
+    if len(axes) != d:
+        raise ValueError(f"grid must have {d} axes for {d}-D points, got {len(axes)}")
     out = []
     for i, a in enumerate(axes):
         a = as_vector(a, f"grid axis {i}")
@@ -152,7 +153,7 @@ def chunked_contour(
         raise TypeError(f"evaluate must be callable, got {type(evaluate).__name__}")
     if not isinstance(name, str):
         raise TypeError(f"name must be a string, got {type(name).__name__}")
-    ax = _axes(grid)
+    ax = grid_axes(grid)
     cells = _chunks(chunk)
     if gradient is None:
         gradient = getattr(evaluate, "gradient", None)

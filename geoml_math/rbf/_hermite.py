@@ -790,22 +790,9 @@ class HermiteRBF:
         """
         if not isinstance(name, str):
             raise TypeError(f"name must be a string, got {type(name).__name__}")
-        axes = getattr(grid, "grid", grid)
-        if isinstance(axes, (str, bytes)) or not hasattr(axes, "__len__"):
-            raise TypeError("grid must be a sequence of 1-D axes or have .grid")
-        if len(axes) != self._d:
-            raise ValueError(
-                f"grid must have {self._d} axes for {self._d}-D points, got {len(axes)}"
-            )
-        ax = []
-        for i, a in enumerate(axes):
-            a = as_vector(a, f"grid axis {i}")
-            if a.size < 2:
-                raise ValueError(f"grid axis {i} needs at least 2 nodes, got {a.size}")
-            step = np.diff(a)
-            if not (step > 0).all() or np.ptp(step) > 1e-6 * abs(step.mean()):
-                raise ValueError(f"grid axis {i} must be increasing and evenly spaced")
-            ax.append(a)
+        from geoml_math.rbf._chunked import grid_axes
+
+        ax = grid_axes(grid, self._d)
         if self._d == 3:
             n_nodes = int(np.prod([a.size for a in ax]))
             if chunk is None and n_nodes > _ONE_PIECE_NODES:
