@@ -38,16 +38,30 @@ __all__ = [
     "compare_surfaces",
 ]
 
-#: Report keys whose non-zero value is a defect: (one, many) of what it counts.
-DEFECT_KEYS = {
+#: (one, many) of what each counted defect is, for messages and legends.
+LABELS = {
+    "open_edges": ("open edge", "open edges"),
     "reversed_edges": ("reversed edge", "reversed edges"),
     "degenerate_faces": ("degenerate face", "degenerate faces"),
+    "twinned_faces": ("twinned face", "twinned faces"),
     "twinned_face_groups": ("twinned face group", "twinned face groups"),
     "touching_edges": ("touching edge", "touching edges"),
     "inward_components": (
         "closed component wound inward",
         "closed components wound inward",
     ),
+}
+
+#: Report keys whose non-zero value is a defect: (one, many) of what it counts.
+DEFECT_KEYS = {
+    key: LABELS[key]
+    for key in (
+        "reversed_edges",
+        "degenerate_faces",
+        "twinned_face_groups",
+        "touching_edges",
+        "inward_components",
+    )
 }
 
 
@@ -247,7 +261,7 @@ def defects(report: dict, *, require_closed: bool = False) -> list[str]:
         _phrase(report[key], forms) for key, forms in DEFECT_KEYS.items() if report[key]
     ]
     if require_closed and report["open_edges"]:
-        found.insert(0, _phrase(report["open_edges"], ("open edge", "open edges")))
+        found.insert(0, _phrase(report["open_edges"], LABELS["open_edges"]))
     if report["triangles"] == 0:
         found.insert(0, "no triangles")
     return found

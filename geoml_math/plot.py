@@ -51,13 +51,14 @@ _COMPONENT_COLOURS = (
     "#f4c2c2",
 )
 
-_LABELS = {
-    "open_edges": ("open edge", "open edges"),
-    "reversed_edges": ("reversed edge", "reversed edges"),
-    "touching_edges": ("touching edge", "touching edges"),
-    "degenerate_faces": ("degenerate face", "degenerate faces"),
-    "twinned_faces": ("twinned face", "twinned faces"),
-}
+# The defects drawn, in legend order.
+_DRAWN = (
+    "open_edges",
+    "reversed_edges",
+    "touching_edges",
+    "degenerate_faces",
+    "twinned_faces",
+)
 
 # Most triangles drawn with a wireframe by default.
 _WIREFRAME_TRIANGLES = 20_000
@@ -67,7 +68,9 @@ _LEGEND_COMPONENTS = 6
 
 
 def _phrase(count: int, key: str) -> str:
-    return f"{count} {_LABELS[key][count != 1]}"
+    from geoml_math._report import LABELS
+
+    return f"{count} {LABELS[key][count != 1]}"
 
 
 def _new_axes(ax, *, three_d: bool, figsize):
@@ -313,7 +316,7 @@ def plot_defects(
     found = _mesh_defects(pts, tri, precision)
     used = np.unique(found["welded"])
     origin = _display_origin(found["vertices"][used])
-    for key in ("vertices", *_LABELS):
+    for key in ("vertices", *_DRAWN):
         found[key] = found[key] - origin
     fig, ax = _new_axes(ax, three_d=True, figsize=figsize)
     ax.computed_zorder = False
@@ -383,7 +386,7 @@ def plot_defects(
     ax.view_init(elev=float(view[0]), azim=float(view[1]))
     _axis_labels(ax, origin)
 
-    counts = {key: int(len(found[key])) for key in _LABELS}
+    counts = {key: int(len(found[key])) for key in _DRAWN}
     counts["twinned_faces"] = int(found["twinned_faces"].shape[0])
     counts["degenerate_faces"] = int(found["degenerate_faces"].shape[0])
     handles = [
