@@ -33,6 +33,7 @@ from geoml_math.geometry import (
     rotation_matrix,
     sub_block_index,
 )
+from geoml_math.geometry._lattice import _HEX_CORNERS
 
 COARSEST = 64  # six levels down to unit cells
 
@@ -123,18 +124,7 @@ def bench_dyadic(targets, repeat):
 
 def block_grid(nx, ny, nz):
     ijk = sub_block_index((nx, ny, nz))
-    corner = np.array(
-        [
-            [0, 0, 0],
-            [1, 0, 0],
-            [1, 1, 0],
-            [0, 1, 0],
-            [0, 0, 1],
-            [1, 0, 1],
-            [1, 1, 1],
-            [0, 1, 1],
-        ]
-    )
+    corner = _HEX_CORNERS  # the library's VTK corner order
     node = ijk[:, None, :] + corner[None]
     return node[..., 0] + (nx + 1) * (node[..., 1] + (ny + 1) * node[..., 2])
 
