@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from geoml_math._lazy import require
+from geoml_math._lazy import foreign_errors, require
 
 __all__ = [
     "DIRECTIONS",
@@ -69,12 +69,13 @@ def _scene(points, triangles):
         raise ValueError(
             f"embree indexes vertices with int32; the mesh has {points.shape[0]}"
         )
-    scene = rtcore_scene.EmbreeScene(robust=True)
-    construction.TriangleMesh(
-        scene,
-        np.ascontiguousarray(points, dtype=np.float32),
-        np.ascontiguousarray(triangles, dtype=np.int32),
-    )
+    with foreign_errors("embree's scene build"):
+        scene = rtcore_scene.EmbreeScene(robust=True)
+        construction.TriangleMesh(
+            scene,
+            np.ascontiguousarray(points, dtype=np.float32),
+            np.ascontiguousarray(triangles, dtype=np.int32),
+        )
     return scene
 
 
@@ -109,7 +110,8 @@ def ray_parity(scene, queries, directions, step):
     while live.size:
         d = directions[live]
         origins = queries[live] + travelled[live, None] * d
-        hits = scene.run(origins.astype(np.float32), d.astype(np.float32), output=1)
+        with foreign_errors("embree's ray cast"):
+            hits = scene.run(origins.astype(np.float32), d.astype(np.float32), output=1)
         hit = hits["primID"] >= 0
         live = live[hit]
         if not live.size:

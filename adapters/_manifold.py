@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from geoml_math._lazy import require
+from geoml_math._lazy import foreign_errors, require
 
 __all__ = ["manifold_status"]
 
@@ -37,10 +37,35 @@ def manifold_status(points, triangles):
     if triangles.shape[0] == 0:
         return False, "NoTriangles"
     centre = (points.min(axis=0) + points.max(axis=0)) / 2.0
-    mesh = manifold3d.Mesh64(
-        np.ascontiguousarray(points - centre, dtype=np.float64),
-        np.ascontiguousarray(triangles, dtype=np.uint64),
-    )
-    status = manifold3d.Manifold(mesh).status()
+    with foreign_errors("manifold3d"):
+        mesh = manifold3d.Mesh64(
+            np.ascontiguousarray(points - centre, dtype=np.float64),
+            np.ascontiguousarray(triangles, dtype=np.uint64),
+        )
+        return _status_of(manifold3d, mesh)
+
+
+def _status_of(manifold3d, mesh):
+    """manifold3d's verdict on ``mesh`` as ``(ok, name)``, on 3.x and 4.x alike.
+
+    manifold3d 3.x builds a Manifold from any mesh and reports the problem in
+    ``status()``; 4.0 raises ``manifold3d.ManifoldError`` with the same
+    ``Error`` member in its ``code``.  Both are turned into the status name,
+    so no manifold3d exception type leaves this module.
+    """
+    error_type = getattr(manifold3d, "ManifoldError", None)
+    try:
+        status = manifold3d.Manifold(mesh).status()
+    except Exception as exc:
+        if error_type is None or not isinstance(exc, error_type):
+            raise
+        status = getattr(exc, "code", None)
+        if status is None:  # a 4.x error without its code: keep its words
+            return False, _camel(str(exc)) or "ManifoldError"
     name = getattr(status, "name", str(status).rsplit(".", 1)[-1])
     return name == "NoError", name
+
+
+def _camel(text):
+    """``"Not manifold"`` -> ``"NotManifold"``, as the status enum spells it."""
+    return "".join(word[:1].upper() + word[1:] for word in text.split())

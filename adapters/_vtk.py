@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from geoml_math._lazy import require
+from geoml_math._lazy import foreign_errors, require
 
 __all__ = ["inside_by_vtk"]
 
@@ -39,15 +39,16 @@ def inside_by_vtk(points, triangles, queries):
     )
     if queries.shape[0] == 0:
         return np.zeros(0, dtype=bool)
-    surface = pv.PolyData.from_regular_faces(
-        np.ascontiguousarray(points, dtype=np.float64), triangles
-    )
-    cloud = pv.PolyData(np.ascontiguousarray(queries, dtype=np.float64))
-    select = modeling.vtkSelectEnclosedPoints()
-    select.SetInputData(cloud)
-    select.SetSurfaceData(surface)
-    select.SetTolerance(TOLERANCE)
-    select.CheckSurfaceOff()
-    select.Update()
-    out = pv.wrap(select.GetOutput())
-    return np.asarray(out.point_data["SelectedPoints"]).astype(bool)
+    with foreign_errors("VTK's vtkSelectEnclosedPoints"):
+        surface = pv.PolyData.from_regular_faces(
+            np.ascontiguousarray(points, dtype=np.float64), triangles
+        )
+        cloud = pv.PolyData(np.ascontiguousarray(queries, dtype=np.float64))
+        select = modeling.vtkSelectEnclosedPoints()
+        select.SetInputData(cloud)
+        select.SetSurfaceData(surface)
+        select.SetTolerance(TOLERANCE)
+        select.CheckSurfaceOff()
+        select.Update()
+        out = pv.wrap(select.GetOutput())
+        return np.asarray(out.point_data["SelectedPoints"]).astype(bool)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from geoml_math._lazy import require
+from geoml_math._lazy import foreign_errors, require
 
 __all__ = ["fast_winding_number", "winding_number", "inside_by_winding"]
 
@@ -55,7 +55,9 @@ def fast_winding_number(points, triangles, queries):
     w : (k,) ndarray of float64
     """
     igl = _igl("inside_solid(method='fast_winding_number')")
-    return np.asarray(igl.fast_winding_number(*_args(points, triangles, queries)))
+    with foreign_errors("libigl's fast_winding_number"):
+        w = igl.fast_winding_number(*_args(points, triangles, queries))
+    return np.asarray(w)
 
 
 def winding_number(points, triangles, queries):
@@ -74,7 +76,9 @@ def winding_number(points, triangles, queries):
     igl = _igl("inside_solid(method='winding_number')")
     if queries.shape[0] == 0:
         return np.zeros(0)
-    return np.asarray(igl.winding_number(*_args(points, triangles, queries)))
+    with foreign_errors("libigl's winding_number"):
+        w = igl.winding_number(*_args(points, triangles, queries))
+    return np.asarray(w)
 
 
 def inside_by_winding(points, triangles, queries, *, exact=False):
