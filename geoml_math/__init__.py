@@ -10,8 +10,13 @@ Submodules (imported on demand, so ``import geoml_math`` stays light):
 * :mod:`geoml_math.interpolate`: cubic splines and cubic convolution on grids
   (TensorFlow).
 * :mod:`geoml_math.testing`: comparison helpers for tests.
+
+Every warning the library raises is a :class:`GeomlWarning` (a
+``UserWarning``), importable from here.
 """
+
+from geoml_math._warnings import GeomlWarning
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__"]
+__all__ = ["GeomlWarning", "__version__"]

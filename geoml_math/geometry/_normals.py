@@ -28,6 +28,7 @@ import numpy as np
 
 from geoml_math._numeric import FLOAT, INDEX
 from geoml_math._validation import as_int, as_points, as_vector
+from geoml_math._warnings import GeomlWarning
 
 __all__ = ["point_normals"]
 
@@ -235,7 +236,7 @@ def point_normals(points, k=12, orient="concave"):
 
     Warns
     -----
-    UserWarning
+    GeomlWarning
         When some piece's most confident root is below 0.02 with
         ``orient="concave"``: that piece reads as flat and its sign is
         arbitrary.
@@ -334,7 +335,7 @@ def point_normals(points, k=12, orient="concave"):
             f"piece(s) read as flat (best root confidence {worst:.3g} < "
             f"{FLAT_CONFIDENCE}), so their sign is arbitrary; pass a vector "
             "orient to fix it",
-            UserWarning,
+            GeomlWarning,
             stacklevel=2,
         )
     return _propagate(forest, normals, roots)[rank]

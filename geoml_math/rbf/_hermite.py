@@ -11,6 +11,7 @@ import tensorflow as tf
 
 from geoml_math import _dask
 from geoml_math._validation import as_float, as_int, as_points, as_vector
+from geoml_math._warnings import GeomlWarning
 from geoml_math.rbf._system import (
     _assemble,
     _check_basis,
@@ -186,7 +187,7 @@ class HermiteRBF:
 
     Warns
     -----
-    UserWarning
+    GeomlWarning
         When duplicate points are merged; when the centres and off-surface
         points of the thin-plate or linear basis are coplanar (collinear in
         2-D), as with a single point and its normal, so the system is
@@ -453,7 +454,7 @@ class HermiteRBF:
                 f"{int(j[0])}) carry equal values and compatible normals; one "
                 "copy of each is kept (one with a normal where a copy has one) "
                 "and the others are ignored",
-                UserWarning,
+                GeomlWarning,
                 stacklevel=3,
             )
         self._unique = np.flatnonzero(unique)
@@ -528,7 +529,7 @@ class HermiteRBF:
                     "singular; falling back to least squares, the minimum-norm "
                     "solution, whose drift has no slope in the directions the "
                     "data leave open",
-                    UserWarning,
+                    GeomlWarning,
                     stacklevel=3,
                 )
                 drift_basis = vt[:rank].T

@@ -27,6 +27,8 @@ import warnings
 import numpy as np
 import tensorflow as tf
 
+from geoml_math._warnings import GeomlWarning
+
 __all__ = ["solve_hermite", "field", "BASES"]
 
 BASES = ("cubic", "thin_plate", "linear")
@@ -395,7 +397,8 @@ def solve_hermite(
     singular system (duplicates with equal values) that is least squares,
     which still passes through every centre.
 
-    Run eagerly, the fallback issues a ``UserWarning`` saying why. Inside
+    Run eagerly, the fallback issues a :class:`~geoml_math.GeomlWarning`
+    saying why. Inside
     ``tf.function`` the same check chooses the branch with ``tf.cond`` at run
     time, where no Python warning can be raised: the fallback is silent
     there (compare ``field`` at the centres with the values to detect it).
@@ -519,7 +522,7 @@ def _tf_solve(a, b):
             f"solve_hermite: the system could not be solved directly ({reason}); "
             "falling back to least squares. Duplicate centres, or coplanar "
             "centres with a linear drift and no gradients, make it singular.",
-            UserWarning,
+            GeomlWarning,
             stacklevel=3,
         )
         return y
@@ -629,7 +632,7 @@ def _solve_dense(assemble, b, *, what="the RBF system"):
     warnings.warn(
         f"{what} could not be solved directly ({reason}); falling back to least "
         "squares, so the field may not pass through every point",
-        UserWarning,
+        GeomlWarning,
         stacklevel=3,
     )
     return sla.lstsq(assemble(), b, check_finite=False)[0]
