@@ -12,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from geoml_math.geometry import components, edge_defects, open_edges, reversed_edges
-from geoml_math.geometry._edges import _defect_counts, edge_table
+from geoml_math.geometry._edges import count_edge_defects, edge_table
 
 MINE = np.array([6e6, 6e6, 1e3])
 
@@ -74,7 +74,7 @@ def test_a_pyvista_cylinder_torn_into_a_soup_counts_as_closed():
 def test_unwelded_without_welding_would_be_all_open():
     """The weld is what closes it: raw indices see every edge once."""
     p, t = soup(*box())
-    assert _defect_counts(t, len(p)) == (36, 0)
+    assert count_edge_defects(t, len(p)) == (36, 0)
 
 
 def test_an_edge_shared_by_three_triangles_is_not_open_but_is_reversed_once():
@@ -220,7 +220,7 @@ def test_edge_table_matches_a_plain_count(n, m, seed):
     assert [keys[e] for e in table.edge] == [tuple(sorted(h)) for h in half]
     assert table.directed_count.tolist() == [directed[h] for h in half]
     assert table.forward.tolist() == [a <= b for a, b in half]
-    assert _defect_counts(tri, n) == (
+    assert count_edge_defects(tri, n) == (
         sum(1 for k in keys if und[k] == 1),
         sum(1 for h in directed if directed[h] > 1),
     )

@@ -11,7 +11,7 @@ from hypothesis.extra.numpy import arrays
 
 import geoml_math.geometry._weld as weld_module
 from geoml_math.geometry import open_edges, weld
-from geoml_math.geometry._edges import _defect_counts
+from geoml_math.geometry._edges import count_edge_defects
 from geoml_math.geometry._weld import (
     _weld_groups_reference,
     weld_groups,
@@ -192,7 +192,7 @@ def test_libigl_remove_duplicate_vertices_splits_copies_across_a_boundary():
     # the copies fall in different cells.
     sv, _, _, sf = igl.remove_duplicate_vertices(p, t, 1e-6)
     # Count libigl's own edges, without welding them again.
-    n_open, _ = _defect_counts(np.asarray(sf, dtype=np.int64), len(sv))
+    n_open, _ = count_edge_defects(np.asarray(sf, dtype=np.int64), len(sv))
     assert n_open > 0
     assert len(sv) > len(weld(p, t)[0]) == len(icosphere(2)[0])
 

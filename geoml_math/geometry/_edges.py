@@ -16,18 +16,13 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
+from geoml_math._triangles import half_edge_keys, half_edges, pieces
 from geoml_math._validation import as_mesh
-from geoml_math.geometry._weld import _check_precision, _packed_order, _representatives
+from geoml_math.geometry._weld import check_precision, packed_order, representatives
 
 __all__ = ["edge_defects", "open_edges", "reversed_edges", "components"]
-
-# Largest vertex count whose packed key ``(low * n + high) * 2 + backward``
-# fits in a signed 64-bit integer.
-_PACK_LIMIT = 2_147_483_647
 
 
 class EdgeTable(NamedTuple):
@@ -56,46 +51,7 @@ class EdgeTable(NamedTuple):
     forward: np.ndarray
 
 
-def _half_edges(triangles: np.ndarray):
-    """Source and destination of the ``3 m`` half-edges, in table order."""
-    src = triangles.reshape(-1)
-    dst = np.roll(triangles, -1, axis=1).reshape(-1)
-    return src, dst
-
-
-_CHUNK = 1 << 13
-_COUNT_CHUNK = 1 << 15
-
-
-def _edge_keys(triangles: np.ndarray, n_vertices: int) -> np.ndarray | None:
-    """One int64 key per half-edge: ``(low * n + high) * 2 + backward``.
-
-    Sorting the keys groups the half-edges by undirected edge (``key >> 1``)
-    and, within it, by direction.  None when ``n_vertices`` is too large to
-    pack.  Built in cache-sized blocks of triangles.
-    """
-    if n_vertices > _PACK_LIMIT:
-        return None
-    m = triangles.shape[0]
-    key = np.empty(3 * m, dtype=INDEX)
-    out = key.reshape(m, 3)
-    n2 = 2 * n_vertices
-    for s in range(0, m, _CHUNK):
-        e = min(m, s + _CHUNK)
-        # One contiguous row per corner: the arithmetic runs on contiguous
-        # vectors, not on strided columns (faster than np.roll of the block).
-        corner = triangles[s:e].T.copy()
-        for j in range(3):
-            src, dst = corner[j], corner[(j + 1) % 3]
-            k = np.minimum(src, dst)
-            backward = k != src
-            k *= n2
-            high = np.maximum(src, dst)
-            high <<= 1
-            high |= backward
-            k += high
-            out[s:e, j] = k
-    return key
+_COUNT_CHUNK = 1 << 15  # sorted keys per block of count_edge_defects
 
 
 def edge_table(triangles: np.ndarray, n_vertices: int) -> EdgeTable:
@@ -150,7 +106,7 @@ def edge_table(triangles: np.ndarray, n_vertices: int) -> EdgeTable:
     Derived counts: open edges are ``(edge_count == 1).sum()``; the number
     of directed edges walked more than once the same way is
     ``((directed_count > 1) / directed_count).sum()`` (each such directed
-    edge counted once), or more simply ``_defect_counts``. An edge
+    edge counted once), or more simply ``count_edge_defects``. An edge
     shared by exactly two triangles walking it in opposite directions has
     ``edge_count == 2`` and ``directed_count == 1`` for both half-edges.
 
@@ -169,12 +125,12 @@ def edge_table(triangles: np.ndarray, n_vertices: int) -> EdgeTable:
     """
     triangles = np.asarray(triangles, dtype=INDEX).reshape(-1, 3)
     n_half = triangles.size
-    src, dst = _half_edges(triangles)
+    src, dst = half_edges(triangles)
     forward = src <= dst
-    key = _edge_keys(triangles, int(n_vertices))
+    key = half_edge_keys(triangles, int(n_vertices))
     if key is not None:
         # Stable argsort as one np.sort of keys carrying their position.
-        order, skey = _packed_order(key, max(1, int(n_vertices) ** 2).bit_length() + 1)
+        order, skey = packed_order(key, max(1, int(n_vertices) ** 2).bit_length() + 1)
         ukey = skey >> 1
     else:  # pragma: no cover - needs > 2.1e9 vertices
         lo = np.minimum(src, dst)
@@ -212,7 +168,7 @@ def edge_table(triangles: np.ndarray, n_vertices: int) -> EdgeTable:
     return EdgeTable(edge, edge_count, directed_count, vertices, forward)
 
 
-def _defect_counts(triangles: np.ndarray, n_vertices: int) -> tuple[int, int]:
+def count_edge_defects(triangles: np.ndarray, n_vertices: int) -> tuple[int, int]:
     """(open, reversed) counts of already welded, validated triangles.
 
     Cheaper than :func:`edge_table` when only the counts are wanted: one
@@ -223,7 +179,7 @@ def _defect_counts(triangles: np.ndarray, n_vertices: int) -> tuple[int, int]:
     n_half = triangles.size
     if n_half == 0:
         return 0, 0
-    key = _edge_keys(triangles, n_vertices)
+    key = half_edge_keys(triangles, n_vertices)
     if key is None:  # pragma: no cover - needs > 2.1e9 vertices
         t = edge_table(triangles, n_vertices)
         first = np.unique(t.edge * 2 + ~t.forward, return_counts=True)[1]
@@ -317,8 +273,8 @@ def edge_defects(points, triangles, precision=DEFAULT_PRECISION):
     >>> edge_defects(pts, np.vstack([tri[:1, ::-1], tri[1:]]))
     (0, 3)
     """
-    tri, n = _welded(points, triangles, precision)
-    return _defect_counts(tri, n)
+    tri, n = _weld_indices(points, triangles, precision)
+    return count_edge_defects(tri, n)
 
 
 def open_edges(points, triangles, precision=DEFAULT_PRECISION):
@@ -476,42 +432,11 @@ def components(points, triangles, precision=DEFAULT_PRECISION):
     >>> count, labels.tolist()
     (2, [0, 1, 1])
     """
-    tri, n = _welded(points, triangles, precision)
-    return _components(tri, n)
+    tri, n = _weld_indices(points, triangles, precision)
+    return pieces(tri, n)
 
 
-def _components(triangles: np.ndarray, n_vertices: int):
-    """(count, labels) of welded, validated triangles, vertex-connected."""
-    m = triangles.shape[0]
-    if m == 0:
-        return 0, np.zeros(0, dtype=INDEX)
-    # Vertex graph with edges (t0, t1) and (t0, t2): a triangle's corners
-    # share a component, and so do triangles sharing a vertex.
-    rows = np.concatenate([triangles[:, 0], triangles[:, 0]])
-    cols = np.concatenate([triangles[:, 1], triangles[:, 2]])
-    if n_vertices < 2**31:
-        rows = rows.astype(np.int32)
-        cols = cols.astype(np.int32)
-    graph = coo_matrix(
-        (np.ones(rows.size, dtype=np.int8), (rows, cols)),
-        shape=(n_vertices, n_vertices),
-    ).tocsr()
-    _, vertex_label = connected_components(graph, directed=False)
-    label = vertex_label[triangles[:, 0]].astype(INDEX, copy=False)
-    # Number the pieces in order of their first triangle.
-    count = int(label.max()) + 1
-    first = np.empty(count, dtype=INDEX)
-    first[label[::-1]] = np.arange(m - 1, -1, -1, dtype=INDEX)
-    used = np.zeros(count, dtype=bool)
-    used[label] = True
-    firsts = first[used]
-    ids = np.flatnonzero(used)
-    rank = np.full(count, -1, dtype=INDEX)
-    rank[ids[np.argsort(firsts, kind="stable")]] = np.arange(ids.size, dtype=INDEX)
-    return int(ids.size), rank[label]
-
-
-def _welded(points, triangles, precision):
+def _weld_indices(points, triangles, precision):
     """Validate and weld once: (welded triangles, vertex count to pack with).
 
     The triangles index each welded vertex by its first point, so they
@@ -520,9 +445,15 @@ def _welded(points, triangles, precision):
     if precision is None:  # trust the caller's indices: no welding
         pts, tri = as_mesh(points, triangles)
         return tri, pts.shape[0]
-    precision = _check_precision(precision)
+    precision = check_precision(precision)
     pts, tri = as_mesh(points, triangles)
     if pts.shape[0] == 0:
         return tri, 0
-    rep, _, _ = _representatives(pts, precision)
+    rep, _, _ = representatives(pts, precision)
     return (tri if rep is None else np.take(rep, tri)), pts.shape[0]
+
+
+# Old names, kept until _report.py switches to count_edge_defects and
+# geoml_math._triangles.pieces (issue 13).
+_defect_counts = count_edge_defects
+_components = pieces

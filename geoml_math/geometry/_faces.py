@@ -12,6 +12,12 @@ from itertools import chain
 import numpy as np
 
 from geoml_math._numeric import FLOAT, INDEX, SINGLE_VALUED_TOLERANCE
+from geoml_math._triangles import (
+    fan_rows,
+    triangle_areas,
+    triangle_cross,
+    volume_determinants,
+)
 from geoml_math._validation import as_float, as_mesh, as_points
 
 __all__ = [
@@ -195,15 +201,10 @@ def fan_triangulation(faces):
         if arr.size and arr.min() < 0:
             row = int(np.flatnonzero((arr < 0).any(axis=1))[0])
             raise ValueError(f"faces hold a negative index (first at face {row})")
-        k = arr.shape[1]
+        f, k = arr.shape
         if k == 3:
             return np.array(arr, dtype=INDEX)
-        j = np.arange(1, k - 1)
-        out = np.empty((arr.shape[0], k - 2, 3), dtype=INDEX)
-        out[:, :, 0] = arr[:, :1]
-        out[:, :, 1] = arr[:, j]
-        out[:, :, 2] = arr[:, j + 1]
-        return out.reshape(-1, 3)
+        return arr.reshape(-1)[fan_rows(np.full(f, k, dtype=INDEX))]
 
     flat, lengths = _flatten_faces(faces)
     if lengths.size == 0:
@@ -220,46 +221,14 @@ def fan_triangulation(faces):
             np.searchsorted(np.cumsum(lengths), np.argmax(flat < 0), side="right")
         )
         raise ValueError(f"faces hold a negative index (first at face {face})")
-    start = np.concatenate([[0], np.cumsum(lengths)[:-1]])
-    n_tri = lengths - 2
-    face_of = np.repeat(np.arange(lengths.size), n_tri)
-    first_tri = np.cumsum(n_tri) - n_tri
-    k = np.arange(face_of.size, dtype=INDEX) - first_tri[face_of]
-    base = start[face_of]
-    return np.column_stack([flat[base], flat[base + k + 1], flat[base + k + 2]])
+    return flat[fan_rows(lengths)]
 
 
 def _corners(points: np.ndarray, triangles: np.ndarray):
     return tuple(np.take(points, triangles[:, k], axis=0) for k in range(3))
 
 
-_CHUNK = 1 << 14
-
-
-def _face_cross(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """(m, 3) cross products ``(p1 - p0) x (p2 - p0)``: twice the area vector.
-
-    Computed in cache-sized blocks of triangles (about twice as fast as whole
-    arrays at 1e6 triangles).
-    """
-    m = triangles.shape[0]
-    out = np.empty((m, 3), dtype=FLOAT)
-    for s in range(0, m, _CHUNK):
-        e = min(m, s + _CHUNK)
-        t = triangles[s:e]
-        p0 = np.take(points, t[:, 0], axis=0)
-        u = np.take(points, t[:, 1], axis=0)
-        u -= p0
-        v = np.take(points, t[:, 2], axis=0)
-        v -= p0
-        o = out[s:e]
-        np.multiply(u[:, 1], v[:, 2], out=o[:, 0])
-        o[:, 0] -= u[:, 2] * v[:, 1]
-        np.multiply(u[:, 2], v[:, 0], out=o[:, 1])
-        o[:, 1] -= u[:, 0] * v[:, 2]
-        np.multiply(u[:, 0], v[:, 1], out=o[:, 2])
-        o[:, 2] -= u[:, 1] * v[:, 0]
-    return out
+_CHUNK = 1 << 14  # vertices per block of vertex_normals' normalization
 
 
 def vertex_normals(points, triangles):
@@ -310,7 +279,7 @@ def vertex_normals(points, triangles):
 
     pts, tri = as_mesh(points, triangles)
     n, m = pts.shape[0], tri.shape[0]
-    cross = _face_cross(pts, tri)
+    cross = triangle_cross(pts, tri)
     # Vertex-by-triangle incidence (column t holds t's three corners) times
     # the cross products: the per-vertex sums in one compiled pass.
     # 32-bit indices when they fit, as SciPy would store them anyway: built
@@ -377,8 +346,7 @@ def area(points, triangles):
     pts, tri = as_mesh(points, triangles)
     if tri.shape[0] == 0:
         return 0.0
-    cross = _face_cross(pts, tri)
-    return float(0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross)).sum())
+    return float(triangle_areas(pts, tri).sum())
 
 
 def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
@@ -500,9 +468,7 @@ def signed_volume(points, triangles):
     pts, tri = as_mesh(points, triangles)
     if tri.shape[0] == 0:
         return 0.0
-    centred = pts - pts.mean(axis=0)
-    a, b, c = _corners(centred, tri)
-    det = np.einsum("ij,ij->i", a, np.cross(b, c))
+    det = volume_determinants(pts, tri, pts.mean(axis=0))
     return float(det.sum() / 6.0)
 
 

@@ -16,8 +16,9 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
+from geoml_math._triangles import degenerate_triangles, edge_keys, half_edges
 from geoml_math._validation import as_mesh
-from geoml_math.geometry._weld import _check_precision, weld_groups
+from geoml_math.geometry._weld import check_precision, weld_groups
 
 __all__ = ["drop_degenerate_faces", "split_touching_edges"]
 
@@ -31,24 +32,6 @@ _ANGLE_ULPS = 64.0
 _TRIPLE_KEY_LIMIT = 1_600_000
 
 
-def _degenerate(welded: np.ndarray) -> np.ndarray:
-    """(m,) bool: two corners of the triangle on one welded vertex."""
-    a, b, c = welded[:, 0], welded[:, 1], welded[:, 2]
-    return (a == b) | (b == c) | (c == a)
-
-
-def _half_edges(welded: np.ndarray):
-    """Source and destination of half-edge ``3 t + k``: corner k to k + 1."""
-    return welded.reshape(-1), np.roll(welded, -1, axis=1).reshape(-1)
-
-
-def _edge_keys(src: np.ndarray, dst: np.ndarray, n_vertices: int) -> np.ndarray:
-    """One int64 key per undirected edge, ``low * n + high``."""
-    if n_vertices > 3_000_000_000:  # pragma: no cover - keys would overflow
-        raise ValueError(f"{n_vertices} welded vertices are too many to pack edge keys")
-    return np.minimum(src, dst) * n_vertices + np.maximum(src, dst)
-
-
 def _lookup(table: np.ndarray, keys: np.ndarray):
     """Positions of ``keys`` in the sorted unique ``table``, and which hit."""
     pos = np.searchsorted(table, keys)
@@ -58,7 +41,7 @@ def _lookup(table: np.ndarray, keys: np.ndarray):
     return pos, table[pos] == keys
 
 
-def _twin_groups(welded: np.ndarray, degenerate: np.ndarray, n_vertices: int):
+def twin_groups(welded: np.ndarray, degenerate: np.ndarray, n_vertices: int):
     """Groups of non-degenerate faces on the same set of three welded vertices.
 
     Parameters
@@ -192,7 +175,7 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
     >>> len(drop_degenerate_faces(pts_fin, np.vstack([tri, fin]))[1])
     12
     """
-    precision = _check_precision(precision)
+    precision = check_precision(precision)
     pts, tri = as_mesh(points, triangles)
     m = tri.shape[0]
     if m == 0:
@@ -201,16 +184,16 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
     n_welded = first.shape[0]
     welded = group[tri]
 
-    degenerate = _degenerate(welded)
-    twin, waiting = _twin_groups(welded, degenerate, n_welded)
+    degenerate = degenerate_triangles(welded)
+    twin, waiting = twin_groups(welded, degenerate, n_welded)
     alive = ~(degenerate | twin)
     if waiting.size == 0:
         return pts, tri[alive]
 
     # Count, on the surface as it stands, only the edges of waiting faces:
     # only half-edges joining two corners of waiting faces can be among them.
-    ws, wd = _half_edges(welded[waiting])
-    wkey = _edge_keys(ws, wd, n_welded).reshape(-1, 3)
+    ws, wd = half_edges(welded[waiting])
+    wkey = edge_keys(ws, wd, n_welded).reshape(-1, 3)
     watched = np.unique(wkey)
     mark = np.zeros(n_welded, dtype=bool)
     mark[ws] = True
@@ -219,7 +202,7 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
     marked &= alive[:, None]
     near = np.flatnonzero(marked)
     flat = welded.reshape(-1)
-    nkey = _edge_keys(flat[near], flat[near - near % 3 + (near + 1) % 3], n_welded)
+    nkey = edge_keys(flat[near], flat[near - near % 3 + (near + 1) % 3], n_welded)
     pos, hit = _lookup(watched, nkey)
     count = np.bincount(pos[hit], minlength=watched.size)
     edge_of = np.searchsorted(watched, wkey)
@@ -387,7 +370,7 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     >>> out[0] is pts and out[1] is tri
     True
     """
-    precision = _check_precision(precision)
+    precision = check_precision(precision)
     pts, tri = as_mesh(points, triangles)
     given = (
         points if isinstance(points, np.ndarray) else pts,
@@ -400,8 +383,8 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     n_welded = first.shape[0]
     wpts = pts[first]
     welded = group[tri]
-    src, dst = _half_edges(welded)
-    key = _edge_keys(src, dst, n_welded)
+    src, dst = half_edges(welded)
+    key = edge_keys(src, dst, n_welded)
     sk = np.sort(key)
     new = np.empty(sk.size, dtype=bool)
     new[0] = True
@@ -478,3 +461,9 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     out_tri.reshape(-1)[corners] = new_index[piece]
     out_pts = np.concatenate([wpts, wpts[sv[is_copy]]])
     return out_pts, out_tri
+
+
+# Old names, kept until plot.py switches to
+# geoml_math._triangles.degenerate_triangles and twin_groups (issue 13).
+_degenerate = degenerate_triangles
+_twin_groups = twin_groups

@@ -50,7 +50,7 @@ _FORWARD = np.array(
 )
 
 
-def _check_precision(precision) -> int:
+def check_precision(precision) -> int:
     precision = as_int(precision, "precision")
     if abs(precision) > MAX_PRECISION:
         raise ValueError(
@@ -172,7 +172,7 @@ def _bits(n: int) -> int:
     return max(1, int(n - 1).bit_length())
 
 
-def _packed_order(key: np.ndarray, key_bits: int):
+def packed_order(key: np.ndarray, key_bits: int):
     """Stable argsort of non-negative int64 keys below ``2**key_bits``.
 
     Returns ``(order, sorted_keys)``.
@@ -206,7 +206,7 @@ def _cells(bins: np.ndarray):
     """(cell of each point, number of cells): points sharing a bin."""
     n = bins.shape[0]
     hb = 63 - _bits(n)
-    order, skey = _packed_order(_top_bits(_hash(bins), hb), hb)
+    order, skey = packed_order(_top_bits(_hash(bins), hb), hb)
     start = _run_starts(skey)
     sbins = np.take(bins, order, axis=0)
     differ = sbins[1:, 0] != sbins[:-1, 0]
@@ -250,7 +250,7 @@ def _candidates(cell_bins: np.ndarray) -> np.ndarray:
     rim = ((low == 0) | (low == _BLOCK_MASK)).any(axis=1)
     hb = 63 - _bits(g)
     blocks = np.ascontiguousarray(cell_bins >> _BLOCK_BITS)
-    order, skey = _packed_order(_top_bits(_hash(blocks), hb), hb)
+    order, skey = packed_order(_top_bits(_hash(blocks), hb), hb)
     alone_sorted = np.ones(g + 1, dtype=bool)
     if g > 1:
         same = skey[1:] == skey[:-1]
@@ -563,7 +563,7 @@ def _exact_copies(points: np.ndarray):
     return distinct, np.take(compact, rep)
 
 
-def _representatives(points: np.ndarray, precision: int):
+def representatives(points: np.ndarray, precision: int):
     """(rep or None for the identity, lo, hi); see weld_representatives."""
     n = points.shape[0]
     lo, hi, h, anchor = _check_span(points, precision)
@@ -635,7 +635,7 @@ def weld_representatives(points: np.ndarray, precision: int = DEFAULT_PRECISION)
     n = points.shape[0]
     if n == 0:
         return np.zeros(0, dtype=INDEX)
-    rep, _, _ = _representatives(points, precision)
+    rep, _, _ = representatives(points, precision)
     return np.arange(n, dtype=INDEX) if rep is None else rep
 
 
@@ -648,7 +648,7 @@ def _scaled(x: np.ndarray, precision: int) -> np.ndarray:
 
 def _dense_rank(values: np.ndarray) -> np.ndarray:
     """Dense rank (0 for the smallest) of non-negative int64 values."""
-    order, sv = _packed_order(values, _bits(int(values.max()) + 1))
+    order, sv = packed_order(values, _bits(int(values.max()) + 1))
     rank = np.empty(values.shape[0], dtype=INDEX)
     rank[order] = np.cumsum(_run_starts(sv), dtype=INDEX) - 1
     return rank
@@ -674,7 +674,7 @@ def _refine(order: np.ndarray, skey: np.ndarray, values):
     run = np.cumsum(_run_starts(skey[pos]), dtype=INDEX) - 1
     rank = _dense_rank(values(sub))
     rb = _bits(int(rank.max()) + 1)
-    perm, k2 = _packed_order((run << rb) | rank, _bits(int(run[-1]) + 1) + rb)
+    perm, k2 = packed_order((run << rb) | rank, _bits(int(run[-1]) + 1) + rb)
     order[pos] = sub[perm]
     return pos, k2
 
@@ -861,7 +861,7 @@ def _weld_groups(points, precision, dedupe=True):
         out = _weld_groups_one_sort(points, lo, hi, h, anchor, precision)
         if out is not None:
             return out
-    rep, lo, hi = _representatives(points, precision)
+    rep, lo, hi = representatives(points, precision)
     if rep is None:  # every point a vertex of its own
         order = _rounded_order(points, None, lo, hi, precision)
         group = np.empty(n, dtype=INDEX)
@@ -931,7 +931,12 @@ def weld(points, triangles, precision=DEFAULT_PRECISION):
     >>> len(p), t.tolist()
     (4, [[0, 3, 1], [2, 3, 1], [2, 3, 1]])
     """
-    precision = _check_precision(precision)
+    precision = check_precision(precision)
     pts, tri = as_mesh(points, triangles)
     group, first = weld_groups(pts, precision)
     return np.take(pts, first, axis=0), np.take(group, tri)
+
+
+# Old names, kept until their callers in geometry/_sheet.py and plot.py switch
+# (issue 13): check_precision is the name.
+_check_precision = check_precision

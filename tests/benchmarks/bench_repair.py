@@ -33,7 +33,7 @@ from geoml_math.geometry import (
     split_touching_edges,
     weld,
 )
-from geoml_math.geometry._edges import _defect_counts
+from geoml_math.geometry._edges import count_edge_defects
 
 _CUBE = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
                   [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)  # fmt: skip
@@ -118,7 +118,7 @@ def main():
             ("trimesh cleanup (peer)", t_peer, len(pt), edge_defects(pp, pt)),
             ("geoml weld (floor)", t_weld, None, None),
             ("drop_degenerate_faces", t_drop, len(dt), edge_defects(dp, dt)),
-            ("split_touching_edges", t_split, len(st), _defect_counts(st, len(sp))),
+            ("split_touching_edges", t_split, len(st), count_edge_defects(st, len(sp))),
         ]
         for step, secs, kept, defects in rows:
             kept_s = f"{kept:>9}" if kept is not None else f"{'':>9}"

@@ -1,0 +1,324 @@
+"""Per-triangle kernels: fans, edges, areas, volumes, pieces (private).
+
+The one home of the small passes over a triangulation's corners that the
+geometry, the adapters, the CLI report and the plots all make.  Arrays in,
+arrays out, NumPy and SciPy only; nothing here validates (callers pass
+``(m, 3)`` int64 triangles already checked) and nothing welds (pass welded
+triangles where coincident vertices should count as one).
+
+Half-edge ``3 t + k`` of triangle ``t`` runs from corner ``k`` to corner
+``(k + 1) % 3``: ``(t0, t1)``, ``(t1, t2)``, ``(t2, t0)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geoml_math._numeric import FLOAT, INDEX
+
+__all__ = [
+    "fan_rows",
+    "fan_faces",
+    "half_edges",
+    "edge_keys",
+    "half_edge_keys",
+    "HALF_EDGE_PACK_LIMIT",
+    "degenerate_triangles",
+    "triangle_cross",
+    "triangle_areas",
+    "volume_determinants",
+    "pieces",
+]
+
+# ---------------------------------------------------------------------------
+# Fans
+# ---------------------------------------------------------------------------
+
+
+def fan_rows(counts) -> np.ndarray:
+    """Positions of the fan triangles of faces given by their corner counts.
+
+    Parameters
+    ----------
+    counts : (f,) array_like of int
+        The number of corners of each face; the faces' corners lie one after
+        another in one flat array.
+
+    Returns
+    -------
+    rows : (t, 3) ndarray of int64
+        Positions in that flat array of each triangle's corners, face by
+        face: the face ``a b c d ...`` gives ``(a, b, c), (a, c, d), ...``,
+        ``max(count - 2, 0)`` triangles per face (none for a face of fewer
+        than three corners).
+
+    Examples
+    --------
+    >>> fan_rows([4, 3]).tolist()
+    [[0, 1, 2], [0, 2, 3], [4, 5, 6]]
+    """
+    counts = np.asarray(counts, dtype=INDEX)
+    starts = np.cumsum(counts) - counts  # each face's first corner
+    if counts.size and (counts == counts[0]).all():
+        k = int(counts[0])
+        step = np.arange(1, k - 1)
+        rows = np.empty((len(counts), max(k - 2, 0), 3), dtype=INDEX)
+        rows[:, :, 0] = starts[:, None]
+        rows[:, :, 1] = starts[:, None] + step
+        rows[:, :, 2] = starts[:, None] + step + 1
+        return rows.reshape(-1, 3)
+    fans = np.maximum(counts - 2, 0)
+    face = np.repeat(np.arange(len(counts), dtype=INDEX), fans)
+    step = np.arange(face.size, dtype=INDEX) - np.repeat(np.cumsum(fans) - fans, fans)
+    step += 1
+    first = starts[face]
+    return np.column_stack([first, first + step, first + step + 1])
+
+
+def fan_faces(counts) -> np.ndarray:
+    """The face each triangle of :func:`fan_rows` (same ``counts``) comes from.
+
+    Examples
+    --------
+    >>> fan_faces([4, 2, 3]).tolist()
+    [0, 0, 2]
+    """
+    counts = np.asarray(counts, dtype=INDEX)
+    return np.repeat(np.arange(len(counts), dtype=INDEX), np.maximum(counts - 2, 0))
+
+
+# ---------------------------------------------------------------------------
+# Edges
+# ---------------------------------------------------------------------------
+
+
+def half_edges(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Source and destination of the ``3 m`` half-edges, in half-edge order.
+
+    Examples
+    --------
+    >>> src, dst = half_edges(np.array([[0, 1, 2]]))
+    >>> src.tolist(), dst.tolist()
+    ([0, 1, 2], [1, 2, 0])
+    """
+    return triangles.reshape(-1), np.roll(triangles, -1, axis=1).reshape(-1)
+
+
+#: Most vertices for which a directed half-edge key (:func:`half_edge_keys`)
+#: ``(low * n + high) * 2 + backward`` fits in a signed 64-bit integer.
+HALF_EDGE_PACK_LIMIT = 2_147_483_647
+
+# Most vertices for which an undirected key ``low * n + high`` fits.
+_EDGE_PACK_LIMIT = 3_000_000_000
+
+
+def edge_keys(src: np.ndarray, dst: np.ndarray, n_vertices: int) -> np.ndarray:
+    """One int64 key per *undirected* edge ``(src, dst)``: ``low * n + high``.
+
+    Both directions of an edge get the same key; ``key // n`` and ``key % n``
+    give back its ends, lower first.
+
+    Raises
+    ------
+    ValueError
+        Past 3e9 vertices, where the keys would overflow.
+
+    Examples
+    --------
+    >>> edge_keys(np.array([0, 2]), np.array([2, 0]), 3).tolist()
+    [2, 2]
+    """
+    if n_vertices > _EDGE_PACK_LIMIT:  # pragma: no cover - keys would overflow
+        raise ValueError(f"{n_vertices} welded vertices are too many to pack edge keys")
+    return np.minimum(src, dst) * n_vertices + np.maximum(src, dst)
+
+
+_KEY_CHUNK = 1 << 13  # triangles per block of half_edge_keys
+
+
+def half_edge_keys(triangles: np.ndarray, n_vertices: int) -> np.ndarray | None:
+    """One int64 key per *directed* half-edge: ``(low * n + high) * 2 + backward``.
+
+    Sorting the keys groups the half-edges by undirected edge (``key >> 1``)
+    and, within it, by direction (forward, ``low`` to ``high``, first; a
+    degenerate half-edge ``(a, a)`` counts as forward).  None when
+    ``n_vertices`` exceeds :data:`HALF_EDGE_PACK_LIMIT`.  Built in
+    cache-sized blocks of triangles.
+
+    Examples
+    --------
+    >>> half_edge_keys(np.array([[0, 1, 2]]), 3).tolist()
+    [2, 10, 5]
+    """
+    if n_vertices > HALF_EDGE_PACK_LIMIT:
+        return None
+    m = triangles.shape[0]
+    key = np.empty(3 * m, dtype=INDEX)
+    out = key.reshape(m, 3)
+    n2 = 2 * n_vertices
+    for s in range(0, m, _KEY_CHUNK):
+        e = min(m, s + _KEY_CHUNK)
+        # One contiguous row per corner: the arithmetic runs on contiguous
+        # vectors, not on strided columns (faster than np.roll of the block).
+        corner = triangles[s:e].T.copy()
+        for j in range(3):
+            src, dst = corner[j], corner[(j + 1) % 3]
+            k = np.minimum(src, dst)
+            backward = k != src
+            k *= n2
+            high = np.maximum(src, dst)
+            high <<= 1
+            high |= backward
+            k += high
+            out[s:e, j] = k
+    return key
+
+
+def degenerate_triangles(triangles: np.ndarray) -> np.ndarray:
+    """(m,) bool: two corners of the triangle on one vertex index.
+
+    Examples
+    --------
+    >>> degenerate_triangles(np.array([[0, 1, 2], [3, 4, 3]])).tolist()
+    [False, True]
+    """
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    return (a == b) | (b == c) | (c == a)
+
+
+# ---------------------------------------------------------------------------
+# Areas and volumes
+# ---------------------------------------------------------------------------
+
+_CROSS_CHUNK = 1 << 14  # triangles per block of triangle_cross
+
+
+def triangle_cross(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(m, 3) cross products ``(p1 - p0) x (p2 - p0)``: twice the area vector.
+
+    The differences are taken first, so mine-grid coordinates cost no
+    accuracy; the products are those of ``np.cross``, term for term.
+    Computed in cache-sized blocks of triangles (about twice as fast as whole
+    arrays at 1e6 triangles).
+
+    Examples
+    --------
+    >>> pts = np.array([[0, 0, 0], [2, 0, 0], [0, 3, 0]], float)
+    >>> triangle_cross(pts, np.array([[0, 1, 2]])).tolist()
+    [[0.0, 0.0, 6.0]]
+    """
+    m = triangles.shape[0]
+    out = np.empty((m, 3), dtype=FLOAT)
+    for s in range(0, m, _CROSS_CHUNK):
+        e = min(m, s + _CROSS_CHUNK)
+        t = triangles[s:e]
+        p0 = np.take(points, t[:, 0], axis=0)
+        u = np.take(points, t[:, 1], axis=0)
+        u -= p0
+        v = np.take(points, t[:, 2], axis=0)
+        v -= p0
+        o = out[s:e]
+        np.multiply(u[:, 1], v[:, 2], out=o[:, 0])
+        o[:, 0] -= u[:, 2] * v[:, 1]
+        np.multiply(u[:, 2], v[:, 0], out=o[:, 1])
+        o[:, 1] -= u[:, 0] * v[:, 2]
+        np.multiply(u[:, 0], v[:, 1], out=o[:, 2])
+        o[:, 2] -= u[:, 1] * v[:, 0]
+    return out
+
+
+def triangle_areas(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(m,) float64 area of each triangle: half the length of its cross product.
+
+    Examples
+    --------
+    >>> pts = np.array([[0, 0, 0], [2, 0, 0], [0, 3, 0]], float)
+    >>> triangle_areas(pts, np.array([[0, 1, 2], [0, 0, 1]])).tolist()
+    [3.0, 0.0]
+    """
+    cross = triangle_cross(points, triangles)
+    return 0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross))
+
+
+def volume_determinants(
+    points: np.ndarray, triangles: np.ndarray, centre: np.ndarray
+) -> np.ndarray:
+    """(m,) ``a . (b x c)`` of each triangle's corners taken from ``centre``.
+
+    Six times the signed volume of the tetrahedron each triangle forms with
+    ``centre``; over a closed surface they add up to six times what it
+    encloses, positive when the triangles face outwards.  Take ``centre``
+    near the points (their mean, say): at mine-grid coordinates the
+    tetrahedra on the origin are vast and cancel down to the answer within
+    rounding.
+
+    Examples
+    --------
+    >>> pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    >>> volume_determinants(pts, np.array([[1, 2, 3]]), pts[0]).tolist()
+    [1.0]
+    """
+    a, b, c = (np.take(points, triangles[:, k], axis=0) - centre for k in range(3))
+    return np.einsum("ij,ij->i", a, np.cross(b, c))
+
+
+# ---------------------------------------------------------------------------
+# Pieces
+# ---------------------------------------------------------------------------
+
+
+def pieces(triangles: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
+    """Triangles connected through shared vertex indices.
+
+    Parameters
+    ----------
+    triangles : (m, 3) ndarray of int64
+        Vertex indices, each below ``n_vertices`` (welded, where coincident
+        vertices should join pieces).
+    n_vertices : int
+        The number of vertices the indices address.
+
+    Returns
+    -------
+    count : int
+        The number of pieces; a vertex no triangle uses is none.
+    labels : (m,) ndarray of int64
+        One piece number per triangle, ``0 .. count - 1``, in the order of
+        each piece's first triangle.
+
+    Examples
+    --------
+    >>> count, labels = pieces(np.array([[5, 6, 7], [0, 1, 2], [0, 3, 4]]), 9)
+    >>> count, labels.tolist()
+    (2, [0, 1, 1])
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    m = triangles.shape[0]
+    if m == 0:
+        return 0, np.zeros(0, dtype=INDEX)
+    # Vertex graph with edges (t0, t1) and (t0, t2): a triangle's corners
+    # share a component, and so do triangles sharing a vertex.
+    rows = np.concatenate([triangles[:, 0], triangles[:, 0]])
+    cols = np.concatenate([triangles[:, 1], triangles[:, 2]])
+    if n_vertices < 2**31:
+        rows = rows.astype(np.int32)
+        cols = cols.astype(np.int32)
+    graph = coo_matrix(
+        (np.ones(rows.size, dtype=np.int8), (rows, cols)),
+        shape=(n_vertices, n_vertices),
+    ).tocsr()
+    _, vertex_label = connected_components(graph, directed=False)
+    label = vertex_label[triangles[:, 0]].astype(INDEX, copy=False)
+    # Number the pieces in order of their first triangle.
+    count = int(label.max()) + 1
+    first = np.empty(count, dtype=INDEX)
+    first[label[::-1]] = np.arange(m - 1, -1, -1, dtype=INDEX)
+    used = np.zeros(count, dtype=bool)
+    used[label] = True
+    firsts = first[used]
+    ids = np.flatnonzero(used)
+    rank = np.full(count, -1, dtype=INDEX)
+    rank[ids[np.argsort(firsts, kind="stable")]] = np.arange(ids.size, dtype=INDEX)
+    return int(ids.size), rank[label]
