@@ -41,9 +41,9 @@ import numpy as np
 from geoml_math._numeric import FLOAT, INDEX
 from geoml_math._validation import as_mesh, check_choice
 
-from ._obj import _read_obj
-from ._off import _read_off
-from ._ply import _read_ply
+from ._obj import read_obj
+from ._off import read_off
+from ._ply import read_ply
 
 __all__ = [
     "MESH_FORMATS",
@@ -195,11 +195,11 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     if path.stat().st_size == 0:
         raise ValueError(f"{path}: the file is empty (0 bytes)")
     if fmt == "obj":
-        points, triangles = _read_obj(path)
+        points, triangles = read_obj(path)
     elif fmt == "ply":
-        points, triangles = _read_ply(path)
+        points, triangles = read_ply(path)
     elif fmt == "off":
-        points, triangles = _read_off(path)
+        points, triangles = read_off(path)
     else:
         points, triangles = _read_trimesh(path, fmt)
     if len(triangles) == 0:

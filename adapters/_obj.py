@@ -21,15 +21,15 @@ from pathlib import Path
 import numpy as np
 
 from geoml_math._numeric import FLOAT, INDEX
+from geoml_math._triangles import fan_rows
 
 from ._text import (
-    _SPACE,
-    _blank_comments,
-    _byte_set,
-    _fan_rows,
-    _numbers,
-    _ranges,
-    _Tokens,
+    SPACE,
+    Tokens,
+    blank_comments,
+    byte_set,
+    parse_numbers,
+    range_mask,
 )
 
 #: Characters Python's ``str.split`` or ``str.splitlines`` treats as
@@ -43,11 +43,11 @@ _ODD_BYTES = [c.encode("ascii") for c in _ODD_SPACE if ord(c) < 128]
 _ODD_UNICODE = re.compile("[" + "".join(c for c in _ODD_SPACE if ord(c) >= 128) + "]")
 
 #: What the fast OBJ reader lets through in ``v`` and ``f`` lines.
-_DECIMAL = _byte_set(b"0123456789+-.eE \t\r\n")
-_INTEGER = _byte_set(b"0123456789+- \t\r\n")
+_DECIMAL = byte_set(b"0123456789+-.eE \t\r\n")
+_INTEGER = byte_set(b"0123456789+- \t\r\n")
 
 
-def _read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
+def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """The ``v`` lines in order and the ``f`` lines' triangles in order."""
     data = path.read_bytes()
     fast = _obj_fast(data)
@@ -124,7 +124,7 @@ def _obj_table(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     index, bad, _, _ = _obj_corners(written, counts, above, len(coords))
     if bad.any():
         return None
-    return np.ascontiguousarray(coords[:, :3]), index[_fan_rows(counts)]
+    return np.ascontiguousarray(coords[:, :3]), index[fan_rows(counts)]
 
 
 _DIGITS = b"0123456789+-"
@@ -171,7 +171,7 @@ def _face_skeleton(text: bytes, n_faces: int):
         per_corner = 2 if doubled == corners else 3 if doubled == 0 else None
         if per_corner is None:
             return None
-    numbers = _numbers(text.translate(_FACE_NUMBERS), per_corner * corners, INDEX)
+    numbers = parse_numbers(text.translate(_FACE_NUMBERS), per_corner * corners, INDEX)
     if numbers is None:
         return None
     return numbers[::per_corner], counts.astype(INDEX)
@@ -227,7 +227,7 @@ def _strip_slashes(f: np.ndarray) -> bool:
     stop = gaps[np.searchsorted(gaps, slashes)]
     first = np.ones(len(stop), dtype=bool)
     np.not_equal(stop[1:], stop[:-1], out=first[1:])
-    f[_ranges(len(f), slashes[first], stop[first])] = 32
+    f[range_mask(len(f), slashes[first], stop[first])] = 32
     return True
 
 
@@ -237,21 +237,21 @@ def _obj_tokens(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     whatever their counts, comments blanked and continued lines joined."""
     a = np.frombuffer(data + b"\n", dtype=np.uint8)
     if b"#" in data:
-        a = _blank_comments(a)
+        a = blank_comments(a)
     if (a == 92).any():
         a = a.copy() if not a.flags.writeable else a
         if not _join_continued(a):
             return None
-    tokens = _Tokens(a)
+    tokens = Tokens(a)
     head = tokens.starts[tokens.first]  # each line's first token
-    after = _SPACE[a[np.minimum(head + 1, len(a) - 1)]]
+    after = SPACE[a[np.minimum(head + 1, len(a) - 1)]]
     is_v = (a[head] == ord("v")) & after
     is_f = (a[head] == ord("f")) & after
     ends = tokens.line_end(np.arange(len(head)), len(a) - 1) + 1
 
     def words(rows: np.ndarray) -> np.ndarray:
         # the rows' bytes after the keyword, each with its line break
-        return a[_ranges(len(a), head[rows] + 1, ends[rows])]
+        return a[range_mask(len(a), head[rows] + 1, ends[rows])]
 
     v_count = tokens.count[is_v] - 1
     f_count = tokens.count[is_f] - 1
@@ -260,7 +260,7 @@ def _obj_tokens(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     v_text = words(is_v)
     if not _DECIMAL[v_text].all():
         return None
-    coords = _numbers(v_text, int(v_count.sum()), FLOAT)
+    coords = parse_numbers(v_text, int(v_count.sum()), FLOAT)
     if coords is None:
         return None
     offset = np.cumsum(v_count) - v_count
@@ -268,14 +268,14 @@ def _obj_tokens(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     f_text = words(is_f)
     if not _strip_slashes(f_text) or not _INTEGER[f_text].all():
         return None
-    written = _numbers(f_text, int(f_count.sum()), INDEX)
+    written = parse_numbers(f_text, int(f_count.sum()), INDEX)
     if written is None:
         return None
     above = np.cumsum(is_v)[is_f]
     index, bad, _, _ = _obj_corners(written, f_count, above, len(points))
     if bad.any():
         return None
-    return points, index[_fan_rows(f_count)]
+    return points, index[fan_rows(f_count)]
 
 
 def _join_continued(a: np.ndarray) -> bool:
@@ -287,7 +287,7 @@ def _join_continued(a: np.ndarray) -> bool:
     if slashes.size == 0:
         return True
     ends = np.append(breaks, len(a))[np.searchsorted(breaks, slashes)]
-    solid = np.cumsum(~_SPACE[a], dtype=np.int64)
+    solid = np.cumsum(~SPACE[a], dtype=np.int64)
     if (solid[ends - 1] != solid[slashes]).any():
         return False
     ends = ends[ends < len(a)]
@@ -355,7 +355,9 @@ def _obj_general(path, data: bytes) -> tuple[np.ndarray, np.ndarray]:
             try:
                 corners.extend([int(w.partition("/")[0]) for w in words[1:]])
             except ValueError:
-                bad = next(w for w in words[1:] if not _is_int(w.partition("/")[0]))
+                bad = next(
+                    w for w in words[1:] if not _reads_as(int, w.partition("/")[0])
+                )
                 raise ValueError(
                     f"{path}: line {number}: {bad!r} is not a vertex index"
                 ) from None
@@ -366,7 +368,7 @@ def _obj_general(path, data: bytes) -> tuple[np.ndarray, np.ndarray]:
         points = np.array(coords, dtype=FLOAT).reshape(-1, 3)
     except ValueError:
         for number, xyz in zip(v_lines, coords):
-            if not all(_is_float(x) for x in xyz):
+            if not all(_reads_as(float, x) for x in xyz):
                 raise ValueError(
                     f"{path}: line {number}: the coordinates {' '.join(xyz)!r} "
                     "are not numbers"
@@ -375,17 +377,10 @@ def _obj_general(path, data: bytes) -> tuple[np.ndarray, np.ndarray]:
     return points, _fan(path, corners, counts, above, f_lines, len(points))
 
 
-def _is_int(word: str) -> bool:
+def _reads_as(kind, word: str) -> bool:
+    """Whether ``kind(word)`` (``int`` or ``float``) reads ``word``."""
     try:
-        int(word)
-    except ValueError:
-        return False
-    return True
-
-
-def _is_float(word: str) -> bool:
-    try:
-        float(word)
+        kind(word)
     except ValueError:
         return False
     return True
@@ -424,4 +419,4 @@ def _fan(path, corners, counts, above, f_lines, n_points) -> np.ndarray:
             f"{path}: line {number}: vertex index {int(written[k])} refers to no "
             f"vertex ({int(seen[k])} v lines above it, {n_points} in the file)"
         )
-    return index[_fan_rows(counts)]
+    return index[fan_rows(counts)]

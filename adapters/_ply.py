@@ -18,15 +18,15 @@ import numpy as np
 from geoml_math._numeric import FLOAT, INDEX
 
 from ._text import (
-    _bad_token,
-    _line_number,
-    _list_items,
-    _not_count,
-    _num,
-    _numbers,
-    _polygons,
-    _Tokens,
-    _whole,
+    Tokens,
+    as_whole,
+    as_written,
+    bad_token,
+    fan_polygons,
+    first_not_count,
+    line_number,
+    list_items,
+    parse_numbers,
 )
 
 _PLY_TYPES = {
@@ -124,7 +124,7 @@ def _ply_header(path, data: bytes) -> tuple[str, list[_Element], int]:
     return fmt, elements, end.end()
 
 
-def _read_ply(path: Path) -> tuple[np.ndarray, np.ndarray]:
+def read_ply(path: Path) -> tuple[np.ndarray, np.ndarray]:
     """A PLY file: its vertex rows in order and its faces fanned in order."""
     data = path.read_bytes()
     fmt, elements, body = _ply_header(path, data)
@@ -171,7 +171,7 @@ def _read_ply(path: Path) -> tuple[np.ndarray, np.ndarray]:
     def where(i: int) -> str:
         return f"face {i} (counted from 0)"
 
-    return points, _polygons(path, counts, corners, len(points), where)
+    return points, fan_polygons(path, counts, corners, len(points), where)
 
 
 class _Strided:
@@ -301,7 +301,7 @@ class _PlyData:
     def bad_length(self, element: _Element, row: int, got) -> ValueError:
         return ValueError(
             f"{self.path}: could not be read as PLY ({element.name} {row}: "
-            f"the list length {_num(got)} is not a count)"
+            f"the list length {as_written(got)} is not a count)"
         )
 
 
@@ -392,7 +392,7 @@ class _BinaryValues:
                 strides=(pos.stride, size),
             )
             return view.astype(INDEX).ravel()
-        return self.gather(_list_items(_at(pos), k, size), item_type).astype(INDEX)
+        return self.gather(list_items(_at(pos), k, size), item_type).astype(INDEX)
 
 
 class _PlyBinary(_PlyData):
@@ -420,10 +420,10 @@ class _TokenValues:
         pos = _at(pos)
         if pos.size and pos.max() >= len(self.values):
             raise self.owner.truncated(element)
-        k = _whole(self.values[pos])
+        k = as_whole(self.values[pos])
         if k is None or (k < 0).any():
             got = self.values[pos]
-            i = _not_count(got)
+            i = first_not_count(got)
             raise self.owner.bad_length(element, i if row is None else row, got[i])
         return k
 
@@ -446,13 +446,13 @@ class _TokenValues:
             return self.values[_at(pos)].astype(dtype.newbyteorder("="))
 
     def items(self, pos, k, count_type, item_type) -> np.ndarray:
-        got = self.values[_list_items(_at(pos) + 1, k, 1)]
-        whole = _whole(got)
+        got = self.values[list_items(_at(pos) + 1, k, 1)]
+        whole = as_whole(got)
         if whole is None:
-            j = _not_count(np.abs(got))
+            j = first_not_count(np.abs(got))
             raise ValueError(
                 f"{self.owner.path}: could not be read as PLY (the vertex index "
-                f"{_num(got[j])} is not a whole number)"
+                f"{as_written(got[j])} is not a whole number)"
             )
         return whole
 
@@ -464,7 +464,7 @@ class _PlyAscii(_PlyData):
     def read(self, elements: list[_Element]):
         a = np.frombuffer(self.data, dtype=np.uint8, offset=self.body)
         self.a = a
-        self.tokens = tokens = _Tokens(a)
+        self.tokens = tokens = Tokens(a)
         out = []
         row = 0  # the next element's first line, while rows are lines
         token = 0  # the next element's first token
@@ -496,12 +496,12 @@ class _PlyAscii(_PlyData):
         b0 = int(starts[lo]) if lo < len(starts) else len(self.a)
         b1 = int(starts[hi]) if hi < len(starts) else len(self.a)
         text = self.a[b0:b1]
-        got = _numbers(text, hi - lo, INDEX) if integer else None
+        got = parse_numbers(text, hi - lo, INDEX) if integer else None
         if got is None:
-            got = _numbers(text, hi - lo, FLOAT)
+            got = parse_numbers(text, hi - lo, FLOAT)
         if got is None:
-            at, bad = _bad_token(text.tobytes())
-            number = _line_number(self.data, self.body + b0 + at)
+            at, bad = bad_token(text.tobytes())
+            number = line_number(self.data, self.body + b0 + at)
             raise ValueError(
                 f"{self.path}: could not be read as PLY (line {number}: "
                 f"{bad!r} is not a number)"
@@ -537,7 +537,7 @@ class _PlyAscii(_PlyData):
                 continue
             if (cursor >= end).any():
                 return None
-            k = _whole(values.values[cursor])
+            k = as_whole(values.values[cursor])
             if k is None or (k < 0).any():
                 return None
             lengths[name] = k

@@ -2,11 +2,11 @@
 
 Nothing here reads a file: these are the NumPy pieces the readers in
 :mod:`._obj`, :mod:`._off` and :mod:`._ply` share.  The bytes of a file are
-split into tokens and lines once (:class:`_Tokens`), all numbers of a kind
-are parsed in one call (:func:`_numbers`), and faces are split in place as
-fans from their first corner, in the file's order (:func:`_fan_rows`,
-:func:`_polygons`).  When something is wrong the helpers say where
-(:func:`_bad_token`, :func:`_line_number`), so that every error the readers
+split into tokens and lines once (:class:`Tokens`), all numbers of a kind
+are parsed in one call (:func:`parse_numbers`), and faces are split in place
+as fans from their first corner, in the file's order (:func:`fan_polygons`,
+with ``geoml_math._triangles.fan_rows``).  When something is wrong the helpers say where
+(:func:`bad_token`, :func:`line_number`), so that every error the readers
 raise names the file and the line (or face) at fault.
 """
 
@@ -19,19 +19,20 @@ from collections.abc import Callable
 import numpy as np
 
 from geoml_math._numeric import INDEX
+from geoml_math._triangles import fan_rows
 
 #: ASCII whitespace, as ``bytes.split`` and ``np.fromstring(sep=" ")`` see it.
-_SPACE = np.zeros(256, dtype=bool)
-_SPACE[[9, 10, 11, 12, 13, 32]] = True
+SPACE = np.zeros(256, dtype=bool)
+SPACE[[9, 10, 11, 12, 13, 32]] = True
 
 
-def _byte_set(chars: bytes) -> np.ndarray:
+def byte_set(chars: bytes) -> np.ndarray:
     table = np.zeros(256, dtype=bool)
     table[list(chars)] = True
     return table
 
 
-class _Tokens:
+class Tokens:
     """Where the tokens of ASCII text lie, and the lines that hold them.
 
     A token is a run of bytes other than ASCII whitespace; lines end at LF or
@@ -51,7 +52,7 @@ class _Tokens:
     """
 
     def __init__(self, a: np.ndarray):
-        space = _SPACE[a]
+        space = SPACE[a]
         head = ~space
         head[1:] &= space[:-1]
         self.starts = np.flatnonzero(head)
@@ -68,7 +69,7 @@ class _Tokens:
         return np.append(self.breaks, size)[self.line[rows]]
 
 
-def _ranges(size: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def range_mask(size: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """A boolean mask of ``size`` bytes, true in the disjoint ``[lo, hi)``."""
     step = np.zeros(size + 1, dtype=np.int8)
     step[lo] = 1
@@ -76,7 +77,7 @@ def _ranges(size: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return np.cumsum(step[:-1], dtype=np.int8).view(bool)
 
 
-def _blank_comments(a: np.ndarray) -> np.ndarray:
+def blank_comments(a: np.ndarray) -> np.ndarray:
     """``a`` with every ``#`` and the rest of its line made spaces (a copy)."""
     a = a.copy()
     hashes = np.flatnonzero(a == 35)
@@ -86,11 +87,11 @@ def _blank_comments(a: np.ndarray) -> np.ndarray:
         keep = np.ones(len(line), dtype=bool)
         np.not_equal(line[1:], line[:-1], out=keep[1:])
         ends = np.append(breaks, len(a))[line[keep]]
-        a[_ranges(len(a), hashes[keep], ends)] = 32
+        a[range_mask(len(a), hashes[keep], ends)] = 32
     return a
 
 
-def _numbers(text, count: int, dtype) -> np.ndarray | None:
+def parse_numbers(text, count: int, dtype) -> np.ndarray | None:
     """The ``count`` whitespace-separated numbers of ``text`` as ``dtype``,
     or None if it holds anything else or another count of them."""
     if count == 0:  # fromstring reads whitespace alone as [-1]
@@ -109,7 +110,7 @@ _NUMBER = re.compile(
 )
 
 
-def _bad_token(text: bytes) -> tuple[int, str]:
+def bad_token(text: bytes) -> tuple[int, str]:
     """The byte offset and text of the first token of ``text`` that is not a
     number (or of the first token, if each is one on its own)."""
     for match in re.finditer(rb"\S+", text):
@@ -121,7 +122,7 @@ def _bad_token(text: bytes) -> tuple[int, str]:
     )
 
 
-def _whole(values: np.ndarray) -> np.ndarray | None:
+def as_whole(values: np.ndarray) -> np.ndarray | None:
     """``values`` as int64 when every one is a whole number, else None."""
     if values.dtype.kind in "iu":
         return values.astype(INDEX, copy=False)
@@ -130,35 +131,14 @@ def _whole(values: np.ndarray) -> np.ndarray | None:
     return whole if np.array_equal(whole, values) else None
 
 
-def _not_count(values: np.ndarray) -> int:
+def first_not_count(values: np.ndarray) -> int:
     """The first of ``values`` that is not a whole number from 0 up."""
     with np.errstate(invalid="ignore"):
         whole = values.astype(INDEX)
     return int(np.argmax((whole != values) | (whole < 0)))
 
 
-def _fan_rows(counts: np.ndarray) -> np.ndarray:
-    """Indices into the corners of faces with ``counts`` corners each (all
-    corners one after another) of their fan triangles, face by face: the face
-    ``a b c d ...`` gives ``(a, b, c), (a, c, d), ...``."""
-    counts = np.asarray(counts, dtype=INDEX)
-    starts = np.cumsum(counts) - counts  # each face's first corner
-    if counts.size and (counts == counts[0]).all():
-        k = int(counts[0])
-        step = np.arange(1, k - 1)
-        rows = np.empty((len(counts), k - 2, 3), dtype=INDEX)
-        rows[:, :, 0] = starts[:, None]
-        rows[:, :, 1] = starts[:, None] + step
-        rows[:, :, 2] = starts[:, None] + step + 1
-        return rows.reshape(-1, 3)
-    fans = counts - 2
-    tri_face = np.repeat(np.arange(len(counts)), fans)
-    step = np.arange(len(tri_face)) - np.repeat(np.cumsum(fans) - fans, fans) + 1
-    first = starts[tri_face]
-    return np.column_stack([first, first + step, first + step + 1])
-
-
-def _polygons(
+def fan_polygons(
     path, counts: np.ndarray, corners: np.ndarray, n_points: int, where: Callable
 ) -> np.ndarray:
     """Faces of ``counts`` corners (0-based, all in one array) as fans, in
@@ -181,10 +161,10 @@ def _polygons(
         )
     if counts.size and (counts == 3).all():
         return corners.reshape(-1, 3)
-    return corners[_fan_rows(counts)]
+    return corners[fan_rows(counts)]
 
 
-def _list_items(pos: np.ndarray, k: np.ndarray, step: int) -> np.ndarray:
+def list_items(pos: np.ndarray, k: np.ndarray, step: int) -> np.ndarray:
     """Positions of the items of lists starting at ``pos`` with ``k`` items
     of ``step`` units each, all lists one after another."""
     if k.size and (k == k[0]).all():
@@ -194,11 +174,11 @@ def _list_items(pos: np.ndarray, k: np.ndarray, step: int) -> np.ndarray:
     return np.repeat(pos, k) + step * within
 
 
-def _num(x) -> str:
+def as_written(x) -> str:
     """A number as the file would write it: ``3``, ``1.5``."""
     x = float(x)
     return str(int(x)) if x.is_integer() and abs(x) < 1e16 else repr(x)
 
 
-def _line_number(data: bytes, offset: int) -> int:
+def line_number(data: bytes, offset: int) -> int:
     return data.count(b"\n", 0, offset) + 1
