@@ -28,6 +28,7 @@ __all__ = [
     "triangle_areas",
     "volume_determinants",
     "pieces",
+    "linked_components",
 ]
 
 # ---------------------------------------------------------------------------
@@ -322,3 +323,20 @@ def pieces(triangles: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
     rank = np.full(count, -1, dtype=INDEX)
     rank[ids[np.argsort(firsts, kind="stable")]] = np.arange(ids.size, dtype=INDEX)
     return int(ids.size), rank[label]
+
+
+def linked_components(a: np.ndarray, b: np.ndarray, n: int) -> tuple[int, np.ndarray]:
+    """Connected components of the undirected graph on ``n`` nodes with edges
+    ``(a[i], b[i])``: ``(count, label)`` as SciPy's ``connected_components``.
+
+    Examples
+    --------
+    >>> count, label = linked_components(np.array([0, 3]), np.array([1, 2]), 5)
+    >>> count, label.tolist()
+    (3, [0, 0, 1, 1, 2])
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(n, n))
+    return connected_components(graph, directed=False)

@@ -9,14 +9,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-import geoml_math.geometry._weld as weld_module
+import geoml_math.geometry._weld_bins as weld_bins
 from geoml_math.geometry import open_edges, weld
 from geoml_math.geometry._edges import count_edge_defects
-from geoml_math.geometry._weld import (
-    _weld_groups_reference,
-    weld_groups,
-    weld_representatives,
-)
+from geoml_math.geometry._weld import weld_groups, weld_representatives
+from geoml_math.geometry._weld_reference import weld_groups_reference
 
 
 def _jitter_across_boundaries(points, triangles, decimals=6):
@@ -102,7 +99,7 @@ def test_a_chain_of_points_just_over_half_a_unit_apart_does_not_weld(
     pts = np.array([7.1e6, 5.3e6, 300.0]) + steps
     wp, _ = weld(pts, np.zeros((0, 3), dtype=int), precision)
     assert len(wp) == 40
-    assert len(_weld_groups_reference(pts, precision)[1]) == 40
+    assert len(weld_groups_reference(pts, precision)[1]) == 40
 
 
 @given(
@@ -125,7 +122,7 @@ def test_welded_vertices_are_the_components_of_within_half_a_unit(
     np.testing.assert_array_equal(weld_representatives(pts, precision), expected)
     group, first = weld_groups(pts, precision)
     np.testing.assert_array_equal(first[group], expected)
-    ref_group, ref_first = _weld_groups_reference(pts, precision)
+    ref_group, ref_first = weld_groups_reference(pts, precision)
     np.testing.assert_array_equal(ref_first[ref_group], expected)
 
 
@@ -138,8 +135,8 @@ def test_crowded_neighbouring_bins_are_judged_point_by_point(monkeypatch):
     dense = rng.integers(0, 10, (400, 3)) * 0.3 * 0.5e-6
     # in one block, in many, and through the k-d tree
     for block, tree in ((1 << 20, 1 << 12), (16, 1 << 12), (1, 0)):
-        monkeypatch.setattr(weld_module, "_PAIR_BLOCK", block)
-        monkeypatch.setattr(weld_module, "_TREE_WORK", tree)
+        monkeypatch.setattr(weld_bins, "_PAIR_BLOCK", block)
+        monkeypatch.setattr(weld_bins, "_TREE_WORK", tree)
         np.testing.assert_array_equal(weld_representatives(lone, 0), [0, 0, 2])
         expected = _components_within_half_a_unit(dense, 6)
         np.testing.assert_array_equal(weld_representatives(dense, 6), expected)
@@ -225,7 +222,7 @@ def test_fast_weld_matches_the_reference_twin(n, step, jitter, offset, seed, d):
     pts = rng.integers(0, 4, (n, d)) * step + offset
     pts = pts + jitter * rng.standard_normal((n, d))
     group, first = weld_groups(pts, 6)
-    ref_group, ref_first = _weld_groups_reference(pts, 6)
+    ref_group, ref_first = weld_groups_reference(pts, 6)
     np.testing.assert_array_equal(group, ref_group)
     np.testing.assert_array_equal(first, ref_first)
     rep = weld_representatives(pts, 6)
@@ -236,9 +233,9 @@ def test_fast_weld_survives_hash_collisions(monkeypatch):
     """Collisions cost time, never correctness: force them and compare."""
     rng = np.random.default_rng(3)
     pts = rng.integers(0, 5, (300, 3)) * 1e-6 + rng.choice([0, 1e-9, 3e-7], (300, 3))
-    expected = _weld_groups_reference(pts, 6)
-    original = weld_module._hash
-    monkeypatch.setattr(weld_module, "_hash", lambda b: original(b) & np.uint64(1))
+    expected = weld_groups_reference(pts, 6)
+    original = weld_bins._hash
+    monkeypatch.setattr(weld_bins, "_hash", lambda b: original(b) & np.uint64(1))
     group, first = weld_groups(pts, 6)
     np.testing.assert_array_equal(group, expected[0])
     np.testing.assert_array_equal(first, expected[1])

@@ -20,7 +20,8 @@ import numpy as np
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
 from geoml_math._triangles import half_edge_keys, half_edges, pieces
 from geoml_math._validation import as_mesh
-from geoml_math.geometry._weld import check_precision, packed_order, representatives
+from geoml_math.geometry._sorting import packed_order
+from geoml_math.geometry._weld import check_precision, representatives
 
 __all__ = ["edge_defects", "open_edges", "reversed_edges", "components"]
 

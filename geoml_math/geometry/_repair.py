@@ -12,11 +12,14 @@ loop is :func:`drop_degenerate_faces`'s loop over resurrection passes.
 from __future__ import annotations
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
-from geoml_math._triangles import degenerate_triangles, edge_keys, half_edges
+from geoml_math._triangles import (
+    degenerate_triangles,
+    edge_keys,
+    half_edges,
+    linked_components,
+)
 from geoml_math._validation import as_mesh
 from geoml_math.geometry._weld import check_precision, weld_groups
 
@@ -438,8 +441,7 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     )
     la, lb = la[inside], lb[inside]
     k = corners.size
-    graph = coo_matrix((np.ones(la.size, dtype=np.int8), (la, lb)), shape=(k, k))
-    n_piece, piece = connected_components(graph, directed=False)
+    n_piece, piece = linked_components(la, lb, k)
     vertex = src[corners]
     piece_vertex = np.empty(n_piece, dtype=INDEX)
     piece_vertex[piece] = vertex

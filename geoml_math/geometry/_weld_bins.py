@@ -1,0 +1,447 @@
+"""Welding's lattice: bins of side ``h`` and the links between them.
+
+The fast path of :func:`~geoml_math.geometry._weld.weld_groups` (see
+``_weld.py`` for the contract).  The same rule as the reference (points
+within ``h`` in every coordinate weld, transitively), on a lattice of bins of
+side ``h``, organised around packed-key sorts (``_sorting.py``):
+
+1. Points -> bins.  One packed sort by a hash of the bin groups the points
+   into occupied bins ("cells"); adjacent equal hashes whose bins differ
+   (a collision) are split exactly.
+2. Most cells have no occupied neighbour.  A cell whose coarse block
+   (1024 bins a side) holds no other cell, and which is not on the block's
+   rim, has all 26 neighbours inside that empty block: it is a vertex of its
+   own.  One packed sort of the cells by a hash of their block finds them
+   (a collision only makes more candidates, never fewer).
+3. The remaining candidates (block rims, crowded blocks) look up their 13
+   forward neighbours among themselves only: a neighbour of a candidate is a
+   candidate, since a lone interior cell's neighbours all lie in its block.
+   Neighbouring cells are linked only where a point of each is within ``h``
+   of the other (:func:`_within_reach`).
+
+Numbering the groups (step 4) is ``_weld_order.py``'s business.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geoml_math._numeric import INDEX, weld_radius
+from geoml_math._triangles import linked_components
+from geoml_math.geometry._sorting import bits_for, packed_order, run_starts
+
+# Half of the 26 neighbour offsets: the other half is the same pairs reversed.
+_FORWARD = np.array(
+    [
+        (i, j, k)
+        for i in (-1, 0, 1)
+        for j in (-1, 0, 1)
+        for k in (-1, 0, 1)
+        if (i, j, k) > (0, 0, 0)
+    ],
+    dtype=INDEX,
+)
+
+
+def _anchor(lo: np.ndarray, h: float) -> np.ndarray:
+    """Where the lattice starts: a multiple of ``2**30 h`` below the minimum.
+
+    Not the minimum itself: welding can remove the minimum point (it joins a
+    group whose first point lies elsewhere), and a lattice that moved with it
+    would bin the welded points differently, so welding twice could merge
+    more than welding once. Anchored on a coarse fixed grid, the bins of the
+    points that remain do not change, and weld is idempotent.
+    """
+    coarse = h * 2.0**30
+    return (np.floor(lo / coarse) - 1.0) * coarse
+
+
+_MIX = np.array(
+    [0x9E3779B97F4A7C15, 0xC2B2AE3D27D4EB4F, 0x165667B19E3779F9], dtype=np.uint64
+)
+
+_BLOCK_BITS = 10
+
+_BLOCK_MASK = (1 << _BLOCK_BITS) - 1
+
+
+def _hash(bins: np.ndarray) -> np.ndarray:
+    """Multiply-add hash of integer rows (n, d) as uint64; wraps by design.
+
+    Only the top bits are used (they mix every input bit). Collisions cost
+    time, never correctness: every use checks the bins themselves.
+    """
+    u = bins.view(np.uint64)
+    h = u[:, 0] * _MIX[0]
+    for a in range(1, bins.shape[1]):
+        h += u[:, a] * _MIX[a]
+    return h
+
+
+def _top_bits(h: np.ndarray, bits: int) -> np.ndarray:
+    """The top ``bits`` bits of uint64 hashes as non-negative int64."""
+    return (h >> np.uint64(64 - bits)).astype(INDEX)
+
+
+def _cells(bins: np.ndarray):
+    """(cell of each point, number of cells): points sharing a bin."""
+    n = bins.shape[0]
+    hb = 63 - bits_for(n)
+    order, skey = packed_order(_top_bits(_hash(bins), hb), hb)
+    start = run_starts(skey)
+    sbins = np.take(bins, order, axis=0)
+    differ = sbins[1:, 0] != sbins[:-1, 0]
+    for a in range(1, bins.shape[1]):
+        differ |= sbins[1:, a] != sbins[:-1, a]
+    mixed = differ
+    mixed &= ~start[1:]
+    if mixed.any():
+        # Hash collision: split the runs concerned by their exact bins.
+        run = np.cumsum(start) - 1
+        bad_run = np.zeros(int(run[-1]) + 1, dtype=bool)
+        bad_run[run[1:][mixed]] = True
+        pos = np.flatnonzero(bad_run[run])
+        sub = np.lexsort(tuple(sbins[pos].T[::-1]) + (run[pos],))
+        pos = pos[sub]
+        fresh = np.ones(pos.size, dtype=bool)
+        fresh[1:] = (run[pos][1:] != run[pos][:-1]) | (
+            sbins[pos][1:] != sbins[pos][:-1]
+        ).any(axis=1)
+        # Reorder the sorted sequence so that each exact cell is contiguous.
+        keep = np.ones(n, dtype=bool)
+        keep[pos] = False
+        new_order = np.concatenate([order[keep], order[pos]])
+        new_start = np.concatenate([start[keep], fresh])
+        # A kept position whose run lost its head now starts itself.
+        kept_pos = np.flatnonzero(keep)
+        head = np.ones(kept_pos.size, dtype=bool)
+        head[1:] = run[kept_pos][1:] != run[kept_pos][:-1]
+        new_start[: kept_pos.size] = head
+        order, start = new_order, new_start
+    cell_sorted = np.cumsum(start, dtype=INDEX) - 1
+    cell = np.empty(n, dtype=INDEX)
+    cell[order] = cell_sorted
+    return cell, int(cell_sorted[-1]) + 1, order[start]
+
+
+def _candidates(cell_bins: np.ndarray) -> np.ndarray:
+    """Cells that may have an occupied neighbour (a superset; see step 2)."""
+    g = cell_bins.shape[0]
+    low = cell_bins & _BLOCK_MASK
+    rim = ((low == 0) | (low == _BLOCK_MASK)).any(axis=1)
+    hb = 63 - bits_for(g)
+    blocks = np.ascontiguousarray(cell_bins >> _BLOCK_BITS)
+    order, skey = packed_order(_top_bits(_hash(blocks), hb), hb)
+    alone_sorted = np.ones(g + 1, dtype=bool)
+    if g > 1:
+        same = skey[1:] == skey[:-1]
+        alone_sorted[1:-1] &= ~same
+        alone_sorted[:-2] &= ~same
+    crowded = np.empty(g, dtype=bool)
+    crowded[order] = ~alone_sorted[:g]
+    return np.flatnonzero(rim | crowded)
+
+
+def _neighbour_pairs(cand_bins: np.ndarray):
+    """Pairs (i, j) of candidate rows whose bins are neighbours, or None.
+
+    None if two candidates' 64-bit hashes collide (never seen; the caller
+    then falls back to the reference).
+    """
+    k, d = cand_bins.shape
+    h = _hash(np.ascontiguousarray(cand_bins)).view(INDEX)
+    order = np.argsort(h)
+    sh = h[order]
+    if k > 1 and (sh[1:] == sh[:-1]).any():
+        return None
+    offsets = _FORWARD if d == 3 else np.unique(_FORWARD[:, :d], axis=0)
+    offsets = offsets[(offsets != 0).any(axis=1)]
+    rows, cols = [], []
+    for off in offsets:
+        target = cand_bins + off
+        th = _hash(target).view(INDEX)
+        pos = np.minimum(np.searchsorted(sh, th), k - 1)
+        hit = order[pos]
+        ok = (sh[pos] == th) & (cand_bins[hit] == target).all(axis=1)
+        if ok.any():
+            rows.append(np.flatnonzero(ok))
+            cols.append(hit[ok])
+    if not rows:
+        return np.zeros(0, INDEX), np.zeros(0, INDEX)
+    return np.concatenate(rows), np.concatenate(cols)
+
+
+_PAIR_BLOCK = 1 << 20  # point pairs compared at once
+
+_TREE_WORK = 1 << 12  # above this many point pairs, a k-d tree per cell pair
+
+
+def _within_reach(points, cell, a, b, cell_bins, h):
+    """Which neighbouring cells ``a[i]``, ``b[i]`` hold a point each within
+    ``h`` of the other in every coordinate: the pairs that weld.
+
+    Neighbouring bins alone do not decide it: their points can be up to
+    ``2h`` apart, and uniting such bins would chain points that are never
+    within ``h`` of each other.  Per axis, the least distance between the
+    two cells' points is the gap between their coordinate ranges; where the
+    bins differ along one axis only, or both cells hold one point, that test
+    is exact (along an axis where the bins agree every pair is within ``h``).
+    The rest (diagonal neighbours with several points in a cell) compare
+    their point pairs.
+    """
+    g = cell_bins.shape[0]
+    involved = np.zeros(g, dtype=bool)
+    involved[a] = True
+    involved[b] = True
+    rows = np.flatnonzero(involved[cell])
+    rows = rows[np.argsort(cell[rows], kind="stable")]
+    pts = np.take(points, rows, axis=0)
+    start = np.flatnonzero(run_starts(cell[rows]))
+    count = np.diff(np.append(start, rows.size))
+    slot = np.empty(g, dtype=INDEX)
+    slot[cell[rows][start]] = np.arange(start.size, dtype=INDEX)
+    lo = np.minimum.reduceat(pts, start, axis=0)
+    hi = np.maximum.reduceat(pts, start, axis=0)
+    sa, sb = slot[a], slot[b]
+    gap = np.maximum(lo[sa] - hi[sb], lo[sb] - hi[sa])
+    ok = (gap <= h).all(axis=1)
+    axes = (cell_bins[a] != cell_bins[b]).sum(axis=1)
+    unsure = np.flatnonzero(ok & (axes > 1) & ((count[sa] > 1) | (count[sb] > 1)))
+    if unsure.size:
+        # Cells the sure links already join need no point pairs (in a dense
+        # cloud that is nearly all of them): leave those unsure links in.
+        sure = ok.copy()
+        sure[unsure] = False
+        k = start.size
+        _, comp = linked_components(sa[sure], sb[sure], k)
+        rest = unsure[comp[sa[unsure]] != comp[sb[unsure]]]
+        if rest.size:
+            ok[rest] = _any_pair_within(pts, start, count, sa[rest], sb[rest], h)
+    return ok
+
+
+def _any_pair_within(pts, start, count, sa, sb, h):
+    """For each pair of cells (slots ``sa``, ``sb``): some point of one within
+    ``h`` of some point of the other in every coordinate."""
+    out = np.zeros(sa.size, dtype=bool)
+    na, nb = count[sa], count[sb]
+    work = na * nb
+    big = work > _TREE_WORK
+    if big.any():
+        from scipy.spatial import cKDTree
+
+        reach = np.nextafter(h, np.inf)
+    for i in np.flatnonzero(big):  # a crowded pair of cells: nearest neighbours
+        pa = pts[start[sa[i]] : start[sa[i]] + na[i]]
+        pb = pts[start[sb[i]] : start[sb[i]] + nb[i]]
+        near, _ = cKDTree(pa).query(pb, k=1, p=np.inf, distance_upper_bound=reach)
+        out[i] = bool((near <= h).any())
+    small = np.flatnonzero(~big)
+    ends = np.cumsum(work[small])
+    lo = 0
+    while lo < small.size:  # every point pair, in blocks of bounded size
+        base = ends[lo - 1] if lo else 0
+        hi = max(lo + 1, int(np.searchsorted(ends, base + _PAIR_BLOCK, "right")))
+        idx = small[lo:hi]
+        w = work[idx]
+        pair = np.repeat(np.arange(idx.size), w)
+        k = np.arange(int(w.sum()), dtype=INDEX) - np.repeat(np.cumsum(w) - w, w)
+        ia = start[sa[idx]][pair] + k // nb[idx][pair]
+        ib = start[sb[idx]][pair] + k % nb[idx][pair]
+        near = (np.abs(pts[ia] - pts[ib]) <= h).all(axis=1)
+        out[idx] = np.bincount(pair[near], minlength=idx.size) > 0
+        lo = hi
+    return out
+
+
+def _column_range(points: np.ndarray, block: int = 1024):
+    """Per-column minimum and maximum of an (n, d) array.
+
+    ``points.min(axis=0)`` runs an inner loop of length d per row; viewing
+    whole blocks of rows as one long row lets NumPy vectorize instead.
+    """
+    n, d = points.shape
+    m = (n // block) * block
+    if m == 0 or not points.flags.c_contiguous:
+        return points.min(axis=0), points.max(axis=0)
+    wide = points[:m].reshape(-1, block * d)
+    lo = wide.min(axis=0).reshape(block, d).min(axis=0)
+    hi = wide.max(axis=0).reshape(block, d).max(axis=0)
+    if m < n:
+        lo = np.minimum(lo, points[m:].min(axis=0))
+        hi = np.maximum(hi, points[m:].max(axis=0))
+    return lo, hi
+
+
+def check_span(points: np.ndarray, precision: int):
+    """(minimum corner, maximum corner, h, lattice anchor).
+
+    ValueError if the bins would overflow int64.
+    """
+    h = weld_radius(precision)
+    lo, hi = _column_range(points)
+    anchor = _anchor(lo, h)
+    if ((hi - anchor) / h >= 2.0**62).any():
+        raise ValueError(
+            f"precision={precision} is too fine for coordinates spanning "
+            f"{(hi - lo).max():g}: the bins would overflow 64-bit integers; use "
+            "a smaller precision"
+        )
+    return lo, hi, h, anchor
+
+
+POINT_CHUNK = 1 << 15
+
+
+def crowded_points(points: np.ndarray, lo: np.ndarray, h: float) -> np.ndarray:
+    """Ascending indices of the points that are not alone (step 2, on points).
+
+    A point alone in its block and off the block's rim has no other point
+    within 1024 bins: it is a welded vertex of its own. The per-point
+    arithmetic runs in cache-sized chunks into one packed key per point
+    (block hash above, row index below), then one sort.
+    """
+    n, d = points.shape
+    ib = bits_for(n)
+    one = np.uint64(1)
+    key = np.empty(n, dtype=INDEX)
+    rim = np.empty(n, dtype=bool)
+    clear = ~np.uint64((1 << ib) - 1)
+    # One contiguous row per axis (the points' block transposed once), so
+    # that the arithmetic below runs on contiguous vectors.
+    buf = np.empty((d, min(n, POINT_CHUNK)), dtype=points.dtype)
+    lo_col = lo[:, None]
+    for s in range(0, n, POINT_CHUNK):
+        e = min(n, s + POINT_CHUNK)
+        t = np.subtract(points[s:e].T, lo_col, out=buf[:, : e - s])
+        t /= h
+        b = t.astype(INDEX)  # t >= 0, so truncation is floor
+        # On the rim: low bits 0 or 1023, i.e. (low + 1) mod 1024 below 2.
+        low = b + 1
+        low &= _BLOCK_MASK - 1
+        r = low[0] == 0
+        for a in range(1, d):
+            r |= low[a] == 0
+        rim[s:e] = r
+        b >>= _BLOCK_BITS
+        u = b.view(np.uint64)  # the hash of _hash, on rows
+        k = u[0] * _MIX[0]
+        for a in range(1, d):
+            u[a] *= _MIX[a]
+            k += u[a]
+        k >>= one  # top 63 bits, then clear the index bits and put the index
+        k &= clear
+        k = k.view(INDEX)
+        k |= np.arange(s, e, dtype=INDEX)
+        key[s:e] = k
+    key.sort()
+    order = key & ((1 << ib) - 1)
+    key >>= ib
+    same = np.flatnonzero(key[1:] == key[:-1])
+    rim[order[same]] = True
+    rim[order[same + 1]] = True
+    return np.flatnonzero(rim)
+
+
+def looks_like_a_soup(points: np.ndarray, lo: np.ndarray, h: float) -> bool:
+    """Whether a quarter or more of the first points repeat an earlier bin.
+
+    A speed choice only (both paths give the same answer): an STL file or a
+    pyvista.Cylinder lists every corner of every triangle, so its first few
+    thousand points are already full of copies.
+    """
+    head = points[:POINT_CHUNK]
+    if head.shape[0] < 64:
+        return False
+    b = ((head - lo) / h).astype(INDEX)
+    k = np.sort(_hash(b))
+    return bool(np.count_nonzero(k[1:] == k[:-1]) * 4 >= head.shape[0])
+
+
+def first_of_rest(points, rest, lo, h) -> np.ndarray:
+    """For the points ``rest``, the lowest input index of their welded vertex."""
+    sel = points if rest.size == points.shape[0] else np.take(points, rest, axis=0)
+    bins = sel - lo
+    bins /= h
+    bins = bins.astype(INDEX)  # non-negative, so truncation is floor
+    cell, g, head = _cells(bins)
+    cell_bins = np.take(bins, head, axis=0)
+    comp = np.arange(g, dtype=INDEX)
+    cand = _candidates(cell_bins)
+    if cand.size > 1:
+        pairs = _neighbour_pairs(cell_bins[cand])
+        if pairs is None:  # pragma: no cover - a 64-bit hash collision
+            return None
+        r, c = pairs
+        if r.size:
+            reach = _within_reach(sel, cell, cand[r], cand[c], cell_bins, h)
+            r, c = r[reach], c[reach]
+        if r.size:
+            k = cand.size
+            _, lab = linked_components(r, c, k)
+            # Each candidate joins its component's lowest-numbered cell.
+            low = np.full(int(lab.max()) + 1, g, dtype=INDEX)
+            np.minimum.at(low, lab, cand)
+            comp[cand] = low[lab]
+    grp = comp[cell]
+    # Lowest input index per group: the last write of a reversed scatter wins.
+    first = np.empty(g, dtype=INDEX)
+    first[grp[::-1]] = rest[::-1]
+    return first[grp]
+
+
+def exact_copies(points: np.ndarray):
+    """(distinct, inv): the points that repeat no earlier point exactly.
+
+    ``distinct`` (ascending input indices) keeps the first of every set of
+    bit-identical points, ``points[distinct[inv]] == points``. One packed
+    sort of a hash of the coordinates' bits; a hash collision is caught by
+    comparing the coordinates and only leaves a copy among the distinct
+    points (harmless: welding merges it). Since copies share a bin, welding
+    the distinct points and mapping back through ``inv`` is the weld of all,
+    with the same first points (each copy maps to an earlier one).
+    """
+    n, d = points.shape
+    ib = bits_for(n)
+    shift = np.uint64(64 - (63 - ib))
+    key = np.empty(n, dtype=INDEX)
+    for s in range(0, n, POINT_CHUNK):
+        e = min(n, s + POINT_CHUNK)
+        u = points[s:e].view(np.uint64)
+        k = u[:, 0] * _MIX[0]
+        for a in range(1, d):
+            k += u[:, a] * _MIX[a]
+        k ^= k >> np.uint64(29)
+        k *= _MIX[1]
+        k >>= shift
+        k = k.view(INDEX)
+        k <<= ib
+        k |= np.arange(s, e, dtype=INDEX)
+        key[s:e] = k
+    key.sort()
+    order = key & ((1 << ib) - 1)
+    key >>= ib
+    start = run_starts(key)
+    del key
+    heads = order[start]
+    rep = np.empty(n, dtype=INDEX)
+    rep[order] = np.take(heads, np.cumsum(start, dtype=INDEX) - 1)
+    del order, start, heads
+    for s in range(0, n, POINT_CHUNK):
+        e = min(n, s + POINT_CHUNK)
+        r = rep[s:e]
+        differ = np.take(points, r, axis=0) != points[s:e]
+        if differ.any():  # a hash collision: keep those points as distinct
+            bad = differ.any(axis=1)
+            r[bad] = np.arange(s, e, dtype=INDEX)[bad]
+    _, distinct, compact = group_heads(rep)
+    return distinct, np.take(compact, rep)
+
+
+def group_heads(rep: np.ndarray):
+    """The groups of a representative map (``rep[i]`` the first point of
+    point ``i``'s group): ``(is_first, first, compact)``, whether each point
+    heads its group, the heads in ascending order, and the number among the
+    heads of each head (``compact[rep]``: each point's group)."""
+    is_first = rep == np.arange(rep.shape[0], dtype=INDEX)
+    return is_first, np.flatnonzero(is_first), np.cumsum(is_first, dtype=INDEX) - 1

@@ -1,0 +1,133 @@
+"""Welding's numbering: groups in order of their first point, rounded.
+
+Step 4 of the fast path: the welded vertices are numbered as
+:func:`~geoml_math.geometry._weld_reference.weld_groups_reference` numbers
+them, lexicographically by the rounded value of each group's first point,
+ties by that point, with one packed sort by rounded x and stable refinements
+of the tied runs only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geoml_math._numeric import INDEX
+from geoml_math.geometry._sorting import bits_for, packed_order, run_starts
+from geoml_math.geometry._weld_bins import POINT_CHUNK
+
+
+def _scaled(x: np.ndarray, precision: int) -> np.ndarray:
+    """``rint`` of the coordinates in units of the last place (as np.round)."""
+    if precision >= 0:
+        return np.rint(x * 10.0**precision)
+    return np.rint(x / 10.0 ** (-precision))
+
+
+def _dense_rank(values: np.ndarray) -> np.ndarray:
+    """Dense rank (0 for the smallest) of non-negative int64 values."""
+    order, sv = packed_order(values, bits_for(int(values.max()) + 1))
+    rank = np.empty(values.shape[0], dtype=INDEX)
+    rank[order] = np.cumsum(run_starts(sv), dtype=INDEX) - 1
+    return rank
+
+
+def _refine(order: np.ndarray, skey: np.ndarray, values):
+    """Break ties of a stable order by one more key, stably, in place.
+
+    ``order`` lists items by ``skey`` (its sorted keys, non-negative int64);
+    ``values(items)`` gives the next key of those items. Only the tied runs
+    are touched: each is reordered by the dense rank of the new key, with one
+    packed sort of (run, rank). Returns the refined sorted keys of the tied
+    positions and those positions, or None when nothing was tied.
+    """
+    tie = np.flatnonzero(skey[1:] == skey[:-1])
+    if tie.size == 0:
+        return None
+    in_tie = np.zeros(skey.shape[0], dtype=bool)
+    in_tie[tie] = True
+    in_tie[tie + 1] = True
+    pos = np.flatnonzero(in_tie)
+    sub = order[pos]
+    run = np.cumsum(run_starts(skey[pos]), dtype=INDEX) - 1
+    rank = _dense_rank(values(sub))
+    rb = bits_for(int(rank.max()) + 1)
+    perm, k2 = packed_order((run << rb) | rank, bits_for(int(run[-1]) + 1) + rb)
+    order[pos] = sub[perm]
+    return pos, k2
+
+
+def x_keys(points, first, qlo0, ib, precision):
+    """Packed (rounded x - its minimum, item) keys, sorted: one np.sort."""
+    ng = points.shape[0] if first is None else first.shape[0]
+    key = np.empty(ng, dtype=INDEX)
+    for s in range(0, ng, POINT_CHUNK):
+        e = min(ng, s + POINT_CHUNK)
+        x = points[s:e, 0] if first is None else np.take(points[:, 0], first[s:e])
+        k = _scaled(x, precision)
+        k -= qlo0
+        k = k.astype(INDEX)
+        k <<= ib
+        k |= np.arange(s, e, dtype=INDEX)
+        key[s:e] = k
+    key.sort()
+    order = key & ((1 << ib) - 1)
+    key >>= ib
+    return order, key
+
+
+def break_ties(order, key, points, first, qlo, precision):
+    """MSD: break ties in rounded x by y, then the remaining ties by z.
+
+    Only tied runs are touched, so distinct x costs nothing more. ``order``
+    (items sorted by x, stably) is refined in place and returned.
+    """
+    d = points.shape[1]
+    positions = None  # the tied positions being refined (None: all)
+    cur_order, cur_key = order, key
+    for a in range(1, d):
+
+        def values(items, a=a):
+            rows = items if first is None else np.take(first, items)
+            return (_scaled(np.take(points[:, a], rows), precision) - qlo[a]).astype(
+                INDEX
+            )
+
+        refined = _refine(cur_order, cur_key, values)
+        if refined is None:
+            break
+        if positions is not None:
+            order[positions] = cur_order
+        p, k2 = refined
+        positions = p if positions is None else positions[p]
+        cur_order, cur_key = order[positions], k2
+    return order
+
+
+def rounding_fits(lo, hi, ng, precision):
+    """(qlo, ib) when rounded keys pack with ``ng`` item numbers, else None."""
+    qlo = _scaled(lo, precision)
+    qhi = _scaled(hi, precision)
+    if np.abs(np.concatenate([qlo, qhi])).max() >= 2.0**52:
+        return None
+    ib = bits_for(ng)
+    if bits_for(int(qhi[0] - qlo[0]) + 1) + ib > 63:  # pragma: no cover
+        return None
+    return qlo, ib
+
+
+def rounded_order(points, first, lo, hi, precision):
+    """Order of the groups (first points ``points[first]``, ascending) by the
+    rounded value of their first point, lexicographically, ties by first.
+
+    ``first`` None means every point is a group of its own.
+    """
+    d = points.shape[1]
+    ng = points.shape[0] if first is None else first.shape[0]
+    fits = rounding_fits(lo, hi, ng, precision)
+    if fits is None:
+        sel = points if first is None else points[first]
+        rounded = np.round(sel, precision)
+        return np.lexsort(tuple(rounded[:, a] for a in range(d - 1, -1, -1)))
+    qlo, ib = fits
+    order, key = x_keys(points, first, qlo[0], ib, precision)
+    return break_ties(order, key, points, first, qlo, precision)
