@@ -120,76 +120,22 @@ KNOWN_IMPORTS = {
     # the sheet interpolator's small matplotlib adapter
     "foreign: geometry._sheet imports matplotlib.tri",
     # marching cubes (scikit-image) spoken in adapters/
-    "foreign: rbf._chunked imports skimage",
     "foreign: rbf._contour imports skimage",
-    # _report: components and defect counts under public names in _edges
-    "private name: _report takes geometry._edges._components",
-    # adapters: the readers' shared text helpers renamed without underscore
-    "private name: adapters._files takes adapters._obj._read_obj",
-    "private name: adapters._files takes adapters._off._read_off",
-    "private name: adapters._files takes adapters._ply._read_ply",
-    "private name: adapters._obj takes adapters._text._SPACE",
-    "private name: adapters._obj takes adapters._text._Tokens",
-    "private name: adapters._obj takes adapters._text._blank_comments",
-    "private name: adapters._obj takes adapters._text._byte_set",
-    "private name: adapters._obj takes adapters._text._fan_rows",
-    "private name: adapters._obj takes adapters._text._numbers",
-    "private name: adapters._obj takes adapters._text._ranges",
-    "private name: adapters._off takes adapters._text._SPACE",
-    "private name: adapters._off takes adapters._text._Tokens",
-    "private name: adapters._off takes adapters._text._bad_token",
-    "private name: adapters._off takes adapters._text._blank_comments",
-    "private name: adapters._off takes adapters._text._line_number",
-    "private name: adapters._off takes adapters._text._list_items",
-    "private name: adapters._off takes adapters._text._not_count",
-    "private name: adapters._off takes adapters._text._num",
-    "private name: adapters._off takes adapters._text._numbers",
-    "private name: adapters._off takes adapters._text._polygons",
-    "private name: adapters._off takes adapters._text._whole",
-    "private name: adapters._ply takes adapters._text._Tokens",
-    "private name: adapters._ply takes adapters._text._bad_token",
-    "private name: adapters._ply takes adapters._text._line_number",
-    "private name: adapters._ply takes adapters._text._list_items",
-    "private name: adapters._ply takes adapters._text._not_count",
-    "private name: adapters._ply takes adapters._text._num",
-    "private name: adapters._ply takes adapters._text._numbers",
-    "private name: adapters._ply takes adapters._text._polygons",
-    "private name: adapters._ply takes adapters._text._whole",
     # geometry: _weld's shared helpers renamed without underscore
     "private name: geometry._sheet takes geometry._weld._check_precision",
-    "private name: plot takes geometry._weld._check_precision",
-    # plot: declustering and repair helpers under names without underscore
-    "private name: plot takes geometry._declus._Lattices",
-    "private name: plot takes geometry._declus._check_values",
-    "private name: plot takes geometry._repair._degenerate",
-    "private name: plot takes geometry._repair._twin_groups",
     # appeared while issue 13 is under way: the module's owner removes it
-    "private name: _report takes geometry._repair._degenerate",
-    "private name: _report takes geometry._repair._twin_groups",
+    "private name: _plot_declus takes geometry._declus._Lattices",
+    "private name: _plot_declus takes geometry._declus._check_values",
 }
 KNOWN_SIZES = {
-    # DXF: one reader per entity kind plus an accumulator
-    "function adapters._dxf.read_dxf",
-    "module adapters._dxf",
-    # adapters: the OFF reader split
-    "function adapters._off._read_off",
     # cli: the parser and the report rows split
     "function cli._parser",
     "function cli._rows",
     "module cli",
-    # helper F: _lattice split
-    "function geometry._lattice.dyadic_complement",
-    "module geometry._lattice",
     # geometry: split_touching_edges split
     "function geometry._repair.split_touching_edges",
-    # plots: one drawing step per helper
-    "function plot.plot_declustering",
-    "function plot.plot_defects",
-    "module plot",
     # helper A: _dask.py dissolves
     "module _dask",
-    # geometry: _weld split
-    "module geometry._weld",
     # interpolate: _cubic_conv split (its dask path goes with _dask.py)
     "module interpolate._cubic_conv",
 }

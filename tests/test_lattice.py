@@ -568,10 +568,10 @@ def test_grow_rejects_bad_input(corners, marked, rings, error, match):
     table=st.lists(st.integers(-5, 30), max_size=40),
 )
 def test_key_membership_agrees_with_numpy_isin_whichever_side_is_sorted(query, table):
-    from geoml_math.geometry._lattice import _member
+    from geoml_math.geometry._cell_keys import is_member
 
     q, t = np.array(query, dtype=np.int64), np.array(table, dtype=np.int64)
-    assert_array_equal(_member(q, t), np.isin(q, t))
+    assert_array_equal(is_member(q, t), np.isin(q, t))
 
 
 @given(case=SMALL_TREE_CASES)

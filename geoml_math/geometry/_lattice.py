@@ -15,6 +15,13 @@ import numpy as np
 
 from geoml_math._numeric import FLOAT, INDEX
 from geoml_math._validation import as_bool_mask, as_int
+from geoml_math.geometry._cell_keys import (
+    INT64_MAX,
+    by_size,
+    is_member,
+    level_keys,
+    shifted,
+)
 
 __all__ = [
     "sub_block_index",
@@ -43,7 +50,6 @@ _HEX_CORNERS = np.array(
 _CHILDREN = np.array(
     [[i, j, k] for k in (0, 1) for j in (0, 1) for i in (0, 1)], dtype=INDEX
 )
-_INT64_MAX = np.iinfo(np.int64).max
 
 
 # --------------------------------------------------------------------------
@@ -190,7 +196,7 @@ def _as_int_array(x, name: str) -> np.ndarray:
         arr = arr.astype(INDEX)  # np.asarray([]) is float64
     if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
         raise TypeError(f"{name} must hold integers, got dtype {arr.dtype}")
-    if arr.dtype == np.uint64 and arr.size and int(arr.max()) > _INT64_MAX:
+    if arr.dtype == np.uint64 and arr.size and int(arr.max()) > INT64_MAX:
         raise ValueError(f"{name} holds values beyond int64")
     return arr.astype(INDEX, copy=False)
 
@@ -230,80 +236,66 @@ def _as_cells(origin, size) -> tuple[np.ndarray, np.ndarray]:
     return org, siz
 
 
-def _level_keys(blocks, lo: np.ndarray, hi: np.ndarray, k: int) -> list[np.ndarray]:
-    """int64 keys, equal iff the cells are equal, for cells of size ``2**k``.
+def _run(ss: np.ndarray, s) -> tuple[int, int]:
+    """Where the cells of size ``s`` sit among sizes sorted ascending."""
+    return (
+        int(np.searchsorted(ss, s, side="left")),
+        int(np.searchsorted(ss, s, side="right")),
+    )
 
-    ``blocks`` are (x, y, z) column triples of level-``k`` coordinates (unit
-    coordinates shifted right by ``k``); ``lo`` and ``hi`` bound the unit
-    coordinates of everything that will be compared.  Keys are the mixed-radix
-    packing over the level's range when it fits in int64, the usual case;
-    otherwise the packing of per-axis ranks.
+
+def _check_box(shape, coarsest, org, siz) -> tuple[np.ndarray, int]:
+    """dyadic_complement's box and coarsest size, checked against its cells."""
+    if isinstance(coarsest, np.integer):
+        coarsest = coarsest.item()
+    top = as_int(coarsest, "coarsest", minimum=1)
+    if top & (top - 1):
+        raise ValueError(f"coarsest must be a power of two, got {top}")
+    box = _as_int_array(shape, "shape")
+    if box.shape != (3,):
+        raise ValueError(f"shape must be a (3,) array, got shape {box.shape}")
+    if (box <= 0).any() or (box % top != 0).any():
+        raise ValueError(
+            f"shape must be a positive multiple of coarsest ({top}) on every axis, "
+            f"got {box.tolist()}"
+        )
+    if org.shape[0]:
+        outside = (org < 0).any(axis=1) | (org + siz[:, None] > box).any(axis=1)
+        if outside.any():
+            row = int(np.flatnonzero(outside)[0])
+            raise ValueError(
+                f"every cell must lie inside the box [0, {box.tolist()}), but row "
+                f"{row} has origin {org[row].tolist()} and size {int(siz[row])}"
+            )
+    n_top = box // top
+    if int(n_top[0]) * int(n_top[1]) * int(n_top[2]) > 10**9:
+        raise ValueError(
+            f"the grid of coarsest cubes would hold {n_top.tolist()} cubes: "
+            "raise coarsest"
+        )
+    return box, top
+
+
+def _holding(cols, ss, lo, hi, k_top: int) -> dict[int, tuple[np.ndarray, ...]]:
+    """Level ``k`` -> the distinct level-``k`` cubes holding a smaller cell.
+
+    Bottom up: each level's set from the one beneath and the cells of size
+    ``2**(k - 1)``.  The sets shrink as they climb, so levels above the data
+    cost next to nothing.
     """
-    lo_k = [int(v) >> k for v in lo]
-    span = [(int(h) >> k) - lk + 1 for h, lk in zip(hi, lo_k)]
-    if span[0] * span[1] * span[2] <= _INT64_MAX:
-        return [
-            (x - lo_k[0]) + span[0] * ((y - lo_k[1]) + span[1] * (z - lo_k[2]))
-            for x, y, z in blocks
-        ]
-    # Too spread to pack: replace each axis by the rank of its value among
-    # the values that occur, then the (x, y) pair by its rank likewise; every
-    # rank is below the number of rows, so the final packing always fits.
-    sizes = [cols[0].size for cols in blocks]
-    ranks = []
-    for axis in range(3):
-        values = np.concatenate([cols[axis] for cols in blocks])
-        ranks.append(np.unique(values, return_inverse=True)[1].reshape(-1))
-    rx, ry, rz = (r.astype(INDEX) for r in ranks)
-    if rx.size == 0:
-        return [np.zeros(0, dtype=INDEX) for _ in blocks]
-    pair = rx + (int(rx.max()) + 1) * ry
-    rxy = np.unique(pair, return_inverse=True)[1].reshape(-1).astype(INDEX)
-    keys = rxy + (int(rxy.max()) + 1) * rz
-    return np.split(keys, np.cumsum(sizes)[:-1])
-
-
-def _member(query: np.ndarray, table: np.ndarray) -> np.ndarray:
-    """``np.isin(query, table)`` for int64 keys, by sort and binary search.
-
-    The smaller of the two is sorted and the larger searched into it, so a
-    handful of candidates against a million cells costs one pass, not a sort
-    of the million.
-    """
-    if table.size == 0 or query.size == 0:
-        return np.zeros(query.shape, dtype=bool)
-    if table.size <= query.size:
-        table = np.sort(table)
-        pos = np.searchsorted(table, query)
-        pos[pos == table.size] = table.size - 1
-        return table[pos] == query
-    order = np.argsort(query, kind="stable")
-    keys = query[order]
-    pos = np.searchsorted(keys, table)
-    inside = pos < keys.size
-    pos = pos[inside]
-    found = np.zeros(keys.size, dtype=bool)
-    found[pos[keys[pos] == table[inside]]] = True
-    # searchsorted finds the first of a run of equal keys: spread to the run
-    found = found[np.searchsorted(keys, keys)]
-    out = np.empty(query.size, dtype=bool)
-    out[order] = found
-    return out
-
-
-def _by_size(org: np.ndarray, siz: np.ndarray):
-    """Cells sorted by size: the order, three origin columns and the sizes.
-
-    With sizes ascending, the cells smaller than ``s`` are a prefix and the
-    cells of size ``s`` a slice, so no level needs a boolean mask.
-    """
-    order = np.argsort(siz, kind="stable")
-    cols = tuple(np.ascontiguousarray(org[order, i]) for i in range(3))
-    return order, cols, siz[order]
-
-
-def _shifted(cols, k: int, start: int = 0, stop: int | None = None):
-    return tuple(c[start:stop] >> k for c in cols)
+    held = {}
+    if ss.size:
+        below = None
+        for k in range(int(ss[0]).bit_length(), k_top + 1):
+            a, b = _run(ss, 1 << (k - 1))
+            parts = [shifted(cols, k, a, b)]
+            if below is not None:
+                parts.append(tuple(c >> 1 for c in below))
+            merged = tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
+            (keys,) = level_keys([merged], lo, hi, k)
+            first = np.unique(keys, return_index=True)[1]
+            below = held[k] = tuple(c[first] for c in merged)
+    return held
 
 
 def dyadic_overlaps(origin, size):
@@ -354,17 +346,16 @@ def dyadic_overlaps(origin, size):
     offending = np.zeros(org.shape[0], dtype=bool)
     if org.shape[0] == 0:
         return np.flatnonzero(offending).astype(INDEX)
-    order, cols, ss = _by_size(org, siz)
+    order, cols, ss = by_size(org, siz)
     lo = np.array([c.min() for c in cols])
     hi = np.array([(c + ss - 1).max() for c in cols])
     for s in np.unique(ss)[1:]:
         k = int(s).bit_length() - 1
-        n_small = int(np.searchsorted(ss, s, side="left"))
-        stop = int(np.searchsorted(ss, s, side="right"))
-        ka, kp = _level_keys(
-            [_shifted(cols, k, 0, n_small), _shifted(cols, k, n_small, stop)], lo, hi, k
+        n_small, stop = _run(ss, s)
+        ka, kp = level_keys(
+            [shifted(cols, k, 0, n_small), shifted(cols, k, n_small, stop)], lo, hi, k
         )
-        offending[order[:n_small][_member(ka, kp)]] = True
+        offending[order[:n_small][is_member(ka, kp)]] = True
     return np.flatnonzero(offending).astype(INDEX)
 
 
@@ -435,89 +426,43 @@ def dyadic_complement(origin, size, shape, coarsest):
     [1, 1, 1, 1, 1, 1, 1, 2]
     """
     org, siz = _as_cells(origin, size)
-    if isinstance(coarsest, np.integer):
-        coarsest = coarsest.item()
-    top = as_int(coarsest, "coarsest", minimum=1)
-    if top & (top - 1):
-        raise ValueError(f"coarsest must be a power of two, got {top}")
-    box = _as_int_array(shape, "shape")
-    if box.shape != (3,):
-        raise ValueError(f"shape must be a (3,) array, got shape {box.shape}")
-    if (box <= 0).any() or (box % top != 0).any():
-        raise ValueError(
-            f"shape must be a positive multiple of coarsest ({top}) on every axis, "
-            f"got {box.tolist()}"
-        )
-    if org.shape[0]:
-        outside = (org < 0).any(axis=1) | (org + siz[:, None] > box).any(axis=1)
-        if outside.any():
-            row = int(np.flatnonzero(outside)[0])
-            raise ValueError(
-                f"every cell must lie inside the box [0, {box.tolist()}), but row "
-                f"{row} has origin {org[row].tolist()} and size {int(siz[row])}"
-            )
-
-    n_top = box // top
-    if int(n_top[0]) * int(n_top[1]) * int(n_top[2]) > 10**9:
-        raise ValueError(
-            f"the grid of coarsest cubes would hold {n_top.tolist()} cubes: "
-            "raise coarsest"
-        )
-    order, cols, ss = _by_size(org, siz)
+    box, top = _check_box(shape, coarsest, org, siz)
+    _, cols, ss = by_size(org, siz)
     lo = np.zeros(3, dtype=INDEX)
     hi = box - 1
     k_top = top.bit_length() - 1
     # candidates as level coordinates: the cube's origin is (x, y, z) << k
-    cand = tuple(np.ascontiguousarray(c) for c in sub_block_index(tuple(n_top)).T)
+    cand = tuple(np.ascontiguousarray(c) for c in sub_block_index(tuple(box // top)).T)
 
     # At the top, a candidate may be a present cell or sit inside a larger one.
     for t in np.unique(ss[ss >= top]):
         kt = int(t).bit_length() - 1
-        a = int(np.searchsorted(ss, t, side="left"))
-        b = int(np.searchsorted(ss, t, side="right"))
-        kc, kp = _level_keys(
-            [_shifted(cand, kt - k_top), _shifted(cols, kt, a, b)], lo, hi, kt
+        a, b = _run(ss, t)
+        kc, kp = level_keys(
+            [shifted(cand, kt - k_top), shifted(cols, kt, a, b)], lo, hi, kt
         )
-        keep = ~_member(kc, kp)
+        keep = ~is_member(kc, kp)
         cand = tuple(c[keep] for c in cand)
 
-    # Bottom up: the distinct cubes at level k that hold a smaller present
-    # cell, from those at level k - 1 and the cells of size 2**(k - 1).  The
-    # sets shrink as they climb, so levels above the data cost next to nothing.
-    held = {}
-    if ss.size:
-        below = None
-        for k in range(int(ss[0]).bit_length(), k_top + 1):
-            a = int(np.searchsorted(ss, 1 << (k - 1), side="left"))
-            b = int(np.searchsorted(ss, 1 << (k - 1), side="right"))
-            parts = [_shifted(cols, k, a, b)]
-            if below is not None:
-                parts.append(tuple(c >> 1 for c in below))
-            merged = tuple(np.concatenate([p[i] for p in parts]) for i in range(3))
-            (keys,) = _level_keys([merged], lo, hi, k)
-            first = np.unique(keys, return_index=True)[1]
-            below = held[k] = tuple(c[first] for c in merged)
-
+    held = _holding(cols, ss, lo, hi, k_top)
     gap_cols: list[tuple[np.ndarray, ...]] = []
     gap_k: list[np.ndarray] = []
     k = k_top
     while cand[0].size:
-        s = 1 << k
         if k < k_top:
             # Below the top a split cube was not covered, so a child can only
             # be covered by being a present cell itself.
-            a = int(np.searchsorted(ss, s, side="left"))
-            b = int(np.searchsorted(ss, s, side="right"))
+            a, b = _run(ss, 1 << k)
             if b > a:
-                kc, kp = _level_keys([cand, _shifted(cols, k, a, b)], lo, hi, k)
-                keep = ~_member(kc, kp)
+                kc, kp = level_keys([cand, shifted(cols, k, a, b)], lo, hi, k)
+                keep = ~is_member(kc, kp)
                 cand = tuple(c[keep] for c in cand)
         if k not in held:  # no present cell is smaller than this level
             gap_cols.append(tuple(c << k for c in cand))
             gap_k.append(np.full(cand[0].size, k, dtype=INDEX))
             break
-        kc, ka = _level_keys([cand, held.pop(k)], lo, hi, k)
-        split = _member(kc, ka)
+        kc, ka = level_keys([cand, held.pop(k)], lo, hi, k)
+        split = is_member(kc, ka)
         gap_cols.append(tuple(c[~split] << k for c in cand))
         gap_k.append(np.full(int((~split).sum()), k, dtype=INDEX))
         cand = tuple(
