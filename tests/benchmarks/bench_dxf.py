@@ -119,7 +119,7 @@ def main():
     opts = parser.parse_args()
 
     import trimesh  # noqa: F401  (imported before its peer run is timed)
-    from geoml_math.adapters import _dxf
+    from geoml_math.adapters import _dxf, _dxf_raw
 
     from geoml_math._report import surface_report
 
@@ -134,7 +134,7 @@ def main():
         content = path.read_bytes()
 
         t_parse, _ = median_time(
-            lambda: _dxf._parse(path, content, False, None), opts.repeat
+            lambda: _dxf_raw.parse_dxf(path, content, False, None), opts.repeat
         )
         t_read, mesh = median_time(lambda: _dxf.read_dxf(path), opts.repeat)
         t_geom, report = median_time(

@@ -1,0 +1,287 @@
+"""DXF mesh entities read one kind at a time, gathered in file order.
+
+:func:`gather_meshes` walks modelspace (INSERTs expanded into the mesh
+entities of their blocks when asked) and hands each mesh entity to the
+reader of its kind: a 3DFACE gives its corners (:func:`face_corners`), a
+MESH, POLYFACE or POLYMESH its vertex list and faces (:func:`mesh_part`,
+:func:`polyface_part`, :func:`polymesh_part`), each checked as it is read.
+A :class:`MeshAccumulator` gathers the points, the faces and each face's
+layer, entity type and handle: the file's own vertices in the file's own
+order, each 3DFACE contributing its corners, none merged.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from geoml_math._numeric import FLOAT, INDEX
+
+from ._dxf_raw import check_indices, entity_label, mesh_vertex_claims
+
+__all__ = [
+    "MeshAccumulator",
+    "gather_meshes",
+    "face_corners",
+    "mesh_part",
+    "polyface_part",
+    "polymesh_part",
+]
+
+#: The entity types that may hold a mesh (POLYFACE and POLYMESH are POLYLINEs).
+_MESH_TYPES = ("3DFACE", "MESH", "POLYLINE")
+
+
+def _entities(msp, inserts: bool):
+    """Modelspace mesh entities in file order, INSERTs expanded if asked."""
+    for e in msp:
+        kind = e.dxftype()
+        if kind == "INSERT" and inserts:
+            yield from _expand(e, depth=0)
+        elif kind in _MESH_TYPES:
+            yield e
+
+
+class _InsertError(ValueError):
+    """An INSERT ezdxf could not expand."""
+
+
+def _expand(insert, depth: int):
+    if depth > 16:  # blocks nested deeper than this are not followed
+        return
+    try:
+        virtual = list(insert.virtual_entities())
+    except Exception as exc:  # ezdxf refuses some transforms
+        name = insert.dxf.get("name", "?")
+        handle = insert.dxf.get("handle", "?")
+        raise _InsertError(
+            f"INSERT #{handle} of block {name!r} could not be expanded "
+            f"({type(exc).__name__}: {exc}); read with inserts=False to skip "
+            "INSERTs"
+        ) from None
+    for e in virtual:
+        kind = e.dxftype()
+        if kind == "INSERT":
+            yield from _expand(e, depth + 1)
+        elif kind in _MESH_TYPES:
+            yield e
+
+
+def _kind(e) -> str | None:
+    kind = e.dxftype()
+    if kind == "POLYLINE":
+        if e.is_poly_face_mesh:
+            return "POLYFACE"
+        if e.is_polygon_mesh:
+            return "POLYMESH"
+        return None
+    return kind
+
+
+# --------------------------------------------------------------------------
+# One reader per entity kind
+# --------------------------------------------------------------------------
+
+
+def face_corners(e) -> list:
+    """A 3DFACE's corners: three, or four unless the fourth equals the third."""
+    dxf = e.dxf
+    c = [dxf.vtx0, dxf.vtx1, dxf.vtx2]
+    if dxf.hasattr("vtx3") and dxf.vtx3 != c[2]:
+        c.append(dxf.vtx3)
+    return c
+
+
+def mesh_part(path, e, what: str, claims, handle: str) -> tuple[np.ndarray, list]:
+    """A MESH's vertices and faces, its vertex count checked against the one
+    its group codes claim (``claims.get(handle)``: claimed and listed)."""
+    verts = np.array(e.vertices.values, dtype=FLOAT).reshape(-1, 3)
+    claim = claims.get(handle)
+    if claim is not None and claim[0] != claim[1]:
+        raise ValueError(
+            f"{path}: {what} claims {claim[0]} vertices but holds "
+            f"{claim[1]}: the entity is corrupt"
+        )
+    return verts, [list(f) for f in e.faces]
+
+
+def polyface_part(path, e, what: str) -> tuple[np.ndarray, list]:
+    """A POLYFACE's vertices and faces."""
+    vertices, proxies = e.indexed_faces()
+    locations = [v.dxf.location for v in vertices]
+    verts = np.array(locations, dtype=FLOAT).reshape(-1, 3)
+    claim = int(e.dxf.get("m_count", 0) or 0)
+    if claim > verts.shape[0]:
+        raise ValueError(
+            f"{path}: {what} claims {claim} vertices but holds "
+            f"{verts.shape[0]}: the entity is corrupt"
+        )
+    return verts, [list(p.indices) for p in proxies]
+
+
+def polymesh_part(path, e, what: str) -> tuple[np.ndarray, list]:
+    """A POLYMESH's ``M x N`` vertices and its quads, wrapping where closed."""
+    m, n = int(e.dxf.m_count), int(e.dxf.n_count)
+    verts = np.array([v.dxf.location for v in e.vertices], dtype=FLOAT).reshape(-1, 3)
+    if verts.shape[0] != m * n:
+        raise ValueError(
+            f"{path}: {what} claims {m} x {n} = {m * n} vertices but "
+            f"holds {verts.shape[0]}: the entity is corrupt"
+        )
+    rows = m if e.is_m_closed else m - 1
+    cols = n if e.is_n_closed else n - 1
+    i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    i, j = i.ravel(), j.ravel()
+    i1, j1 = (i + 1) % m, (j + 1) % n
+    quads = np.column_stack([i * n + j, i * n + j1, i1 * n + j1, i1 * n + j])
+    return verts, quads.tolist() if m > 1 and n > 1 else []
+
+
+# --------------------------------------------------------------------------
+# The accumulator
+# --------------------------------------------------------------------------
+
+
+class MeshAccumulator:
+    """Points, faces and each face's layer, entity type and handle, in order.
+
+    3DFACE corners are held as plain numbers and become one array per run of
+    3DFACEs (:meth:`flush`), before the next entity's vertices, so the points
+    stay in file order.
+    """
+
+    def __init__(self, path):
+        self.path = path
+        self.arrays: list[np.ndarray] = []  # the points, an array per run
+        self.n_points = 0
+        self.corners: list[int] = []  # flat face indices
+        self.sizes: list[int] = []
+        self.layers: list[str] = []
+        self.kinds: list[str] = []
+        self.handles: list[str] = []
+        self.pending: list = []  # 3DFACE corners not yet in an array
+
+    def _tag(self, count: int, layer: str, kind: str, handle: str) -> None:
+        self.layers.extend([layer] * count)
+        self.kinds.extend([kind] * count)
+        self.handles.extend([handle] * count)
+
+    def add_face(self, corners: list, layer: str, handle: str) -> None:
+        """One 3DFACE: its corners become points of their own."""
+        k = len(corners)
+        base = self.n_points + len(self.pending) // 3
+        for v in corners:
+            self.pending.extend((v[0], v[1], v[2]))
+        self.corners.extend(range(base, base + k))
+        self.sizes.append(k)
+        self._tag(1, layer, "3DFACE", handle)
+
+    def flush(self) -> None:
+        if self.pending:
+            arr = np.array(self.pending, dtype=FLOAT).reshape(-1, 3)
+            self.arrays.append(arr)
+            self.pending.clear()
+            self.n_points += arr.shape[0]
+
+    def add_entity(self, kind, verts, faces, layer, handle, what) -> None:
+        """A MESH, POLYFACE or POLYMESH: its vertex list and its faces."""
+        path = self.path
+        check_indices(path, what, faces, verts.shape[0])
+        bad = ~np.isfinite(verts).all(axis=1)
+        if bad.any():
+            r = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"{path}: {what}: vertex {r} is {verts[r].tolist()}; coordinates "
+                "must be finite"
+            )
+        for f in faces:
+            self.corners.extend(x + self.n_points for x in f)
+            self.sizes.append(len(f))
+        self._tag(len(faces), layer, kind, handle)
+        self.arrays.append(verts)
+        self.n_points += verts.shape[0]
+
+    def finish(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``points`` (n, 3), the flat face ``indices`` and their ``offsets``.
+
+        A non-finite 3DFACE corner raises ValueError naming its entity.
+        """
+        self.flush()
+        pts, sizes = self.arrays, self.sizes
+        points = np.concatenate(pts) if pts else np.zeros((0, 3), dtype=FLOAT)
+        bad = ~np.isfinite(points).all(axis=1)
+        if bad.any():
+            r = int(np.flatnonzero(bad)[0])
+            off = np.concatenate([[0], np.cumsum(sizes)])
+            flat = np.asarray(self.corners, dtype=INDEX)
+            f = int(
+                np.searchsorted(off, np.flatnonzero(flat == r)[0], side="right") - 1
+            )
+            what = entity_label(self.kinds[f], self.handles[f], self.layers[f])
+            raise ValueError(
+                f"{self.path}: {what}: corner {points[r].tolist()} is not finite; "
+                "coordinates must be finite"
+            )
+        indices = np.asarray(self.corners, dtype=INDEX)
+        offsets = np.concatenate([[0], np.cumsum(np.asarray(sizes, dtype=INDEX))])
+        return points, indices, offsets
+
+
+class _VertexClaims:
+    """Per MESH handle, its claimed and listed vertex counts, scanned once."""
+
+    def __init__(self, content: bytes, binary: bool):
+        self.content, self.binary, self.claims = content, binary, None
+
+    def get(self, handle: str):
+        if self.claims is None:
+            self.claims = mesh_vertex_claims(self.content) if not self.binary else {}
+        return self.claims.get(handle.upper())
+
+
+def gather_meshes(
+    path, msp, *, content, binary, wanted, inserts, progress
+) -> tuple[MeshAccumulator, Counter]:
+    """Every mesh entity of ``msp`` on the ``wanted`` layers (None: all).
+
+    Returns the accumulator and how many mesh entities of each kind there
+    are on any layer.  ``progress("entities", done, total)`` is called every
+    20000 entities.
+    """
+    found, seen = MeshAccumulator(path), Counter()
+    claims = _VertexClaims(content, binary)
+    total = len(msp)
+    entities = _entities(msp, inserts)
+    done = -1
+    while True:
+        try:
+            e = next(entities, None)
+        except _InsertError as exc:
+            raise ValueError(f"{path}: {exc}") from None
+        if e is None:
+            break
+        done += 1
+        if progress is not None and done % 20000 == 0:
+            progress("entities", done, total)
+        kind = _kind(e)
+        if kind is None:
+            continue
+        seen[kind] += 1
+        layer = e.dxf.get("layer", "0")
+        if wanted is not None and layer.casefold() not in wanted:
+            continue
+        handle = e.dxf.get("handle", "") or ""
+        if kind == "3DFACE":
+            found.add_face(face_corners(e), layer, handle)
+            continue
+        found.flush()
+        what = entity_label(kind, handle, layer)
+        if kind == "MESH":
+            verts, faces = mesh_part(path, e, what, claims, handle)
+        elif kind == "POLYFACE":
+            verts, faces = polyface_part(path, e, what)
+        else:
+            verts, faces = polymesh_part(path, e, what)
+        found.add_entity(kind, verts, faces, layer, handle, what)
+    return found, seen
