@@ -21,6 +21,7 @@ from geoml_math._triangles import (
     linked_components,
 )
 from geoml_math._validation import as_mesh
+from geoml_math.geometry._sorting import run_starts
 from geoml_math.geometry._weld import check_precision, weld_groups
 
 __all__ = ["drop_degenerate_faces", "split_touching_edges"]
@@ -388,40 +389,58 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     welded = group[tri]
     src, dst = half_edges(welded)
     key = edge_keys(src, dst, n_welded)
-    sk = np.sort(key)
-    new = np.empty(sk.size, dtype=bool)
-    new[0] = True
-    np.not_equal(sk[1:], sk[:-1], out=new[1:])
-    starts = np.flatnonzero(new)
-    size = np.diff(np.append(starts, sk.size))
-    candidates = sk[starts[size == 4]]
+    candidates, hs = _edges_on_four(src, dst, key, n_welded)
     if candidates.size == 0:
         return given
-    mark = np.zeros(n_welded, dtype=bool)
-    mark[candidates // n_welded] = True
-    near = np.flatnonzero(mark[np.minimum(src, dst)])
-    pos, hit = _lookup(candidates, key[near])
-    hs = near[hit]
-    hs = hs[np.argsort(pos[hit], kind="stable")].reshape(-1, 4)
     lo, hi = candidates // n_welded, candidates % n_welded
     forward = src <= dst
     rows, pairs = _edge_pairs(wpts, welded, hs, lo, hi, forward)
     if rows.size == 0:
         return given
-
-    # Half-edges through the ends of split edges, and the links that join
-    # their corners into pieces: along every shared edge there that is not
-    # split, and across each pair of a split one.
-    at = np.zeros(n_welded, dtype=bool)
+    at = np.zeros(n_welded, dtype=bool)  # the ends of split edges
     at[lo[rows]] = True
     at[hi[rows]] = True
+    link_a, link_b = _corner_links(src, dst, key, forward, candidates[rows], pairs, at)
+    out = _copy_pieces(welded, wpts, src, at, link_a, link_b)
+    return given if out is None else out
+
+
+def _edges_on_four(src, dst, key, n_welded):
+    """The undirected edges on exactly four half-edges, and those half-edges.
+
+    Returns the edges' keys (``edge_keys``, ascending) and, one row per
+    edge, its four half-edges (``hs``, None when there are no such edges).
+    """
+    sk = np.sort(key)
+    starts = np.flatnonzero(run_starts(sk))
+    size = np.diff(np.append(starts, sk.size))
+    candidates = sk[starts[size == 4]]
+    if candidates.size == 0:
+        return candidates, None
+    mark = np.zeros(n_welded, dtype=bool)
+    mark[candidates // n_welded] = True
+    near = np.flatnonzero(mark[np.minimum(src, dst)])
+    pos, hit = _lookup(candidates, key[near])
+    hs = near[hit]
+    return candidates, hs[np.argsort(pos[hit], kind="stable")].reshape(-1, 4)
+
+
+def _corner_links(src, dst, key, forward, split, pairs, at):
+    """Pairs of corners (``3 t + k``) that are in one piece at the ends ``at``
+    of the split edges (keys ``split``, half-edge ``pairs`` as _edge_pairs
+    gives them).
+
+    The half-edges through those ends join their corners along every shared
+    edge there that is not split, across each pair of a split one, and
+    along a degenerate half-edge.
+    """
     h = np.flatnonzero(at[src] | at[dst])
     node_src = h
     node_dst = 3 * (h // 3) + (h % 3 + 1) % 3
     low = np.where(forward[h], node_src, node_dst)  # corner at the lower end
     high = np.where(forward[h], node_dst, node_src)
     hkey = key[h]
-    _, on_split = _lookup(candidates[rows], hkey)
+    _, on_split = _lookup(split, hkey)
     kept = np.flatnonzero(~on_split)
     kept = kept[np.argsort(hkey[kept], kind="stable")]
     same = hkey[kept[1:]] == hkey[kept[:-1]]
@@ -430,7 +449,13 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     loop = np.flatnonzero(src[h] == dst[h])  # a degenerate half-edge
     link_a = np.concatenate([low[ha], high[ha], node_src[loop]])
     link_b = np.concatenate([low[hb], high[hb], node_dst[loop]])
+    return link_a, link_b
 
+
+def _copy_pieces(welded, wpts, src, at, link_a, link_b):
+    """split_touching_edges' output from the corner links, or None when every
+    vertex at the ends ``at`` is in one piece (nothing to copy)."""
+    m, n_welded = welded.shape[0], wpts.shape[0]
     # Pieces: connected corners.  Only corners at marked vertices take part.
     corners = np.flatnonzero(at[src])
     la = np.searchsorted(corners, link_a)
@@ -440,8 +465,7 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
         corners[lb[inside]] == link_b[inside]
     )
     la, lb = la[inside], lb[inside]
-    k = corners.size
-    n_piece, piece = linked_components(la, lb, k)
+    n_piece, piece = linked_components(la, lb, corners.size)
     vertex = src[corners]
     piece_vertex = np.empty(n_piece, dtype=INDEX)
     piece_vertex[piece] = vertex
@@ -454,7 +478,7 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     is_copy[0] = False
     is_copy[1:] = sv[1:] == sv[:-1]
     if not is_copy.any():
-        return given
+        return None
     new_index = np.empty(n_piece, dtype=INDEX)
     new_index[order] = np.where(
         is_copy, n_welded + np.cumsum(is_copy, dtype=INDEX) - 1, sv
