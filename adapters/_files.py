@@ -358,7 +358,9 @@ def _write_ply(stream, points: np.ndarray, triangles: np.ndarray) -> None:
     stream.write(face.tobytes())
 
 
-def _rows(prefix: str, rows: np.ndarray, chunk: int = 1 << 16) -> Iterator[bytes]:
+def _encoded_lines(
+    prefix: str, rows: np.ndarray, chunk: int = 1 << 16
+) -> Iterator[bytes]:
     """``prefix`` and the row's values, one row a line, in encoded chunks.
 
     Floats are written as ``repr`` writes them: the shortest decimal that
@@ -373,15 +375,15 @@ def _rows(prefix: str, rows: np.ndarray, chunk: int = 1 << 16) -> Iterator[bytes
 def _write_obj(stream, points: np.ndarray, triangles: np.ndarray) -> None:
     """OBJ ``v`` lines with every digit and ``f`` lines counting from 1."""
     stream.write(b"# written by geoml-math\n")
-    stream.writelines(_rows("v ", points))
-    stream.writelines(_rows("f ", triangles + 1))
+    stream.writelines(_encoded_lines("v ", points))
+    stream.writelines(_encoded_lines("f ", triangles + 1))
 
 
 def _write_off(stream, points: np.ndarray, triangles: np.ndarray) -> None:
     """OFF with every digit (trimesh writes ten decimals)."""
     stream.write(f"OFF\n{points.shape[0]} {triangles.shape[0]} 0\n".encode("ascii"))
-    stream.writelines(_rows("", points))
-    stream.writelines(_rows("3 ", triangles))
+    stream.writelines(_encoded_lines("", points))
+    stream.writelines(_encoded_lines("3 ", triangles))
 
 
 def _write_stl(stream, points: np.ndarray, triangles: np.ndarray) -> None:

@@ -106,7 +106,7 @@ def _obj_table(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
     v_text, f_text = _line_runs(w, lo, hi, is_v), _line_runs(w, lo, hi, is_f)
     if v_text is None or f_text is None or b"#" in v_text or b"#" in f_text:
         return None
-    coords = _table(v_text, int(is_v.sum()), FLOAT)
+    coords = _number_table(v_text, int(is_v.sum()), FLOAT)
     if coords is None or coords.shape[1] < 3:
         return None
     faces = _face_skeleton(f_text + b"\n", int(is_f.sum()))
@@ -115,7 +115,7 @@ def _obj_table(data: bytes) -> tuple[np.ndarray, np.ndarray] | None:
         f[np.concatenate([[0], np.flatnonzero(f == 10)[:-1] + 1])] = 32  # the "f"
         if not _strip_slashes(f):
             return None
-        table = _table(f.tobytes(), int(is_f.sum()), INDEX)
+        table = _number_table(f.tobytes(), int(is_f.sum()), INDEX)
         if table is None or table.shape[1] < 3:
             return None
         faces = table.ravel(), np.full(len(table), table.shape[1], dtype=INDEX)
@@ -192,7 +192,7 @@ def _line_runs(w, lo, hi, rows) -> bytes | None:
     return b"\n".join(w[a:b].tobytes() for a, b in zip(starts.tolist(), stops.tolist()))
 
 
-def _table(text: bytes, rows: int, dtype) -> np.ndarray | None:
+def _number_table(text: bytes, rows: int, dtype) -> np.ndarray | None:
     """``text`` as a ``(rows, k)`` table of numbers, or None when it is not
     one (or holds anything but plain numbers of ``dtype``)."""
     if rows == 0:
