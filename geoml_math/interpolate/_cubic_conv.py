@@ -11,8 +11,9 @@ import itertools
 import numpy as np
 import tensorflow as tf
 
-from geoml_math.interpolate._tensors import as_float64, is_eager
-from geoml_math.interpolate._tensors import no_autograph as _no_autograph
+from geoml_math._grid import mean_step, uneven_step
+from geoml_math.tf._tensors import as_float64, is_eager
+from geoml_math.tf._tensors import no_autograph as _no_autograph
 
 __all__ = [
     "InterpolationMatrix",
@@ -46,17 +47,14 @@ def _check_axis(axis, k: int) -> tuple[float, float, int]:
         )
     if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite")
-    steps = np.diff(arr)
-    step = (arr[-1] - arr[0]) / (arr.size - 1)
+    step = mean_step(arr)
     if not step > 0:
         raise ValueError(f"{name} must be increasing, got step {step}")
-    slack = 1e-6 * step + 8 * np.finfo(np.float64).eps * np.abs(arr).max()
-    bad = np.abs(steps - step) > slack
-    if bad.any():
-        i = int(np.argmax(bad))
+    i = uneven_step(arr)
+    if i is not None:
         raise ValueError(
-            f"{name} must be evenly spaced: step {i} is {steps[i]!r}, the mean "
-            f"step is {step!r}"
+            f"{name} must be evenly spaced: step {i} is {arr[i + 1] - arr[i]!r}, "
+            f"the mean step is {step!r}"
         )
     return float(arr[0]), float(step), int(arr.size)
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import tensorflow as tf
 
-from geoml_math.interpolate._tensors import as_float64, is_eager, safe_div
-from geoml_math.interpolate._tensors import no_autograph as _no_autograph
+from geoml_math.tf._tensors import as_float64, is_eager, safe_div
+from geoml_math.tf._tensors import no_autograph as _no_autograph
 
 __all__ = ["CubicSpline", "MonotonicCubicSpline"]
 

@@ -8,6 +8,8 @@ import sys
 import numpy as np
 import tensorflow as tf
 
+from geoml_math.tf._tensors import as_float64
+
 __all__ = [
     "silence_retracing_notices",
     "pairwise_dist",
@@ -93,19 +95,6 @@ def silence_retracing_notices(silence=True):
         logger.addFilter(_FILTER)
 
 
-def _as_float64_tensor(x, name: str) -> tf.Tensor:
-    if isinstance(x, (str, bytes)) or x is None:
-        raise TypeError(f"{name} must be array-like, got {type(x).__name__}")
-    if isinstance(x, (tf.Tensor, tf.Variable)):
-        if x.dtype != tf.float64:
-            raise TypeError(f"{name} must be float64, got {x.dtype.name}")
-        return tf.convert_to_tensor(x)
-    arr = np.asarray(x)
-    if not (np.issubdtype(arr.dtype, np.number) or arr.dtype == bool):
-        raise TypeError(f"{name} must hold numbers, got dtype {arr.dtype}")
-    return tf.convert_to_tensor(arr, dtype=tf.float64)
-
-
 def pairwise_dist(mat_a, mat_b):
     """Distances between every row of ``mat_a`` and every row of ``mat_b``.
 
@@ -135,8 +124,8 @@ def pairwise_dist(mat_a, mat_b):
     >>> pairwise_dist([[0.0, 0.0], [3.0, 4.0]], [[0.0, 0.0]]).numpy().ravel()
     array([0., 5.])
     """
-    a = _as_float64_tensor(mat_a, "mat_a")
-    b = _as_float64_tensor(mat_b, "mat_b")
+    a = as_float64(mat_a, "mat_a")
+    b = as_float64(mat_b, "mat_b")
     if a.shape.rank != 2 or b.shape.rank != 2:
         raise ValueError(
             f"mat_a and mat_b must be rank 2, got shapes {a.shape} and {b.shape}"
