@@ -25,13 +25,22 @@ def packed_order(key: np.ndarray, key_bits: int):
     n = key.shape[0]
     ib = bits_for(n)
     if key_bits + ib <= 63:
-        s = (key << ib) | np.arange(n, dtype=INDEX)
-        s.sort()
-        order = s & ((1 << ib) - 1)
-        s >>= ib
-        return order, s
+        return sort_packed((key << ib) | np.arange(n, dtype=INDEX), ib)
     order = np.argsort(key, kind="stable")
     return order, key[order]
+
+
+def sort_packed(packed: np.ndarray, ib: int):
+    """Sort keys carrying their row number in the low ``ib`` bits, in place.
+
+    Returns ``(order, sorted_keys)``: the row numbers in key order (stable,
+    the rows breaking ties) and the keys with the rows shifted out, in the
+    same (now sorted) array.
+    """
+    packed.sort()
+    order = packed & ((1 << ib) - 1)
+    packed >>= ib
+    return order, packed
 
 
 def run_starts(sorted_keys: np.ndarray) -> np.ndarray:

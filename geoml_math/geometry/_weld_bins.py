@@ -28,7 +28,12 @@ import numpy as np
 
 from geoml_math._numeric import INDEX, weld_radius
 from geoml_math._triangles import linked_components
-from geoml_math.geometry._sorting import bits_for, packed_order, run_starts
+from geoml_math.geometry._sorting import (
+    bits_for,
+    packed_order,
+    run_starts,
+    sort_packed,
+)
 
 # Half of the 26 neighbour offsets: the other half is the same pairs reversed.
 _FORWARD = np.array(
@@ -334,9 +339,7 @@ def crowded_points(points: np.ndarray, lo: np.ndarray, h: float) -> np.ndarray:
         k = k.view(INDEX)
         k |= np.arange(s, e, dtype=INDEX)
         key[s:e] = k
-    key.sort()
-    order = key & ((1 << ib) - 1)
-    key >>= ib
+    order, key = sort_packed(key, ib)
     same = np.flatnonzero(key[1:] == key[:-1])
     rim[order[same]] = True
     rim[order[same + 1]] = True
@@ -418,9 +421,7 @@ def exact_copies(points: np.ndarray):
         k <<= ib
         k |= np.arange(s, e, dtype=INDEX)
         key[s:e] = k
-    key.sort()
-    order = key & ((1 << ib) - 1)
-    key >>= ib
+    order, key = sort_packed(key, ib)
     start = run_starts(key)
     del key
     heads = order[start]

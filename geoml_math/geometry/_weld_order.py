@@ -12,7 +12,12 @@ from __future__ import annotations
 import numpy as np
 
 from geoml_math._numeric import INDEX
-from geoml_math.geometry._sorting import bits_for, packed_order, run_starts
+from geoml_math.geometry._sorting import (
+    bits_for,
+    packed_order,
+    run_starts,
+    sort_packed,
+)
 from geoml_math.geometry._weld_bins import POINT_CHUNK
 
 
@@ -69,9 +74,7 @@ def x_keys(points, first, qlo0, ib, precision):
         k <<= ib
         k |= np.arange(s, e, dtype=INDEX)
         key[s:e] = k
-    key.sort()
-    order = key & ((1 << ib) - 1)
-    key >>= ib
+    order, key = sort_packed(key, ib)
     return order, key
 
 
