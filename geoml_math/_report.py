@@ -10,25 +10,23 @@ vertices.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from geoml_math import geometry as _g
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
+from geoml_math._triangles import (
+    degenerate_triangles,
+    pieces,
+    triangle_areas,
+    volume_determinants,
+)
 from geoml_math._validation import as_float, as_int, as_mesh
+from geoml_math.adapters._distance import point_mesh_distance
+from geoml_math.geometry._edges import EdgeTable, edge_table
+from geoml_math.geometry._repair import twin_groups
 from geoml_math.geometry._weld import weld_groups
-
-try:  # the kernels behind edge_defects and components, on welded triangles
-    from geoml_math.geometry._edges import _components, _defect_counts
-except ImportError:  # pragma: no cover - fall back to the public functions
-
-    def _defect_counts(welded, n):
-        return _g.edge_defects(np.zeros((n, 3)) + np.arange(n)[:, None], welded)
-
-    def _components(welded, n):
-        return _g.components(np.zeros((n, 3)) + np.arange(n)[:, None], welded)
-
 
 __all__ = [
     "surface_report",
@@ -65,13 +63,96 @@ DEFECT_KEYS = {
 }
 
 
-def _phrase(count: int, forms: tuple[str, str]) -> str:
-    return f"{count} {forms[count != 1]}"
+def counted(count: int, key: str) -> str:
+    """``count`` defects of kind ``key`` (of :data:`LABELS`), as a phrase.
+
+    Examples
+    --------
+    >>> counted(1, "open_edges"), counted(3, "open_edges")
+    ('1 open edge', '3 open edges')
+    """
+    return f"{count} {LABELS[key][count != 1]}"
 
 
-def _welded(points: np.ndarray, triangles: np.ndarray, precision: int):
+class DefectLocations(NamedTuple):
+    """Where a mesh's defects are, on one welding: :func:`defect_locations`.
+
+    With ``m`` triangles and ``g`` welded vertices; edge ids are those of
+    ``edges`` (:func:`~geoml_math.geometry._edges.edge_table`).
+    """
+
+    #: (g, 3) float64: each welded vertex (the first point of its group).
+    vertices: np.ndarray
+    #: (m, 3) int64: the triangles on the welded vertices.
+    welded: np.ndarray
+    #: The edge table of ``welded``.
+    edges: EdgeTable
+    #: (k,) int64: ids of the undirected edges on one triangle.
+    open_edges: np.ndarray
+    #: (k,) int64: ids of the undirected edges on more than two triangles.
+    touching_edges: np.ndarray
+    #: (k,) int64: one half-edge per directed edge walked more than once
+    #: the same way (its first in input order), ascending.
+    reversed_half_edges: np.ndarray
+    #: (m,) bool: two corners on one welded vertex.
+    degenerate: np.ndarray
+    #: (m,) bool: non-degenerate, on the same three welded vertices as
+    #: another triangle, either orientation.
+    twinned: np.ndarray
+    #: The number of groups of twinned triangles.
+    twin_groups: int
+    #: The number of pieces (connected through shared welded vertices).
+    pieces: int
+    #: (m,) int64: the piece of each triangle, in order of first triangle.
+    labels: np.ndarray
+
+
+def _weld_indices(points: np.ndarray, triangles: np.ndarray, precision: int):
+    """(welded triangles, first point of each welded vertex)."""
     group, first = weld_groups(points, precision)
-    return group[triangles], len(first)
+    return group[triangles], first
+
+
+def defect_locations(
+    points: np.ndarray, triangles: np.ndarray, precision: int
+) -> DefectLocations:
+    """Every defect of a validated mesh, located on one welding.
+
+    The one home of what ``geoml-math check`` counts and what
+    :func:`geoml_math.plot.plot_defects` draws: pass ``as_mesh`` output and
+    a checked ``precision``.
+
+    Examples
+    --------
+    >>> pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
+    >>> found = defect_locations(pts, np.array([[0, 1, 2], [0, 1, 2]]), 6)
+    >>> found.reversed_half_edges.tolist(), int(found.twinned.sum())
+    ([0, 1, 2], 2)
+    """
+    welded, first = _weld_indices(points, triangles, precision)
+    n = first.size
+    table = edge_table(welded, n)
+    # A directed edge walked more than once the same way: its first half-edge
+    # in input order (one per directed edge, as edge_defects counts).
+    repeated = np.flatnonzero(table.directed_count > 1)
+    dkey = table.edge[repeated] * 2 + ~table.forward[repeated]
+    _, first_half = np.unique(dkey, return_index=True)
+    degenerate = degenerate_triangles(welded)
+    twinned, twin_first = twin_groups(welded, degenerate, n)
+    count, labels = pieces(welded, n)
+    return DefectLocations(
+        vertices=points[first],
+        welded=welded,
+        edges=table,
+        open_edges=np.flatnonzero(table.edge_count == 1),
+        touching_edges=np.flatnonzero(table.edge_count > 2),
+        reversed_half_edges=repeated[np.sort(first_half)],
+        degenerate=degenerate,
+        twinned=twinned,
+        twin_groups=int(twin_first.size),
+        pieces=int(count),
+        labels=np.asarray(labels, dtype=INDEX),
+    )
 
 
 def _used(triangles: np.ndarray, n: int) -> np.ndarray:
@@ -79,67 +160,21 @@ def _used(triangles: np.ndarray, n: int) -> np.ndarray:
     return np.flatnonzero(np.bincount(triangles.reshape(-1), minlength=n))
 
 
-def _group_sizes(rows: np.ndarray) -> np.ndarray:
-    """Sizes of the groups of identical rows of a small-int (k, 3) array."""
-    if rows.shape[0] == 0:
-        return np.zeros(0, dtype=INDEX)
-    span = int(rows.max()) + 1
-    if span**3 < 2**62:
-        key = (rows[:, 0] * span + rows[:, 1]) * span + rows[:, 2]
-        key = np.sort(key)
-        cut = np.flatnonzero(np.diff(key)) + 1
-        return np.diff(np.concatenate([[0], cut, [key.size]]))
-    return np.unique(rows, axis=0, return_counts=True)[1]
-
-
-def _undirected(welded: np.ndarray, n: int):
-    """(3m,) undirected edge keys (one per triangle side) and their counts."""
-    a = welded.reshape(-1)
-    b = welded[:, [1, 2, 0]].reshape(-1)
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    key = lo * max(n, 1) + hi
-    uniq, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    return inverse.reshape(-1), counts
-
-
-def _pieces(welded: np.ndarray, n: int) -> tuple[int, np.ndarray]:
-    """Triangles connected through shared (welded) vertex indices."""
-    m = welded.shape[0]
-    if m == 0:
-        return 0, np.zeros(0, dtype=INDEX)
-    rows = np.repeat(np.arange(m, dtype=INDEX), 3)
-    graph = coo_matrix(
-        (np.ones(3 * m, dtype=np.int8), (rows, welded.reshape(-1) + m)),
-        shape=(m + n, m + n),
-    )
-    _, labels = connected_components(graph, directed=False)
-    uniq, tlabel = np.unique(labels[:m], return_inverse=True)
-    return int(uniq.size), tlabel.astype(INDEX)
-
-
 def _piece_volumes(points, triangles, labels, count) -> np.ndarray:
     """Signed volume per piece, centred on the mean of the used points."""
     if triangles.shape[0] == 0:
         return np.zeros(count, dtype=FLOAT)
     centre = points[_used(triangles, points.shape[0])].mean(axis=0)
-    a, b, c = (points[triangles[:, k]] - centre for k in range(3))
-    det = np.einsum("ij,ij->i", a, np.cross(b, c))
+    det = volume_determinants(points, triangles, centre)
     return np.bincount(labels, weights=det, minlength=count) / 6.0
 
 
-def _piece_closed(welded, n, labels, count, edges=None) -> np.ndarray:
+def _piece_closed(table: EdgeTable, labels, count) -> np.ndarray:
     """Whether each piece has no edge used by a single triangle."""
-    inverse, counts = _undirected(welded, n) if edges is None else edges
-    side_open = counts[inverse] == 1
+    side_open = table.edge_count[table.edge] == 1
     tri_open = side_open.reshape(-1, 3).any(axis=1)
     open_per_piece = np.bincount(labels, weights=tri_open, minlength=count)
     return open_per_piece == 0
-
-
-def _triangle_areas(points, triangles) -> np.ndarray:
-    a, b, c = (points[triangles[:, k]] for k in range(3))
-    cross = np.cross(b - a, c - a)
-    return 0.5 * np.sqrt(np.einsum("ij,ij->i", cross, cross))
 
 
 def surface_report(points, triangles, *, precision=DEFAULT_PRECISION) -> dict:
@@ -192,28 +227,17 @@ def surface_report(points, triangles, *, precision=DEFAULT_PRECISION) -> dict:
         bbox = {"min": box[0].tolist(), "max": box[1].tolist(), "diagonal": diagonal}
     else:
         bbox = {"min": None, "max": None, "diagonal": 0.0}
-    # One weld for the whole report: the edge and component counts are those
-    # of geometry.edge_defects and geometry.components, asked of the welded
-    # triangles through their kernels (their own welding would repeat it).
-    group, first = weld_groups(pts, precision)
-    welded, n_welded = group[tri], first.size
-    n_open, n_reversed = _defect_counts(welded, n_welded)
-    n_comp, labels = _components(welded, n_welded)
-
-    a, b, c = welded.T
-    degenerate = (a == b) | (b == c) | (c == a)
-    good = welded[~degenerate]
-    if good.shape[0]:
-        group_size = _group_sizes(np.sort(good, axis=1))
-        twinned_groups = int((group_size > 1).sum())
-        twinned_faces = int(group_size[group_size > 1].sum())
-    else:
-        twinned_groups = twinned_faces = 0
+    # One weld for the whole report, the one plot_defects draws: the edge and
+    # component counts are those of geometry.edge_defects and
+    # geometry.components, asked of the welded triangles through their
+    # kernels (their own welding would repeat it).
+    found = defect_locations(pts, tri, precision)
+    welded, n_welded = found.welded, found.vertices.shape[0]
+    n_open, n_reversed = found.open_edges.size, found.reversed_half_edges.size
+    n_comp, labels = found.pieces, found.labels
     if m:
-        edges = _undirected(welded, n_welded)
-        touching = int((edges[1] == 4).sum())
-        labels = np.asarray(labels, dtype=INDEX)
-        closed = _piece_closed(welded, n_welded, labels, n_comp, edges)
+        touching = int((found.edges.edge_count == 4).sum())
+        closed = _piece_closed(found.edges, labels, n_comp)
         volumes = _piece_volumes(pts, tri, labels, n_comp)
         inward = int((closed & (volumes < 0)).sum())
         n_closed = int(closed.sum())
@@ -225,9 +249,9 @@ def surface_report(points, triangles, *, precision=DEFAULT_PRECISION) -> dict:
         "triangles": int(m),
         "open_edges": int(n_open),
         "reversed_edges": int(n_reversed),
-        "degenerate_faces": int(degenerate.sum()),
-        "twinned_face_groups": twinned_groups,
-        "twinned_faces": twinned_faces,
+        "degenerate_faces": int(found.degenerate.sum()),
+        "twinned_face_groups": found.twin_groups,
+        "twinned_faces": int(found.twinned.sum()),
         "touching_edges": touching,
         "components": int(n_comp),
         "closed_components": n_closed,
@@ -257,11 +281,9 @@ def defects(report: dict, *, require_closed: bool = False) -> list[str]:
     ...          "inward_components": 0, "triangles": 4}, require_closed=True)
     ['2 open edges', '1 degenerate face']
     """
-    found = [
-        _phrase(report[key], forms) for key, forms in DEFECT_KEYS.items() if report[key]
-    ]
+    found = [counted(report[key], key) for key in DEFECT_KEYS if report[key]]
     if require_closed and report["open_edges"]:
-        found.insert(0, _phrase(report["open_edges"], LABELS["open_edges"]))
+        found.insert(0, counted(report["open_edges"], "open_edges"))
     if report["triangles"] == 0:
         found.insert(0, "no triangles")
     return found
@@ -377,7 +399,8 @@ def clean_surface(
 
     p2, t2 = _g.split_touching_edges(p1, t1, precision)
     if p2 is p1 and t2 is t1:
-        welded, n = _welded(p1, t1, precision)
+        welded, first = _weld_indices(p1, t1, precision)
+        n = first.size
         out_pts, out_tri = p1, t1
     else:
         welded, n = t2, p2.shape[0]  # welded vertices plus copies
@@ -385,9 +408,9 @@ def clean_surface(
         steps["split_vertices"] = int(out_pts.shape[0] - p1.shape[0])
     out_tri = np.array(out_tri, dtype=INDEX)
 
-    count, labels = _pieces(welded, n)
+    count, labels = pieces(welded, n)
     if orient and count:
-        closed = _piece_closed(welded, n, labels, count)
+        closed = _piece_closed(edge_table(welded, n), labels, count)
         volumes = _piece_volumes(out_pts, out_tri, labels, count)
         flip_piece = closed & (volumes < 0)
         flip = flip_piece[labels]
@@ -398,7 +421,7 @@ def clean_surface(
         keep_piece = np.ones(count, dtype=bool)
         if min_area is not None:
             areas = np.bincount(
-                labels, weights=_triangle_areas(out_pts, out_tri), minlength=count
+                labels, weights=triangle_areas(out_pts, out_tri), minlength=count
             )
             keep_piece &= areas >= min_area
         if min_triangles is not None:
@@ -413,7 +436,7 @@ def clean_surface(
 def _surface_samples(points, triangles, count, rng) -> np.ndarray:
     """Area-weighted random points on the triangles, plus the used vertices."""
     used = points[_used(triangles, points.shape[0])]
-    areas = _triangle_areas(points, triangles)
+    areas = triangle_areas(points, triangles)
     total = areas.sum()
     if count <= 0 or total <= 0:
         return used
@@ -423,18 +446,6 @@ def _surface_samples(points, triangles, count, rng) -> np.ndarray:
     u[fold], v[fold] = 1 - u[fold], 1 - v[fold]
     a, b, c = (points[triangles[pick, k]] for k in range(3))
     return np.concatenate([used, a + u[:, None] * (b - a) + v[:, None] * (c - a)])
-
-
-def _distances(samples, points, triangles) -> np.ndarray:
-    """Distance from each sample to the nearest point of the triangles."""
-    import igl
-
-    sq, _, _ = igl.point_mesh_squared_distance(
-        np.ascontiguousarray(samples, dtype=FLOAT),
-        np.ascontiguousarray(points, dtype=FLOAT),
-        np.ascontiguousarray(triangles, dtype=INDEX),
-    )
-    return np.sqrt(np.maximum(np.asarray(sq, dtype=FLOAT), 0.0))
 
 
 def hausdorff(points_a, triangles_a, points_b, triangles_b, *, samples=20000, seed=0):
@@ -484,8 +495,10 @@ def hausdorff(points_a, triangles_a, points_b, triangles_b, *, samples=20000, se
     lo, hi = used.min(axis=0), used.max(axis=0)
     centre = 0.5 * (lo + hi)
     pa, pb = pa - centre, pb - centre
-    ab = float(_distances(_surface_samples(pa, ta, samples, rng), pb, tb).max())
-    ba = float(_distances(_surface_samples(pb, tb, samples, rng), pa, ta).max())
+    on_a = _surface_samples(pa, ta, samples, rng)
+    ab = float(point_mesh_distance(on_a, pb, tb).max())
+    on_b = _surface_samples(pb, tb, samples, rng)
+    ba = float(point_mesh_distance(on_b, pa, ta).max())
     return max(ab, ba), ab, ba
 
 
