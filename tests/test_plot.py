@@ -303,23 +303,23 @@ def test_a_2d_axes_is_refused():
     )  # triangles over six corners of a unit cube: every defect shows up
 )
 def test_the_defects_located_always_number_what_the_geometry_counts(faces):
-    from geoml_math.plot import _mesh_defects
+    from geoml_math._report import defect_locations
 
     pts, _ = box()
     tri = np.array(faces, dtype=np.int64)
-    found = _mesh_defects(pts, tri, 6)
-    assert (len(found["open_edges"]), len(found["reversed_edges"])) == edge_defects(
+    found = defect_locations(pts, tri, 6)
+    assert (found.open_edges.size, found.reversed_half_edges.size) == edge_defects(
         pts, tri
     )
     # Touching edges, degenerate and twinned faces counted the slow way.
     sides = Counter(
         frozenset((int(a), int(b))) for t in tri for a, b in zip(t, np.roll(t, -1))
     )
-    assert len(found["touching_edges"]) == sum(c > 2 for c in sides.values())
+    assert found.touching_edges.size == sum(c > 2 for c in sides.values())
     degenerate = [len(set(t.tolist())) < 3 for t in tri]
-    assert len(found["degenerate_faces"]) == sum(degenerate)
+    assert found.degenerate.sum() == sum(degenerate)
     sets = Counter(frozenset(t.tolist()) for t, d in zip(tri, degenerate) if not d)
-    assert len(found["twinned_faces"]) == sum(c for c in sets.values() if c > 1)
+    assert found.twinned.sum() == sum(c for c in sets.values() if c > 1)
 
 
 # --------------------------------------------------------------------------
