@@ -25,101 +25,11 @@ __all__ = [
     "PAYLOAD_PREFIX",
     "is_dask_array",
     "map_points",
-    "inside_solid",
     "map_sheet_elevation",
     "map_rbf",
     "map_interpolate",
     "declustering_weights",
 ]
-
-
-# --------------------------------------------------------------- inside_solid
-class _Body:
-    """A checked mesh whose engine is built once per worker, then reused.
-
-    The block-wise form of :func:`geoml_math.geometry.inside_solid`: the
-    same box, centre and classification (``_inside._classify``), but the
-    engine (an Embree scene, say) is built on a worker's first block and
-    kept for the next, instead of once per block.  It is not pickled: a
-    worker receives the arrays and builds its own.
-    """
-
-    def __init__(self, points, triangles, method, chunk_size):
-        from geoml_math.geometry._inside import _extent
-
-        self.points = points
-        self.triangles = triangles
-        self.method = "embree" if method == "auto" else method
-        self.chunk_size = chunk_size
-        self.lo, self.hi, self.centre = _extent(points, triangles)
-        self._engine = None
-        self._lock = threading.Lock()
-
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_engine"] = None
-        del state["_lock"]
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self._lock = threading.Lock()
-
-    def engine(self):
-        from geoml_math.geometry._inside import _engine
-
-        if self._engine is None:
-            with self._lock:
-                if self._engine is None:
-                    self._engine = _engine(
-                        self.method, self.points - self.centre, self.triangles
-                    )
-        return self._engine
-
-    def inside(self, coordinates):
-        from geoml_math._validation import as_points
-        from geoml_math.geometry._inside import _classify
-
-        query = as_points(coordinates, "coordinates")
-        return _classify(
-            query, self.lo, self.hi, self.centre, self.engine, self.chunk_size
-        )
-
-
-def _inside_block(body, block):
-    return body.inside(block)
-
-
-def inside_solid(mesh, coordinates, *, method="auto", check=False, chunk_size=None):
-    """:func:`geoml_math.geometry.inside_solid` for a dask array of locations.
-
-    The mesh is converted and checked (and with ``check=True`` tested for a
-    closed manifold) once, here; its ``(points, triangles)`` arrays go into
-    the graph once.  The coordinates' shape and dtype are checked here too;
-    NaN or infinite rows when the result is computed, with the NumPy
-    message (the row and shape named are the whole array's).  Returns a
-    lazy ``(n,)`` bool dask array.
-    """
-    from geoml_math._validation import as_int, check_choice
-    from geoml_math.adapters._convert import to_arrays
-    from geoml_math.geometry._inside import DEFAULT_CHUNK, METHODS
-
-    feature = "inside_solid on a dask array"
-    points, triangles = to_arrays(mesh, "mesh")
-    query = check_coordinates(coordinates, "coordinates", (3,))
-    method = check_choice(method, "method", METHODS)
-    if not isinstance(check, (bool, np.bool_)):
-        raise TypeError(f"check must be True or False, got {check!r}")
-    chunk_size = as_int(
-        DEFAULT_CHUNK if chunk_size is None else chunk_size, "chunk_size", minimum=1
-    )
-    if check:
-        # the NumPy function's own check, once, on no locations
-        from geoml_math.geometry._inside import inside_solid as numpy_inside
-
-        numpy_inside((points, triangles), np.zeros((0, 3)), check=True)
-    body = _Body(points, triangles, method, chunk_size)
-    return map_points(_inside_block, query, body, dtype=bool, feature=feature)
 
 
 # ------------------------------------------------------------ sheet_elevation

@@ -156,7 +156,9 @@ def test_inside_solid_on_dask_builds_the_engine_once_per_process(
 
 
 def test_inside_solid_payload_travels_without_its_engine(sphere, queries):
-    body = _dask._Body(*sphere, "auto", 1000)
+    from geoml_math.geometry._inside import _Body
+
+    body = _Body(*sphere, "auto", 1000)
     np.testing.assert_array_equal(body.inside(queries), inside_solid(sphere, queries))
     assert body._engine is not None
     clone = pickle.loads(pickle.dumps(body))

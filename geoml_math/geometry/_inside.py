@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
 from geoml_math._numeric import DEFAULT_PRECISION
 from geoml_math._validation import as_int, as_points, check_choice
 
@@ -162,36 +164,77 @@ def inside_solid(
     >>> inside_solid((pts, inward), [[0.5, 0.5, 0.5], [1.5, 0.5, 0.5]])
     array([ True, False])
     """
-    from geoml_math._dask import is_dask_array
-
-    if is_dask_array(coordinates):
-        from geoml_math import _dask
-
-        return _dask.inside_solid(
-            mesh, coordinates, method=method, check=check, chunk_size=chunk_size
-        )
     from geoml_math.adapters._convert import to_arrays
 
     points, triangles = to_arrays(mesh, "mesh")
-    query = as_points(coordinates, "coordinates")
+    lazy = is_dask_array(coordinates)
+    if lazy:  # shape and dtype now; NaN rows when computed, block by block
+        query = check_coordinates(coordinates, "coordinates", (3,))
+        if chunk_size is None:  # as the dask path has always taken it
+            chunk_size = DEFAULT_CHUNK
+    else:
+        query = as_points(coordinates, "coordinates")
     method = check_choice(method, "method", METHODS)
     if not isinstance(check, (bool, np.bool_)):
         raise TypeError(f"check must be True or False, got {check!r}")
     chunk_size = as_int(chunk_size, "chunk_size", minimum=1)
     if check:
         _check_closed(points, triangles)
-    if method == "auto":
-        method = "embree"
+    body = _Body(points, triangles, method, chunk_size)
+    if lazy:
+        feature = "inside_solid on a dask array"
+        return map_points(_inside_block, query, body, dtype=bool, feature=feature)
+    return body.inside(query)
 
-    lo, hi, centre = _extent(points, triangles)
-    return _classify(
-        query,
-        lo,
-        hi,
-        centre,
-        lambda: _engine(method, points - centre, triangles),
-        chunk_size,
-    )
+
+class _Body:
+    """A checked mesh, its box and centre, and its engine built on first use.
+
+    The NumPy path asks it once; on dask it is the payload every block
+    shares, so the engine (an Embree scene, say) is built on a process's
+    first block and kept for the next.  It pickles without the engine: a
+    worker receives the arrays and builds its own.
+    """
+
+    def __init__(self, points, triangles, method, chunk_size):
+        self.points = points
+        self.triangles = triangles
+        self.method = "embree" if method == "auto" else method
+        self.chunk_size = chunk_size
+        self.lo, self.hi, self.centre = _extent(points, triangles)
+        self._engine = None
+        self._lock = threading.Lock()
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_engine"] = None
+        del state["_lock"]
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+
+    def engine(self):
+        """``(queries -> inside, threads)``, built once."""
+        if self._engine is None:
+            with self._lock:
+                if self._engine is None:
+                    self._engine = _engine(
+                        self.method, self.points - self.centre, self.triangles
+                    )
+        return self._engine
+
+    def inside(self, query):
+        """Inside flags of a checked ``(k, 3)`` float64 query."""
+        return _classify(
+            query, self.lo, self.hi, self.centre, self.engine, self.chunk_size
+        )
+
+
+def _inside_block(body, block):
+    """One dask block's flags: the NumPy checks, then the shared body."""
+    return body.inside(as_points(block, "coordinates"))
 
 
 def _check_closed(points, triangles):
