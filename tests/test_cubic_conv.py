@@ -314,19 +314,19 @@ def test_inputs_are_not_modified():
 
 
 def test_the_xla_kernels_for_large_batches_match_the_plain_ones():
-    from geoml_math.interpolate import _cubic_conv as cc
+    from geoml_math.interpolate import _keys, _matrix
 
     axes = axes_for(3)
     f = CubicConv3DSeparable(axes)
     rng = np.random.default_rng(15)
     lo = np.array([a[0] for a in axes])
     hi = np.array([a[-1] for a in axes])
-    p = rng.uniform(lo, hi, (cc.XLA_MIN_QUERIES, 3))
+    p = rng.uniform(lo, hi, (_keys.XLA_MIN_QUERIES, 3))
     v = tf.constant(rng.normal(size=f.full_size))
     mat = f.make_interpolation_matrix(p)  # XLA stencils and product
     ws = [w for w, _ in mat._factors]
     ids = [i for _, i in mat._factors]
-    plain = cc._separable_apply_eager(v, ws, ids, f.shape, False).numpy()
+    plain = _matrix._separable_apply_eager(v, ws, ids, f.shape, False).numpy()
     np.testing.assert_allclose(mat.matmul(v).numpy(), plain, atol=1e-13)
     np.testing.assert_allclose(
         f.interpolate(v, p[:100]).numpy(), plain[:100], atol=1e-13

@@ -1,17 +1,19 @@
 """Keys' cubic convolution on regular grids, as sparse interpolation matrices.
 
 Values on a grid are a flat vector in Fortran order: node (i, j, k) of an
-(n0, n1, n2) grid is entry ``i + n0 * (j + n1 * k)``.
+(n0, n1, n2) grid is entry ``i + n0 * (j + n1 * k)``.  The kernel of one
+axis is in :mod:`._keys`, the matrices it builds in :mod:`._matrix`; here
+are the grids and the interpolator classes.
 """
 
 from __future__ import annotations
-
-import itertools
 
 import numpy as np
 import tensorflow as tf
 
 from geoml_math._grid import mean_step, uneven_step
+from geoml_math.interpolate._keys import axis_stencil
+from geoml_math.interpolate._matrix import InterpolationMatrix, SeparableMatrix
 from geoml_math.tf._tensors import as_float64, is_eager
 from geoml_math.tf._tensors import no_autograph as _no_autograph
 
@@ -82,310 +84,6 @@ def _check_grid(grid, ndim: int | None):
     step = np.array([c[1] for c in checked])
     size = tuple(c[2] for c in checked)
     return origin, step, size
-
-
-#: Queries from which the kernels run fused by XLA. XLA compiles once per
-#: query count (about a second), which pays off only on large batches; below
-#: this, and whenever the count is unknown while tracing, plain ops run.
-XLA_MIN_QUERIES = 65536
-
-
-def _use_xla(t) -> bool:
-    m = t.shape[0]
-    return m is not None and m >= XLA_MIN_QUERIES
-
-
-def _keys_weights(t, derivative: bool):
-    """Keys' a = -1/2 weights (m, 4) for nodes i-1..i+2 at offset t in [0, 1]."""
-    t2 = t * t
-    if derivative:
-        w = [
-            0.5 * (-3.0 * t2 + 4.0 * t - 1.0),
-            0.5 * (9.0 * t2 - 10.0 * t),
-            0.5 * (-9.0 * t2 + 8.0 * t + 1.0),
-            0.5 * (3.0 * t2 - 2.0 * t),
-        ]
-    else:
-        t3 = t2 * t
-        w = [
-            0.5 * (-t3 + 2.0 * t2 - t),
-            0.5 * (3.0 * t3 - 5.0 * t2 + 2.0),
-            0.5 * (-3.0 * t3 + 4.0 * t2 + t),
-            0.5 * (t3 - t2),
-        ]
-    return w
-
-
-def _axis_stencil_eager(u, n: int, step: float, derivative: bool):
-    """Weights (m, 4) and node indices (m, 4) along one axis.
-
-    ``u`` is the position in grid steps from the first node, already inside
-    [0, n - 1]. The interval is ``i = clip(floor(u), 0, n - 2)``, so the last
-    node is the right end of the last interval. Keys' virtual nodes beyond
-    the ends, ``f(-1) = 3 f0 - 3 f1 + f2`` and ``f(n) = 3 f(n-1) - 3 f(n-2) +
-    f(n-3)``, are folded into the three real nodes they stand for, which are
-    already in the stencil; the emptied slot keeps weight 0.
-    """
-    i = tf.clip_by_value(tf.floor(u), 0.0, float(n - 2))
-    t = u - i
-    w0, w1, w2, w3 = _keys_weights(t, derivative)
-    first = tf.equal(i, 0.0)
-    last = tf.equal(i, float(n - 2))
-    zero = tf.zeros_like(t)
-    w1, w2, w3, w0 = (
-        tf.where(first, w1 + 3.0 * w0, w1),
-        tf.where(first, w2 - 3.0 * w0, w2),
-        tf.where(first, w3 + w0, w3),
-        tf.where(first, zero, w0),
-    )
-    w2, w1, w0, w3 = (
-        tf.where(last, w2 + 3.0 * w3, w2),
-        tf.where(last, w1 - 3.0 * w3, w1),
-        tf.where(last, w0 + w3, w0),
-        tf.where(last, zero, w3),
-    )
-    ramp = tf.range(4, dtype=tf.int64)[None, :]
-    if n >= 4:
-        # slide the border stencils so the four nodes are always the window
-        # start..start+3: distinct, contiguous along the axis
-        first_w = [w1, w2, w3, zero]
-        last_w = [zero, w0, w1, w2]
-        w0, w1, w2, w3 = (
-            tf.where(first, f, tf.where(last, g, w))
-            for f, g, w in zip(first_w, last_w, [w0, w1, w2, w3])
-        )
-        start = tf.clip_by_value(tf.cast(i, tf.int64) - 1, 0, n - 4)
-        index = start[:, None] + ramp
-    else:  # three nodes: the emptied slot repeats a node with weight 0
-        index = tf.clip_by_value(tf.cast(i, tf.int64)[:, None] - 1 + ramp, 0, n - 1)
-    weights = tf.stack([w0, w1, w2, w3], axis=1)
-    if derivative:
-        weights = weights / step
-    return weights, index
-
-
-_axis_stencil_xla = tf.function(
-    _axis_stencil_eager, jit_compile=True, reduce_retracing=True
-)
-
-
-def _axis_stencil(u, n: int, step: float, derivative: bool):
-    """:func:`_axis_stencil_eager`, fused by XLA (one trace per axis setup)."""
-    if _use_xla(u):
-        return _axis_stencil_xla(u, int(n), float(step), bool(derivative))
-    return _axis_stencil_eager(u, int(n), float(step), bool(derivative))
-
-
-class InterpolationMatrix:
-    """A sparse interpolation matrix: K weights and node indices per query.
-
-    Row r of the (m, full_size) matrix has ``weights[r, k]`` in column
-    ``index[r, k]`` (an index may repeat with weight 0); every other entry
-    is zero.
-
-    Parameters
-    ----------
-    weights : (m, K) tf.Tensor, float64
-        The non-zero weights of each row.
-    index : (m, K) tf.Tensor, int64
-        Their columns, in ``[0, full_size)``.
-    full_size : int
-        The number of columns: the number of grid nodes.
-
-    Attributes
-    ----------
-    weights : (m, K) tf.Tensor
-    index : (m, K) tf.Tensor
-    full_size : int
-    shape : tuple
-        ``(m, full_size)``, m None when unknown while tracing.
-    """
-
-    def __init__(self, weights, index, full_size):
-        self._weights = weights
-        self._index = index
-        self.full_size = int(full_size)
-
-    @property
-    def weights(self):
-        return self._weights
-
-    @property
-    def index(self):
-        return self._index
-
-    @property
-    def shape(self):
-        return (self.weights.shape[0], self.full_size)
-
-    def _check_x(self, x):
-        x = as_float64(x, "x")
-        if x.shape.rank not in (1, 2):
-            raise ValueError(
-                f"x must be (full_size,) or (full_size, c), got shape {x.shape}"
-            )
-        if x.shape[0] is not None and x.shape[0] != self.full_size:
-            raise ValueError(
-                f"x must have {self.full_size} rows (one per grid node, Fortran "
-                f"order), got shape {x.shape}"
-            )
-        return x
-
-    @_no_autograph
-    def matmul(self, x, power=1.0):
-        """The product with node values: ``y[r] = sum_k w[r, k]**power x[i[r, k]]``.
-
-        Parameters
-        ----------
-        x : (full_size,) or (full_size, c) array_like or tf.Tensor, float64
-            Values at the grid nodes, Fortran order.
-        power : float
-            Each weight is raised to this power first (2 for the squared
-            weights that propagate independent variances). Weights can be
-            negative, so a non-integer power gives NaN for those.
-
-        Returns
-        -------
-        y : (m,) or (m, c) tf.Tensor
-        """
-        x = self._check_x(x)
-        w = self.weights if power == 1.0 else self.weights**power
-        g = tf.gather(x, self.index)
-        if x.shape.rank == 1:
-            return tf.reduce_sum(w * g, axis=1)
-        return tf.einsum("mk,mkc->mc", w, g)
-
-    @_no_autograph
-    def outer_product(self, other):
-        """Row-wise outer (Kronecker) product with another matrix.
-
-        Combines a matrix over grid A with one over grid B, for the same
-        queries, into the matrix over the product grid A x B with A's nodes
-        fastest (Fortran order): row r gets weights ``w_a[r, i] * w_b[r, j]``
-        at columns ``index_a[r, i] + full_size_a * index_b[r, j]``. This is
-        how a separable interpolant is built from its 1-D factors.
-
-        Parameters
-        ----------
-        other : InterpolationMatrix
-            Same number of rows.
-
-        Returns
-        -------
-        InterpolationMatrix
-            K_a * K_b weights per row, ``full_size_a * full_size_b`` columns.
-        """
-        if not isinstance(other, InterpolationMatrix):
-            raise TypeError(
-                "other must be an InterpolationMatrix, got " + type(other).__name__
-            )
-        wa, wb = self.weights, other.weights
-        ia, ib = self.index, other.index
-        ka, kb = wa.shape[1], wb.shape[1]
-        w = tf.reshape(wb[:, :, None] * wa[:, None, :], [-1, ka * kb])
-        i = tf.reshape(ib[:, :, None] * self.full_size + ia[:, None, :], [-1, ka * kb])
-        return InterpolationMatrix(w, i, self.full_size * other.full_size)
-
-
-def _separable_apply_eager(x, ws, ids, sizes, col):
-    """the sum over the 4^d stencil of ``prod(weights) * x[index]``, factored.
-
-    ``ws`` and ``ids`` are the per-axis (m, 4) weights and node indices.
-    Along axis 0 the four nodes are consecutive (grids of 4 or more nodes),
-    so x is read through a table of windows ``x[j : j + 4]``: one 32-byte
-    row gather per stencil line instead of four scattered element gathers.
-    """
-    strides = np.cumprod((1,) + tuple(sizes[:-1]))
-    window = None
-    if sizes[0] >= 4:
-        full = int(np.prod(sizes))
-        window = tf.stack([x[k : full - 3 + k] for k in range(4)], axis=1)
-    w_cols = [tf.unstack(w, axis=1) for w in ws[1:]]
-    o_cols = [tf.unstack(i * int(st), axis=1) for i, st in zip(ids[1:], strides[1:])]
-    total = None
-    for combo in itertools.product(range(4), repeat=len(ws) - 1):
-        scale = None
-        offset = None
-        for ax, c in enumerate(combo):
-            wc, oc = w_cols[ax][c], o_cols[ax][c]
-            scale = wc if scale is None else scale * wc
-            offset = oc if offset is None else offset + oc
-        if window is not None:
-            rows = ids[0][:, 0] if offset is None else ids[0][:, 0] + offset
-            g = tf.gather(window, rows)
-        else:
-            idx = ids[0] if offset is None else ids[0] + offset[:, None]
-            g = tf.gather(x, idx)
-        if col:
-            part = tf.einsum("mk,mkc->mc", ws[0], g)
-            if scale is not None:
-                part = part * scale[:, None]
-        else:
-            part = tf.reduce_sum(ws[0] * g, axis=1)
-            if scale is not None:
-                part = part * scale
-        total = part if total is None else total + part
-    return total
-
-
-# XLA fuses the gathers and the multiply-adds into a few kernels (about 3x
-# faster on CPU than op by op); one trace per grid shape and value rank.
-_separable_apply_xla = tf.function(
-    _separable_apply_eager, jit_compile=True, reduce_retracing=True
-)
-
-
-def _separable_apply(x, ws, ids, sizes):
-    # the value rank is passed as a Python bool: with reduce_retracing the
-    # traced x may not know its rank
-    sizes = tuple(int(n) for n in sizes)
-    if _use_xla(ws[0]):
-        return _separable_apply_xla(x, ws, ids, sizes, x.shape.rank == 2)
-    return _separable_apply_eager(x, ws, ids, sizes, x.shape.rank == 2)
-
-
-class _SeparableMatrix(InterpolationMatrix):
-    """An interpolation matrix kept as its per-axis factors.
-
-    Holds d (m, 4) weight and index pairs instead of the (m, 4^d) product,
-    so memory grows as 8 d per query rather than 4^d (1e6 queries on a
-    200^3 grid: 0.2 GB instead of 1 GB). ``weights`` and ``index`` are the
-    full product, built on first use.
-    """
-
-    def __init__(self, factors, sizes):
-        self._factors = factors
-        self._sizes = tuple(sizes)
-        self._full = None
-        self.full_size = int(np.prod(sizes))
-
-    def _product(self):
-        if self._full is None:
-            (w, i), sizes = self._factors[0], self._sizes
-            mat = InterpolationMatrix(w, i, sizes[0])
-            for (w, i), n in zip(self._factors[1:], sizes[1:]):
-                mat = mat.outer_product(InterpolationMatrix(w, i, n))
-            self._full = mat
-        return self._full
-
-    @property
-    def weights(self):
-        return self._product().weights
-
-    @property
-    def index(self):
-        return self._product().index
-
-    @property
-    def shape(self):
-        return (self._factors[0][0].shape[0], self.full_size)
-
-    @_no_autograph
-    def matmul(self, x, power=1.0):
-        x = self._check_x(x)
-        ws = [w if power == 1.0 else w**power for w, _ in self._factors]
-        ids = [i for _, i in self._factors]
-        return _separable_apply(x, ws, ids, self._sizes)
 
 
 class _Interpolator:
@@ -471,7 +169,7 @@ class _Interpolator:
         derivative = self._check_derivative(derivative)
         u = self._positions(coordinates)
         return [
-            _axis_stencil(u[:, ax], n, float(self._step[ax]), ax == derivative)
+            axis_stencil(u[:, ax], n, float(self._step[ax]), ax == derivative)
             for ax, n in enumerate(self._size)
         ]
 
@@ -499,7 +197,7 @@ class _Interpolator:
             steps; inside ``tf.function`` an ``InvalidArgumentError`` at run
             time), or a bad ``derivative``.
         """
-        return _SeparableMatrix(self._stencils(coordinates, derivative), self._size)
+        return SeparableMatrix(self._stencils(coordinates, derivative), self._size)
 
     def _check_values(self, values):
         values = as_float64(values, "values")
