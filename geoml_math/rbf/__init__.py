@@ -11,6 +11,6 @@ basis, not twice differentiable at the origin, be used.
 """
 
 from geoml_math.rbf._hermite import HermiteRBF
-from geoml_math.rbf._system import field, solve_hermite
+from geoml_math.rbf._tf_system import field, solve_hermite
 
 __all__ = ["solve_hermite", "field", "HermiteRBF"]

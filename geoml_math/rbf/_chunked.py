@@ -8,7 +8,8 @@ it from the same two node values; and every block's vertices are put in
 global grid-index coordinates (block offset plus marching cubes' local
 index) before being scaled, so the two copies are the same float64 numbers
 and merge exactly: no seam, no welding tolerance.  The joined mesh then goes
-through the clean-up :meth:`HermiteRBF.contour` applies.
+through the finishing the one-piece contour has
+(:func:`geoml_math.rbf._contour.finish_contour`).
 """
 
 from __future__ import annotations
@@ -18,31 +19,18 @@ import numbers
 
 import numpy as np
 
-from geoml_math._validation import as_vector
+from geoml_math.rbf._contour import (
+    empty_contour,
+    finish_contour,
+    grid_axes,
+    skimage_measure,
+    weld_exact,
+)
 
-__all__ = ["chunked_contour", "grid_axes", "weld_exact"]
+__all__ = ["chunked_contour", "DEFAULT_BLOCK_CELLS"]
 
 #: Cells per block side by default (129**3 nodes, 17 MB of values a block).
-DEFAULT_CHUNK = 128
-
-
-def grid_axes(grid, d=3):
-    """The ``d`` axes of a contour grid, each increasing and evenly spaced."""
-    axes = getattr(grid, "grid", grid)
-    if isinstance(axes, (str, bytes)) or not hasattr(axes, "__len__"):
-        raise TypeError("grid must be a sequence of 1-D axes or have .grid")
-    if len(axes) != d:
-        raise ValueError(f"grid must have {d} axes for {d}-D points, got {len(axes)}")
-    out = []
-    for i, a in enumerate(axes):
-        a = as_vector(a, f"grid axis {i}")
-        if a.size < 2:
-            raise ValueError(f"grid axis {i} needs at least 2 nodes, got {a.size}")
-        step = np.diff(a)
-        if not (step > 0).all() or np.ptp(step) > 1e-6 * abs(step.mean()):
-            raise ValueError(f"grid axis {i} must be increasing and evenly spaced")
-        out.append(a)
-    return out
+DEFAULT_BLOCK_CELLS = 128
 
 
 def _chunks(chunk):
@@ -66,38 +54,8 @@ def _starts(n_nodes, cells):
     return list(range(0, max(n_nodes - 1, 1), cells))
 
 
-def weld_exact(points, triangles, *, stable=False):
-    """Merge bitwise-equal vertices: no tolerance, nothing else merged.
-
-    Parameters
-    ----------
-    points : (v, 3) ndarray of float64
-    triangles : (t, 3) ndarray of int64, indices into points
-    stable : bool
-        Keep the vertices in the order of their first appearance, so a mesh
-        without repeats comes back unchanged; by default they come back sorted
-        (``np.unique``'s order).
-
-    Returns
-    -------
-    points : (u, 3) ndarray, each distinct row once
-    triangles : (t, 3) ndarray of int64, re-indexed
-    """
-    unique, first, inverse = np.unique(
-        points, axis=0, return_index=True, return_inverse=True
-    )
-    inverse = inverse.reshape(-1)
-    if stable:
-        order = np.argsort(first, kind="stable")
-        rank = np.empty_like(order)
-        rank[order] = np.arange(len(order))
-        unique = unique[order]
-        inverse = rank[inverse]
-    return unique, inverse[triangles]
-
-
 def chunked_contour(
-    evaluate, grid, *, chunk=DEFAULT_CHUNK, gradient=None, name="implicit"
+    evaluate, grid, *, chunk=DEFAULT_BLOCK_CELLS, gradient=None, name="implicit"
 ):
     """The zero level set of a field over a 3-D grid, evaluated block by block.
 
@@ -141,14 +99,6 @@ def chunked_contour(
     they are bitwise equal, which they are by construction (see the module
     notes); nothing else is merged before the clean-up.
     """
-    from geoml_math._lazy import require
-    from geoml_math.geometry import (
-        drop_degenerate_faces,
-        open_edges,
-        split_touching_edges,
-    )
-    from geoml_math.rbf._hermite import Contour
-
     if not callable(evaluate):
         raise TypeError(f"evaluate must be callable, got {type(evaluate).__name__}")
     if not isinstance(name, str):
@@ -161,7 +111,7 @@ def chunked_contour(
         gradient = _central_differences(evaluate, ax)
     elif not callable(gradient):
         raise TypeError(f"gradient must be callable, got {type(gradient).__name__}")
-    measure = require("skimage.measure", "chunked_contour", "tf")
+    measure = skimage_measure("chunked_contour")
 
     shape = tuple(a.size for a in ax)
     steps = np.array([float((a[-1] - a[0]) / (a.size - 1)) for a in ax])
@@ -188,28 +138,9 @@ def chunked_contour(
         faces.append(f.astype(np.int64) + count)
         count += len(v)
     if not (lo < 0.0 < hi) or not faces:
-        empty = np.zeros((0, 3))
-        return Contour(empty, np.zeros((0, 3), np.int64), empty, False, name)
+        return empty_contour(name)
     unique, tri = weld_exact(np.concatenate(verts), np.concatenate(faces))
-    pts = unique * steps + origin
-    # orient: normals (right-hand rule) along increasing field; marching
-    # cubes winds every face of every block alike, so a sample decides
-    sample = tri[:: max(1, len(tri) // 1000)]
-    e = np.cross(
-        pts[sample[:, 1]] - pts[sample[:, 0]], pts[sample[:, 2]] - pts[sample[:, 0]]
-    )
-    g = np.asarray(gradient(pts[sample].mean(axis=1)), dtype=np.float64)
-    if np.einsum("ij,ij->", e, g) < 0:
-        tri = tri[:, ::-1].copy()
-    pts, tri = drop_degenerate_faces(pts, tri)
-    pts, tri = split_touching_edges(pts, tri)
-    pts = np.asarray(pts, dtype=np.float64)
-    tri = np.asarray(tri, dtype=np.int64)
-    closed = bool(open_edges(pts, tri) == 0) if len(tri) else False
-    grad = np.asarray(gradient(pts), dtype=np.float64) if len(pts) else np.zeros((0, 3))
-    norm = np.linalg.norm(grad, axis=1, keepdims=True)
-    normals = np.divide(grad, norm, out=np.zeros_like(grad), where=norm > 0)
-    return Contour(pts, tri, normals, closed, name)
+    return finish_contour(unique * steps + origin, tri, gradient, name)
 
 
 def _central_differences(evaluate, ax):

@@ -91,7 +91,7 @@ def bench_fit():
     from threadpoolctl import threadpool_limits
 
     from geoml_math.rbf import HermiteRBF
-    from geoml_math.rbf._system import _assemble
+    from geoml_math.rbf._dense import assemble
 
     n = 400 if QUICK else 1000
     u = fibonacci_sphere(n)
@@ -99,7 +99,7 @@ def bench_fit():
     HermiteRBF(pts[:50], normals=u[:50])  # trace the evaluators once
     size = n * 4 + 4
     w = (pts - pts.mean(0)) / np.ptp(pts, axis=0).max()
-    a = _assemble(w, w, "cubic")
+    a = assemble(w, w, "cubic")
     b = np.random.default_rng(0).normal(size=size)
     cloud = MINE + np.random.default_rng(1).normal(scale=50.0, size=(size - 4, 3))
     vals = np.sin(cloud[:, 0] / 20.0)

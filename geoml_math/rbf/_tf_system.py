@@ -1,11 +1,13 @@
-"""The Hermite RBF system: assembly, solve and evaluation.
+"""The Hermite RBF system in TensorFlow: assembly, solve and evaluation.
 
-Two twins of one system.  ``solve_hermite`` and ``field`` are written in
-TensorFlow so that they can sit inside a traced graph and be differentiated
-with respect to the centres; ``_assemble`` and ``_solve_dense`` are the NumPy /
-LAPACK twin :class:`~geoml_math.rbf.HermiteRBF` fits with, because LAPACK's
-symmetric indefinite solver (``?sysv``) has no TensorFlow counterpart.  The
-tests check that the two give the same weights.
+Two twins of one system.  ``solve_hermite`` and ``field``, here, are
+written in TensorFlow so that they can sit inside a traced graph and be
+differentiated with respect to the centres; :mod:`geoml_math.rbf._dense` is
+the NumPy / LAPACK twin :class:`~geoml_math.rbf.HermiteRBF` fits with, because
+LAPACK's symmetric indefinite solver (``?sysv``) has no TensorFlow
+counterpart.  The tests check that the two give the same weights.
+:class:`~geoml_math.rbf.HermiteRBF` evaluates through ``compiled_field``, one
+traced ``field`` per kind of model.
 
 Kernel, for a value centre ``x`` and a gradient centre ``y``, with
 ``delta = u - x`` and ``r = |delta|``:
@@ -28,18 +30,11 @@ import numpy as np
 import tensorflow as tf
 
 from geoml_math._warnings import GeomlWarning
+from geoml_math.rbf._basis import check_basis
 
-__all__ = ["solve_hermite", "field", "BASES"]
+__all__ = ["solve_hermite", "field", "compiled_field"]
 
-BASES = ("cubic", "thin_plate", "linear")
 _DT = tf.float64
-
-
-def _check_basis(basis):
-    if not isinstance(basis, str) or basis not in BASES:
-        listed = ", ".join(repr(b) for b in BASES)
-        raise ValueError(f"basis must be one of {listed}, got {basis!r}")
-    return basis
 
 
 def _as_f64(x, name):
@@ -270,7 +265,7 @@ def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
     >>> round(float(value[0]), 12), round(float(grad[0, 0]), 12)
     (0.5, 1.0)
     """
-    _check_basis(basis)
+    check_basis(basis)
     if (gradient_centres is None) != (beta is None):
         raise ValueError(
             "gradient_centres and beta must be given together, or both None"
@@ -414,7 +409,7 @@ def solve_hermite(
     >>> [round(float(v), 12) + 0.0 for v in drift]
     [0.0, 1.0, 2.0]
     """
-    _check_basis(basis)
+    check_basis(basis)
     if (gradient_centres is None) != (gradients is None):
         raise ValueError(
             "gradient_centres and gradients must be given together, or both None"
@@ -541,125 +536,47 @@ def _tf_solve(a, b):
     return tf.cond(ok, lambda: x, fallback)
 
 
-# --------------------------------------------------------------------------
-# NumPy / LAPACK twin, for HermiteRBF.
-# --------------------------------------------------------------------------
-def _np_phi(r, basis):
-    if basis == "cubic":
-        return r * r * r
-    if basis == "thin_plate":
-        with np.errstate(divide="ignore", invalid="ignore"):
-            out = r * r * np.log(r)
-        out[r == 0] = 0.0
-        return out
-    return r
+_COMPILED = {}
 
 
-def _assemble(centres, gradient_centres, basis):
-    """The dense symmetric system matrix, (N, N) float64, in NumPy.
+def compiled_field(basis, has_grad, need_gradient, d):
+    """One traced evaluator per (basis, gradients?, need_gradient, d).
 
-    Layout of the unknowns: alpha (n), beta (m * d, point-major), drift (d + 1).
+    ``has_grad`` is False, True, or "same" when the gradient centres are the
+    value centres (their distances are then computed once). The evaluator
+    takes ``(u, centres, alpha, gradient_centres, beta, drift)`` tensors and
+    returns ``(value, gradient)``, the gradient (0, d) when not asked for.
     """
-    from scipy.spatial.distance import cdist
+    key = (basis, has_grad, need_gradient, d)
+    fn = _COMPILED.get(key)
+    if fn is not None:
+        return fn
+    spec = [
+        tf.TensorSpec([None, d], _DT),
+        tf.TensorSpec([None, d], _DT),
+        tf.TensorSpec([None], _DT),
+    ]
+    if has_grad:
+        spec += [tf.TensorSpec([None, d], _DT), tf.TensorSpec([None, d], _DT)]
+        spec += [tf.TensorSpec([d + 1], _DT)]
 
-    n, d = centres.shape
-    m = 0 if gradient_centres is None else gradient_centres.shape[0]
-    size = n + m * d + d + 1
-    # Fortran order, so LAPACK can factor it in place (overwrite_a) without a
-    # copy; the value block is filled in row slabs of about 32 MiB so that no
-    # (n, n) temporary doubles the peak memory.
-    a = np.empty((size, size), dtype=np.float64, order="F")
-    slab = max(1, (4 * 2**20) // max(n, 1))
-    for s in range(0, n, slab):
-        e = min(s + slab, n)
-        a[s:e, :n] = _np_phi(cdist(centres[s:e], centres), basis)
-    drift = slice(n + m * d, size)
-    a[:n, drift] = 1.0
-    a[:n, n + m * d + 1 :] = centres
-    a[drift, drift] = 0.0
-    if m:
-        gs = slice(n, n + m * d)
-        dvg = centres[:, None, :] - gradient_centres[None, :, :]  # (n, m, d)
-        rvg = np.sqrt(np.einsum("ijk,ijk->ij", dvg, dvg))
-        dvg *= -3.0 * rvg[:, :, None]
-        a[:n, gs] = dvg.reshape(n, m * d)
-        del dvg
-        dgg = gradient_centres[:, None, :] - gradient_centres[None, :, :]
-        rgg = np.sqrt(np.einsum("ijk,ijk->ij", dgg, dgg))
-        with np.errstate(divide="ignore"):
-            inv = np.where(rgg > 0, 1.0 / rgg, 0.0)
-        block = a[gs, gs].reshape(m, d, m, d)  # a view: writes land in a
-        for i in range(d):
-            for j in range(d):
-                val = dgg[:, :, i] * dgg[:, :, j] * inv
-                if i == j:
-                    val += rgg
-                block[:, i, :, j] = -3.0 * val
-        a[gs, drift] = np.tile(np.hstack([np.zeros((d, 1)), np.eye(d)]), (m, 1))
-        a[gs, :n] = a[:n, gs].T
-    a[drift, : n + m * d] = a[: n + m * d, drift].T
-    return a
+        same = has_grad == "same"
 
+        @tf.function(input_signature=spec, reduce_retracing=True)
+        def fn(u, c, a, gc, b, p):
+            v, g = _field(u, c, a, c if same else gc, b, p, basis, need_gradient)
+            return v, (g if need_gradient else tf.zeros([0, d], _DT))
 
-def _solve_dense(assemble, b, *, what="the RBF system"):
-    """Solve the symmetric system, warning and falling back to least squares.
+    else:
+        spec += [tf.TensorSpec([d + 1], _DT)]
 
-    LAPACK's ``dsysv`` (Bunch-Kaufman LDL^T) factors the matrix in place, so a
-    fit holds one matrix; ``dsycon`` then estimates its reciprocal condition
-    number. ``assemble()`` builds the matrix; it is called again for the
-    least-squares fallback.
-    """
-    import scipy.linalg as sla
-    from scipy.linalg import lapack
+        @tf.function(input_signature=spec, reduce_retracing=True)
+        def fn0(u, c, a, p):
+            v, g = _field(u, c, a, None, None, p, basis, need_gradient)
+            return v, (g if need_gradient else tf.zeros([0, d], _DT))
 
-    a = assemble()
-    size = a.shape[0]
-    anorm = float(np.abs(a).sum(axis=0).max())
-    lwork = int(lapack.dsysv_lwork(size)[0])
-    lu, ipiv, x, info = lapack.dsysv(
-        a, b, lwork=max(lwork, 1), overwrite_a=True, overwrite_b=False
-    )
-    if info == 0:
-        rcond, _ = lapack.dsycon(lu, ipiv, anorm)
-        if rcond >= np.finfo(float).eps and np.isfinite(x).all():
-            return x
-        reason = f"ill-conditioned, reciprocal condition number {rcond:.1e}"
-    elif info > 0:
-        reason = f"singular: pivot {info} of the LDL^T factorization is zero"
-    else:  # pragma: no cover - an argument error is a bug here
-        raise RuntimeError(f"dsysv argument {-info} was illegal")
-    del a, lu
-    warnings.warn(
-        f"{what} could not be solved directly ({reason}); falling back to least "
-        "squares, so the field may not pass through every point",
-        GeomlWarning,
-        stacklevel=3,
-    )
-    return sla.lstsq(assemble(), b, check_finite=False)[0]
+        def fn(u, c, a, gc, b, p):
+            return fn0(u, c, a, p)
 
-
-def _solve_min_norm_drift(assemble, b, drift_basis, *, what="the RBF system"):
-    """The minimum-norm solution of a system whose drift block is rank-deficient.
-
-    With the drift matrix ``P`` of rank ``r < d + 1`` the system is singular:
-    the drift coefficients ``c`` are fixed only up to the null space of ``P``.
-    Writing ``c = V z`` with ``V`` the ``(d + 1, r)`` orthonormal basis of
-    ``P``'s row space (``drift_basis``) gives the least-squares solution of
-    least norm, which is what ``lstsq`` would return, but from a nonsingular
-    system of ``r`` drift unknowns solved like any other (no cut-off on small
-    singular values to choose).
-    """
-    k = len(b) - drift_basis.shape[0]
-    r = drift_basis.shape[1]
-
-    def reduced():
-        a = assemble()
-        out = np.empty((k + r, k + r), dtype=np.float64, order="F")
-        out[:k, :k] = a[:k, :k]
-        out[:k, k:] = a[:k, k:] @ drift_basis
-        out[k:, :k] = out[:k, k:].T
-        out[k:, k:] = 0.0
-        return out
-
-    z = _solve_dense(reduced, np.concatenate([b[:k], drift_basis.T @ b[k:]]), what=what)
-    return np.concatenate([z[:k], drift_basis @ z[k:]])
+    _COMPILED[key] = fn
+    return fn
