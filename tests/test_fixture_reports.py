@@ -9,17 +9,12 @@ import numpy as np
 import pytest
 from geoml_math.adapters._dxf import read_dxf, write_dxf
 
+from fixtures.expected.make_expected import fixture_files
 from geoml_math.cli import main
 from tests.conftest import FIXTURES, ROOT
 
 EXPECTED = FIXTURES / "expected"
-SUFFIXES = {".dxf", ".obj", ".ply", ".stl", ".off"}
-FILES = sorted(
-    p.relative_to(ROOT).as_posix()
-    for folder in ("real", "constructed")
-    for p in (FIXTURES / folder).iterdir()
-    if p.suffix.lower() in SUFFIXES
-)
+FILES = sorted(p.as_posix() for p in fixture_files())
 
 
 def _same(actual, expected, where=""):
