@@ -1,0 +1,224 @@
+"""The ``geoml-math`` argument parser: the three commands and their options.
+
+:func:`build_parser` builds it; each command's options are added by a
+function of its own, the options every command shares by
+:func:`_add_common`.  ``--precision`` is checked at parse time
+(:func:`_precision`), so a value the library would refuse is a usage error.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from geoml_math._numeric import MAX_PRECISION
+
+__all__ = ["PRECISION_RANGE", "build_parser"]
+
+#: The --precision values accepted: the library's (``weld`` refuses others).
+PRECISION_RANGE = (-MAX_PRECISION, MAX_PRECISION)
+
+_EPILOG_CHECK = """\
+what is counted (vertices are first welded: copies within half a unit of the
+last of --precision decimals are one vertex):
+  open edges           edges on one triangle only: the outline of a sheet, or
+                       holes in a body (a defect only with --require-closed)
+  reversed edges       edges two triangles walk the same way round: some
+                       triangles face the wrong way
+  degenerate faces     triangles with two corners on one vertex (no area)
+  twinned face groups  sets of triangles on the same three vertices (a wall
+                       recorded twice, a zero-thickness flap)
+  touching edges       edges on exactly four triangles: two pieces touching
+                       along a line
+  components           pieces connected through shared vertices
+  closed               no open edge anywhere (a body; else a sheet)
+  single valued        one height over each (x, y): what a surface grid needs
+  signed volume        positive when the triangles face outward; meaningful
+                       only when closed
+exit status: 0 no defect, 1 defects found, 2 error (unreadable file).
+"""
+
+_EPILOG_CLEAN = """\
+steps, in order; nothing is ever added, and vertices are never moved:
+  1. drop degenerate faces and twinned faces (a twin copy is kept where
+     dropping it would open a hole), geoml_math.geometry.drop_degenerate_faces
+  2. split touching edges: each piece meeting at an edge of four triangles
+     gets its own copies of the edge's vertices, appended after the file's
+     vertices (the pieces still touch in space, so a check that welds still
+     sees the edge), geoml_math.geometry.split_touching_edges
+  3. orient: every closed component (triangles connected through shared
+     vertices once touching edges are split, with no edge on a single
+     triangle) whose signed volume is negative has all its triangles flipped
+     (two corners swapped), so every closed body faces outward; sheets are
+     left as they are (--no-orient skips this)
+  4. with --min-area / --min-triangles, drop components smaller than that
+The format written is OUT's suffix (or --format). A DXF keeps each face's
+layer and entity type unless --entity says otherwise: a MESH stays a MESH
+with its vertices in their order, a POLYFACE a POLYFACE, a POLYMESH becomes a
+POLYFACE, and faces of four or more corners are written as their triangles.
+OUT is written to a temporary file beside it and then renamed, and never
+over the input.
+exit status: 0 written, 2 error.
+"""
+
+_EPILOG_COMPARE = """\
+The symmetric Hausdorff distance is measured by sampling: each surface's
+vertices and --samples random points on it (area-weighted, seeded) are
+measured exactly to the other surface (libigl point_mesh_squared_distance);
+the largest distance found either way is reported. It can fall short of the
+true maximum by at most the sample spacing, and is exact when the farthest
+point is a vertex (as for a shifted or deformed copy).
+exit status: 0 within --tolerance, 1 beyond it, 2 error.
+"""
+
+
+def _precision(text: str) -> int:
+    """``--precision``: an integer in ``PRECISION_RANGE`` (else a usage error)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"precision must be an integer, got {text!r}"
+        ) from None
+    lo, hi = PRECISION_RANGE
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(
+            f"precision must be between {lo} and {hi} decimal places, got {value}"
+        )
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``geoml-math check | clean | compare``."""
+    parser = argparse.ArgumentParser(
+        prog="geoml-math",
+        description="Check, clean and compare triangulated wireframes "
+        "(DXF, OBJ, PLY, STL, OFF).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_check(sub)
+    _add_clean(sub)
+    _add_compare(sub)
+    return parser
+
+
+def _add_common(p) -> None:
+    p.add_argument(
+        "--precision",
+        type=_precision,
+        default=6,
+        help="decimal places vertices are welded to, "
+        f"{PRECISION_RANGE[0]}..{PRECISION_RANGE[1]} (default 6)",
+    )
+    p.add_argument(
+        "-q", "--quiet", action="store_true", help="no progress bar or summary"
+    )
+
+
+_FORMATTER = argparse.RawDescriptionHelpFormatter
+
+
+def _add_check(sub) -> None:
+    check = sub.add_parser(
+        "check",
+        help="report the defects of each file (and each DXF layer)",
+        epilog=_EPILOG_CHECK,
+        formatter_class=_FORMATTER,
+    )
+    check.add_argument("files", nargs="+", metavar="FILE")
+    check.add_argument("--json", action="store_true", help="print JSON for scripts")
+    check.add_argument(
+        "--layer",
+        action="append",
+        metavar="NAME",
+        help="only this DXF layer (repeatable)",
+    )
+    check.add_argument(
+        "--require-closed",
+        action="store_true",
+        help="count open edges as defects (for bodies, not sheets)",
+    )
+    check.add_argument(
+        "--plot",
+        metavar="OUT.png",
+        help="draw the mesh with its defects marked (format by suffix); one FILE only",
+    )
+    _add_common(check)
+
+
+def _add_clean(sub) -> None:
+    clean = sub.add_parser(
+        "clean",
+        help="repair a file and write the result to another",
+        epilog=_EPILOG_CLEAN,
+        formatter_class=_FORMATTER,
+    )
+    clean.add_argument("input", metavar="IN")
+    clean.add_argument("-o", "--output", required=True, metavar="OUT")
+    clean.add_argument(
+        "--format",
+        choices=("dxf", "obj", "ply", "stl", "off"),
+        help="output format (default: OUT's suffix)",
+    )
+    clean.add_argument(
+        "--entity",
+        choices=("3dface", "mesh", "polyface"),
+        help="DXF entity type written (default: the type each face was read as)",
+    )
+    clean.add_argument(
+        "--min-area", type=float, metavar="A", help="drop components of smaller area"
+    )
+    clean.add_argument(
+        "--min-triangles",
+        type=int,
+        metavar="N",
+        help="drop components of fewer triangles",
+    )
+    clean.add_argument(
+        "--no-orient",
+        action="store_true",
+        help="do not flip closed components wound inward",
+    )
+    clean.add_argument(
+        "--layer",
+        action="append",
+        metavar="NAME",
+        help="clean and write only this DXF layer (repeatable; the other "
+        "layers are not written)",
+    )
+    _add_common(clean)
+
+
+def _add_compare(sub) -> None:
+    compare = sub.add_parser(
+        "compare",
+        help="how far a surface is from a reference",
+        epilog=_EPILOG_COMPARE,
+        formatter_class=_FORMATTER,
+    )
+    compare.add_argument("new", metavar="NEW")
+    compare.add_argument("reference", metavar="REFERENCE")
+    compare.add_argument(
+        "--tolerance",
+        type=float,
+        required=True,
+        metavar="T",
+        help="largest acceptable Hausdorff distance, in coordinate units",
+    )
+    compare.add_argument(
+        "--area-rtol", type=float, help="largest acceptable relative area difference"
+    )
+    compare.add_argument(
+        "--volume-rtol",
+        type=float,
+        help="largest acceptable relative volume difference",
+    )
+    compare.add_argument(
+        "--samples",
+        type=int,
+        default=20000,
+        help="random points sampled on each surface besides its vertices "
+        "(default 20000)",
+    )
+    compare.add_argument("--seed", type=int, default=0, help="sampling seed")
+    compare.add_argument("--json", action="store_true", help="print JSON for scripts")
+    _add_common(compare)
