@@ -259,7 +259,11 @@ def volume_determinants(
     >>> volume_determinants(pts, np.array([[1, 2, 3]]), pts[0]).tolist()
     [1.0]
     """
-    a, b, c = (np.take(points, triangles[:, k], axis=0) - centre for k in range(3))
+    if points.shape[0] <= triangles.size:  # fewer points than corners
+        centred = points - centre
+        a, b, c = (np.take(centred, triangles[:, k], axis=0) for k in range(3))
+    else:  # the same differences, taken corner by corner
+        a, b, c = (np.take(points, triangles[:, k], axis=0) - centre for k in range(3))
     return np.einsum("ij,ij->i", a, np.cross(b, c))
 
 

@@ -5,7 +5,8 @@ Everything here is sort-and-count on integer edge keys.  A triangle
 ``(t1, t2)`` and ``(t2, t0)``, stored in that order: half-edge ``3 * t + k``
 runs from ``triangles[t, k]`` to ``triangles[t, (k + 1) % 3]``.  Two
 half-edges lie on the same *undirected* edge when they join the same two
-vertices, whichever way round.
+vertices, whichever way round.  The keys, the half-edges and the pieces are
+the kernels of :mod:`geoml_math._triangles`.
 
 :func:`edge_table` is the private workhorse the repair functions and the CLI
 import; :func:`edge_defects` and friends are the public measures.
@@ -274,7 +275,7 @@ def edge_defects(points, triangles, precision=DEFAULT_PRECISION):
     >>> edge_defects(pts, np.vstack([tri[:1, ::-1], tri[1:]]))
     (0, 3)
     """
-    tri, n = _weld_indices(points, triangles, precision)
+    tri, n = _welded_for_counting(points, triangles, precision)
     return count_edge_defects(tri, n)
 
 
@@ -433,11 +434,11 @@ def components(points, triangles, precision=DEFAULT_PRECISION):
     >>> count, labels.tolist()
     (2, [0, 1, 1])
     """
-    tri, n = _weld_indices(points, triangles, precision)
+    tri, n = _welded_for_counting(points, triangles, precision)
     return pieces(tri, n)
 
 
-def _weld_indices(points, triangles, precision):
+def _welded_for_counting(points, triangles, precision):
     """Validate and weld once: (welded triangles, vertex count to pack with).
 
     The triangles index each welded vertex by its first point, so they

@@ -68,7 +68,7 @@ def median_time(fn, repeats):
     return statistics.median(times)
 
 
-def edge_keys(tri, n):
+def plain_edge_keys(tri, n):
     e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
     e.sort(axis=1)
     return e[:, 0] * n + e[:, 1]
@@ -76,14 +76,14 @@ def edge_keys(tri, n):
 
 def numpy_sort_and_count(tri, n):
     """The plain NumPy answer to 'how many edges are used once'."""
-    _, counts = np.unique(edge_keys(tri, n), return_counts=True)
+    _, counts = np.unique(plain_edge_keys(tri, n), return_counts=True)
     return int((counts == 1).sum())
 
 
 def peers(points, tri, welded_tri, n_welded):
     """{operation: {peer: callable}} for what the installed peers answer."""
     out = {"weld": {}, "edge_defects": {}, "components": {}, "vertex_normals": {}}
-    keys = edge_keys(welded_tri, n_welded)
+    keys = plain_edge_keys(welded_tri, n_welded)
     out["edge_defects"]["numpy sort-and-count"] = lambda: numpy_sort_and_count(
         welded_tri, n_welded
     )
