@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from geoml_math._numeric import INDEX
-from geoml_math._validation import as_float, as_mesh
-from geoml_math.geometry._weld import weld_groups
+# Modules, not names, so that assert_same_surface is this module's one
+# public name (tests/test_api.py).
+from geoml_math import _numeric, _validation
+from geoml_math.geometry import _weld
 
 __all__ = ["assert_same_surface"]
 
@@ -136,13 +137,13 @@ def assert_same_surface(
     >>> assert_same_surface(a, [[0, 1, 2], [0, 2, 3]], b, [[0, 1, 2], [3, 2, 0]],
     ...                     oriented=False)
     """
-    tolerance = as_float(tolerance, "tolerance", positive=True)
+    tolerance = _validation.as_float(tolerance, "tolerance", positive=True)
     if not isinstance(oriented, (bool, np.bool_)):
         raise TypeError(f"oriented must be True or False, got {oriented!r}")
-    pa, ta = as_mesh(points_a, triangles_a, points_name="points_a",
-                     triangles_name="triangles_a")  # fmt: skip
-    pb, tb = as_mesh(points_b, triangles_b, points_name="points_b",
-                     triangles_name="triangles_b")  # fmt: skip
+    pa, ta = _validation.as_mesh(points_a, triangles_a, points_name="points_a",
+                                 triangles_name="triangles_a")  # fmt: skip
+    pb, tb = _validation.as_mesh(points_b, triangles_b, points_name="points_b",
+                                 triangles_name="triangles_b")  # fmt: skip
     both = np.concatenate([pa, pb])
     if len(both):
         centre = both.mean(axis=0)
@@ -153,7 +154,7 @@ def assert_same_surface(
         group = None
         if np.isfinite(scaled).all():
             try:
-                group, _ = weld_groups(scaled, 0)
+                group, _ = _weld.weld_groups(scaled, 0)
             except ValueError:  # the lattice would overflow int64
                 pass
         if group is None:
@@ -164,7 +165,7 @@ def assert_same_surface(
                 "integers; give a larger tolerance"
             ) from None
     else:
-        group = np.zeros(0, dtype=INDEX)
+        group = np.zeros(0, dtype=_numeric.INDEX)
     ca = _canonical(group[: len(pa)][ta], oriented)
     cb = _canonical(group[len(pa) :][tb], oriented)
     if len(ca) == len(cb) and np.array_equal(
@@ -173,7 +174,7 @@ def assert_same_surface(
         return
     extra_a, extra_b = _multiset_difference(ca, cb)
     # Report corners in each surface's own coordinates.
-    first_point = np.full(int(group.max()) + 1, -1, dtype=INDEX)
+    first_point = np.full(int(group.max()) + 1, -1, dtype=_numeric.INDEX)
     first_point[group[::-1]] = np.arange(len(group) - 1, -1, -1)
 
     def corners(rows):

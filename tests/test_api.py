@@ -4,6 +4,10 @@ The spec (a copy of the contract lives in ``tests/spec``) lists every public
 function, class and method with its signature. These tests fail on a public
 name the spec does not have, on a spec name that is missing, and on a
 signature that differs from the spec's (new parameters must be keyword-only).
+``plot``, ``testing`` and ``adapters``, which the spec does not list, have
+their public names pinned here, and so have the ``geoml-math`` command's
+subcommands and options (read from its ``--help``); the options the README and
+docs name must exist.
 """
 
 from __future__ import annotations
@@ -147,3 +151,196 @@ def test_no_placeholder_is_left_in_the_package():
         if "is not built yet" in p.read_text(encoding="utf-8")
     ]
     assert offenders == []
+
+
+# --------------------------------------------------------------------------
+# plot, testing and adapters: no spec, so their names are pinned here
+# --------------------------------------------------------------------------
+
+#: Every public name of the modules the spec does not list.  A change here is
+#: a change of the API: make it deliberately, and say so in the CHANGELOG.
+OTHER_PUBLIC = {
+    "plot": {
+        "DEFECT_COLOURS",
+        "plot_defects",
+        "plot_declustering",
+        "plot_cell_size_curve",
+        "plot_hull",
+        "save_figure",
+    },
+    "testing": {"assert_same_surface"},
+    "adapters": {
+        "DxfMesh",
+        "read_dxf",
+        "write_dxf",
+        "read_mesh",
+        "write_mesh",
+        "to_arrays",
+        "to_trimesh",
+        "to_polydata",
+    },
+}
+#: Names a module still leaks today (imported helpers), each removed by a step
+#: of issue 13; the test fails until an entry that is gone is removed here.
+KNOWN_LEAKS: dict[str, set[str]] = {
+    # the plot split (plot.py onto _plot_axes, _plot_defects, _plot_declus):
+    # its helpers imported as modules or under private names
+    "plot": {
+        "as_float",
+        "axis_labels",
+        "check_title",
+        "display_origin",
+        "equal_box",
+        "new_axes",
+    },
+}
+
+
+def _public_names(mod):
+    return {
+        n
+        for n, v in vars(mod).items()
+        if not n.startswith("_") and not inspect.ismodule(v) and n != "annotations"
+    }
+
+
+@pytest.mark.parametrize("module", sorted(OTHER_PUBLIC))
+def test_module_all_is_the_pinned_public_names(module):
+    mod = importlib.import_module(f"geoml_math.{module}")
+    assert sorted(mod.__all__) == sorted(OTHER_PUBLIC[module])
+    assert len(mod.__all__) == len(set(mod.__all__))
+
+
+@pytest.mark.parametrize("module", sorted(OTHER_PUBLIC))
+def test_module_shows_no_public_name_beyond_its_all(module):
+    mod = importlib.import_module(f"geoml_math.{module}")
+    extra = _public_names(mod) - set(mod.__all__)
+    assert extra == KNOWN_LEAKS.get(module, set())
+
+
+@pytest.mark.parametrize(
+    ("module", "name"),
+    [(m, n) for m in sorted(OTHER_PUBLIC) for n in sorted(OTHER_PUBLIC[m])],
+)
+def test_public_name_has_a_numpydoc_docstring(module, name):
+    obj = getattr(importlib.import_module(f"geoml_math.{module}"), name)
+    if not callable(obj):
+        return  # a constant: documented by its ``#:`` comment in the API page
+    doc = inspect.getdoc(obj) or ""
+    assert len(doc.splitlines()) >= 3, f"{name} is not documented"
+    if inspect.isfunction(obj) and inspect.signature(obj).parameters:
+        assert "Parameters\n----------" in doc, f"{name} has no Parameters section"
+    if inspect.isclass(obj):
+        sections = ("Parameters\n----------", "Attributes\n----------")
+        assert any(s in doc for s in sections), f"{name} has no Attributes section"
+
+
+# --------------------------------------------------------------------------
+# the command line
+# --------------------------------------------------------------------------
+
+#: Subcommand -> every entry of its ``--help`` options list, as printed
+#: (option strings, metavar, choices).  Pinned: a change must be deliberate.
+CLI_OPTIONS = {
+    "check": {
+        "-h, --help",
+        "--json",
+        "--layer NAME",
+        "--require-closed",
+        "--plot OUT.png",
+        "--precision PRECISION",
+        "-q, --quiet",
+    },
+    "clean": {
+        "-h, --help",
+        "-o OUT, --output OUT",
+        "--format {dxf,obj,ply,stl,off}",
+        "--entity {3dface,mesh,polyface}",
+        "--min-area A",
+        "--min-triangles N",
+        "--no-orient",
+        "--layer NAME",
+        "--precision PRECISION",
+        "-q, --quiet",
+    },
+    "compare": {
+        "-h, --help",
+        "--tolerance T",
+        "--area-rtol AREA_RTOL",
+        "--volume-rtol VOLUME_RTOL",
+        "--samples SAMPLES",
+        "--seed SEED",
+        "--json",
+        "--precision PRECISION",
+        "-q, --quiet",
+    },
+}
+#: Subcommand -> its positional arguments, as ``--help`` names them.
+CLI_POSITIONALS = {
+    "check": ["FILE"],
+    "clean": ["IN"],
+    "compare": ["NEW", "REFERENCE"],
+}
+ROOT = Path(__file__).resolve().parents[1]
+#: Where the command line is documented besides its own --help.
+CLI_DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.rst"))]
+
+
+def _help(capsys, monkeypatch, *argv):
+    from geoml_math.cli import main
+
+    monkeypatch.setenv("COLUMNS", "100")
+    assert main([*argv, "--help"]) == 0
+    return capsys.readouterr().out
+
+
+def _section(text, title):
+    """The indented entries of a ``--help`` section, as printed."""
+    lines = text.splitlines()
+    start = lines.index(f"{title}:") + 1
+    entries = []
+    for line in lines[start:]:
+        if not line.startswith("  "):
+            break
+        entry = re.split(r"\s{2,}", line.strip())[0]
+        if not line.startswith(" " * 6) or line.lstrip().startswith("-"):
+            entries.append(entry)
+    return entries
+
+
+def test_cli_has_the_pinned_subcommands(capsys, monkeypatch):
+    text = _help(capsys, monkeypatch)
+    commands = [e for e in _section(text, "positional arguments") if e != "COMMAND"]
+    assert commands == sorted(CLI_OPTIONS, key=list(CLI_OPTIONS).index)
+
+
+@pytest.mark.parametrize("command", sorted(CLI_OPTIONS))
+def test_cli_subcommand_has_the_pinned_options(capsys, monkeypatch, command):
+    text = _help(capsys, monkeypatch, command)
+    assert set(_section(text, "options")) == CLI_OPTIONS[command]
+    assert _section(text, "positional arguments") == CLI_POSITIONALS[command]
+
+
+def _documented_options():
+    """Options the README and docs give the CLI, or name in backquotes."""
+    found = set()
+    for path in CLI_DOCS:
+        text = path.read_text(encoding="utf-8")
+        found |= set(re.findall(r"`(--[a-z][\w-]*)", text))  # ``--precision``
+        for line in text.splitlines():
+            for marker in ("geoml-math ", "main([", "run_json("):
+                for call in line.split(marker)[1:]:
+                    found |= set(re.findall(r"(?<![\w-])(--?[a-z][\w-]*)", call))
+    return found
+
+
+def test_options_the_docs_name_exist():
+    known = {
+        opt
+        for entries in CLI_OPTIONS.values()
+        for entry in entries
+        for opt in re.findall(r"(?<![\w-])(--?[a-z][\w-]*)", entry)
+    }
+    documented = _documented_options()
+    assert documented, "no command line found in the README and docs"
+    assert documented <= known, sorted(documented - known)

@@ -83,32 +83,16 @@ WAIVER = "long because"
 # still real fails until you do.
 KNOWN_IMPORTS = {
     # helper A: _dask.py dissolves into _blockwise.py and each module's own dask path
-    "cycle: _dask -> geometry._declus",
-    "cycle: _dask -> geometry._inside",
     "cycle: _dask -> geometry._sheet",
-    "cycle: _dask -> interpolate._cubic_conv",
     "cycle: _dask -> rbf",
-    "cycle: geometry._declus -> _dask",
-    "cycle: geometry._inside -> _dask",
     "cycle: geometry._sheet -> _dask",
-    "cycle: interpolate._cubic_conv -> _dask",
     "cycle: rbf._hermite -> _dask",
     "foreign: _dask imports matplotlib.tri",
-    "private name: _dask takes geometry._declus._TIE",
-    "private name: _dask takes geometry._declus._check_values",
-    "private name: _dask takes geometry._inside._classify",
-    "private name: _dask takes geometry._inside._engine",
-    "private name: _dask takes geometry._inside._extent",
     "private name: _dask takes interpolate._cubic_conv._Interpolator",
-    "upward: _dask (floor) -> adapters._convert (adapters)",
-    "upward: _dask (floor) -> geometry._declus (geometry)",
-    "upward: _dask (floor) -> geometry._inside (geometry)",
     "upward: _dask (floor) -> geometry._sheet (geometry)",
     "upward: _dask (floor) -> interpolate._cubic_conv (interpolate)",
     "upward: _dask (floor) -> rbf (rbf)",
     # ... and the cycles that run through it:
-    "cycle: geometry -> geometry._declus",
-    "cycle: geometry -> geometry._inside",
     "cycle: geometry -> geometry._sheet",
     "cycle: rbf -> rbf._hermite",
     "cycle: rbf._chunked -> rbf._contour",
@@ -123,22 +107,8 @@ KNOWN_IMPORTS = {
     "foreign: rbf._contour imports skimage",
     # geometry: _weld's shared helpers renamed without underscore
     "private name: geometry._sheet takes geometry._weld._check_precision",
-    # appeared while issue 13 is under way: the module's owner removes it
-    "private name: _plot_declus takes geometry._declus._Lattices",
-    "private name: _plot_declus takes geometry._declus._check_values",
 }
-KNOWN_SIZES = {
-    # cli: the parser and the report rows split
-    "function cli._parser",
-    "function cli._rows",
-    "module cli",
-    # geometry: split_touching_edges split
-    "function geometry._repair.split_touching_edges",
-    # helper A: _dask.py dissolves
-    "module _dask",
-    # interpolate: _cubic_conv split (its dask path goes with _dask.py)
-    "module interpolate._cubic_conv",
-}
+KNOWN_SIZES = {}
 
 
 @dataclass(frozen=True)
