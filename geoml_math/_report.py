@@ -5,7 +5,8 @@ functions of :mod:`geoml_math.geometry`; the few counts the geometry does not
 answer directly (degenerate faces, twinned face groups, touching edges,
 closed pieces wound inward) are computed on the same welding, from
 ``weld_groups``, so every number in one report speaks of one set of welded
-vertices.
+vertices.  :func:`defect_locations` finds every defect once; the report
+counts what it finds and :func:`geoml_math.plot.plot_defects` draws it.
 """
 
 from __future__ import annotations
@@ -29,6 +30,10 @@ from geoml_math.geometry._repair import twin_groups
 from geoml_math.geometry._weld import weld_groups
 
 __all__ = [
+    "LABELS",
+    "counted",
+    "DefectLocations",
+    "defect_locations",
     "surface_report",
     "defects",
     "clean_surface",
