@@ -114,15 +114,18 @@ def _add_common(p) -> None:
     )
 
 
-_FORMATTER = argparse.RawDescriptionHelpFormatter
+def _command(sub, name: str, help: str, epilog: str) -> argparse.ArgumentParser:
+    """A command's parser, its epilog printed as written."""
+    formatter = argparse.RawDescriptionHelpFormatter
+    return sub.add_parser(name, help=help, epilog=epilog, formatter_class=formatter)
 
 
 def _add_check(sub) -> None:
-    check = sub.add_parser(
+    check = _command(
+        sub,
         "check",
-        help="report the defects of each file (and each DXF layer)",
-        epilog=_EPILOG_CHECK,
-        formatter_class=_FORMATTER,
+        "report the defects of each file (and each DXF layer)",
+        _EPILOG_CHECK,
     )
     check.add_argument("files", nargs="+", metavar="FILE")
     check.add_argument("--json", action="store_true", help="print JSON for scripts")
@@ -146,11 +149,8 @@ def _add_check(sub) -> None:
 
 
 def _add_clean(sub) -> None:
-    clean = sub.add_parser(
-        "clean",
-        help="repair a file and write the result to another",
-        epilog=_EPILOG_CLEAN,
-        formatter_class=_FORMATTER,
+    clean = _command(
+        sub, "clean", "repair a file and write the result to another", _EPILOG_CLEAN
     )
     clean.add_argument("input", metavar="IN")
     clean.add_argument("-o", "--output", required=True, metavar="OUT")
@@ -189,11 +189,8 @@ def _add_clean(sub) -> None:
 
 
 def _add_compare(sub) -> None:
-    compare = sub.add_parser(
-        "compare",
-        help="how far a surface is from a reference",
-        epilog=_EPILOG_COMPARE,
-        formatter_class=_FORMATTER,
+    compare = _command(
+        sub, "compare", "how far a surface is from a reference", _EPILOG_COMPARE
     )
     compare.add_argument("new", metavar="NEW")
     compare.add_argument("reference", metavar="REFERENCE")
