@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import tensorflow as tf
 
+from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
 from geoml_math._grid import mean_step, uneven_step
 from geoml_math.interpolate._keys import axis_stencil
 from geoml_math.interpolate._matrix import InterpolationMatrix, SeparableMatrix
@@ -229,12 +230,21 @@ class _Interpolator:
             For a dask array of coordinates, a lazy dask array of NumPy
             blocks (the values in the graph once; not differentiable).
         """
-        from geoml_math._dask import is_dask_array
-
         if is_dask_array(coordinates):
-            from geoml_math._dask import map_interpolate
-
-            return map_interpolate(self, values, coordinates)
+            # the values checked at the door and put in the graph once, as
+            # NumPy; the coordinates checked per block, raised when computed
+            vals = values.numpy() if hasattr(values, "numpy") else np.asarray(values)
+            vals = np.asarray(self._check_values(vals).numpy(), dtype=np.float64)
+            if self.ndim == 1 and coordinates.ndim == 1:
+                coordinates = coordinates[:, None]
+            return map_points(
+                _interpolate_block,
+                check_coordinates(coordinates, "coordinates", (self.ndim,)),
+                (self, vals),
+                dtype=np.float64,
+                columns=None if vals.ndim == 1 else vals.shape[1],
+                feature="cubic convolution on a dask array",
+            )
         values = self._check_values(values)
         return self.make_interpolation_matrix(coordinates).matmul(values)
 
@@ -276,6 +286,12 @@ class _Interpolator:
             part = part * (w[:, None] if values.shape.rank == 2 else w)
             total = part if total is None else total + part
         return total
+
+
+def _interpolate_block(payload, block):
+    """One NumPy block of a dask array of coordinates, interpolated."""
+    interp, values = payload
+    return np.asarray(interp.interpolate(values, block).numpy(), dtype=np.float64)
 
 
 class CubicConv1D(_Interpolator):
