@@ -19,6 +19,7 @@ import numbers
 
 import numpy as np
 
+from geoml_math._grid import mean_step
 from geoml_math.rbf._contour import (
     empty_contour,
     finish_contour,
@@ -114,7 +115,7 @@ def chunked_contour(
     measure = skimage_measure("chunked_contour")
 
     shape = tuple(a.size for a in ax)
-    steps = np.array([float((a[-1] - a[0]) / (a.size - 1)) for a in ax])
+    steps = np.array([float(mean_step(a)) for a in ax])
     origin = np.array([a[0] for a in ax])
     lo, hi = np.inf, -np.inf
     verts, faces, count = [], [], 0

@@ -13,6 +13,7 @@ import collections
 
 import numpy as np
 
+from geoml_math._grid import mean_step, uneven_step
 from geoml_math._validation import as_vector
 
 __all__ = [
@@ -51,8 +52,7 @@ def grid_axes(grid, d=3):
         a = as_vector(a, f"grid axis {i}")
         if a.size < 2:
             raise ValueError(f"grid axis {i} needs at least 2 nodes, got {a.size}")
-        step = np.diff(a)
-        if not (step > 0).all() or np.ptp(step) > 1e-6 * abs(step.mean()):
+        if not mean_step(a) > 0 or uneven_step(a) is not None:
             raise ValueError(f"grid axis {i} must be increasing and evenly spaced")
         out.append(a)
     return out
@@ -146,7 +146,7 @@ def contour_in_one_piece(evaluate, gradient, axes, name):
     mesh = np.meshgrid(*axes, indexing="ij")
     nodes = np.stack([m.reshape(-1) for m in mesh], axis=1)
     vol = evaluate(nodes).reshape(mesh[0].shape)
-    steps = [float((a[-1] - a[0]) / (a.size - 1)) for a in axes]
+    steps = [float(mean_step(a)) for a in axes]
     origin = np.array([a[0] for a in axes])
     measure = skimage_measure("HermiteRBF.contour")
     if len(axes) == 2:

@@ -26,52 +26,15 @@ from __future__ import annotations
 
 import warnings
 
-import numpy as np
 import tensorflow as tf
 
 from geoml_math._warnings import GeomlWarning
 from geoml_math.rbf._basis import check_basis
+from geoml_math.tf._tensors import as_float64
 
 __all__ = ["solve_hermite", "field", "compiled_field"]
 
 _DT = tf.float64
-
-
-def _as_f64(x, name):
-    """x as a float64 tensor: float64 passes, other real dtypes are cast.
-
-    Float32, float16 and integer tensors or arrays are cast up to float64
-    (exactly, so gradients flow through the cast); booleans, complex numbers,
-    strings and objects raise a TypeError naming the argument.
-    """
-    if isinstance(x, (tf.Tensor, tf.Variable)):
-        dt = x.dtype
-        if dt == _DT:
-            return tf.convert_to_tensor(x)
-        if dt.is_floating or dt.is_integer:
-            return tf.cast(x, _DT)
-        raise TypeError(
-            f"{name} must be a float64 tensor (other real dtypes are cast), got "
-            f"dtype {dt.name}"
-        )
-    try:
-        arr = np.asarray(x)
-    except (TypeError, ValueError):  # pragma: no cover - exotic containers
-        arr = None
-    if arr is None or arr.dtype == object:
-        try:  # e.g. a list of symbolic tensors inside tf.function
-            return tf.convert_to_tensor(x, _DT)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(
-                f"{name} must be a float64 tensor or array, got "
-                f"{type(x).__name__}: {str(exc).splitlines()[0]}"
-            ) from None
-    if arr.dtype.kind not in "fiu":
-        raise TypeError(
-            f"{name} must hold real numbers (float64; float32 and integers are "
-            f"cast), got dtype {arr.dtype}"
-        )
-    return tf.convert_to_tensor(arr, _DT)
 
 
 def _shape_str(shape):
@@ -97,7 +60,7 @@ def _check_shape(t, name, want, what):
 
 def _centres_checked(centres, name="centres"):
     """centres as an (n, d) float64 tensor with d known statically; (t, n, d)."""
-    centres = _as_f64(centres, name)
+    centres = as_float64(centres, name, cast=True)
     if centres.shape.rank != 2 or centres.shape[-1] is None:
         seen = "unknown" if centres.shape.rank is None else _shape_str(centres.shape)
         raise ValueError(
@@ -108,12 +71,12 @@ def _centres_checked(centres, name="centres"):
 
 def _pair_checked(locations, weights, d, loc_name, w_name):
     """(m, d) locations and (m, d) vectors on them, shapes checked."""
-    locations = _as_f64(locations, loc_name)
+    locations = as_float64(locations, loc_name, cast=True)
     _check_shape(
         locations, loc_name, (None, d), f"(m, {d}), with d = {d} as the centres"
     )
     m = locations.shape[0] if locations.shape.rank == 2 else None
-    weights = _as_f64(weights, w_name)
+    weights = as_float64(weights, w_name, cast=True)
     _check_shape(
         weights,
         w_name,
@@ -129,7 +92,7 @@ def _vectors_checked(centres, n, d, locations, vectors, name):
     centres themselves (``n`` rows, maybe unknown)."""
     if locations is not None:
         return _pair_checked(locations, vectors, d, "gradient_centres", name)
-    vectors = _as_f64(vectors, name)
+    vectors = as_float64(vectors, name, cast=True)
     rows = "n" if n is None else n
     _check_shape(
         vectors,
@@ -277,13 +240,13 @@ def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
         )
     same = gradient_centres is centres
     centres, n, d = _centres_checked(centres)
-    u = _as_f64(u, "u")
+    u = as_float64(u, "u", cast=True)
     _check_shape(u, "u", (None, d), f"(q, {d}), with d = {d} as the centres")
-    alpha = _as_f64(alpha, "alpha")
+    alpha = as_float64(alpha, "alpha", cast=True)
     _check_shape(
         alpha, "alpha", (n,), f"({'n' if n is None else n},), one weight per centre"
     )
-    drift = _as_f64(drift, "drift")
+    drift = as_float64(drift, "drift", cast=True)
     _check_shape(
         drift, "drift", (d + 1,), f"({d + 1},), the coefficients of [1, x, ...]"
     )
@@ -422,7 +385,7 @@ def solve_hermite(
         )
     same = gradient_centres is centres
     centres, n_static, d = _centres_checked(centres)
-    values = _as_f64(values, "values")
+    values = as_float64(values, "values", cast=True)
     _check_shape(
         values,
         "values",
