@@ -30,8 +30,28 @@ def test_readme_example_prints_what_its_comments_say(monkeypatch):
     assert 70.0 < float(lines[3]) < 72.0
 
 
-def test_readme_names_the_ci_test_command():
+def _readme_commands():
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").strip().splitlines()[-1]
-    assert ci in readme
+    return [
+        line.strip()
+        for line in readme.splitlines()
+        if line.startswith("    python3 -m venv")
+    ]
+
+
+def test_readme_gives_exactly_two_commands_one_running_the_tests():
+    commands = _readme_commands()
+    assert len(commands) == 2
+    assert commands[1].endswith("-m pytest")
+
+
+def test_ci_runs_the_readmes_test_command_as_it_stands():
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
+    assert _readme_commands()[1] in [line.strip() for line in ci]
     assert os.access(ROOT / ".ci" / "run", os.R_OK)
+
+
+def test_ci_also_runs_the_suite_on_the_lowest_versions_allowed():
+    ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+    assert "--resolution lowest-direct" in ci
+    assert ".venv-floors/bin/python -m pytest" in ci
