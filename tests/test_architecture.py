@@ -108,7 +108,7 @@ KNOWN_IMPORTS = {
     # geometry: _weld's shared helpers renamed without underscore
     "private name: geometry._sheet takes geometry._weld._check_precision",
 }
-KNOWN_SIZES = {}
+KNOWN_SIZES: set[str] = set()  # all fixed: keep it empty
 
 
 @dataclass(frozen=True)
@@ -375,20 +375,20 @@ def test_every_module_has_a_place_on_the_layer_map():
 
 def test_no_import_breaks_the_layering():
     found = import_violations()
-    new = set(found) - KNOWN_IMPORTS
+    new = set(found) - set(KNOWN_IMPORTS)
     assert not new, "import rules broken (docs/architecture.rst):\n" + _report(
         found, new
     )
 
 
 def test_every_known_import_violation_still_happens():
-    gone = sorted(KNOWN_IMPORTS - set(import_violations()))
+    gone = sorted(set(KNOWN_IMPORTS) - set(import_violations()))
     assert not gone, f"fixed: remove these from KNOWN_IMPORTS: {gone}"
 
 
 def test_no_module_or_function_is_too_long():
     found = size_violations()
-    new = set(found) - KNOWN_SIZES
+    new = set(found) - set(KNOWN_SIZES)
     assert not new, (
         f"over {MAX_MODULE_LINES} lines a module, {MAX_FUNCTION_LINES} lines of "
         f"code a function (split it, or say why: a '# ... {WAIVER} ...' comment "
@@ -398,5 +398,5 @@ def test_no_module_or_function_is_too_long():
 
 
 def test_every_known_long_one_is_still_long():
-    gone = sorted(KNOWN_SIZES - set(size_violations()))
+    gone = sorted(set(KNOWN_SIZES) - set(size_violations()))
     assert not gone, f"fixed: remove these from KNOWN_SIZES: {gone}"
