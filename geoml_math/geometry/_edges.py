@@ -453,9 +453,3 @@ def _welded_for_counting(points, triangles, precision):
         return tri, 0
     rep, _, _ = representatives(pts, precision)
     return (tri if rep is None else np.take(rep, tri)), pts.shape[0]
-
-
-# Old names, kept until _report.py switches to count_edge_defects and
-# geoml_math._triangles.pieces (issue 13).
-_defect_counts = count_edge_defects
-_components = pieces

@@ -487,9 +487,3 @@ def _copy_pieces(welded, wpts, src, at, link_a, link_b):
     out_tri.reshape(-1)[corners] = new_index[piece]
     out_pts = np.concatenate([wpts, wpts[sv[is_copy]]])
     return out_pts, out_tri
-
-
-# Old names, kept until plot.py switches to
-# geoml_math._triangles.degenerate_triangles and twin_groups (issue 13).
-_degenerate = degenerate_triangles
-_twin_groups = twin_groups
