@@ -1,4 +1,7 @@
-"""TensorFlow helpers in everyday use (implementation of :mod:`geoml_math.tf`)."""
+"""TensorFlow helpers in everyday use (implementation of :mod:`geoml_math.tf`).
+
+The public names are listed once, in :mod:`geoml_math.tf`.
+"""
 
 from __future__ import annotations
 
@@ -9,14 +12,6 @@ import numpy as np
 import tensorflow as tf
 
 from geoml_math.tf._tensors import as_float64
-
-__all__ = [
-    "silence_retracing_notices",
-    "pairwise_dist",
-    "training_step",
-    "ensure_rank_2",
-    "batched_dataset",
-]
 
 _OWN_PREFIX = "geoml_math"
 _NOTICE = "triggered tf.function retracing"
