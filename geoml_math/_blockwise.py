@@ -204,24 +204,14 @@ def map_points(
     shipped = _ship(payload, feature, (tuple(coords.chunks[0]), tuple(coords.shape)))
     ids = _block_ids(coords)
     dtype = np.dtype(dtype)
-    if columns is None:
-        return da.map_blocks(
-            _apply,
-            coords,
-            shipped,
-            ids,
-            kernel=kernel,
-            drop_axis=1,
-            dtype=dtype,
-            meta=np.empty((0,), dtype=dtype),
-        )
+    if columns is None:  # (n,): the coordinates' column axis dropped
+        shape = {"drop_axis": 1, "meta": np.empty((0,), dtype=dtype)}
+    else:
+        columns = int(columns)
+        shape = {
+            "chunks": (coords.chunks[0], (columns,)),
+            "meta": np.empty((0, columns), dtype=dtype),
+        }
     return da.map_blocks(
-        _apply,
-        coords,
-        shipped,
-        ids,
-        kernel=kernel,
-        chunks=(coords.chunks[0], (int(columns),)),
-        dtype=dtype,
-        meta=np.empty((0, int(columns)), dtype=dtype),
+        _apply, coords, shipped, ids, kernel=kernel, dtype=dtype, **shape
     )

@@ -13,27 +13,42 @@ Each lattice costs one pass over the samples: floor, pack the integer cell
 coordinates into one int64 key, ``bincount``.  The automatic cell sweeps
 ``n_sizes`` sizes, so at the defaults that is 96 passes and nothing else of
 any size.
+
+A dask array of coordinates takes the same formula (:func:`_indices`,
+:func:`_pack`), the same sizes (:func:`sweep_sizes`) and the same choice
+among them (:class:`_Choice`), with the counting spread over the blocks:
+per-block count tables merged in a tree, then a block-wise pass for the
+weights, the tables in the graph once.  (The module is a little over 600
+lines, long because both paths live here beside the formula they share.)
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from geoml_math._blockwise import check_coordinates, dask_modules, is_dask_array
 from geoml_math._numeric import FLOAT, INDEX
 from geoml_math._validation import as_float, as_int, as_points
 
-__all__ = ["declustering_weights"]
+__all__ = ["declustering_weights", "cell_size_sweep", "sweep_sizes", "check_values"]
 
 # Keys are counted with ``bincount`` while the lattice has at most this many
 # cells per sample (plus a floor for tiny samples); a finer given cell falls
 # back to sorting the keys.
 _DENSE_CELLS_PER_SAMPLE = 8
 _DENSE_CELLS_FLOOR = 1 << 16
+# On dask every block of every lattice holds a count table, so dense ones are
+# also kept to this many cells (8 MB); finer lattices count sorted
+# (key, count) pairs per block, merged.
+_DASK_DENSE_CELLS = 1 << 20
+# Lattices with this many cells or more cannot pack their keys into int64.
+_PACKABLE = 2.0**62
 # Departures within this fraction of the values' magnitude are ties.
 _TIE = 1e-12
 
 
-def _check_values(values, n: int) -> np.ndarray:
+def check_values(values, n: int) -> np.ndarray:
+    """``values`` as a float64 ``(n,)`` array, one per location, or raise."""
     if isinstance(values, (str, bytes)):
         raise TypeError(f"values must be array-like, got {type(values).__name__}")
     try:
@@ -53,6 +68,50 @@ def _check_values(values, n: int) -> np.ndarray:
     return arr.astype(FLOAT, copy=False)
 
 
+#: The old name, for geoml_math._plot_declus until it takes check_values.
+_check_values = check_values
+
+
+# ------------------------------------------------------------ the lattices
+def _layout(span, cell):
+    """Cells in a lattice (a float) and the strides packing its keys.
+
+    Cell indices run from 0 to ``floor(span / cell + 1)`` per axis; the
+    strides are the mixed-radix packing into one int64, valid (and filled)
+    only when the lattice has fewer than ``2**62`` cells.
+    """
+    extent = np.floor(span / cell + 1.0).astype(INDEX) + 1
+    total = float(np.prod(extent.astype(FLOAT)))
+    strides = np.ones(span.size, dtype=INDEX)
+    if total < _PACKABLE:
+        strides[1:] = np.cumprod(extent[:-1])
+    return total, strides
+
+
+def _indices(shifted, cell, origins, buf):
+    """The integer cell coordinates ``(d, n)`` on each lattice in turn.
+
+    ``shifted`` is ``(d, n)``, the coordinates less their minimum corner;
+    ``buf`` a float buffer of its shape.  Lattice ``k`` is the contract's
+    ``floor((x - x_min + cell * k / origins) / cell)``.
+    """
+    for k in range(origins):
+        np.add(shifted, cell * k / origins, out=buf)
+        np.divide(buf, cell, out=buf)
+        # Everything is >= 0 (the coordinates less their minimum, plus a
+        # non-negative shift), so truncation is the floor.
+        yield buf.astype(INDEX)
+
+
+def _pack(idx, strides):
+    """One int64 key per column of ``idx`` (which it overwrites)."""
+    key = idx[0]
+    for axis in range(1, idx.shape[0]):
+        idx[axis] *= strides[axis]
+        key += idx[axis]
+    return key
+
+
 class _Lattices:
     """The shifted lattices of one cell size over fixed coordinates.
 
@@ -69,28 +128,14 @@ class _Lattices:
 
     def weights(self, cell: float) -> np.ndarray:
         """Raw weights: the mean over the lattices of 1 / count, shape (n,)."""
-        d, n = self.shifted.shape
-        # Cells per axis: indices run from 0 to floor(span / cell + 1).
-        extent = np.floor(self.span / cell + 1.0).astype(INDEX) + 1
-        total = float(np.prod(extent.astype(FLOAT)))
+        n = self.n
+        total, strides = _layout(self.span, cell)
         dense = total <= max(_DENSE_CELLS_PER_SAMPLE * n, _DENSE_CELLS_FLOOR)
-        packable = total < 2.0**62
-        strides = np.ones(d, dtype=INDEX)
-        if packable:
-            strides[1:] = np.cumprod(extent[:-1])
+        packable = total < _PACKABLE
         acc = np.zeros(n, dtype=FLOAT)
-        buf = self._buf
-        for k in range(self.origins):
-            np.add(self.shifted, cell * k / self.origins, out=buf)
-            np.divide(buf, cell, out=buf)
-            # Everything is >= 0 (the coordinates less their minimum, plus a
-            # non-negative shift), so truncation is the floor.
-            idx = buf.astype(INDEX)
+        for idx in _indices(self.shifted, cell, self.origins, self._buf):
             if packable:
-                key = idx[0]
-                for axis in range(1, d):
-                    idx[axis] *= strides[axis]
-                    key += idx[axis]
+                key = _pack(idx, strides)
                 if dense:
                     count = np.bincount(key, minlength=int(total))
                     if total < n:
@@ -111,33 +156,102 @@ class _Lattices:
         return acc
 
 
-def _choose_cell(coords, values, origins, n_sizes):
-    """The swept size whose declustered mean departs most from the naive one.
+# --------------------------------------------------------------- the sweep
+def sweep_sizes(span, n, n_sizes):
+    """The cell sides the automatic choice tries, ``(n_sizes,)`` float64.
 
-    ``coords`` and ``values`` are the finite-valued samples alone.  Returns
-    the size and its raw weights, or ``(0.0, None)`` when the samples have
-    no span.
+    ``geomspace(max(L / n**(1/d), L / 1000), L, n_sizes)``, ``L`` the
+    largest of the ``(d,)`` ``span`` (positive) of ``n`` samples.
     """
-    n, d = coords.shape
+    length = float(span.max())
+    smallest = max(length / n ** (1.0 / span.size), length * 1e-3)
+    return np.geomspace(smallest, length, n_sizes)
+
+
+class _Choice:
+    """The size whose declustered mean departs furthest from the naive one.
+
+    Sizes are offered in sweep order; a later one must beat the best so far
+    by more than rounding (``_TIE`` of the values' largest magnitude), so
+    ties go to the first.
+    """
+
+    def __init__(self, first_size, naive, largest):
+        self.cell = float(first_size)
+        self.naive = naive
+        self.tie = _TIE * max(float(largest), np.finfo(FLOAT).tiny)
+        self._best = -np.inf
+
+    def offer(self, size, mean) -> bool:
+        """Whether ``size``, of declustered mean ``mean``, is the new best."""
+        departure = abs(mean - self.naive)
+        if departure > self._best + self.tie:
+            self.cell, self._best = float(size), departure
+            return True
+        return False
+
+
+def _sweep(coords, values, origins, n_sizes):
+    """``(size, declustered mean, raw weights)`` for each swept size.
+
+    ``coords`` and ``values`` are finite-valued samples; nothing is yielded
+    when they have no span.
+    """
+    n = coords.shape[0]
     lo = coords.min(axis=0)
     span = coords.max(axis=0) - lo
-    length = float(span.max())
-    if not length > 0:
-        return 0.0, None
-    shifted = np.ascontiguousarray((coords - lo).T)
-    lattices = _Lattices(shifted, span, origins)
-    smallest = max(length / n ** (1.0 / d), length * 1e-3)
-    sizes = np.geomspace(smallest, length, n_sizes)
-    naive = values.mean()
-    tie = _TIE * max(float(np.abs(values).max()), np.finfo(FLOAT).tiny)
-    best_cell, best_dep, best_w = float(sizes[0]), -np.inf, None
-    for size in sizes:
+    if not float(span.max()) > 0:
+        return
+    lattices = _Lattices(np.ascontiguousarray((coords - lo).T), span, origins)
+    for size in sweep_sizes(span, n, n_sizes):
         w = lattices.weights(float(size))
         # einsum, not BLAS: a threaded ddot costs more than it saves here.
-        dep = abs(float(np.einsum("i,i->", w, values)) / float(w.sum()) - naive)
-        if dep > best_dep + tie:
-            best_cell, best_dep, best_w = float(size), dep, w
-    return best_cell, best_w
+        yield float(size), float(np.einsum("i,i->", w, values)) / float(w.sum()), w
+
+
+def cell_size_sweep(coords, values, origins, n_sizes):
+    """The cell sizes the automatic choice sweeps, and their declustered means.
+
+    Parameters
+    ----------
+    coords : (n, d) ndarray of float64
+    values : (n,) ndarray of float64
+        Checked (``as_points``, :func:`check_values`); values not finite
+        take no part, as in :func:`declustering_weights`.
+    origins, n_sizes : int
+        As in :func:`declustering_weights`, checked.
+
+    Returns
+    -------
+    sizes, means : (n_sizes,) ndarray of float64
+        The sizes ``declustering_weights`` tries, smallest first, and the
+        weighted mean of the finite values at each, as it computes them;
+        both empty when fewer than two values are finite or their samples
+        are all in one place (there is no sweep).
+    """
+    finite = np.isfinite(values)
+    sizes, means = [], []
+    if np.count_nonzero(finite) >= 2:
+        for size, mean, _ in _sweep(coords[finite], values[finite], origins, n_sizes):
+            sizes.append(size)
+            means.append(mean)
+    return np.array(sizes, dtype=FLOAT), np.array(means, dtype=FLOAT)
+
+
+def _choose_cell(coords, values, origins, n_sizes):
+    """The chosen size over finite-valued samples, and its raw weights.
+
+    Returns ``(0.0, None)`` when the samples have no span.
+    """
+    choice, best = None, None
+    for size, mean, w in _sweep(coords, values, origins, n_sizes):
+        if choice is None:
+            choice = _Choice(size, values.mean(), np.abs(values).max())
+        if choice.offer(size, mean):
+            best = w
+    if choice is None:
+        return 0.0, None
+    return choice.cell, best
 
 
 def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes=24):
@@ -231,14 +345,12 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
     >>> float(w.sum())
     6.0
     """
-    from geoml_math._dask import is_dask_array
-
-    if is_dask_array(coordinates):
-        from geoml_math import _dask
-
-        return _dask.declustering_weights(coordinates, values, cell, origins, n_sizes)
-    coords = as_points(coordinates, "coordinates", dims=(1, 2, 3))
-    n, d = coords.shape
+    lazy = is_dask_array(coordinates)
+    if lazy:
+        coords = _dask_coordinates(coordinates)
+    else:
+        coords = as_points(coordinates, "coordinates", dims=(1, 2, 3))
+    n = int(coords.shape[0])
     origins = as_int(origins, "origins", minimum=1)
     n_sizes = as_int(n_sizes, "n_sizes", minimum=1)
     if cell is not None:
@@ -248,7 +360,9 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
             "declustering_weights needs a cell, or values to choose one by: "
             "give cell=<side> or values=<one per location>"
         )
-    vals = None if cell is not None else _check_values(values, n)
+    if lazy:
+        return _dask_weights(coords, values, cell, origins, n_sizes)
+    vals = None if cell is not None else check_values(values, n)
 
     ones = np.ones(n, dtype=FLOAT)
     given = 0.0 if cell is None else cell
@@ -276,3 +390,224 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
         raw = _Lattices(shifted, span, origins).weights(cell)
     raw *= n / raw.sum()
     return raw, float(cell)
+
+
+# ------------------------------------------------------------ the dask path
+def _dask_coordinates(coordinates):
+    """Dask coordinates checked at the door, float64, of known length."""
+    coords = check_coordinates(coordinates, "coordinates", (1, 2, 3)).astype(FLOAT)
+    if np.isnan(coords.shape[0]):
+        raise ValueError(
+            "coordinates has unknown chunk sizes; call compute_chunk_sizes() first"
+        )
+    return coords
+
+
+def _dask_values(da, values, coords):
+    n = int(coords.shape[0])
+    if is_dask_array(values):
+        vals = values
+    else:
+        vals = da.from_array(check_values(values, n), chunks=(coords.chunks[0],))
+    if vals.ndim != 1 or vals.shape[0] != n:
+        raise ValueError(
+            f"values must be a ({n},) array, one per location, got shape {vals.shape}"
+        )
+    if vals.dtype.kind not in "biuf":
+        raise TypeError(f"values must hold real numbers, got dtype {vals.dtype}")
+    return vals.astype(FLOAT).rechunk((coords.chunks[0],))
+
+
+def _dask_weights(coords, values, cell, origins, n_sizes):
+    """The weights of checked dask coordinates: ``(lazy (n,) array, cell)``.
+
+    One pass for the corner and span (and the finite-valued samples' own,
+    their count, sum and largest magnitude), so the lattices are keyed
+    globally; then the sweep, all sizes in one compute; then, lazily, the
+    weights.
+    """
+    dask, da = dask_modules("declustering_weights on a dask array")
+    n = int(coords.shape[0])
+    vals = None if cell is not None else _dask_values(da, values, coords)
+    ones = da.ones(n, chunks=coords.chunks[0], dtype=FLOAT)
+    given = 0.0 if cell is None else cell
+    if n < 2:
+        return ones, given
+    if vals is None:
+        lo, hi = dask.compute(coords.min(axis=0), coords.max(axis=0))
+    else:
+        finite = da.isfinite(vals)
+        nan_rows = ~finite[:, None]
+        lo, hi, n_finite, lo_f, hi_f, vsum, vmax = dask.compute(
+            coords.min(axis=0),
+            coords.max(axis=0),
+            finite.sum(),
+            da.where(nan_rows, np.inf, coords).min(axis=0),
+            da.where(nan_rows, -np.inf, coords).max(axis=0),
+            da.where(finite, vals, 0.0).sum(),
+            abs(da.where(finite, vals, 0.0)).max(),
+        )
+    span = hi - lo
+    if not float(span.max()) > 0:
+        return ones, given
+    if cell is None:
+        n_finite = int(n_finite)
+        if n_finite < 2:
+            return ones, 0.0
+        stats = (lo_f, hi_f - lo_f, n_finite, vsum / n_finite, vmax)
+        cell = _dask_choose_cell(dask, coords, vals, finite, stats, origins, n_sizes)
+        if cell == 0.0:
+            return ones, 0.0
+    plan = _plan(lo, span, cell, origins, n)
+    tables = _count_tables(dask, coords, None, plan, n)
+    weights = da.map_blocks(
+        _weights_block,
+        coords,
+        tables,
+        drop_axis=1,
+        dtype=FLOAT,
+        meta=np.empty((0,), dtype=FLOAT),
+    )
+    return weights, float(cell)
+
+
+def _dask_choose_cell(dask, coords, vals, finite, stats, origins, n_sizes):
+    """The NumPy sweep and choice over the finite-valued samples, as reductions.
+
+    ``stats`` is their ``(corner, span, count, naive mean, largest |value|)``.
+    """
+    lo, span, n, naive, vmax = stats
+    if not float(span.max()) > 0:
+        return 0.0
+    sizes = sweep_sizes(span, n, n_sizes)
+    blocks = coords.to_delayed().ravel()
+    vblocks = vals.to_delayed().ravel()
+    mblocks = finite.to_delayed().ravel()
+    sums = []
+    for size in sizes:
+        plan = _plan(lo, span, float(size), origins, n)
+        tables = _count_tables(dask, coords, finite, plan, n)
+        parts = [
+            dask.delayed(_sums_block, pure=True)(b, v, m, tables)
+            for b, v, m in zip(blocks, vblocks, mblocks)
+        ]
+        sums.append(dask.delayed(sum)(parts))
+    (sums,) = dask.compute(sums)
+    choice = _Choice(sizes[0], naive, vmax)
+    for size, (wv, w) in zip(sizes, sums):
+        choice.offer(size, wv / w)
+    return choice.cell
+
+
+def _plan(lo, span, cell, origins, n):
+    """``(lo, cell, origins, strides, total, dense)``: one lattice's keying."""
+    total, strides = _layout(span, cell)
+    if not total < _PACKABLE:
+        raise ValueError(
+            f"cell {cell!r} is too fine for the coordinates' span "
+            f"{span.tolist()}: the lattice has {total:.3g} cells, more than a "
+            "dask declustering can key (2**62); give a larger cell"
+        )
+    dense = total <= min(
+        _DASK_DENSE_CELLS, max(_DENSE_CELLS_PER_SAMPLE * n, _DENSE_CELLS_FLOOR)
+    )
+    return (lo, float(cell), origins, strides, int(total), dense)
+
+
+def _block_keys(block, plan):
+    """The packed keys of a ``(m, d)`` block on each lattice in turn."""
+    lo, cell, origins, strides, total, dense = plan
+    shifted = (np.asarray(block, dtype=FLOAT) - lo).T
+    for idx in _indices(shifted, cell, origins, np.empty(shifted.shape)):
+        yield _pack(idx, strides)
+
+
+def _block_counts(block, mask, plan):
+    """Per-lattice counts of one block: dense bincounts or (keys, counts)."""
+    total, dense = plan[4], plan[5]
+    if mask is not None:
+        block = block[mask]
+    out = []
+    for key in _block_keys(block, plan):
+        if dense:
+            out.append(np.bincount(key, minlength=total))
+        else:
+            keys, counts = np.unique(key, return_counts=True)
+            out.append((keys, counts.astype(INDEX)))
+    return out
+
+
+def _merge_counts(a, b, dense):
+    if dense:
+        return [x + y for x, y in zip(a, b)]
+    out = []
+    for (ka, ca), (kb, cb) in zip(a, b):
+        keys, inverse = np.unique(np.concatenate([ka, kb]), return_inverse=True)
+        counts = np.bincount(
+            inverse.reshape(-1), weights=np.concatenate([ca, cb]), minlength=len(keys)
+        )
+        out.append((keys, counts.astype(INDEX)))
+    return out
+
+
+class _Tables:
+    """The per-cell counts of every lattice of one cell size, and the scale.
+
+    The final scale to sum ``n`` divides by the occupied cells (what the raw
+    weights sum to, exactly) rather than by their float sum, so it needs no
+    third pass and may differ from the NumPy weights in the last bit.
+    """
+
+    def __init__(self, plan, tables, n):
+        self.plan = plan
+        self.tables = tables
+        origins, dense = plan[2], plan[5]
+        occupied = sum(int(np.count_nonzero(t)) if dense else len(t[0]) for t in tables)
+        # the raw weights sum to the occupied cells over the lattices
+        self.scale = n / (occupied / origins) if occupied else 1.0
+
+    def raw(self, block, mask=None):
+        """Mean over the lattices of 1 / count, per row, as the NumPy path."""
+        origins, dense = self.plan[2], self.plan[5]
+        if mask is not None:
+            block = block[mask]
+        acc = np.zeros(len(block), dtype=FLOAT)
+        for table, key in zip(self.tables, _block_keys(block, self.plan)):
+            if dense:
+                count = table[key]
+            else:
+                count = table[1][np.searchsorted(table[0], key)]
+            acc += 1.0 / count
+        acc /= origins
+        return acc
+
+
+def _weights_block(block, tables):
+    return tables.raw(block) * tables.scale
+
+
+def _sums_block(block, vals, mask, tables):
+    """(sum of w v, sum of w) over the finite-valued rows of a block."""
+    w = tables.raw(block, mask)
+    v = vals[mask]
+    return np.array([float(np.einsum("i,i->", w, v)), float(w.sum())])
+
+
+def _count_tables(dask, coords, mask, plan, n):
+    """A Delayed _Tables: per-block counts, merged in a binary tree."""
+    blocks = coords.to_delayed().ravel()
+    masks = [None] * len(blocks) if mask is None else mask.to_delayed().ravel()
+    parts = [
+        dask.delayed(_block_counts, pure=True)(b, m, plan)
+        for b, m in zip(blocks, masks)
+    ]
+    dense = plan[-1]
+    while len(parts) > 1:
+        merged = [
+            dask.delayed(_merge_counts, pure=True)(a, b, dense)
+            for a, b in zip(parts[::2], parts[1::2])
+        ]
+        if len(parts) % 2:
+            merged.append(parts[-1])
+        parts = merged
+    return dask.delayed(_Tables, pure=True)(plan, parts[0], n)
