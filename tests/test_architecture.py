@@ -86,7 +86,6 @@ KNOWN_IMPORTS = {
     "cycle: _dask -> geometry._sheet",
     "cycle: _dask -> rbf",
     "cycle: geometry._sheet -> _dask",
-    "cycle: rbf._hermite -> _dask",
     "foreign: _dask imports matplotlib.tri",
     "private name: _dask takes interpolate._cubic_conv._Interpolator",
     "upward: _dask (floor) -> geometry._sheet (geometry)",
@@ -400,3 +399,15 @@ def test_no_module_or_function_is_too_long():
 def test_every_known_long_one_is_still_long():
     gone = sorted(set(KNOWN_SIZES) - set(size_violations()))
     assert not gone, f"fixed: remove these from KNOWN_SIZES: {gone}"
+
+
+def test_every_module_is_named_in_the_architecture_page():
+    page = (ROOT / "docs" / "architecture.rst").read_text(encoding="utf-8")
+    literals = " ".join(re.findall(r"``([^`]+)``", page))
+    missing = sorted(
+        module.rel
+        for name, module in modules().items()
+        if not module.is_package
+        and not re.search(rf"(?<!\w){re.escape(name.rsplit('.', 1)[1])}\b", literals)
+    )
+    assert not missing, f"say what these hold in docs/architecture.rst: {missing}"
