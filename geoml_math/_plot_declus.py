@@ -15,14 +15,14 @@ __all__ = ["plot_declustering", "plot_cell_size_curve"]
 
 
 def _coordinates_and_values(coordinates, values, *, need_values: bool):
-    from geoml_math.geometry._declus import _check_values
+    from geoml_math.geometry._declus import check_values
 
     coords = as_points(coordinates, "coordinates", dims=(1, 2, 3))
     if values is None:
         if need_values:
             raise ValueError("values are needed: give one per location")
         return coords, None
-    return coords, _check_values(values, coords.shape[0])
+    return coords, check_values(values, coords.shape[0])
 
 
 def _weights_and_cell(coords, vals, weights, cell, origins, n_sizes):
@@ -205,28 +205,19 @@ def plot_declustering(
 def _cell_size_sweep(coords, vals, origins, n_sizes):
     """(sizes, declustered means, naive mean) of declustering's cell sweep.
 
-    The sizes and lattices of ``declustering_weights``' automatic choice,
-    on the finite-valued samples alone, as it makes them.
+    The sweep of ``declustering_weights``' automatic choice, on the
+    finite-valued samples alone, as it makes it.
     """
-    from geoml_math.geometry._declus import _Lattices
+    from geoml_math.geometry._declus import cell_size_sweep
 
     finite = np.isfinite(vals)
-    c, v = coords[finite], vals[finite]
-    n, d = c.shape
+    n = int(np.count_nonzero(finite))
     if n < 2:
         raise ValueError(f"the cell-size curve needs two finite values, got {n}")
-    lo = c.min(axis=0)
-    span = c.max(axis=0) - lo
-    length = float(span.max())
-    if not length > 0:
+    sizes, means = cell_size_sweep(coords, vals, origins, n_sizes)
+    if sizes.size == 0:
         raise ValueError("the samples with finite values are all in one place")
-    lattices = _Lattices(np.ascontiguousarray((c - lo).T), span, origins)
-    sizes = np.geomspace(max(length / n ** (1.0 / d), length * 1e-3), length, n_sizes)
-    means = np.empty(sizes.size, dtype=FLOAT)
-    for i, size in enumerate(sizes):
-        w = lattices.weights(float(size))
-        means[i] = float(w @ v) / float(w.sum())
-    return sizes, means, float(v.mean())
+    return sizes, means, float(vals[finite].mean())
 
 
 def plot_cell_size_curve(
