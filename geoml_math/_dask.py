@@ -8,8 +8,6 @@ when none is left here.
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 
 from geoml_math._blockwise import (
@@ -24,127 +22,9 @@ __all__ = [
     "PAYLOAD_PREFIX",
     "is_dask_array",
     "map_points",
-    "map_sheet_elevation",
     "map_rbf",
     "map_interpolate",
 ]
-
-
-# ------------------------------------------------------------ sheet_elevation
-class _Sheet:
-    """A sheet interpolator that pickles (matplotlib's does not).
-
-    Holds the arrays the interpolator was built from and rebuilds it, once
-    per process, on first use after unpickling.  The rebuilt interpolator
-    is built from the same arrays by the same code, so it answers alike.
-    """
-
-    def __init__(self, interpolator):
-        from matplotlib.tri import LinearTriInterpolator
-
-        if type(interpolator) is not LinearTriInterpolator:
-            raise TypeError(
-                "a dask sheet_elevation needs the LinearTriInterpolator "
-                f"sheet_interpolator returns, got {type(interpolator).__name__}"
-            )
-        own = interpolator._triangulation
-        finder = interpolator._trifinder
-        search = getattr(finder, "_triangulation", own)
-        self._state = {
-            "own": _tri_state(own),
-            "search": _tri_state(search),
-            "z": np.asarray(interpolator._z, dtype=FLOAT),
-            "trapezoid": type(finder).__name__ == "TrapezoidMapTriFinder",
-            "origin": getattr(interpolator, "_geoml_origin", None),
-        }
-        self._built = interpolator
-        self._lock = threading.Lock()
-
-    def __getstate__(self):
-        return self._state
-
-    def __setstate__(self, state):
-        self._state = state
-        self._built = None
-        self._lock = threading.Lock()
-
-    @property
-    def interpolator(self):
-        if self._built is None:
-            with self._lock:
-                if self._built is None:
-                    self._built = self._rebuild()
-        return self._built
-
-    def _rebuild(self):
-        from matplotlib.tri import LinearTriInterpolator, TrapezoidMapTriFinder
-
-        s = self._state
-        own = _tri_from_state(s["own"])
-        finder = (
-            TrapezoidMapTriFinder(_tri_from_state(s["search"]))
-            if s["trapezoid"]
-            else None
-        )
-        interp = LinearTriInterpolator(own, s["z"], trifinder=finder)
-        if s["origin"] is not None:
-            interp._geoml_origin = s["origin"]
-        return interp
-
-
-def _tri_state(t):
-    mask = t.mask
-    return (
-        np.asarray(t.x),
-        np.asarray(t.y),
-        np.asarray(t.triangles),
-        None if mask is None else np.asarray(mask),
-    )
-
-
-def _tri_from_state(state):
-    from matplotlib.tri import Triangulation
-
-    x, y, triangles, mask = state
-    return Triangulation(x, y, triangles, mask=mask)
-
-
-def _sheet_block(payload, block):
-    from geoml_math.geometry._sheet import sheet_elevation
-
-    return sheet_elevation(payload.interpolator, block)
-
-
-def map_sheet_elevation(interpolator, coordinates):
-    """:func:`geoml_math.geometry.sheet_elevation` for a dask array.
-
-    Parameters
-    ----------
-    interpolator : matplotlib.tri.LinearTriInterpolator
-        From :func:`geoml_math.geometry.sheet_interpolator`.
-    coordinates : (n, 2) or (n, 3) dask.array.Array
-        Locations; only the first two columns are read.
-
-    Returns
-    -------
-    elevation : (n,) dask.array.Array of float64
-        Lazy; NaN where the sheet does not reach.
-    """
-    from matplotlib.tri import TriInterpolator
-
-    if not isinstance(interpolator, TriInterpolator):
-        raise TypeError(
-            "interpolator must be a matplotlib.tri.LinearTriInterpolator from "
-            f"sheet_interpolator, got {type(interpolator).__name__}"
-        )
-    query = check_coordinates(coordinates, "coordinates", (2, 3))
-    return map_points(
-        _sheet_block,
-        query,
-        _Sheet(interpolator),
-        dtype=FLOAT,
-        feature="sheet_elevation on a dask array",
-    )
 
 
 # ----------------------------------------------------------------- HermiteRBF

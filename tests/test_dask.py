@@ -288,7 +288,7 @@ def test_sheet_elevation_on_dask_gives_the_numpy_answer(client):
     pts = pts + np.array([6e6, 7e6, 0.0])
     f = sheet_interpolator(pts, tri)
     q = np.random.default_rng(3).uniform(-0.5, 6.5, (3000, 3)) + [6e6, 7e6, 0]
-    lazy = _dask.map_sheet_elevation(f, da.from_array(q, chunks=(400, 3)))
+    lazy = sheet_elevation(f, da.from_array(q, chunks=(400, 3)))
     got = client.compute(lazy).result()
     expected = sheet_elevation(f, q)
     np.testing.assert_array_equal(got, expected)
@@ -296,17 +296,17 @@ def test_sheet_elevation_on_dask_gives_the_numpy_answer(client):
 
 
 def test_sheet_payload_rebuilds_the_interpolator_after_pickling():
+    from geoml_math.geometry import _sheet
+
     f = sheet_interpolator(*grid_sheet(4, 4, z=lambda x, y: x + y))
     q = np.array([[0.5, 0.5], [2.5, 1.0], [9.0, 9.0]])
-    clone = pickle.loads(pickle.dumps(_dask._Sheet(f)))
-    np.testing.assert_array_equal(
-        sheet_elevation(clone.interpolator, q), sheet_elevation(f, q)
-    )
+    clone = pickle.loads(pickle.dumps(getattr(f, _sheet._RECIPE)))
+    np.testing.assert_array_equal(_sheet._sheet_block(clone, q), sheet_elevation(f, q))
 
 
 def test_sheet_elevation_on_dask_refuses_a_non_interpolator():
     with pytest.raises(TypeError, match="LinearTriInterpolator"):
-        _dask.map_sheet_elevation(object(), da.zeros((4, 2), chunks=2))
+        sheet_elevation(object(), da.zeros((4, 2), chunks=2))
 
 
 # ---------------------------------------------------------------- HermiteRBF

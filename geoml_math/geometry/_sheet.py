@@ -1,22 +1,29 @@
 """A single-valued sheet asked its elevation, through matplotlib.tri.
 
-matplotlib is imported inside the functions: ``import geoml_math.geometry``
-does not load it.
+matplotlib is spoken in ``adapters/_mpl_tri.py``, which builds the
+interpolator from a recipe of arrays (:class:`SheetRecipe`) that pickles, so
+a dask array of locations is answered block by block with the recipe in the
+graph once and the interpolator rebuilt once per worker process.  matplotlib
+is imported only when a sheet is built or asked: ``import
+geoml_math.geometry`` does not load it.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, SINGLE_VALUED_TOLERANCE
 from geoml_math._validation import as_mesh, as_points
-from geoml_math.geometry._weld import _check_precision, weld_groups
+from geoml_math.adapters._mpl_tri import SheetRecipe, is_tri_interpolator
+from geoml_math.geometry._weld import check_precision, weld_groups
 
 __all__ = ["sheet_interpolator", "sheet_elevation"]
 
-#: Attribute of the interpolator holding the (x, y) its triangulation is
-#: centred on; sheet_elevation subtracts it from the locations asked.
-_ORIGIN = "_geoml_origin"
+#: Attribute of the interpolator holding its recipe, whose ``origin`` is the
+#: (x, y) its triangulation is centred on: sheet_elevation subtracts it from
+#: the locations asked.
+_RECIPE = "_geoml_sheet"
 
 
 def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
@@ -72,13 +79,7 @@ def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
     >>> sheet_elevation(f, [[0.5, 0.5], [3.0, 3.0]]).tolist()
     [0.5, nan]
     """
-    from matplotlib.tri import (
-        LinearTriInterpolator,
-        TrapezoidMapTriFinder,
-        Triangulation,
-    )
-
-    precision = _check_precision(precision)
+    precision = check_precision(precision)
     pts, tri = as_mesh(points, triangles, allow_empty=False)
     origin = pts[:, :2].mean(axis=0)
     xy = pts[:, :2] - origin
@@ -96,18 +97,16 @@ def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
             f"triangles ({tri.shape[0]} of them) all stand vertically: the "
             "sheet has no projected area to interpolate over"
         )
-    search = Triangulation(wxy[:, 0], wxy[:, 1], wtri, mask=flat)
+    # The heights: each triangle's own corners.
+    recipe = SheetRecipe(xy, tri, pts[:, 2].copy(), wxy, wtri, flat, origin)
     try:
-        finder = TrapezoidMapTriFinder(search)
+        interpolator = recipe.build()
     except RuntimeError as exc:
         raise ValueError(
             f"matplotlib cannot search this sheet ({exc}): triangles overlap "
             "in plan, so it is not single valued (see single_valued)"
         ) from None
-    # The heights: each triangle's own corners.
-    own = Triangulation(xy[:, 0], xy[:, 1], tri, mask=flat)
-    interpolator = LinearTriInterpolator(own, pts[:, 2].copy(), trifinder=finder)
-    setattr(interpolator, _ORIGIN, origin)
+    setattr(interpolator, _RECIPE, recipe)
     return interpolator
 
 
@@ -119,13 +118,17 @@ def sheet_elevation(interpolator, coordinates):
     interpolator : matplotlib.tri.LinearTriInterpolator
         From :func:`sheet_interpolator` (any matplotlib ``TriInterpolator``
         is accepted).
-    coordinates : (n, 2) or (n, 3) array_like
-        Locations; only the first two columns are read.
+    coordinates : (n, 2) or (n, 3) array_like or dask.array.Array
+        Locations; only the first two columns are read.  A dask array
+        (chunked along the locations) gives a lazy dask array back, mapped
+        block by block with the sheet's recipe in the graph once (needs the
+        ``dask`` extra, and an interpolator from :func:`sheet_interpolator`).
 
     Returns
     -------
     elevation : (n,) ndarray of float64
-        One height per location, NaN where the sheet does not reach.
+        One height per location, NaN where the sheet does not reach (a lazy
+        dask array for dask locations).
 
     See Also
     --------
@@ -138,22 +141,35 @@ def sheet_elevation(interpolator, coordinates):
     >>> sheet_elevation(f, [[0.25, 0.25, 99.0], [2.0, 0.0, 0.0]]).tolist()
     [1.0, nan]
     """
-    from matplotlib.tri import TriInterpolator
-
-    if not isinstance(interpolator, TriInterpolator):
+    if not is_tri_interpolator(interpolator):
         raise TypeError(
             "interpolator must be a matplotlib.tri.LinearTriInterpolator from "
             f"sheet_interpolator, got {type(interpolator).__name__}"
         )
-    from geoml_math._dask import is_dask_array
-
+    recipe = getattr(interpolator, _RECIPE, None)
     if is_dask_array(coordinates):  # a lazy dask array back, block by block
-        from geoml_math._dask import map_sheet_elevation
+        if recipe is None:
+            raise TypeError(
+                "a dask sheet_elevation needs the LinearTriInterpolator "
+                "sheet_interpolator returns (it carries the arrays workers "
+                f"rebuild it from), got another {type(interpolator).__name__}"
+            )
+        query = check_coordinates(coordinates, "coordinates", (2, 3))
+        feature = "sheet_elevation on a dask array"
+        return map_points(_sheet_block, query, recipe, dtype=FLOAT, feature=feature)
+    origin = None if recipe is None else recipe.origin
+    return _elevation(interpolator, origin, coordinates)
 
-        return map_sheet_elevation(interpolator, coordinates)
+
+def _elevation(interpolator, origin, coordinates):
+    """Heights at the locations (checked here), less ``origin`` if there is one."""
     xy = as_points(coordinates, "coordinates", dims=(2, 3))[:, :2]
-    origin = getattr(interpolator, _ORIGIN, None)
     if origin is not None:
         xy = xy - origin
     z = interpolator(xy[:, 0], xy[:, 1])
     return np.ma.filled(np.ma.asarray(z, dtype=FLOAT), np.nan)
+
+
+def _sheet_block(recipe, block):
+    """One dask block's heights, on the interpolator rebuilt once per process."""
+    return _elevation(recipe.build(), recipe.origin, block)
