@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 import tensorflow as tf
 
-from geoml_math import _dask
+from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
+from geoml_math._numeric import FLOAT
 from geoml_math._validation import as_float, as_int, as_points, as_vector
 from geoml_math.rbf import _chunked
 from geoml_math.rbf._basis import check_basis
@@ -348,8 +349,8 @@ class HermiteRBF:
         value : (q,) ndarray
         gradient : (q, d) ndarray
         """
-        if _dask.is_dask_array(x):  # lazy dask arrays back, block by block
-            return _dask.map_rbf(self, x, "evaluate", memory_budget=memory_budget)
+        if is_dask_array(x):  # lazy dask arrays back, block by block
+            return self._map_blocks(x, "evaluate", memory_budget)
         x, w = self._working(x)
         value, gw = self._eval_working(w, True, memory_budget)
         gt = gw / self._scale  # per unit of the transformed frame
@@ -357,16 +358,35 @@ class HermiteRBF:
 
     def gradient(self, x, *, memory_budget=None):
         """The field's gradient at x, (q, d), in the original coordinates."""
-        if _dask.is_dask_array(x):
-            return _dask.map_rbf(self, x, "gradient", memory_budget=memory_budget)
+        if is_dask_array(x):
+            return self._map_blocks(x, "gradient", memory_budget)
         return self.evaluate(x, memory_budget=memory_budget)[1]
 
     def __call__(self, x, *, memory_budget=None):
         """The field's value at x, (q,)."""
-        if _dask.is_dask_array(x):
-            return _dask.map_rbf(self, x, "value", memory_budget=memory_budget)
+        if is_dask_array(x):
+            return self._map_blocks(x, "value", memory_budget)
         _, w = self._working(x)
         return self._eval_working(w, False, memory_budget)[0]
+
+    def _map_blocks(self, x, what, memory_budget):
+        """``what`` ("value", "gradient" or "evaluate") over a dask array of x.
+
+        Lazy float64 dask arrays, chunked along the rows as x: the model
+        enters the graph once, and each block is answered by the NumPy path
+        (:func:`_block`), value and gradient in one pass for "evaluate".
+        """
+        query = check_coordinates(x, "x", (self._d,))
+        columns = {"value": None, "gradient": self._d, "evaluate": self._d + 1}[what]
+        out = map_points(
+            _block,
+            query,
+            (self, what, memory_budget),
+            dtype=FLOAT,
+            columns=columns,
+            feature="HermiteRBF on a dask array",
+        )
+        return (out[:, 0], out[:, 1:]) if what == "evaluate" else out
 
     # ------------------------------------------------------------- properties
     @property
@@ -460,3 +480,14 @@ class HermiteRBF:
             f"HermiteRBF(n={len(self._data.points)}, d={self._d}, "
             f"basis={self._basis!r}, n_centres={self.n_centres})"
         )
+
+
+def _block(payload, block):
+    """One dask block of HermiteRBF._map_blocks: the NumPy method on it."""
+    model, what, budget = payload
+    if what == "value":
+        return model(block, memory_budget=budget)
+    value, gradient = model.evaluate(block, memory_budget=budget)
+    if what == "gradient":
+        return gradient
+    return np.concatenate([value[:, None], gradient], axis=1)
