@@ -83,29 +83,10 @@ WAIVER = "long because"
 # still real fails until you do.
 KNOWN_IMPORTS = {
     # helper A: _dask.py dissolves into _blockwise.py and each module's own dask path
-    "cycle: _dask -> geometry._sheet",
-    "cycle: _dask -> rbf",
-    "cycle: geometry._sheet -> _dask",
-    "foreign: _dask imports matplotlib.tri",
-    "private name: _dask takes interpolate._cubic_conv._Interpolator",
-    "upward: _dask (floor) -> geometry._sheet (geometry)",
-    "upward: _dask (floor) -> interpolate._cubic_conv (interpolate)",
     "upward: _dask (floor) -> rbf (rbf)",
     # ... and the cycles that run through it:
-    "cycle: geometry -> geometry._sheet",
-    "cycle: rbf -> rbf._hermite",
-    "cycle: rbf._chunked -> rbf._contour",
-    "cycle: rbf._constraints -> geometry",
-    "cycle: rbf._contour -> geometry",
-    "cycle: rbf._hermite -> rbf._chunked",
-    "cycle: rbf._hermite -> rbf._constraints",
-    "cycle: rbf._hermite -> rbf._contour",
-    # the sheet interpolator's small matplotlib adapter
-    "foreign: geometry._sheet imports matplotlib.tri",
     # marching cubes (scikit-image) spoken in adapters/
     "foreign: rbf._contour imports skimage",
-    # geometry: _weld's shared helpers renamed without underscore
-    "private name: geometry._sheet takes geometry._weld._check_precision",
 }
 KNOWN_SIZES: set[str] = set()  # all fixed: keep it empty
 
