@@ -84,7 +84,6 @@ WAIVER = "long because"
 KNOWN_IMPORTS = {
     # helper A: _dask.py dissolves into _blockwise.py and each module's own dask path
     "upward: _dask (floor) -> rbf (rbf)",
-    # ... and the cycles that run through it:
     # marching cubes (scikit-image) spoken in adapters/
     "foreign: rbf._contour imports skimage",
 }
