@@ -37,6 +37,20 @@ __all__ = ["solve_hermite", "field", "compiled_field"]
 _DT = tf.float64
 
 
+def _check_pairing(basis, gradient_centres, weights, name, what, note=""):
+    """The basis known, gradient centres and ``name`` together, and then cubic."""
+    check_basis(basis)
+    if (gradient_centres is None) != (weights is None):
+        raise ValueError(
+            f"gradient_centres and {name} must be given together, or both None"
+        )
+    if weights is not None and basis != "cubic":
+        raise ValueError(
+            f"{what} need basis 'cubic' (r**3), got {basis!r}: the thin-plate "
+            f"and linear bases are not twice differentiable at 0{note}"
+        )
+
+
 def _shape_str(shape):
     dims = ["None" if s is None else str(s) for s in shape.as_list()]
     return "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
@@ -228,16 +242,7 @@ def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
     >>> round(float(value[0]), 12), round(float(grad[0, 0]), 12)
     (0.5, 1.0)
     """
-    check_basis(basis)
-    if (gradient_centres is None) != (beta is None):
-        raise ValueError(
-            "gradient_centres and beta must be given together, or both None"
-        )
-    if beta is not None and basis != "cubic":
-        raise ValueError(
-            f"gradient centres need basis 'cubic' (r**3), got {basis!r}: the "
-            "thin-plate and linear bases are not twice differentiable at 0"
-        )
+    _check_pairing(basis, gradient_centres, beta, "beta", "gradient centres")
     same = gradient_centres is centres
     centres, n, d = _centres_checked(centres)
     u = as_float64(u, "u", cast=True)
@@ -372,17 +377,14 @@ def solve_hermite(
     >>> [round(float(v), 12) + 0.0 for v in drift]
     [0.0, 1.0, 2.0]
     """
-    check_basis(basis)
-    if (gradient_centres is None) != (gradients is None):
-        raise ValueError(
-            "gradient_centres and gradients must be given together, or both None"
-        )
-    if gradients is not None and basis != "cubic":
-        raise ValueError(
-            f"gradient constraints need basis 'cubic' (r**3), got {basis!r}: the "
-            "thin-plate and linear bases are not twice differentiable at 0; "
-            "HermiteRBF turns normals into off-surface points for them"
-        )
+    _check_pairing(
+        basis,
+        gradient_centres,
+        gradients,
+        "gradients",
+        "gradient constraints",
+        "; HermiteRBF turns normals into off-surface points for them",
+    )
     same = gradient_centres is centres
     centres, n_static, d = _centres_checked(centres)
     values = as_float64(values, "values", cast=True)
