@@ -7,7 +7,7 @@ resolved, ``require("x", ...)`` and ``importlib.import_module("x")`` read as
 imports of ``x``.  The rules:
 
 * no import cycle between modules;
-* no upward import by the layer map (``LAYERS``, lowest first: the floor,
+* no upward import by the layer map (``ALLOWED``, lowest first: the floor,
   adapters, geometry / tf, interpolate, rbf, the top);
 * no name with a leading underscore imported from another module;
 * foreign libraries only where they belong (``FOREIGN``);
