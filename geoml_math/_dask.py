@@ -23,7 +23,6 @@ __all__ = [
     "is_dask_array",
     "map_points",
     "map_rbf",
-    "map_interpolate",
 ]
 
 
@@ -81,55 +80,3 @@ def map_rbf(model, coordinates, what="value", *, memory_budget=None):
         _rbf_block, query, payload, dtype=FLOAT, columns=d + 1, feature=feature
     )
     return both[:, 0], both[:, 1:]
-
-
-# ---------------------------------------------------------- cubic convolution
-def _interp_block(payload, block):
-    interp, values = payload
-    return np.asarray(interp.interpolate(values, block).numpy(), dtype=FLOAT)
-
-
-def map_interpolate(interp, values, coordinates):
-    """A cubic convolution interpolator's ``interpolate`` over a dask array.
-
-    Parameters
-    ----------
-    interp : cubic convolution interpolator
-        ``CubicConv1D``, ``CubicConv2DSeparable``, ``CubicConv3DSeparable``,
-        ``CubicConv2DFull`` or ``CubicConvND``: the grid.
-    values : (full_size,) or (full_size, c) array_like or tf.Tensor
-        Node values in Fortran order; entered in the graph once.
-    coordinates : (m, d) dask.array.Array
-        Query locations, inside the grid (checked per block, raised when
-        computed, naming the array's row; the count of queries outside is
-        the raising block's, as the message says when there are others).
-
-    Returns
-    -------
-    (m,) or (m, c) dask.array.Array of float64
-        Lazy NumPy blocks (not tensors).
-    """
-    from geoml_math.interpolate._cubic_conv import _Interpolator
-
-    if not isinstance(interp, _Interpolator):
-        raise TypeError(
-            f"interp must be a cubic convolution interpolator, got "
-            f"{type(interp).__name__}"
-        )
-    vals = values.numpy() if hasattr(values, "numpy") else np.asarray(values)
-    # the interpolator's own check, at the door rather than per block
-    vals = np.asarray(interp._check_values(vals).numpy(), dtype=FLOAT)
-    d = interp.ndim
-    if d == 1 and coordinates.ndim == 1:
-        coordinates = coordinates[:, None]
-    query = check_coordinates(coordinates, "coordinates", (d,))
-    feature = "cubic convolution on a dask array"
-    columns = None if vals.ndim == 1 else vals.shape[1]
-    return map_points(
-        _interp_block,
-        query,
-        (interp, vals),
-        dtype=FLOAT,
-        columns=columns,
-        feature=feature,
-    )

@@ -326,9 +326,9 @@ def rbf_queries():
 
 def rbf_requests(rbf, x, chunks=(600, 3)):
     lazy_x = da.from_array(x, chunks=chunks)
-    value = _dask.map_rbf(rbf, lazy_x, "value")
-    gradient = _dask.map_rbf(rbf, lazy_x, "gradient")
-    both = _dask.map_rbf(rbf, lazy_x, "evaluate")
+    value = rbf(lazy_x)
+    gradient = rbf.gradient(lazy_x)
+    both = rbf.evaluate(lazy_x)
     v, g = rbf.evaluate(x)
     return [value, gradient, *both], [rbf(x), g, v, g]
 
@@ -348,7 +348,7 @@ def test_tensorflow_paths_on_the_cluster_agree_with_numpy(client, rbf, rbf_queri
 
     lazy, expected = rbf_requests(rbf, rbf_queries)
     interp, values, q = cubic_case(2)
-    lazy.append(_dask.map_interpolate(interp, values, da.from_array(q, chunks=400)))
+    lazy.append(interp.interpolate(values, da.from_array(q, chunks=400)))
     expected.append(interp.interpolate(values, q).numpy())
     assert isinstance(interp, CubicConv3DSeparable)
     for out, want in zip(client.gather(client.compute(lazy)), expected):
@@ -356,7 +356,7 @@ def test_tensorflow_paths_on_the_cluster_agree_with_numpy(client, rbf, rbf_queri
 
 
 def test_hermite_rbf_graph_holds_the_model_once(rbf, rbf_queries):
-    lazy = _dask.map_rbf(rbf, da.from_array(rbf_queries, chunks=(100, 3)))
+    lazy = rbf(da.from_array(rbf_queries, chunks=(100, 3)))
     assert lazy.npartitions == 25
     assert len(payload_keys(lazy)) == 1
     model_bytes = rbf._alpha.nbytes + rbf._centres.nbytes + rbf._beta.nbytes
@@ -367,7 +367,7 @@ def test_hermite_rbf_graph_holds_the_model_once(rbf, rbf_queries):
 
 def test_hermite_rbf_on_dask_refuses_the_wrong_dimension(rbf):
     with pytest.raises(ValueError, match=r"x must be a \(n, 3\)"):
-        _dask.map_rbf(rbf, da.zeros((4, 2), chunks=2))
+        rbf(da.zeros((4, 2), chunks=2))
 
 
 def test_hermite_rbf_on_dask_refuses_an_unknown_request(rbf):
@@ -406,7 +406,7 @@ def cubic_case(columns):
 @pytest.mark.parametrize("columns", [None, 2])
 def test_cubic_convolution_on_dask_gives_the_numpy_answer(columns):
     interp, values, q = cubic_case(columns)
-    lazy = _dask.map_interpolate(interp, values, da.from_array(q, chunks=(400, 3)))
+    lazy = interp.interpolate(values, da.from_array(q, chunks=(400, 3)))
     got = lazy.compute(scheduler="sync")
     np.testing.assert_array_equal(got, interp.interpolate(values, q).numpy())
     assert got.shape == ((1500,) if columns is None else (1500, columns))
@@ -416,8 +416,8 @@ def test_cubic_convolution_on_dask_raises_outside_the_grid_when_computed():
     from geoml_math.interpolate import CubicConv1D
 
     interp = CubicConv1D([np.linspace(0, 1, 5)])
-    lazy = _dask.map_interpolate(
-        interp, np.arange(5.0), da.from_array(np.array([0.5, 2.0]), chunks=1)
+    lazy = interp.interpolate(
+        np.arange(5.0), da.from_array(np.array([0.5, 2.0]), chunks=1)
     )
     with pytest.raises(ValueError, match="outside the grid"):
         lazy.compute(scheduler="sync")
@@ -435,7 +435,7 @@ def test_cubic_convolution_outside_the_grid_names_the_array_rows():
     interp, values, q = outside_at_rows_500_and_510()
     want, got = numpy_and_dask_messages(
         lambda x: interp.interpolate(values, x),
-        lambda x: _dask.map_interpolate(interp, values, x),
+        lambda x: interp.interpolate(values, x),
         q,
     )
     assert want.startswith("coordinates: 2 of 1000 queries lie outside the grid ")
@@ -448,7 +448,7 @@ def test_cubic_convolution_outside_the_grid_in_one_block_is_the_numpy_message():
     interp, values, q = outside_at_rows_500_and_510()
     want, got = numpy_and_dask_messages(
         lambda x: interp.interpolate(values, x),
-        lambda x: _dask.map_interpolate(interp, values, x),
+        lambda x: interp.interpolate(values, x),
         q,
         chunks=1000,
     )
@@ -461,7 +461,7 @@ def test_cubic_convolution_nan_in_a_block_is_the_numpy_message():
     q[700, 1] = np.nan
     want, got = numpy_and_dask_messages(
         lambda x: interp.interpolate(values, x),
-        lambda x: _dask.map_interpolate(interp, values, x),
+        lambda x: interp.interpolate(values, x),
         q,
     )
     assert got == want
@@ -472,7 +472,7 @@ def test_cubic_convolution_on_dask_checks_values_at_once():
 
     interp = CubicConv1D([np.linspace(0, 1, 5)])
     with pytest.raises(ValueError, match="values must be"):
-        _dask.map_interpolate(interp, np.arange(4.0), da.zeros((3, 1), chunks=1))
+        interp.interpolate(np.arange(4.0), da.zeros((3, 1), chunks=1))
 
 
 # ------------------------------------------------------ declustering_weights
