@@ -34,11 +34,15 @@ def _polydata_arrays(mesh, name: str):
             f"{name} must be {_KINDS}; got a {type(mesh).__name__} "
             "(extract its surface first, e.g. with .extract_surface())"
         )
-    if mesh.n_strips or (mesh.n_faces and not mesh.is_all_triangles):
+    # VTK's own counts: pyvista's ``n_faces`` raises in 0.43-0.46 and changed
+    # meaning after, so it is not asked.
+    if mesh.GetNumberOfStrips() or (
+        mesh.GetNumberOfPolys() and not mesh.is_all_triangles
+    ):
         # vtkTriangleFilter: splits polygons and strips, keeps the points.
         mesh = mesh.triangulate()
     points = np.asarray(mesh.points)
-    if mesh.n_faces:
+    if mesh.GetNumberOfPolys():
         triangles = np.asarray(mesh.regular_faces)
     else:
         triangles = np.zeros((0, 3), dtype=np.int64)
