@@ -82,8 +82,6 @@ WAIVER = "long because"
 # it).  Remove an entry when its step lands: the test that every entry is
 # still real fails until you do.
 KNOWN_IMPORTS = {
-    # helper A: _dask.py dissolves into _blockwise.py and each module's own dask path
-    "upward: _dask (floor) -> rbf (rbf)",
     # marching cubes (scikit-image) spoken in adapters/
     "foreign: rbf._contour imports skimage",
 }
