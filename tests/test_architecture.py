@@ -389,3 +389,11 @@ def test_every_module_is_named_in_the_architecture_page():
         and not re.search(rf"(?<!\w){re.escape(name.rsplit('.', 1)[1])}\b", literals)
     )
     assert not missing, f"say what these hold in docs/architecture.rst: {missing}"
+
+
+def test_the_architecture_page_names_no_module_that_is_gone():
+    page = (ROOT / "docs" / "architecture.rst").read_text(encoding="utf-8")
+    listing = page.split("What lives where")[1].split("A dask array")[0]
+    named = set(re.findall(r"``(_\w+)``", listing))
+    present = {name.rsplit(".", 1)[-1] for name in modules()}
+    assert named <= present, f"gone, yet on the page: {sorted(named - present)}"
