@@ -16,7 +16,7 @@ import pytest
 da = pytest.importorskip("dask.array")
 distributed = pytest.importorskip("distributed")
 
-from geoml_math import _dask  # noqa: E402
+from geoml_math import _blockwise  # noqa: E402
 from geoml_math.geometry import (  # noqa: E402
     inside_solid,
     sheet_elevation,
@@ -52,7 +52,7 @@ def queries():
 
 def payload_keys(x):
     graph = dict(x.__dask_graph__())
-    return [k for k in graph if str(k).startswith(_dask.PAYLOAD_PREFIX)]
+    return [k for k in graph if str(k).startswith(_blockwise.PAYLOAD_PREFIX)]
 
 
 def pickled_sizes(x):
@@ -86,14 +86,14 @@ def test_importing_geometry_does_not_import_dask():
     ],
 )
 def test_is_dask_array_tells_dask_arrays_from_others(x, expected):
-    assert _dask.is_dask_array(x) is expected
+    assert _blockwise.is_dask_array(x) is expected
 
 
 # -------------------------------------------------------------- inside_solid
 @pytest.mark.parametrize("method", ["embree", "fast_winding_number"])
 def test_inside_solid_on_dask_gives_the_numpy_answer(client, sphere, queries, method):
     lazy = inside_solid(sphere, da.from_array(queries, chunks=(700, 3)), method=method)
-    assert _dask.is_dask_array(lazy)
+    assert _blockwise.is_dask_array(lazy)
     assert lazy.dtype == bool and lazy.shape == (len(queries),)
     got = client.compute(lazy).result()
     expected = inside_solid(sphere, queries, method=method)
@@ -370,11 +370,6 @@ def test_hermite_rbf_on_dask_refuses_the_wrong_dimension(rbf):
         rbf(da.zeros((4, 2), chunks=2))
 
 
-def test_hermite_rbf_on_dask_refuses_an_unknown_request(rbf):
-    with pytest.raises(ValueError, match="what"):
-        _dask.map_rbf(rbf, da.zeros((4, 3), chunks=2), "hessian")
-
-
 @pytest.mark.parametrize("what", ["value", "gradient", "evaluate"])
 def test_hermite_rbf_nan_in_a_block_names_the_array_row(rbf, what):
     q = nan_at_row_500(offset=np.array([6e6, 7e6, 100.0]))
@@ -495,7 +490,7 @@ def test_declustering_on_dask_with_a_cell_gives_the_numpy_weights(
     lazy, got_cell = declustering_weights(
         da.from_array(xyz, chunks=(600, 3)), cell=cell
     )
-    assert _dask.is_dask_array(lazy) and got_cell == cell
+    assert _blockwise.is_dask_array(lazy) and got_cell == cell
     got = client.compute(lazy).result()
     expected, _ = declustering_weights(xyz, cell=cell)
     # the counts are exact; only the final scale to sum n may round apart
@@ -640,7 +635,7 @@ def test_sheet_elevation_dispatches_a_dask_array():
     f = sheet_interpolator(*grid_sheet(4, 4, z=lambda x, y: x - y))
     q = np.array([[0.5, 0.5], [2.5, 1.0], [9.0, 9.0]])
     lazy = sheet_elevation(f, da.from_array(q, chunks=2))
-    assert _dask.is_dask_array(lazy)
+    assert _blockwise.is_dask_array(lazy)
     np.testing.assert_array_equal(lazy.compute(scheduler="sync"), sheet_elevation(f, q))
 
 
@@ -648,7 +643,7 @@ def test_hermite_rbf_methods_dispatch_a_dask_array(rbf, rbf_queries):
     x = da.from_array(rbf_queries, chunks=(1000, 3))
     value, gradient = rbf.evaluate(x)
     lazy = [rbf(x), rbf.gradient(x), value, gradient]
-    assert all(_dask.is_dask_array(a) for a in lazy)
+    assert all(_blockwise.is_dask_array(a) for a in lazy)
     v, g = rbf.evaluate(rbf_queries)
     for out, want in zip(da.compute(*lazy, scheduler="sync"), [v, g, v, g]):
         np.testing.assert_array_equal(out, want)
@@ -657,7 +652,7 @@ def test_hermite_rbf_methods_dispatch_a_dask_array(rbf, rbf_queries):
 def test_cubic_convolution_interpolate_dispatches_a_dask_array():
     interp, values, q = cubic_case(None)
     lazy = interp.interpolate(values, da.from_array(q, chunks=(500, 3)))
-    assert _dask.is_dask_array(lazy)
+    assert _blockwise.is_dask_array(lazy)
     np.testing.assert_array_equal(
         lazy.compute(scheduler="sync"), interp.interpolate(values, q).numpy()
     )

@@ -181,7 +181,6 @@ def main():
 
         if args.skip_rbf:
             return
-        from geoml_math import _dask
         from geoml_math.rbf import HermiteRBF
 
         ico = trimesh.creation.icosphere(subdivisions=1)
@@ -196,25 +195,23 @@ def main():
         t_np = median_time(lambda: model(slice_nodes), args.repeat)
         row(f"NumPy (TF), {n_slice:.0e} nodes", f"{n_slice / t_np:.3e}", "points/s")
         # warm the workers (TensorFlow import, tracing) before timing
-        warm = _dask.map_rbf(model, nodes[: 2 * chunk]).sum().compute()
+        warm = model(nodes[: 2 * chunk]).sum().compute()
         assert np.isfinite(warm)
-        t_dk = median_time(
-            lambda: _dask.map_rbf(model, ds).sum().compute(), args.repeat
-        )
+        t_dk = median_time(lambda: model(ds).sum().compute(), args.repeat)
         row(f"cluster, same {n_slice:.0e} nodes", f"{n_slice / t_dk:.3e}", "points/s")
         row("  ratio cluster / NumPy", f"{t_np / t_dk:.2f}", "x")
         small = slice_nodes[:1_000_000]
         t_np1 = median_time(lambda: model(small), args.repeat)
         d1 = client.persist(ds[:1_000_000].rechunk((chunk, 3)))
         distributed.wait(d1)
-        t_dk1 = median_time(lambda: _dask.map_rbf(model, d1).compute(), args.repeat)
+        t_dk1 = median_time(lambda: model(d1).compute(), args.repeat)
         row("NumPy (TF), 1e6 nodes", f"{t_np1:.3f}", "s")
         row("cluster, 1e6 nodes (one block, result back)", f"{t_dk1:.3f}", "s")
         row("  overhead", f"{t_dk1 - t_np1:+.3f}", "s")
         ds = d1 = None
         t = time.perf_counter()
         with MemoryWatch(client) as watch:
-            total = float(_dask.map_rbf(model, nodes).sum().compute())
+            total = float(model(nodes).sum().compute())
         t_big = time.perf_counter() - t
         row(
             f"cluster, {n}^3 = {n**3:.2e} lazy nodes (1 run)",
