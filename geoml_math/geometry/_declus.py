@@ -68,10 +68,6 @@ def check_values(values, n: int) -> np.ndarray:
     return arr.astype(FLOAT, copy=False)
 
 
-#: The old name, for geoml_math._plot_declus until it takes check_values.
-_check_values = check_values
-
-
 # ------------------------------------------------------------ the lattices
 def _layout(span, cell):
     """Cells in a lattice (a float) and the strides packing its keys.
