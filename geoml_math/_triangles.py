@@ -251,7 +251,8 @@ def volume_determinants(
     encloses, positive when the triangles face outwards.  Take ``centre``
     near the points (their mean, say): at mine-grid coordinates the
     tetrahedra on the origin are vast and cancel down to the answer within
-    rounding.
+    rounding.  ``centre`` is one ``(3,)`` point, or ``(m, 3)``: one per
+    triangle (each piece of a surface on its own centre, say).
 
     Examples
     --------
@@ -259,7 +260,8 @@ def volume_determinants(
     >>> volume_determinants(pts, np.array([[1, 2, 3]]), pts[0]).tolist()
     [1.0]
     """
-    if points.shape[0] <= triangles.size:  # fewer points than corners
+    centre = np.asarray(centre, dtype=FLOAT)
+    if centre.ndim == 1 and points.shape[0] <= triangles.size:  # few points
         centred = points - centre
         a, b, c = (np.take(centred, triangles[:, k], axis=0) for k in range(3))
     else:  # the same differences, taken corner by corner
