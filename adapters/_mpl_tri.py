@@ -10,9 +10,9 @@ attributes is read.  matplotlib is imported inside the functions.
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
+
+from geoml_math._blockwise import PerProcess
 
 __all__ = ["SheetRecipe", "is_tri_interpolator"]
 
@@ -24,7 +24,7 @@ def is_tri_interpolator(obj) -> bool:
     return isinstance(obj, TriInterpolator)
 
 
-class SheetRecipe:
+class SheetRecipe(PerProcess):
     """A sheet's ``LinearTriInterpolator`` as the arrays it is built from.
 
     Parameters
@@ -49,11 +49,12 @@ class SheetRecipe:
     -----
     The interpolator is built from the same arrays by the same calls
     wherever it is built, so a worker's answers are the caller's.
-    ``build`` raises matplotlib's ``RuntimeError`` when the trapezoid map
+    ``built()`` raises matplotlib's ``RuntimeError`` when the trapezoid map
     cannot be made (triangles overlapping in plan).
     """
 
     def __init__(self, xy, triangles, z, search_xy, search_triangles, mask, origin):
+        super().__init__()
         self.xy = xy
         self.triangles = triangles
         self.z = z
@@ -61,28 +62,9 @@ class SheetRecipe:
         self.search_triangles = search_triangles
         self.mask = mask
         self.origin = origin
-        self._built = None
-        self._lock = threading.Lock()
 
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_built"] = None
-        del state["_lock"]
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self._lock = threading.Lock()
-
-    def build(self):
-        """The ``matplotlib.tri.LinearTriInterpolator``, built once."""
-        if self._built is None:
-            with self._lock:
-                if self._built is None:
-                    self._built = self._make()
-        return self._built
-
-    def _make(self):
+    def make(self):
+        """The ``matplotlib.tri.LinearTriInterpolator``, as ``built()`` keeps it."""
         from matplotlib.tri import (
             LinearTriInterpolator,
             TrapezoidMapTriFinder,

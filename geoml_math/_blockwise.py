@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import re
 import sys
+import threading
 
 import numpy as np
 
@@ -43,11 +44,49 @@ __all__ = [
     "dask_modules",
     "check_coordinates",
     "map_points",
+    "PerProcess",
 ]
 
 _EXTRA = "dask"
 #: Key name prefix of the one graph key holding a payload.
 PAYLOAD_PREFIX = "geoml-payload-"
+
+
+class PerProcess:
+    """A payload whose costly part is made on first use, once per process.
+
+    Subclasses call ``PerProcess.__init__(self)`` and define ``make()`` (an
+    engine, an interpolator built from the payload's arrays); ``built()``
+    returns its result, made at most once per process, under a lock since a
+    threaded worker runs several blocks at once.  Pickling leaves it behind:
+    a worker receives the arrays and makes its own.
+    """
+
+    def __init__(self):
+        self._built = None
+        self._lock = threading.Lock()
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_built"] = None
+        del state["_lock"]
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+
+    def make(self):
+        """The costly part; subclasses define it."""
+        raise NotImplementedError
+
+    def built(self):
+        """What ``make()`` returns, made on this process's first call."""
+        if self._built is None:
+            with self._lock:
+                if self._built is None:
+                    self._built = self.make()
+        return self._built
 
 
 def is_dask_array(x) -> bool:

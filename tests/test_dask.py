@@ -160,9 +160,9 @@ def test_inside_solid_payload_travels_without_its_engine(sphere, queries):
 
     body = _Body(*sphere, "auto", 1000)
     np.testing.assert_array_equal(body.inside(queries), inside_solid(sphere, queries))
-    assert body._engine is not None
+    assert body._built is not None
     clone = pickle.loads(pickle.dumps(body))
-    assert clone._engine is None
+    assert clone._built is None
     np.testing.assert_array_equal(clone.inside(queries), body.inside(queries))
 
 

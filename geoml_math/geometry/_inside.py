@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import os
-import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
+from geoml_math._blockwise import (
+    PerProcess,
+    check_coordinates,
+    is_dask_array,
+    map_points,
+)
 from geoml_math._numeric import DEFAULT_PRECISION
 from geoml_math._validation import as_int, as_points, check_choice
 
@@ -187,7 +191,7 @@ def inside_solid(
     return body.inside(query)
 
 
-class _Body:
+class _Body(PerProcess):
     """A checked mesh, its box and centre, and its engine built on first use.
 
     The NumPy path asks it once; on dask it is the payload every block
@@ -197,38 +201,21 @@ class _Body:
     """
 
     def __init__(self, points, triangles, method, chunk_size):
+        super().__init__()
         self.points = points
         self.triangles = triangles
         self.method = "embree" if method == "auto" else method
         self.chunk_size = chunk_size
         self.lo, self.hi, self.centre = _extent(points, triangles)
-        self._engine = None
-        self._lock = threading.Lock()
 
-    def __getstate__(self):
-        state = self.__dict__.copy()
-        state["_engine"] = None
-        del state["_lock"]
-        return state
-
-    def __setstate__(self, state):
-        self.__dict__.update(state)
-        self._lock = threading.Lock()
-
-    def engine(self):
-        """``(queries -> inside, threads)``, built once."""
-        if self._engine is None:
-            with self._lock:
-                if self._engine is None:
-                    self._engine = _engine(
-                        self.method, self.points - self.centre, self.triangles
-                    )
-        return self._engine
+    def make(self):
+        """``(queries -> inside, threads)``: the engine on the centred mesh."""
+        return _engine(self.method, self.points - self.centre, self.triangles)
 
     def inside(self, query):
         """Inside flags of a checked ``(k, 3)`` float64 query."""
         return _classify(
-            query, self.lo, self.hi, self.centre, self.engine, self.chunk_size
+            query, self.lo, self.hi, self.centre, self.built, self.chunk_size
         )
 
 

@@ -100,7 +100,7 @@ def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
     # The heights: each triangle's own corners.
     recipe = SheetRecipe(xy, tri, pts[:, 2].copy(), wxy, wtri, flat, origin)
     try:
-        interpolator = recipe.build()
+        interpolator = recipe.built()
     except RuntimeError as exc:
         raise ValueError(
             f"matplotlib cannot search this sheet ({exc}): triangles overlap "
@@ -172,4 +172,4 @@ def _elevation(interpolator, origin, coordinates):
 
 def _sheet_block(recipe, block):
     """One dask block's heights, on the interpolator rebuilt once per process."""
-    return _elevation(recipe.build(), recipe.origin, block)
+    return _elevation(recipe.built(), recipe.origin, block)
