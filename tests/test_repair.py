@@ -566,6 +566,68 @@ def test_cubes_wound_inward_pair_across_the_outside_and_are_not_split():
     assert out[0] is p and out[1] is t
 
 
+def cubes_sharing_a_face(same_diagonal=True, offset=(0.0, 0.0, 0.0)):
+    """Two unit cubes on the face x = 1, each with its own copy of it, wound
+    oppositely (both outward); with ``same_diagonal`` the copies are
+    triangulated alike (coincident triangles), else across each other."""
+    a, ta = box()
+    b, tb = box((1.0, 0.0, 0.0), (2.0, 1.0, 1.0))
+    if same_diagonal:  # the left face (x = 1) split along (1,0,0)-(1,1,1)
+        tb = tb.copy()
+        tb[10:] = [[0, 4, 7], [0, 7, 3]]
+    return np.vstack([a, b]) + offset, np.vstack([ta, tb + 8])
+
+
+@pytest.mark.parametrize("same_diagonal", [True, False])
+@pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0), tuple(OFFSET)])
+def test_two_cubes_sharing_a_face_come_back_as_the_very_arrays_given(
+    same_diagonal, offset
+):
+    # Nothing alternates around the square's edges (two of the four
+    # triangles on each coincide), so nothing is split, welded or reordered.
+    p, t = cubes_sharing_a_face(same_diagonal, offset)
+    assert volume(p, t[:12]) == pytest.approx(1.0)
+    assert volume(p, t[12:]) == pytest.approx(1.0)
+    out = split_touching_edges(p, t)
+    assert out[0] is p and out[1] is t
+
+
+def test_coincident_faces_within_rounding_are_a_tie_too():
+    p, t = cubes_sharing_a_face(True, tuple(OFFSET))
+    p = p.copy()
+    p[8:] += 1e-9 * np.random.default_rng(1).standard_normal((8, 3))  # welds
+    out = split_touching_edges(p, t)
+    assert out[0] is p and out[1] is t
+
+
+@given(st.randoms(use_true_random=False), st.booleans())
+def test_a_tie_never_splits_and_the_split_never_depends_on_face_order(rnd, offset):
+    # Cubes A and B share a face (coincident copies: a tie on every edge of
+    # it); C touches B along the edge x = 2, y = 1: that edge alternates.
+    p, t = cubes_sharing_a_face(True)
+    c, tc = box((2.0, 1.0, 0.0), (3.0, 2.0, 1.0))
+    p, t = np.vstack([p, c]), np.vstack([t, tc + 16])
+    if offset:
+        p = p + OFFSET
+    perm = np.array(rnd.sample(range(len(t)), len(t)))
+    ref_p, ref_t = split_touching_edges(p, t)
+    out_p, out_t = split_touching_edges(p, t[perm])
+    g = len(weld(p, t)[0])
+    assert len(ref_p) == len(out_p) == g + 2  # the ends of B and C's edge
+    np.testing.assert_array_equal(ref_p[g:] - (OFFSET if offset else 0),
+                                  [[2, 1, 0], [2, 1, 1]])  # fmt: skip
+    ref_t = ref_t[perm]
+    pairs = np.unique(np.column_stack([ref_t.reshape(-1), out_t.reshape(-1)]), axis=0)
+    assert len(np.unique(pairs[:, 0])) == len(pairs) == len(np.unique(pairs[:, 1]))
+    np.testing.assert_array_equal(ref_p[pairs[:, 0]], out_p[pairs[:, 1]])
+    # C comes apart from A and B; A and B stay as one piece (no vertex copied
+    # on their shared square).
+    label = pieces_on_indices(out_t)
+    c_rows = np.flatnonzero(perm >= 24)
+    assert len(np.intersect1d(out_t[c_rows], np.delete(out_t, c_rows, axis=0))) == 0
+    assert len(np.unique(label)) == 2
+
+
 def test_split_touching_edges_accepts_read_only_inputs():
     p, t = two_cubes()
     rp, rt = read_only(p, t)

@@ -272,6 +272,13 @@ def _edge_pairs(points, welded, hs, lo, hi, forward):
     # order does not depend on the triangles' order.
     order = np.lexsort((third, theta), axis=1)
     hs = np.take_along_axis(hs, order, axis=1)
+    # Two triangles at one angle within rounding (coincident faces, e.g. two
+    # cubes sharing a face, each with its own copy) give no order: no split.
+    ts = np.take_along_axis(theta, order, axis=1)
+    slack = tol[:, None] / np.where(unorm > 0, unorm, 1.0)
+    slack = np.take_along_axis(slack, order, axis=1)
+    gap = np.diff(np.concatenate([ts, ts[:, :1] + 2 * np.pi], axis=1), axis=1)
+    ok &= (gap > slack + np.roll(slack, -1, axis=1)).all(axis=1)
     fwd = forward[hs]
     ok &= (fwd[:, 1:] != fwd[:, :-1]).all(axis=1)
 
@@ -330,7 +337,11 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     -----
     An edge shared by some other number of triangles, or by four that do
     not alternate, is left as it is, and so is an edge whose triangles give
-    no direction to sort by (a third corner on the edge's line).
+    no direction to sort by (a third corner on the edge's line) or no order
+    (two of them at one angle about it, within rounding: coincident faces,
+    such as two cubes sharing a face with a copy of it each). So the answer
+    never depends on the order of the triangles, but for which piece keeps
+    the original vertices.
 
     The four triangles are sorted around the edge by the angle of their
     third corner. With the right-hand rule giving each triangle's outward
