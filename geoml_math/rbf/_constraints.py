@@ -199,7 +199,7 @@ class Constraints:
             return wc, vc, wl, wg, gsel, None
         else:
             centres, values = wc, vc
-        # values alone pin the drift only if the centres leave no plane
+        # the drift [1, x, ...] is pinned only by centres that span the space
         p = np.hstack([np.ones((len(centres), 1)), centres])
         _, sv, vt = np.linalg.svd(p, full_matrices=False)
         rank = int((sv > 1e-10 * max(1.0, np.abs(p).max())).sum())
@@ -257,9 +257,8 @@ def merge_duplicates(data):
     equal values and, where more than one carries a normal, equal
     normals: a NaN normal row is no normal, so it is compatible with any.
     Each group of copies keeps one point, the first with a normal if any
-    copy has one (so the normal is kept), else the first. Warns (attributed
-    to the caller of the function calling this, HermiteRBF's) when any is
-    merged.
+    copy has one (so the normal is kept), else the first. Warns when any is
+    merged, attributed (stacklevel) to the line that built the HermiteRBF.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
