@@ -12,7 +12,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from geoml_math.geometry import components, edge_defects, open_edges, reversed_edges
-from geoml_math.geometry._edges import count_edge_defects, edge_table
+from geoml_math.geometry._edges import (
+    count_edge_defects,
+    edge_table,
+    edge_valence_counts,
+)
 
 MINE = np.array([6e6, 6e6, 1e3])
 
@@ -299,3 +303,74 @@ def test_read_only_inputs_are_left_alone(func):
     func(p, t)
     np.testing.assert_array_equal(p, before[0])
     np.testing.assert_array_equal(t, before[1])
+
+
+# ---------------------------------------------------------------- valence
+
+
+def _valence_by_hand(points, triangles):
+    """{edge (welded, as sorted rows of weld's output): faces on it}."""
+    from geoml_math.geometry import weld
+
+    wp, wt = weld(points, triangles)
+    pairs = np.sort(
+        np.column_stack([wt.reshape(-1), np.roll(wt, -1, 1).reshape(-1)]), 1
+    )
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    c = Counter(map(tuple, wp[pairs].reshape(-1, 6).tolist()))
+    return c
+
+
+@pytest.mark.parametrize("offset", [np.zeros(3), MINE])
+def test_edges_on_three_four_and_five_triangles_are_counted_where_they_are(offset):
+    a, ta = box()
+    b, tb = box((1, 1, 0), (2, 2, 1))  # touching a along x = y = 1
+    p = np.vstack([a, b, [[0.5, -1, 0], [0.5, -1, 1], [0.5, 0, -1]]]) + offset
+    fins = [[0, 1, 16], [1, 0, 17], [0, 1, 18]]  # three fins on (0, 1): 5
+    t = np.vstack([ta, tb + 8, fins, [[3, 2, 16]]])  # one on (2, 3): 3
+    v = edge_valence_counts(p, t)
+    assert (v.on_3, v.on_4, v.on_5_or_more) == (1, 1, 1)
+    assert v.edges_3.tolist() == [[2, 3]]
+    assert v.edges_4.tolist() == [[2, 6]]
+    assert v.edges_5_or_more.tolist() == [[0, 1]]
+    assert v.valence_5_or_more.tolist() == [5]
+
+
+def test_a_closed_body_and_a_sheet_have_no_non_manifold_edge():
+    for p, t in (icosphere(2), grid_sheet()):
+        v = edge_valence_counts(p, t)
+        assert (v.on_3, v.on_4, v.on_5_or_more) == (0, 0, 0)
+        assert v.edges_3.shape == v.edges_4.shape == (0, 2)
+
+
+def test_valence_welds_first_and_can_read_the_indices_as_given():
+    p, t = _two_boxes(gap=0.0)
+    sp, st_ = soup(p, t)
+    assert edge_valence_counts(sp, st_).on_4 == 4  # the square's rim
+    assert edge_valence_counts(sp, st_, precision=None).on_4 == 0
+
+
+@pytest.mark.parametrize("offset", [np.zeros(3), MINE])
+@pytest.mark.parametrize(
+    "name", ["shafts_small.dxf", "not_convex.obj", "sheet_two_layers.dxf", "3dface.dxf"]
+)
+def test_real_fixtures_match_a_count_by_hand(name, offset):
+    from pathlib import Path
+
+    from geoml_math.adapters import read_dxf, read_mesh
+
+    root = Path(__file__).resolve().parents[1] / "fixtures"
+    path = next(root.rglob(name))
+    if path.suffix == ".dxf":
+        mesh = read_dxf(path)
+        p, t = mesh.points, mesh.triangles
+    else:
+        p, t = read_mesh(path)
+    p = p + offset
+    by_hand = Counter(_valence_by_hand(p, t).values())
+    v = edge_valence_counts(p, t)
+    assert v.on_3 == by_hand[3] and v.on_4 == by_hand[4]
+    assert v.on_5_or_more == sum(c for k, c in by_hand.items() if k >= 5)
+    assert sorted(v.valence_5_or_more.tolist()) == sorted(
+        k for k, c in by_hand.items() if k >= 5 for _ in range(c)
+    )

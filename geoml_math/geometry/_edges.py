@@ -438,6 +438,91 @@ def components(points, triangles, precision=DEFAULT_PRECISION):
     return pieces(tri, n)
 
 
+class EdgeValence(NamedTuple):
+    """Non-manifold edges by the number of triangles on them.
+
+    Edges are undirected, between welded vertices, each given by the first
+    point of its two vertices (indices into the caller's points), lower
+    first, rows ascending. A triangle with two corners on one welded vertex
+    counts on each of its edges as often as it walks them.
+    """
+
+    #: Edges on exactly three triangles (a fin on a body, a wall inside one).
+    on_3: int
+    #: Edges on exactly four (touching: two bodies along an edge).
+    on_4: int
+    #: Edges on five or more.
+    on_5_or_more: int
+    #: (on_3, 2) int64.
+    edges_3: np.ndarray
+    #: (on_4, 2) int64.
+    edges_4: np.ndarray
+    #: (on_5_or_more, 2) int64.
+    edges_5_or_more: np.ndarray
+    #: (on_5_or_more,) int64: how many triangles each of those is on.
+    valence_5_or_more: np.ndarray
+
+
+def edge_valence_counts(points, triangles, *, precision=DEFAULT_PRECISION):
+    """The edges shared by more than two triangles, by how many share them.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices.
+    precision : int or None, default 6
+        Decimal places the coordinates are welded to, as in :func:`weld`;
+        None reads the indices as given.
+
+    Returns
+    -------
+    EdgeValence
+        The counts of edges on 3, on 4 and on 5 or more triangles, each
+        kind's edges as ``(k, 2)`` vertex pairs, and the valence of the
+        edges on 5 or more.
+
+    See Also
+    --------
+    edge_defects, split_touching_edges
+
+    Notes
+    -----
+    The same welding and edge table as :func:`edge_defects`: one count per
+    undirected edge of the half-edges on it. An edge from a vertex to itself
+    (in a triangle with two corners on one welded vertex) is no edge and
+    is not counted.
+
+    Examples
+    --------
+    Two unit cubes sharing the edge x = y = 1 touch along it; a fin on the
+    first one's edge (0, 1) puts three triangles there:
+
+    >>> import numpy as np
+    >>> pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
+    ...                 [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
+    >>> tri = np.array([[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7],
+    ...                 [0, 1, 5], [0, 5, 4], [2, 3, 7], [2, 7, 6],
+    ...                 [1, 2, 6], [1, 6, 5], [3, 0, 4], [3, 4, 7]])
+    >>> p = np.vstack([pts, pts + [1, 1, 0], [[0.5, -1, 0]]])
+    >>> t = np.vstack([tri, tri + 8, [[0, 1, 16]]])
+    >>> v = edge_valence_counts(p, t)
+    >>> v.on_3, v.on_4, v.on_5_or_more, v.edges_3.tolist(), v.edges_4.tolist()
+    (1, 1, 0, [[0, 1]], [[2, 6]])
+    """
+    tri, n = _welded_for_counting(points, triangles, precision)
+    table = edge_table(tri, n)
+    count = table.edge_count
+    count = np.where(table.vertices[:, 0] == table.vertices[:, 1], 0, count)
+    kinds = [table.vertices[count == 3], table.vertices[count == 4]]
+    more = count >= 5
+    kinds.append(table.vertices[more])
+    return EdgeValence(
+        *(len(k) for k in kinds), *kinds, count[more].astype(INDEX, copy=False)
+    )
+
+
 def _welded_for_counting(points, triangles, precision):
     """Validate and weld once: (welded triangles, vertex count to pack with).
 
