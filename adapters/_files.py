@@ -7,10 +7,11 @@ vertex of the file becomes a point, in the file's order (unused ones too),
 and every face its triangles, in the file's order, a polygon split in place
 as a fan from its first corner (trimesh's loaders split an OBJ by material
 and copy the vertices of each part, and put the triangles of a PLY or OFF
-file's polygons after all of its triangles).  STL goes through trimesh
-without processing (``process=False``): an STL file stores every triangle's
-corners separately, so its vertices come back unwelded (three per triangle);
-welding is the business of the functions that need it.
+file's polygons after all of its triangles).  STL, binary and ASCII, is
+parsed in :mod:`._stl`: an STL file stores every triangle's corners
+separately, so its vertices come back unwelded (three per triangle, whatever
+the version of any other library); welding is the business of the functions
+that need it.
 
 The text formats are read with NumPy, not line by line in Python: the bytes
 are split into tokens and lines once, and all numbers of a kind are parsed in
@@ -21,11 +22,12 @@ result, errors included.
 Writing keeps every coordinate to the last bit of its float64: OBJ and OFF
 are written here with the shortest decimal that reads back as the same
 float64 (Python's ``repr``), PLY binary with float64 coordinates, and STL
-binary when float32 holds the coordinates exactly, else ASCII with every
-digit.  The file goes to a temporary file in the destination's directory
-which is then renamed over the destination (:func:`os.replace`), so an
-interrupted or failed write leaves either the old file or nothing, never half
-a file, and the file a mesh was read from is never overwritten.
+(in :mod:`._stl`) binary when float32 holds the coordinates exactly, else
+ASCII with every digit.  The file goes to a temporary file in the
+destination's directory which is then renamed over the destination
+(:func:`os.replace`), so an interrupted or failed write leaves either the
+old file or nothing, never half a file, and the file a mesh was read from
+is never overwritten.
 """
 
 from __future__ import annotations
@@ -38,12 +40,12 @@ from pathlib import Path
 
 import numpy as np
 
-from geoml_math._numeric import FLOAT, INDEX
 from geoml_math._validation import as_mesh, check_choice
 
 from ._obj import read_obj
 from ._off import read_off
 from ._ply import read_ply
+from ._stl import read_stl, write_stl
 
 __all__ = [
     "MESH_FORMATS",
@@ -117,7 +119,8 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     triangles : (m, 3) ndarray of int64
         Indices into ``points``.  For OBJ, PLY and OFF, the faces in the
         file's order, a polygon split in place as a fan: the face
-        ``a b c d ...`` gives ``(a, b, c), (a, c, d), ...``.
+        ``a b c d ...`` gives ``(a, b, c), (a, c, d), ...``.  For STL,
+        ``[[0, 1, 2], [3, 4, 5], ...]``: the facets in the file's order.
 
     Raises
     ------
@@ -158,6 +161,16 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     three are ignored) and one face a line: its corner count, the corners
     counting from 0, and optionally a colour.  Text from ``#`` to the end of
     a line is a comment; blank lines are skipped.
+
+    STL: binary (float32 corners, converted exactly) or ASCII (decimals
+    parsed as Python's ``float()`` parses them), told apart by the size a
+    binary file's header promises (a binary header may start with
+    ``solid``); an ASCII file may hold several ``solid ... endsolid``
+    blocks, read one after the other into one mesh.  Each facet gives its
+    three corners in the file's order.  Normals are ignored (they must
+    parse as numbers in ASCII, but may be anything, NaN included); a facet
+    with a NaN or infinite corner raises ValueError naming the line or the
+    facet, it is never dropped.  See :func:`._stl.read_stl`.
 
     Examples
     --------
@@ -201,7 +214,7 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     elif fmt == "off":
         points, triangles = read_off(path)
     else:
-        points, triangles = _read_trimesh(path, fmt)
+        points, triangles = read_stl(path)
     if len(triangles) == 0:
         raise ValueError(f"{path}: holds no triangles (read as {fmt.upper()})")
     try:
@@ -209,23 +222,6 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from None
     return points, triangles
-
-
-def _read_trimesh(path: Path, fmt: str) -> tuple[np.ndarray, np.ndarray]:
-    """STL through trimesh, unprocessed."""
-    import trimesh
-
-    try:
-        mesh = trimesh.load(str(path), file_type=fmt, process=False, force="mesh")
-    except Exception as exc:  # trimesh raises many kinds on bad input
-        raise ValueError(
-            f"{path}: could not be read as {fmt.upper()} ({type(exc).__name__}: {exc})"
-        ) from exc
-    points = getattr(mesh, "vertices", None)
-    faces = getattr(mesh, "faces", None)
-    if points is None or faces is None or len(faces) == 0:
-        return np.zeros((0, 3), dtype=FLOAT), np.zeros((0, 3), dtype=INDEX)
-    return np.array(points, dtype=FLOAT), np.array(faces, dtype=INDEX)
 
 
 def check_not_source(path, source) -> None:
@@ -337,7 +333,7 @@ def write_mesh(path, points, triangles, *, format=None, source=None) -> Path:
             elif fmt == "off":
                 _write_off(stream, points, triangles)
             else:
-                _write_stl(stream, points, triangles)
+                write_stl(stream, points, triangles)
     return Path(path)
 
 
@@ -384,18 +380,3 @@ def _write_off(stream, points: np.ndarray, triangles: np.ndarray) -> None:
     stream.write(f"OFF\n{points.shape[0]} {triangles.shape[0]} 0\n".encode("ascii"))
     stream.writelines(_encoded_lines("", points))
     stream.writelines(_encoded_lines("3 ", triangles))
-
-
-def _write_stl(stream, points: np.ndarray, triangles: np.ndarray) -> None:
-    import trimesh
-
-    mesh = trimesh.Trimesh(
-        vertices=points, faces=triangles, process=False, validate=False
-    )
-    if not np.array_equal(points.astype(np.float32), points):
-        # Binary STL is float32: 0.5 m steps at mine-grid coordinates.
-        # Such coordinates go out as ASCII STL, which trimesh writes with
-        # str(), the shortest decimal that reads back as the same float64.
-        stream.write(trimesh.exchange.stl.export_stl_ascii(mesh).encode("ascii"))
-        return
-    mesh.export(file_obj=stream, file_type="stl")

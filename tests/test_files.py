@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import struct
 
 import numpy as np
@@ -542,16 +543,37 @@ def test_an_all_triangle_ply_reads_as_trimesh_reads_it(tmp_path, encoding):
     path.write_bytes(trimesh.exchange.ply.export_ply(mesh, encoding=encoding))
     theirs = trimesh.load(str(path), process=False, force="mesh")
     points, triangles = read_mesh(path)
-    np.testing.assert_array_equal(points, theirs.vertices)
-    np.testing.assert_array_equal(triangles, theirs.faces)
+    assert len(points) == _ply_vertex_count(path) == len(pts)
+    _same_corners(points, triangles, theirs)
 
 
 def test_the_real_ply_fixture_reads_as_trimesh_reads_it():
     trimesh = pytest.importorskip("trimesh")
     theirs = trimesh.load(str(REAL / "featuretype.ply"), process=False, force="mesh")
     points, triangles = read_mesh(REAL / "featuretype.ply")
-    np.testing.assert_array_equal(points, theirs.vertices)  # float32 as declared
-    np.testing.assert_array_equal(triangles, theirs.faces)
+    assert len(points) == _ply_vertex_count(REAL / "featuretype.ply") == 5096
+    _same_corners(points, triangles, theirs)  # float32 as declared
+
+
+def _ply_vertex_count(path) -> int:
+    """The vertex count a PLY file's header declares."""
+    header = path.read_bytes().split(b"end_header", 1)[0].decode("ascii")
+    return int(re.search(r"element vertex (\d+)", header).group(1))
+
+
+def _same_corners(points, triangles, theirs):
+    """Our triangles are trimesh's, corner by corner, in the same order.
+
+    Compared per corner because trimesh 4.6 (the floor) drops vertices no
+    face uses even with ``process=False``, where 5.x keeps them: what every
+    version agrees on is each triangle's coordinates, in the file's order.
+    Where trimesh kept every vertex, the vertices themselves must match too.
+    """
+    corners = np.asarray(theirs.vertices)[np.asarray(theirs.faces)]
+    np.testing.assert_array_equal(points[triangles], corners)
+    if len(theirs.vertices) == len(points):
+        np.testing.assert_array_equal(points, theirs.vertices)
+        np.testing.assert_array_equal(triangles, theirs.faces)
 
 
 _GOOD_ASCII = (
