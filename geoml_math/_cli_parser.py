@@ -9,10 +9,11 @@ function of its own, the options every command shares by
 from __future__ import annotations
 
 import argparse
+import math
 
 from geoml_math._numeric import MAX_PRECISION
 
-__all__ = ["PRECISION_RANGE", "build_parser"]
+__all__ = ["PRECISION_RANGE", "DXF_VERSIONS", "build_parser"]
 
 #: The --precision values accepted: the library's (``weld`` refuses others).
 PRECISION_RANGE = (-MAX_PRECISION, MAX_PRECISION)
@@ -87,12 +88,33 @@ def _precision(text: str) -> int:
     return value
 
 
+def _tolerance(text: str) -> float:
+    """A finite number >= 0 (else a usage error): ``--tolerance`` and the
+    relative tolerances."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"must be finite and >= 0, got {text!r}")
+    return value
+
+
+#: The DXF versions ``clean`` writes (ezdxf's names; MESH needs R2000+).
+DXF_VERSIONS = ("R12", "R2000", "R2004", "R2007", "R2010", "R2013", "R2018")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``geoml-math check | clean | compare``."""
+    from geoml_math import __version__
+
     parser = argparse.ArgumentParser(
         prog="geoml-math",
         description="Check, clean and compare triangulated wireframes "
         "(DXF, OBJ, PLY, STL, OFF).",
+    )
+    parser.add_argument(
+        "--version", action="version", version=f"geoml-math {__version__}"
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_check(sub)
@@ -110,7 +132,11 @@ def _add_common(p) -> None:
         f"{PRECISION_RANGE[0]}..{PRECISION_RANGE[1]} (default 6)",
     )
     p.add_argument(
-        "-q", "--quiet", action="store_true", help="no progress bar or summary"
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="print nothing but errors (and --json's output); the exit "
+        "status tells the result",
     )
 
 
@@ -196,17 +222,19 @@ def _add_compare(sub) -> None:
     compare.add_argument("reference", metavar="REFERENCE")
     compare.add_argument(
         "--tolerance",
-        type=float,
+        type=_tolerance,
         required=True,
         metavar="T",
         help="largest acceptable Hausdorff distance, in coordinate units",
     )
     compare.add_argument(
-        "--area-rtol", type=float, help="largest acceptable relative area difference"
+        "--area-rtol",
+        type=_tolerance,
+        help="largest acceptable relative area difference",
     )
     compare.add_argument(
         "--volume-rtol",
-        type=float,
+        type=_tolerance,
         help="largest acceptable relative volume difference",
     )
     compare.add_argument(

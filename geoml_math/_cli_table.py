@@ -46,23 +46,48 @@ def check_table(entry: dict) -> str:
         width = max(len(n) for n in layers)
         lines.append(
             f"    {'layer':<{width}}  {'triangles':>9}  {'open':>6}  "
-            f"{'reversed':>8}  {'degen':>5}  {'twins':>5}  {'touch':>5}  "
-            f"{'pieces':>6}  closed  {'area':>12}  {'volume':>12}"
+            f"{'reversed':>8}  {'degen':>5}  {'twins':>5}  {'on 3':>5}  "
+            f"{'on 4':>5}  {'on 5+':>5}  {'pieces':>6}  closed  {'area':>12}  "
+            f"{'volume':>12}"
         )
         for name, item in layers.items():
             q = item["report"]
+            v = q["edge_valence"]
             lines.append(
                 f"    {name:<{width}}  {q['triangles']:>9}  {q['open_edges']:>6}  "
                 f"{q['reversed_edges']:>8}  {q['degenerate_faces']:>5}  "
-                f"{q['twinned_face_groups']:>5}  {q['touching_edges']:>5}  "
-                f"{q['components']:>6}  {'yes' if q['closed'] else 'no':<6}  "
-                f"{format_number(q['area']):>12}  "
-                f"{format_number(q['signed_volume']):>12}"
+                f"{q['twinned_face_groups']:>5}  {v['3']:>5}  {v['4']:>5}  "
+                f"{v['5+']:>5}  {q['components']:>6}  "
+                f"{'yes' if q['closed'] else 'no':<6}  "
+                f"{format_number(q['area']):>12}  {_volume_cell(q):>12}"
             )
     return "\n".join(lines)
 
 
-def report_lines(r: dict, found: list[str], indent: str) -> list[str]:
+#: What each reason for no volume is called in the table.
+NO_VOLUME_WORDS = {
+    "open": "open",
+    "non_manifold": "non-manifold",
+    "inconsistent_winding": "inconsistently wound",
+    "self_intersecting": "self-intersecting",
+    "no_triangles": "no triangles",
+}
+
+
+def _volume_cell(r: dict) -> str:
+    """The volume, or ``-`` when there is none."""
+    return "-" if r["volume"] is None else format_number(r["volume"])
+
+
+def _no_volume(reasons: list[str]) -> str:
+    return "no volume: " + ", ".join(NO_VOLUME_WORDS[c] for c in reasons)
+
+
+#: Components listed one by one before "... and k more".
+LISTED_COMPONENTS = 10
+
+
+def report_lines(r: dict, found: list[dict], indent: str) -> list[str]:
     """The lines of one surface report, its defects (``found``) last."""
 
     def row(name, value, note=""):
@@ -70,17 +95,42 @@ def report_lines(r: dict, found: list[str], indent: str) -> list[str]:
 
     out = [row(*line) for line in _defect_rows(r)]
     out += [row(*line) for line in _shape_rows(r)]
+    out += _component_lines(r, indent)
     out += [row(*line) for line in _box_rows(r["bounding_box"])]
     if found:
-        out.append(f"{indent}DEFECTS: " + "; ".join(found))
+        out.append(f"{indent}DEFECTS: " + "; ".join(d["message"] for d in found))
         out.append(f"{indent}  (geoml-math clean IN -o OUT repairs what can be)")
     else:
         out.append(f"{indent}no defects found")
     return out
 
 
+def _component_lines(r: dict, indent: str) -> list[str]:
+    """One line per component (the first few) when there are several."""
+    comps = r["per_component"]
+    if len(comps) < 2:
+        return []
+    out = [f"{indent}per component:"]
+    for c in comps[:LISTED_COMPONENTS]:
+        n = c["triangles"]
+        what = (
+            f"volume {format_number(c['volume'])}"
+            + ("" if c["outward"] else " (wound inward)")
+            if c["volume"] is not None
+            else _no_volume(c["no_volume"])
+        )
+        out.append(
+            f"{indent}  {c['index']:>4}  {n:>8} triangle{'s' * (n != 1):<1}  "
+            f"area {format_number(c['area'])}, {what}"
+        )
+    if len(comps) > LISTED_COMPONENTS:
+        out.append(f"{indent}  ... and {len(comps) - LISTED_COMPONENTS} more")
+    return out
+
+
 def _defect_rows(r: dict) -> list[tuple[str, ...]]:
     """(name, value, note) of the counts, a note where a count is not zero."""
+    v = r["edge_valence"]
     return [
         (
             "vertices",
@@ -111,9 +161,19 @@ def _defect_rows(r: dict) -> list[tuple[str, ...]]:
             else f"{r['twinned_faces']} triangles lying on one another",
         ),
         (
+            "edges on 3 faces",
+            str(v["3"]),
+            "" if not v["3"] else "a flap or fin on an edge",
+        ),
+        (
             "touching edges",
-            str(r["touching_edges"]),
-            "" if not r["touching_edges"] else "two pieces meet along a line",
+            str(v["4"]),
+            "" if not v["4"] else "on 4 faces: two pieces meet along a line",
+        ),
+        (
+            "edges on 5+ faces",
+            str(v["5+"]),
+            "" if not v["5+"] else "three or more pieces meet along a line",
         ),
         (
             "components",
@@ -127,8 +187,16 @@ def _defect_rows(r: dict) -> list[tuple[str, ...]]:
 
 def _shape_rows(r: dict) -> list[tuple[str, ...]]:
     """(name, value, note) of what the surface is: closed, single valued,
-    its area and signed volume."""
+    its area and volume (or why it has none)."""
     closed = r["closed"]
+    if r["volume"] is not None:
+        volume = (
+            format_number(r["volume"]),
+            "cubic units"
+            + ("" if r["signed_volume"] > 0 else "; wound inward (clean turns it)"),
+        )
+    else:
+        volume = ("none", _no_volume(r["no_volume"]).split(": ", 1)[1])
     return [
         (
             "closed",
@@ -143,17 +211,7 @@ def _shape_rows(r: dict) -> list[tuple[str, ...]]:
             else "folds, overhangs or an underside",
         ),
         ("area", format_number(r["area"]), "square units of the coordinates"),
-        (
-            "signed volume",
-            format_number(r["signed_volume"]),
-            (
-                "positive: faces outward"
-                if r["signed_volume"] > 0
-                else "negative: faces inward"
-            )
-            if closed
-            else "meaningless: the surface is not closed",
-        ),
+        ("volume", *volume),
     ]
 
 
@@ -171,15 +229,16 @@ def _box_rows(box: dict) -> list[tuple[str, ...]]:
 
 
 def print_clean(src, out, before, after, steps, remaining) -> None:
-    """What ``clean`` did: the counts before and after, the steps' tallies."""
+    """What ``clean`` did: the counts before and after, the steps' tallies,
+    and each defect left with why (``remaining``, dicts with ``message``
+    and ``why``)."""
     keys = [
-        ("vertices", "vertices"),
+        ("welded_vertices", "vertices used"),
         ("triangles", "triangles"),
         ("open_edges", "open edges"),
         ("reversed_edges", "reversed edges"),
         ("degenerate_faces", "degenerate faces"),
         ("twinned_face_groups", "twinned face groups"),
-        ("touching_edges", "touching edges"),
         ("components", "components"),
         ("inward_components", "inward components"),
     ]
@@ -187,21 +246,33 @@ def print_clean(src, out, before, after, steps, remaining) -> None:
     print(f"  {'':<21}{'before':>20}{'after':>20}")
     for key, label in keys:
         print(f"  {label:<21}{before[key]:>20}{after[key]:>20}")
-    for key in ("area", "signed_volume"):
-        label = key.replace("_", " ")
-        was, now = format_number(before[key]), format_number(after[key])
+    for key, label in (
+        ("3", "edges on 3 faces"),
+        ("4", "touching edges"),
+        ("5+", "edges on 5+ faces"),
+    ):
+        was, now = before["edge_valence"][key], after["edge_valence"][key]
         print(f"  {label:<21}{was:>20}{now:>20}")
+    for label, cell in (
+        ("area", lambda r: format_number(r["area"])),
+        ("volume", _volume_cell),
+    ):
+        print(f"  {label:<21}{cell(before):>20}{cell(after):>20}")
     print(
         "  steps: dropped {dropped_degenerate_or_twinned} degenerate or twinned "
         "triangles; copied {split_vertices} vertices to split touching edges; "
-        "flipped {flipped_triangles} triangles in {flipped_components} inward "
-        "components; dropped {dropped_small_triangles} triangles in "
-        "{dropped_small_components} small components".format(**steps)
+        "flipped {flipped_triangles} triangles in {flipped_components} "
+        "piece{s}; dropped {dropped_small_triangles} triangles in "
+        "{dropped_small_components} small components".format(
+            s="s" * (steps["flipped_components"] != 1), **steps
+        )
     )
     if remaining:
-        print("  still: " + "; ".join(remaining))
-        if steps["split_vertices"]:
-            print("  (split pieces still touch in space; a check welds them again)")
+        print("  STILL:")
+        for d in remaining:
+            print(f"    {d['message']}: {d['why']}")
+    else:
+        print("  no defects left")
 
 
 def print_compare(args, result) -> None:
@@ -212,16 +283,27 @@ def print_compare(args, result) -> None:
     print(f"  {'':<21}{'new':>16}{'reference':>16}")
     for key in ("vertices", "triangles", "open_edges", "reversed_edges", "components"):
         print(f"  {key.replace('_', ' '):<21}{a[key]:>16}{b[key]:>16}")
-    for key in ("area", "signed_volume"):
-        new, ref = format_number(a[key]), format_number(b[key])
-        print(f"  {key.replace('_', ' '):<21}{new:>16}{ref:>16}")
-    print(
-        f"  Hausdorff distance   {format_number(result['hausdorff'])}"
-        f"  (new->reference {format_number(result['new_to_reference'])}, "
-        f"reference->new {format_number(result['reference_to_new'])})"
+    print(f"  {'area':<21}{format_number(a['area']):>16}{format_number(b['area']):>16}")
+    print(f"  {'volume':<21}{_volume_cell(a):>16}{_volume_cell(b):>16}")
+    print(f"  {'distance':<21}{'mean':>16}{'95%':>16}{'max':>16}")
+    for key, label in (
+        ("new_to_reference", "new -> reference"),
+        ("reference_to_new", "reference -> new"),
+    ):
+        d = result["deviation"][key]
+        cells = "".join(f"{format_number(d[k]):>16}" for k in ("mean", "p95", "max"))
+        print(f"  {label:<21}{cells}")
+    at = ", ".join(
+        format_number(x) for x in result["deviation"]["reference_to_new"]["max_at"]
     )
+    print(f"  Hausdorff distance   {format_number(result['hausdorff'])}")
+    print(f"  farthest on the reference at ({at})")
     print(f"  area difference      {format_number(result['area_difference'])}")
-    print(f"  volume difference    {format_number(result['volume_difference'])}")
+    if result["volume_difference"] is None:
+        which = " and ".join(result["no_volume_difference"])
+        print(f"  volume difference    none: no volume for the {which}")
+    else:
+        print(f"  volume difference    {format_number(result['volume_difference'])}")
     if result["beyond"]:
         print("  BEYOND TOLERANCE: " + "; ".join(result["beyond"]))
     else:

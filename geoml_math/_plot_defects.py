@@ -1,7 +1,7 @@
 """plot_defects: a mesh drawn with its defects marked (private).
 
 Public through :mod:`geoml_math.plot`.  The defects are located by
-:func:`geoml_math._report.defect_locations`, the same welding and the same
+:func:`geoml_math.validate.defect_locations`, the same welding and the same
 locations ``geoml-math check`` counts; each drawing step is a function here.
 """
 
@@ -26,7 +26,9 @@ __all__ = ["DEFECT_COLOURS", "plot_defects"]
 DEFECT_COLOURS = {
     "open_edges": "#e00000",  # red
     "reversed_edges": "#0040ff",  # blue
+    "edges_on_3_faces": "#00c8c8",  # cyan
     "touching_edges": "#ff00ff",  # magenta
+    "edges_on_5_or_more_faces": "#7a00cc",  # violet
     "degenerate_faces": "#ff8000",  # orange
     "twinned_faces": "#00b000",  # green
 }
@@ -47,13 +49,21 @@ _COMPONENT_COLOURS = (
 _DRAWN = (
     "open_edges",
     "reversed_edges",
+    "edges_on_3_faces",
     "touching_edges",
+    "edges_on_5_or_more_faces",
     "degenerate_faces",
     "twinned_faces",
 )
 
 # The edge kinds, drawn in this order (each over the one before).
-_EDGE_KINDS = ("touching_edges", "reversed_edges", "open_edges")
+_EDGE_KINDS = (
+    "edges_on_3_faces",
+    "touching_edges",
+    "edges_on_5_or_more_faces",
+    "reversed_edges",
+    "open_edges",
+)
 
 # Most triangles drawn with a wireframe by default.
 _WIREFRAME_TRIANGLES = 20_000
@@ -67,9 +77,9 @@ def _located(points: np.ndarray, triangles: np.ndarray, precision: int):
 
     ``drawn`` holds, per kind of :data:`_DRAWN`, the segments (edges) or
     triangles (faces) that show it, the welded ``vertices``, and the
-    ``located`` :class:`~geoml_math._report.DefectLocations` they come from.
+    ``located`` :class:`~geoml_math.validate.DefectLocations` they come from.
     """
-    from geoml_math._report import defect_locations
+    from geoml_math.validate import defect_locations
 
     found = defect_locations(points, triangles, precision)
     vertices, welded, edges = found.vertices, found.welded, found.edges
@@ -84,11 +94,21 @@ def _located(points: np.ndarray, triangles: np.ndarray, precision: int):
         "vertices": vertices,
         "open_edges": vertices[edges.vertices[found.open_edges]],
         "reversed_edges": vertices[np.column_stack([src[half], dst[half]])],
-        "touching_edges": vertices[edges.vertices[found.touching_edges]],
+        **{
+            key: vertices[edges.vertices[found.non_manifold_edges[pick]]]
+            for key, pick in _by_valence(edges.edge_count[found.non_manifold_edges])
+        },
         "degenerate_faces": vertices[welded[found.degenerate]],
         "twinned_faces": vertices[welded[found.twinned]],
     }
     return drawn, origin
+
+
+def _by_valence(valence: np.ndarray):
+    """(kind, mask) of the non-manifold edges on 3, on 4 and on 5+ faces."""
+    yield "edges_on_3_faces", valence == 3
+    yield "touching_edges", valence == 4
+    yield "edges_on_5_or_more_faces", valence >= 5
 
 
 def _draw_surface(ax, drawn: dict, wireframe) -> None:
@@ -137,7 +157,10 @@ def _draw_defects(ax, drawn: dict, linewidth: float) -> None:
     ax.add_collection3d(twins, autolim=False)
     # A touching edge is usually reversed too: drawn wider underneath, it
     # shows as a magenta rim around the blue line.
-    widths = {"touching_edges": 2.2, "reversed_edges": 1.0, "open_edges": 1.0}
+    widths = dict.fromkeys(_EDGE_KINDS, 2.2) | {
+        "reversed_edges": 1.0,
+        "open_edges": 1.0,
+    }
     for z, key in enumerate(_EDGE_KINDS):
         lines = Line3DCollection(
             drawn[key].reshape(-1, 2, 3),
@@ -166,13 +189,13 @@ def _legend(fig, counts: dict, found, linewidth: float) -> None:
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from geoml_math._report import counted
+    from geoml_math.validate import counted
 
     handles = [
         Line2D(
             [], [], color=DEFECT_COLOURS[k], lw=linewidth, label=counted(counts[k], k)
         )
-        for k in ("open_edges", "reversed_edges", "touching_edges")
+        for k in _DRAWN[:5]
     ]
     handles.append(
         Line2D(
@@ -206,8 +229,9 @@ def _legend(fig, counts: dict, found, linewidth: float) -> None:
 def _counts_line(counts: dict, count: int) -> str:
     """The title's line of counts."""
     return (
-        f"{counts['open_edges']} open · {counts['reversed_edges']} reversed · "
-        f"{counts['touching_edges']} touching edges · "
+        f"{counts['open_edges']} open · {counts['reversed_edges']} reversed edges · "
+        f"edges on 3/4/5+ faces {counts['edges_on_3_faces']}/"
+        f"{counts['touching_edges']}/{counts['edges_on_5_or_more_faces']}\n"
         f"{counts['degenerate_faces']} degenerate · "
         f"{counts['twinned_faces']} twinned faces · "
         f"{count} piece{'s' * (count != 1)}"
@@ -230,7 +254,8 @@ def plot_defects(
 
     The surface is filled one pale colour per connected piece; over it, in
     saturated colours that the pieces never use, go the open edges, the
-    reversed edges, the touching edges, the degenerate faces and the twinned
+    reversed edges, the edges on three, four (touching) and five or more
+    triangles, the degenerate faces and the twinned
     faces, each with its count in the legend; the counts are also in the
     title. Defects are drawn over the surface, so they show through it.
 
@@ -290,10 +315,15 @@ def plot_defects(
         Directed edges walked more than once the same way, one segment per
         directed edge, so an edge doubled both ways is drawn twice: the
         ``reversed_count`` of :func:`~geoml_math.geometry.edge_defects`.
+    ``edges_on_3_faces`` (cyan, ``#00c8c8``)
+        Undirected edges on exactly three triangles: a flap or fin.
     ``touching_edges`` (magenta, ``#ff00ff``)
-        Undirected edges on more than two triangles: two sheets touching
-        along an edge put it on four, a flap on three. (``geoml-math check``
-        reports the edges on exactly four.)
+        Undirected edges on exactly four triangles: two sheets or bodies
+        touching along an edge.
+    ``edges_on_5_or_more_faces`` (violet, ``#7a00cc``)
+        Undirected edges on five triangles or more.  The three counts are
+        ``edge_valence`` of :func:`geoml_math.validate.validate`, which
+        ``geoml-math check`` prints.
     ``degenerate_faces`` (orange, ``#ff8000``)
         Triangles with two corners on one welded vertex, which have no
         area: drawn as a marker at the centroid.
@@ -329,7 +359,8 @@ def plot_defects(
     >>> fig = plot_defects(pts, tri[1:], title="cube with a hole")
     >>> print(fig.axes[0].get_title())
     cube with a hole
-    3 open · 0 reversed · 0 touching edges · 0 degenerate · 0 twinned faces · 1 piece
+    3 open · 0 reversed edges · edges on 3/4/5+ faces 0/0/0
+    0 degenerate · 0 twinned faces · 1 piece
     >>> [c for c in fig.axes[0].collections if c.get_gid() == "open_edges"][0]
     <...Line3DCollection object at ...>
     """

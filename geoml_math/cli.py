@@ -96,8 +96,11 @@ class _Progress:
 class _Loaded:
     """A mesh read from a file, whatever its format."""
 
-    def __init__(self, path, fmt, points, triangles, layers, entities, counts):
+    def __init__(
+        self, path, fmt, points, triangles, layers, entities, counts, version=None
+    ):
         self.path = path
+        self.dxf_version = version  # the DXF version read, or None
         self.format = fmt
         self.points = points
         self.triangles = triangles
@@ -155,25 +158,40 @@ def _layer_meshes(loaded: _Loaded):
 # --------------------------------------------------------------------------
 
 
+def envelope(command: str, **fields) -> dict:
+    """The JSON every command prints: the schema, the tool, then ``fields``."""
+    from geoml_math import __version__
+    from geoml_math.validate import SCHEMA_VERSION
+
+    return {
+        "schema": "geoml-math-report",
+        "schema_version": SCHEMA_VERSION,
+        "tool": {"name": "geoml-math", "version": __version__},
+        "command": command,
+        **fields,
+    }
+
+
 def _check_one(path, args, progress) -> dict:
-    from geoml_math._report import defects, surface_report
+    from geoml_math._report import defects
+    from geoml_math.validate import validate
 
     loaded = _load(path, layers=args.layer, progress=progress)
     progress("checking", 0, 1)
-    report = surface_report(loaded.points, loaded.triangles, precision=args.precision)
+    report = validate(loaded.points, loaded.triangles, precision=args.precision)
     entry = {
         "file": str(path),
         "format": loaded.format,
         "entities": loaded.entity_counts,
-        "report": report,
+        "report": report.to_json(),
         "defects": defects(report, require_closed=args.require_closed),
     }
     if loaded.layers is not None:
         entry["layers"] = {}
         for name, pts, tri in _layer_meshes(loaded):
-            r = surface_report(pts, tri, precision=args.precision)
+            r = validate(pts, tri, precision=args.precision)
             entry["layers"][name] = {
-                "report": r,
+                "report": r.to_json(),
                 "defects": defects(r, require_closed=args.require_closed),
             }
     if getattr(args, "plot", None):
@@ -192,8 +210,25 @@ def _check_one(path, args, progress) -> dict:
     return entry
 
 
+def check_summary(entries: list[dict]) -> dict:
+    """How many files were checked, had defects, could not be read."""
+    bad = [e for e in entries if "error" in e]
+    found = [e for e in entries if e.get("defects")]
+    return {"files": len(entries), "with_defects": len(found), "unreadable": len(bad)}
+
+
+def summary_line(summary: dict) -> str:
+    """The one line ``check`` ends with."""
+    n = summary["files"]
+    return (
+        f"{n} file{'s' * (n != 1)} checked: {summary['with_defects']} with "
+        f"defects, {n - summary['with_defects'] - summary['unreadable']} without, "
+        f"{summary['unreadable']} unreadable"
+    )
+
+
 def _cmd_check(args) -> int:
-    entries, failed = [], False
+    entries = []
     if args.plot and len(args.files) != 1:
         print("geoml-math check: --plot takes one FILE only", file=sys.stderr)
         return EXIT_ERROR
@@ -203,23 +238,29 @@ def _cmd_check(args) -> int:
             entry = _check_one(path, args, progress)
         except (OSError, ValueError) as exc:
             progress.done()
-            failed = True
             entries.append({"file": str(path), "error": str(exc)})
-            if not args.json:
-                print(f"{path}: ERROR: {exc}", file=sys.stderr)
+            print(f"{path}: ERROR: {exc}", file=sys.stderr)
             continue
         progress.done()
         entries.append(entry)
-        if not args.json:
+        if not (args.json or args.quiet):
             print(check_table(entry))
             print()
-    found = any(e.get("defects") for e in entries)
+    summary = check_summary(entries)
     if args.json:
-        json.dump({"files": entries, "defects_found": found}, sys.stdout, indent=2)
+        data = envelope(
+            "check",
+            files=entries,
+            defects_found=bool(summary["with_defects"]),
+            summary=summary,
+        )
+        json.dump(data, sys.stdout, indent=2)
         sys.stdout.write("\n")
-    if failed:
+    elif not args.quiet:
+        print(summary_line(summary))
+    if summary["unreadable"]:
         return EXIT_ERROR
-    return EXIT_DEFECTS if found else EXIT_OK
+    return EXIT_DEFECTS if summary["with_defects"] else EXIT_OK
 
 
 # --------------------------------------------------------------------------
@@ -228,10 +269,61 @@ def _cmd_check(args) -> int:
 
 _READ_TO_WRITE = {"3DFACE": "3dface", "MESH": "mesh", "POLYFACE": "polyface"}
 
+#: Why a defect can remain after ``clean``, by defect code.
+WHY_REMAINING = {
+    "reversed_edges": "on edges of three or more triangles, where no winding "
+    "agrees, or on a piece that cannot be wound consistently (a Moebius strip)",
+    "twinned_face_groups": "a twin copy is kept where dropping it would open a hole",
+    "edges_on_3_faces": "a flap or fin: clean never moves or adds geometry",
+    "touching_edges": "split into pieces of their own, which still touch in "
+    "space (vertices are never moved, so a check welds them again)",
+    "edges_on_5_or_more_faces": "split where pieces alternate round the edge; "
+    "they still touch in space",
+    "degenerate_faces": "kept where dropping it would open a hole",
+    "inward_components": "--no-orient was given",
+    "no_triangles": "nothing was left",
+}
+
+
+def remaining(after, *, orient: bool) -> list[dict]:
+    """The defects left after cleaning, each with why it could not go."""
+    from geoml_math._report import defects
+
+    out = []
+    for d in defects(after):
+        why = WHY_REMAINING.get(d["code"], "not repaired by clean")
+        if d["code"] == "inward_components" and orient:
+            why = "a closed piece of zero volume, or one inside another"
+        out.append({**d, "why": why})
+    return out
+
+
+def _write(out, out_fmt, args, loaded, pts, tri, kept, src) -> None:
+    """Write the cleaned mesh: a DXF keeps each face's layer and entity."""
+    if out_fmt != "dxf":
+        from geoml_math.adapters._files import write_mesh
+
+        write_mesh(out, pts, tri, format=out_fmt, source=src)
+        return
+    from geoml_math.adapters._dxf import write_dxf
+
+    if args.entity:
+        entity = args.entity
+    elif loaded.entities is not None:
+        entity = [_READ_TO_WRITE.get(k, "polyface") for k in loaded.entities[kept]]
+    else:
+        entity = "3dface"
+    layers = loaded.layers[kept] if loaded.layers is not None else "0"
+    version = getattr(args, "dxf_version", None) or loaded.dxf_version or "R2013"
+    write_dxf(
+        out, pts, tri, entity=entity, layers=layers, source=src, dxfversion=version
+    )
+
 
 def _cmd_clean(args) -> int:
-    from geoml_math._report import clean_surface, defects, surface_report
+    from geoml_math._report import clean_surface
     from geoml_math.adapters._files import check_not_source, mesh_format
+    from geoml_math.validate import validate
 
     src, out = Path(args.input), Path(args.output)
     progress = _Progress.for_file(src, args.quiet)
@@ -240,9 +332,7 @@ def _cmd_clean(args) -> int:
         out_fmt = mesh_format(out, args.format)
         loaded = _load(src, layers=args.layer, progress=progress)
         progress("cleaning", 0, 1)
-        before = surface_report(
-            loaded.points, loaded.triangles, precision=args.precision
-        )
+        before = validate(loaded.points, loaded.triangles, precision=args.precision)
         pts, tri, kept, steps = clean_surface(
             loaded.points,
             loaded.triangles,
@@ -256,33 +346,18 @@ def _cmd_clean(args) -> int:
                 f"{src}: nothing would be left after cleaning "
                 f"({steps}); nothing written"
             )
-        after = surface_report(pts, tri, precision=args.precision)
+        after = validate(pts, tri, precision=args.precision)
         progress("writing", 0, 1)
-        if out_fmt == "dxf":
-            from geoml_math.adapters._dxf import write_dxf
-
-            if args.entity:
-                entity = args.entity
-            elif loaded.entities is not None:
-                entity = [
-                    _READ_TO_WRITE.get(k, "polyface") for k in loaded.entities[kept]
-                ]
-            else:
-                entity = "3dface"
-            layers = loaded.layers[kept] if loaded.layers is not None else "0"
-            write_dxf(out, pts, tri, entity=entity, layers=layers, source=src)
-        else:
-            from geoml_math.adapters._files import write_mesh
-
-            write_mesh(out, pts, tri, format=out_fmt, source=src)
+        _write(out, out_fmt, args, loaded, pts, tri, kept, src)
     except (OSError, ValueError) as exc:
         progress.done()
         print(f"geoml-math clean: ERROR: {exc}", file=sys.stderr)
         return EXIT_ERROR
     progress.done()
+    left = remaining(after, orient=not args.no_orient)
     if not args.quiet:
-        print_clean(src, out, before, after, steps, defects(after))
-    return EXIT_OK
+        print_clean(src, out, before.to_json(), after.to_json(), steps, left)
+    return EXIT_DEFECTS if left else EXIT_OK
 
 
 # --------------------------------------------------------------------------
@@ -305,6 +380,12 @@ def _cmd_compare(args) -> int:
             samples=args.samples,
             seed=args.seed,
         )
+        if args.volume_rtol is not None and result["volume_difference"] is None:
+            which = " and ".join(result["no_volume_difference"])
+            raise ValueError(
+                f"--volume-rtol: no volume to compare ({which} not a closed, "
+                "manifold, consistently wound body)"
+            )
     except (OSError, ValueError) as exc:
         print(f"geoml-math compare: ERROR: {exc}", file=sys.stderr)
         return EXIT_ERROR
@@ -326,9 +407,9 @@ def _cmd_compare(args) -> int:
     result["within_tolerance"] = not beyond
     result["beyond"] = beyond
     if args.json:
-        json.dump(result, sys.stdout, indent=2)
+        json.dump(envelope("compare", **result), sys.stdout, indent=2)
         sys.stdout.write("\n")
-    else:
+    elif not args.quiet:
         print_compare(args, result)
     return EXIT_DEFECTS if beyond else EXIT_OK
 

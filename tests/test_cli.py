@@ -131,7 +131,7 @@ def test_a_precision_at_the_ends_of_its_range_is_accepted(
 @pytest.mark.parametrize(
     ("command", "function"),
     [
-        ("check", "surface_report"),
+        ("check", "validate"),
         ("clean", "clean_surface"),
         ("compare", "compare_surfaces"),
     ],
@@ -140,11 +140,13 @@ def test_a_value_error_from_the_library_exits_2_in_one_line(
     capsys, tmp_path, monkeypatch, command, function
 ):
     import geoml_math._report
+    import geoml_math.validate
 
     def refuse(*args, **kwargs):
         raise ValueError("precision must be from -100 to 100 decimal places, got 400")
 
-    monkeypatch.setattr(geoml_math._report, function, refuse)
+    home = geoml_math.validate if function == "validate" else geoml_math._report
+    monkeypatch.setattr(home, function, refuse)
     status, _, err = run(capsys, *_argv(command, REAL / "Fault.dxf", tmp_path))
     assert status == 2
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
@@ -216,16 +218,21 @@ def test_require_closed_makes_open_edges_a_defect(capsys):
     assert run(capsys, "check", BUILT / "cube_hole.obj")[0] == 0
     status, data = check_json(capsys, "--require-closed", BUILT / "cube_hole.obj")
     assert status == 1
-    assert data["files"][0]["defects"] == ["3 open edges"]
+    assert data["files"][0]["defects"] == [
+        {"code": "open_edges", "count": 3, "message": "3 open edges"}
+    ]
 
 
 def test_several_files_are_checked_one_after_another(capsys):
     status, data = check_json(capsys, REAL / "Fault.dxf", BUILT / "cube_inward.obj")
     assert status == 1
-    assert [e["defects"] for e in data["files"]] == [
+    assert [[d["code"] for d in e["defects"]] for e in data["files"]] == [
         [],
-        ["1 closed component wound inward"],
+        ["inward_components"],
     ]
+    assert data["files"][1]["defects"][0]["message"] == (
+        "1 closed component wound inward"
+    )
 
 
 def test_one_unreadable_file_among_several_still_reports_the_others(capsys, tmp_path):
@@ -264,7 +271,7 @@ def test_clean_orients_an_inward_polyface_and_keeps_it_a_polyface(capsys, tmp_pa
     out = tmp_path / "104.dxf"
     status, text, _ = run(capsys, "clean", REAL / "104.dxf", "-o", out)
     assert status == 0
-    assert "flipped 44 triangles in 1 inward component" in text
+    assert "flipped 44 triangles in 1 piece;" in text
     src, back = read_dxf(REAL / "104.dxf"), read_dxf(out)
     assert set(back.entity_types.tolist()) == {"POLYFACE"}
     np.testing.assert_array_equal(back.points, src.points)
@@ -300,7 +307,10 @@ def test_clean_drops_twinned_and_degenerate_faces_of_a_3dface_sheet(capsys, tmp_
 def test_clean_splits_touching_edges_by_appending_vertex_copies(capsys, tmp_path):
     out = tmp_path / "split.obj"
     status, text, _ = run(capsys, "clean", BUILT / "cubes_touching.obj", "-o", out)
-    assert status == 0
+    # The pieces still touch in space: a check of OUT welds them again, so
+    # the touching edge remains, and clean says so and why (exit 1).
+    assert status == 1
+    assert "1 touching edge (on 4 faces): split into pieces of their own" in text
     src_pts, src_tri = read_mesh(BUILT / "cubes_touching.obj")
     pts, tri = read_mesh(out)
     assert pts.shape == (16 + 2, 3)
@@ -359,7 +369,8 @@ def test_clean_of_a_malformed_file_leaves_no_output_behind(capsys, tmp_path, nam
 
 def test_clean_writes_another_format_when_told(capsys, tmp_path):
     out = tmp_path / "shafts.ply"
-    assert run(capsys, "clean", REAL / "shafts_small.dxf", "-o", out)[0] == 0
+    # 1: flaps (edges on three triangles) remain, which clean cannot repair.
+    assert run(capsys, "clean", REAL / "shafts_small.dxf", "-o", out)[0] == 1
     pts, tri = read_mesh(out)
     assert tri.shape == (324, 3)
 
@@ -547,7 +558,8 @@ def test_the_report_counts_each_constructed_defect():
 def test_clean_surface_leaves_its_inputs_alone_and_is_idempotent():
     pts, tri = read_only(*_defective_mesh())
     p1, t1, kept, steps = clean_surface(pts, tri)
-    assert steps["flipped_components"] == 1
+    # the first box's flipped triangle is rewound, the inward box turned
+    assert (steps["flipped_triangles"], steps["flipped_components"]) == (13, 2)
     p2, t2, kept2, steps2 = clean_surface(p1, t1)
     np.testing.assert_array_equal(t2, t1)
     np.testing.assert_array_equal(kept2, np.arange(len(t1)))

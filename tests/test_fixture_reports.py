@@ -78,7 +78,18 @@ def test_expected_reports_agree_with_sources_md(name):
 def test_the_polyface_solid_is_minus_3_as_sources_md_measured():
     report = json.loads((EXPECTED / "104.dxf.json").read_text())["report"]
     assert report["signed_volume"] == pytest.approx(-3.0)
+    assert report["volume"] == pytest.approx(3.0)
     assert report["inward_components"] == 1
+
+
+def test_the_shaft_has_no_volume_and_says_why():
+    """Its 63 reversed edges and edges on 3 and 4 triangles make any signed
+    volume depend on the reference point (29.8 to 113.4 m3 in issue 14)."""
+    report = json.loads((EXPECTED / "shafts_small.dxf.json").read_text())["report"]
+    assert report["closed"] and report["reversed_edges"] == 63
+    assert report["volume"] is None and report["signed_volume"] is None
+    assert report["no_volume"] == ["non_manifold", "inconsistent_winding"]
+    assert report["edge_valence"] == {"3": 23, "4": 20, "5+": 0}
 
 
 def _compare(capsys, a, b, tolerance="1"):
@@ -95,7 +106,13 @@ def test_compare_of_a_real_fixture_with_itself_is_zero(capsys, name):
     assert status == 0
     assert data["hausdorff"] < 1e-6
     assert data["area_difference"] == 0.0
-    assert data["volume_difference"] == 0.0
+    # a volume difference only between bodies: 104.dxf is one, the fault is
+    # open and the shaft inconsistently wound and non-manifold
+    if name == "104.dxf":
+        assert data["volume_difference"] == 0.0
+    else:
+        assert data["volume_difference"] is None
+        assert data["no_volume_difference"] == ["new", "reference"]
 
 
 @pytest.mark.parametrize("name", ["Fault.dxf", "shafts_small.dxf"])

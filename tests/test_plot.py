@@ -31,7 +31,13 @@ from geoml_math.plot import (
     save_figure,
 )
 
-EDGE_KINDS = ("open_edges", "reversed_edges", "touching_edges")
+EDGE_KINDS = (
+    "open_edges",
+    "reversed_edges",
+    "edges_on_3_faces",
+    "touching_edges",
+    "edges_on_5_or_more_faces",
+)
 
 
 # --------------------------------------------------------------------------
@@ -68,20 +74,32 @@ def cube_degenerate():
     return p, np.vstack([t, [[4, 4, 5]]])
 
 
-# (open, reversed, touching, degenerate, twinned faces), by construction.
+def fan_of_five():
+    """Five triangles on the edge 0-1, fanned round it (a crowded edge)."""
+    angle = np.linspace(0.0, 2.0 * np.pi, 5, endpoint=False)
+    rim = np.column_stack([np.full(5, 0.5), np.cos(angle), np.sin(angle)])
+    pts = np.vstack([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]], rim])
+    return pts, np.array([[0, 1, 2 + k] for k in range(5)])
+
+
+# (open, reversed, on 3, on 4 (touching), on 5+ triangles, degenerate,
+# twinned faces), by construction.
 KNOWN = {
-    "cube_hole": (cube_hole, (3, 0, 0, 0, 0)),
-    "cube_flipped": (cube_flipped, (0, 3, 0, 0, 0)),
+    "cube_hole": (cube_hole, (3, 0, 0, 0, 0, 0, 0)),
+    "cube_flipped": (cube_flipped, (0, 3, 0, 0, 0, 0, 0)),
     # The shared edge is on four triangles, and each direction of it is
     # walked twice.
-    "cubes_sharing_an_edge": (cubes_sharing_an_edge, (0, 2, 1, 0, 0)),
+    "cubes_sharing_an_edge": (cubes_sharing_an_edge, (0, 2, 0, 1, 0, 0, 0)),
     # The flipped copy walks the top triangle's three edges against the
     # original, so each is on three triangles and walked twice the other way.
-    "cube_twinned": (cube_twinned, (0, 3, 3, 0, 2)),
+    "cube_twinned": (cube_twinned, (0, 3, 3, 0, 0, 0, 2)),
     # (4, 4, 5) walks 4-5 both ways, as the cube's (4, 5, 6) and (0, 5, 4)
     # already do: four triangles on it, each direction walked twice; 4-4 is
     # an edge on one triangle.
-    "cube_degenerate": (cube_degenerate, (1, 2, 1, 1, 0)),
+    "cube_degenerate": (cube_degenerate, (1, 2, 0, 1, 0, 1, 0)),
+    # Edge 0-1 on five triangles, all walking it 0 -> 1 (one directed edge
+    # walked five times); the ten rim edges are open.
+    "fan_of_five": (fan_of_five, (10, 1, 0, 0, 1, 0, 0)),
 }
 
 
@@ -151,7 +169,11 @@ def test_the_title_carries_the_counts(drawn, name):
     assert title.startswith(name + "\n")
     assert f"{counts['open_edges']} open" in title
     assert f"{counts['reversed_edges']} reversed" in title
-    assert f"{counts['touching_edges']} touching edges" in title
+    valence = "/".join(
+        str(counts[k])
+        for k in ("edges_on_3_faces", "touching_edges", "edges_on_5_or_more_faces")
+    )
+    assert f"edges on 3/4/5+ faces {valence}" in title
     assert f"{counts['degenerate_faces']} degenerate" in title
     assert f"{counts['twinned_faces']} twinned faces" in title
 
@@ -183,6 +205,19 @@ def test_a_defect_colour_shows_in_the_axes_exactly_where_that_defect_exists(
         assert present == 0
 
 
+@pytest.mark.parametrize("name", KNOWN)
+def test_the_edges_drawn_by_valence_are_what_validate_counts(drawn, name):
+    from geoml_math.validate import validate
+
+    pts, tri, _, _, counts = drawn[name]
+    valence = validate(pts, tri).edge_valence
+    assert valence == {
+        "3": counts["edges_on_3_faces"],
+        "4": counts["touching_edges"],
+        "5+": counts["edges_on_5_or_more_faces"],
+    }
+
+
 def test_a_clean_cube_shows_no_defect_colour():
     pts, tri = box()
     image, counts = _drawn(plot_defects(pts, tri, figsize=(6.0, 4.5)))
@@ -193,14 +228,16 @@ def test_a_clean_cube_shows_no_defect_colour():
 def test_the_legend_gives_each_kind_with_its_count(drawn):
     fig = drawn["cube_twinned"][2]
     texts = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert texts[:5] == [
+    assert texts[:7] == [
         "0 open edges",
         "3 reversed edges",
-        "3 touching edges",
+        "3 edges on 3 faces",
+        "0 touching edges (on 4 faces)",
+        "0 edges on 5 or more faces",
         "0 degenerate faces",
         "2 twinned faces",
     ]
-    assert texts[5] == "piece 0: 13 triangles"
+    assert texts[7] == "piece 0: 13 triangles"
 
 
 def test_the_pieces_are_filled_apart():
@@ -217,7 +254,7 @@ def test_the_pieces_are_filled_apart():
     assert np.allclose(hue[labels == 1], hue[12])
     assert not np.allclose(hue[0], hue[12])
     texts = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert texts[5:] == ["piece 0: 12 triangles", "piece 1: 12 triangles"]
+    assert texts[7:] == ["piece 0: 12 triangles", "piece 1: 12 triangles"]
     assert fig.axes[0].get_title().endswith("2 pieces")
 
 
@@ -303,7 +340,7 @@ def test_a_2d_axes_is_refused():
     )  # triangles over six corners of a unit cube: every defect shows up
 )
 def test_the_defects_located_always_number_what_the_geometry_counts(faces):
-    from geoml_math._report import defect_locations
+    from geoml_math.validate import defect_locations
 
     pts, _ = box()
     tri = np.array(faces, dtype=np.int64)
@@ -315,7 +352,7 @@ def test_the_defects_located_always_number_what_the_geometry_counts(faces):
     sides = Counter(
         frozenset((int(a), int(b))) for t in tri for a, b in zip(t, np.roll(t, -1))
     )
-    assert found.touching_edges.size == sum(c > 2 for c in sides.values())
+    assert found.non_manifold_edges.size == sum(c > 2 for c in sides.values())
     degenerate = [len(set(t.tolist())) < 3 for t in tri]
     assert found.degenerate.sum() == sum(degenerate)
     sets = Counter(frozenset(t.tolist()) for t, d in zip(tri, degenerate) if not d)

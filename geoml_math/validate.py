@@ -1,0 +1,504 @@
+"""Validation of a triangulated surface: the report ``geoml-math check`` prints.
+
+:func:`validate` returns a :class:`SurfaceReport`, a frozen value of plain
+numbers and NumPy arrays, so a script gets what the command prints without
+reading its output; ``geoml-math check`` prints from it and its ``--json``
+is :meth:`SurfaceReport.to_json`.  Everything is judged on one welding of the
+vertices, the one :func:`geoml_math.plot.plot_defects` draws.
+
+A *component* is a set of triangles connected through shared welded
+vertices.  A component has a volume only when the number means something: it
+is closed (no edge on one triangle), manifold (no edge on three or more),
+consistently wound (no edge walked twice the same way) and, where the check
+is available, free of crossing triangles; otherwise its volume is ``None``
+and :attr:`ComponentReport.no_volume` says why, with the codes of
+:data:`NO_VOLUME_REASONS`.  Areas and volumes are taken on coordinates
+centred on the welded vertices each component uses, so vertices that no
+triangle uses shift nothing, and mine-grid offsets cost no digits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
+from geoml_math._triangles import (
+    degenerate_triangles,
+    pieces,
+    triangle_areas,
+    volume_determinants,
+)
+from geoml_math._validation import as_mesh
+from geoml_math.geometry import bounding_box, single_valued
+from geoml_math.geometry._edges import EdgeTable, edge_table
+from geoml_math.geometry._repair import twin_groups
+from geoml_math.geometry._weld import check_precision, weld_groups
+
+__all__ = [
+    "SCHEMA_VERSION",
+    "DEFECT_CODES",
+    "NO_VOLUME_REASONS",
+    "Defect",
+    "ComponentReport",
+    "SurfaceReport",
+    "validate",
+]
+
+#: The version of the JSON written by :meth:`SurfaceReport.to_json` and
+#: ``geoml-math --json`` (``geoml_math/schema/report-1.json``).  A field
+#: added keeps the version; one renamed, removed or changed in meaning
+#: raises it.
+SCHEMA_VERSION = 1
+
+#: Stable defect codes, in report order: (one, many) of what each counts.
+#: ``open_edges`` is a defect only when a closed body is required.
+DEFECT_CODES = {
+    "open_edges": ("open edge", "open edges"),
+    "reversed_edges": ("reversed edge", "reversed edges"),
+    "degenerate_faces": ("degenerate face", "degenerate faces"),
+    "twinned_face_groups": ("twinned face group", "twinned face groups"),
+    "edges_on_3_faces": ("edge on 3 faces", "edges on 3 faces"),
+    "touching_edges": ("touching edge (on 4 faces)", "touching edges (on 4 faces)"),
+    "edges_on_5_or_more_faces": (
+        "edge on 5 or more faces",
+        "edges on 5 or more faces",
+    ),
+    "inward_components": (
+        "closed component wound inward",
+        "closed components wound inward",
+    ),
+}
+
+#: (one, many) of every count :func:`counted` phrases: the defects and
+#: the twinned faces (the triangles of the twinned face groups).
+LABELS = {**DEFECT_CODES, "twinned_faces": ("twinned face", "twinned faces")}
+
+#: Why a component has no volume: code -> what it means.
+NO_VOLUME_REASONS = {
+    "open": "it has open edges (a sheet, or a body with holes)",
+    "non_manifold": "an edge of it is on three or more triangles",
+    "inconsistent_winding": "its triangles are not wound consistently",
+    "self_intersecting": "its triangles cross one another",
+}
+
+
+def counted(count: int, code: str) -> str:
+    """``count`` things of kind ``code`` (of :data:`LABELS`), as a phrase.
+
+    Examples
+    --------
+    >>> counted(1, "open_edges"), counted(3, "open_edges")
+    ('1 open edge', '3 open edges')
+    """
+    return f"{count} {LABELS[code][count != 1]}"
+
+
+class Defect(NamedTuple):
+    """One kind of defect found: its stable ``code``, ``count`` and message."""
+
+    code: str
+    count: int
+    message: str
+
+
+class DefectLocations(NamedTuple):
+    """Where a mesh's defects are, on one welding: :func:`defect_locations`.
+
+    With ``m`` triangles and ``g`` welded vertices; edge ids are those of
+    ``edges`` (:func:`~geoml_math.geometry._edges.edge_table`).
+    """
+
+    #: (g, 3) float64: each welded vertex (the first point of its group).
+    vertices: np.ndarray
+    #: (m, 3) int64: the triangles on the welded vertices.
+    welded: np.ndarray
+    #: The edge table of ``welded``.
+    edges: EdgeTable
+    #: (k,) int64: ids of the undirected edges on one triangle.
+    open_edges: np.ndarray
+    #: (k,) int64: ids of the undirected edges on more than two triangles
+    #: (their valence is ``edges.edge_count``).
+    non_manifold_edges: np.ndarray
+    #: (k,) int64: one half-edge per directed edge walked more than once
+    #: the same way (its first in input order), ascending.
+    reversed_half_edges: np.ndarray
+    #: (m,) bool: two corners on one welded vertex.
+    degenerate: np.ndarray
+    #: (m,) bool: non-degenerate, on the same three welded vertices as
+    #: another triangle, either orientation.
+    twinned: np.ndarray
+    #: The number of groups of twinned triangles.
+    twin_groups: int
+    #: The number of pieces (connected through shared welded vertices).
+    pieces: int
+    #: (m,) int64: the piece of each triangle, in order of first triangle.
+    labels: np.ndarray
+
+
+def valence_counts(found: DefectLocations) -> dict[str, int]:
+    """Non-manifold edges by valence: ``{"3": ..., "4": ..., "5+": ...}``."""
+    valence = found.edges.edge_count[found.non_manifold_edges]
+    return {
+        "3": int((valence == 3).sum()),
+        "4": int((valence == 4).sum()),
+        "5+": int((valence >= 5).sum()),
+    }
+
+
+def defect_locations(
+    points: np.ndarray, triangles: np.ndarray, precision: int
+) -> DefectLocations:
+    """Every defect of a validated mesh, located on one welding.
+
+    The one home of what ``geoml-math check`` counts and what
+    :func:`geoml_math.plot.plot_defects` draws: pass ``as_mesh`` output and
+    a checked ``precision``.
+
+    Examples
+    --------
+    >>> pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
+    >>> found = defect_locations(pts, np.array([[0, 1, 2], [0, 1, 2]]), 6)
+    >>> found.reversed_half_edges.tolist(), int(found.twinned.sum())
+    ([0, 1, 2], 2)
+    """
+    group, first = weld_groups(points, precision)
+    welded = group[triangles]
+    n = first.size
+    table = edge_table(welded, n)
+    # A directed edge walked more than once the same way: its first half-edge
+    # in input order (one per directed edge, as edge_defects counts).
+    repeated = np.flatnonzero(table.directed_count > 1)
+    dkey = table.edge[repeated] * 2 + ~table.forward[repeated]
+    _, first_half = np.unique(dkey, return_index=True)
+    degenerate = degenerate_triangles(welded)
+    twinned, twin_first = twin_groups(welded, degenerate, n)
+    count, labels = pieces(welded, n)
+    return DefectLocations(
+        vertices=points[first],
+        welded=welded,
+        edges=table,
+        open_edges=np.flatnonzero(table.edge_count == 1),
+        non_manifold_edges=np.flatnonzero(table.edge_count > 2),
+        reversed_half_edges=repeated[np.sort(first_half)],
+        degenerate=degenerate,
+        twinned=twinned,
+        twin_groups=int(twin_first.size),
+        pieces=int(count),
+        labels=np.asarray(labels, dtype=INDEX),
+    )
+
+
+@dataclass(frozen=True)
+class ComponentReport:
+    """One component of a :class:`SurfaceReport` (triangles connected through
+    shared welded vertices), numbered in order of its first triangle."""
+
+    #: Its number, ``0 .. components - 1``.
+    index: int
+    #: How many triangles it has.
+    triangles: int
+    #: No edge on a single triangle.
+    closed: bool
+    #: No edge on three or more triangles.
+    manifold: bool
+    #: No edge walked twice the same way.
+    consistently_wound: bool
+    #: Its area, in square coordinate units.
+    area: float
+    #: What it encloses (positive), or None where that means nothing.
+    volume: float | None
+    #: The signed volume (negative when wound inward), None with ``volume``.
+    signed_volume: float | None
+    #: The codes of :data:`NO_VOLUME_REASONS` that apply; empty with a volume.
+    no_volume: tuple[str, ...]
+
+    @property
+    def outward(self) -> bool | None:
+        """True when it has a volume and faces outward, None without one."""
+        return None if self.volume is None else self.signed_volume > 0
+
+    def to_json(self) -> dict:
+        """The component as JSON-ready plain values."""
+        return {
+            "index": self.index,
+            "triangles": self.triangles,
+            "closed": self.closed,
+            "manifold": self.manifold,
+            "consistently_wound": self.consistently_wound,
+            "area": self.area,
+            "volume": self.volume,
+            "signed_volume": self.signed_volume,
+            "outward": self.outward,
+            "no_volume": list(self.no_volume),
+        }
+
+
+@dataclass(frozen=True)
+class SurfaceReport:
+    """What :func:`validate` found on one surface; every field plain.
+
+    Counts are of welded vertices and edges (``precision``); the edge counts
+    are those of :func:`geoml_math.geometry.edge_defects`.
+    """
+
+    vertices: int  #: Vertices given (used or not).
+    welded_vertices: int  #: Distinct welded vertices the triangles use.
+    triangles: int  #: Triangles given.
+    open_edges: int  #: Undirected edges on one triangle.
+    reversed_edges: int  #: Directed edges walked more than once.
+    degenerate_faces: int  #: Triangles with two corners on one vertex.
+    twinned_face_groups: int  #: Groups of triangles on the same 3 vertices.
+    twinned_faces: int  #: Triangles in those groups.
+    #: Non-manifold edges by the number of triangles on them:
+    #: ``{"3": ..., "4": ..., "5+": ...}`` (on four: two pieces touching).
+    edge_valence: dict = field(repr=False)
+    #: One entry per component.
+    components: tuple[ComponentReport, ...] = field(repr=False)
+    single_valued: bool = False  #: One height over each (x, y).
+    area: float = 0.0  #: Total area.
+    #: (2, 3) float64 lowest and highest corner of the used vertices, or
+    #: None without triangles.
+    box: np.ndarray | None = field(default=None, repr=False)
+    diagonal: float = 0.0  #: Length of the box's diagonal.
+
+    @property
+    def closed(self) -> bool:
+        """Some triangles, and no open edge anywhere."""
+        return self.triangles > 0 and self.open_edges == 0
+
+    @property
+    def touching_edges(self) -> int:
+        """Edges on exactly four triangles."""
+        return self.edge_valence["4"]
+
+    @property
+    def volume(self) -> float | None:
+        """The components' volumes added, None unless every one has one."""
+        vols = [c.volume for c in self.components]
+        return None if not vols or None in vols else float(sum(vols))
+
+    @property
+    def signed_volume(self) -> float | None:
+        """The components' signed volumes added, None as :attr:`volume`."""
+        if self.volume is None:
+            return None
+        return float(sum(c.signed_volume for c in self.components))
+
+    @property
+    def no_volume(self) -> tuple[str, ...]:
+        """Why :attr:`volume` is None: the components' reasons, in code order
+        (``"no_triangles"`` without any)."""
+        if not self.components:
+            return ("no_triangles",)
+        found = {r for c in self.components for r in c.no_volume}
+        return tuple(r for r in NO_VOLUME_REASONS if r in found)
+
+    @property
+    def inward_components(self) -> int:
+        """Components with a volume whose triangles face inward."""
+        return sum(c.outward is False for c in self.components)
+
+    def defects(self, *, require_closed: bool = False) -> tuple[Defect, ...]:
+        """The defects found, in :data:`DEFECT_CODES` order (empty: none).
+
+        Open edges are a defect only with ``require_closed``: a fault or a
+        topographic sheet has them by nature.  A surface without triangles
+        is the defect ``no_triangles``.
+        """
+        counts = {
+            "open_edges": self.open_edges if require_closed else 0,
+            "reversed_edges": self.reversed_edges,
+            "degenerate_faces": self.degenerate_faces,
+            "twinned_face_groups": self.twinned_face_groups,
+            "edges_on_3_faces": self.edge_valence["3"],
+            "touching_edges": self.edge_valence["4"],
+            "edges_on_5_or_more_faces": self.edge_valence["5+"],
+            "inward_components": self.inward_components,
+        }
+        found = [Defect(k, n, counted(n, k)) for k, n in counts.items() if n]
+        if self.triangles == 0:
+            found.insert(0, Defect("no_triangles", 1, "no triangles"))
+        return tuple(found)
+
+    def to_json(self) -> dict:
+        """The report as JSON-ready plain values: the ``report`` of one file
+        (or layer) in the schema of :data:`SCHEMA_VERSION`."""
+        box = self.box
+        return {
+            "vertices": self.vertices,
+            "welded_vertices": self.welded_vertices,
+            "triangles": self.triangles,
+            "open_edges": self.open_edges,
+            "reversed_edges": self.reversed_edges,
+            "degenerate_faces": self.degenerate_faces,
+            "twinned_face_groups": self.twinned_face_groups,
+            "twinned_faces": self.twinned_faces,
+            "edge_valence": dict(self.edge_valence),
+            "touching_edges": self.touching_edges,
+            "components": len(self.components),
+            "closed_components": sum(c.closed for c in self.components),
+            "inward_components": self.inward_components,
+            "closed": self.closed,
+            "single_valued": self.single_valued,
+            "area": self.area,
+            "volume": self.volume,
+            "signed_volume": self.signed_volume,
+            "no_volume": list(self.no_volume) if self.volume is None else [],
+            "per_component": [c.to_json() for c in self.components],
+            "bounding_box": {
+                "min": None if box is None else box[0].tolist(),
+                "max": None if box is None else box[1].tolist(),
+                "diagonal": self.diagonal,
+            },
+        }
+
+
+def _per_triangle_any(flags_half: np.ndarray, m: int) -> np.ndarray:
+    """(m,) bool: any of a triangle's three half-edges flagged."""
+    return flags_half.reshape(m, 3).any(axis=1)
+
+
+def component_reports(
+    vertices: np.ndarray, triangles: np.ndarray, labels: np.ndarray, count: int
+) -> tuple[ComponentReport, ...]:
+    """One :class:`ComponentReport` per piece of a triangulation.
+
+    ``triangles`` index ``vertices`` (welded, where coincident vertices
+    should count as one); ``labels`` and ``count`` are its
+    :func:`~geoml_math._triangles.pieces`.
+    """
+    m = triangles.shape[0]
+    if m == 0:
+        return ()
+    table = edge_table(triangles, vertices.shape[0])
+    valence = table.edge_count[table.edge].reshape(m, 3)
+
+    def per_piece(flags):
+        return np.bincount(labels, weights=flags.any(axis=1), minlength=count) > 0
+
+    is_open, crowded = per_piece(valence == 1), per_piece(valence > 2)
+    unwound = per_piece((table.directed_count > 1).reshape(m, 3))
+    signed, areas = _centred_measures(vertices, triangles, labels, count)
+    sizes = np.bincount(labels, minlength=count)
+    out = []
+    for i in range(count):
+        flags = (is_open[i], crowded[i], unwound[i])
+        reasons = tuple(r for r, bad in zip(NO_VOLUME_REASONS, flags) if bad)
+        vol = None if reasons else float(signed[i])
+        out.append(
+            ComponentReport(
+                index=i,
+                triangles=int(sizes[i]),
+                closed=not is_open[i],
+                manifold=not crowded[i],
+                consistently_wound=not unwound[i],
+                area=float(areas[i]),
+                volume=None if vol is None else abs(vol),
+                signed_volume=vol,
+                no_volume=reasons,
+            )
+        )
+    return tuple(out)
+
+
+def _centred_measures(vertices, triangles, labels, count):
+    """(signed volume, area) per piece, the volume centred on the mean of
+    the vertices the piece's triangles use (so unused vertices shift
+    nothing; an area needs no centre, its edge vectors are differences)."""
+    used = np.unique(triangles)
+    vertex_piece = np.empty(vertices.shape[0], dtype=INDEX)
+    for k in range(3):
+        vertex_piece[triangles[:, k]] = labels
+    piece_of = vertex_piece[used]
+    n_used = np.bincount(piece_of, minlength=count)
+    centre = (
+        np.column_stack(
+            [
+                np.bincount(piece_of, weights=vertices[used, k], minlength=count)
+                for k in range(3)
+            ]
+        )
+        / np.maximum(n_used, 1)[:, None]
+    )
+    det = volume_determinants(vertices, triangles, centre[labels])
+    area = triangle_areas(vertices, triangles)
+    return (
+        np.bincount(labels, weights=det, minlength=count) / 6.0,
+        np.bincount(labels, weights=area, minlength=count),
+    )
+
+
+def validate(points, triangles, *, precision=DEFAULT_PRECISION) -> SurfaceReport:
+    """Validate a triangulated surface: its defects, components and volume.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+        Vertex coordinates.
+    triangles : (m, 3) array_like of int
+        Vertex indices.
+    precision : int, default 6
+        Decimal places vertices are welded to, as in
+        :func:`geoml_math.geometry.weld`.
+
+    Returns
+    -------
+    report : SurfaceReport
+        Counts, one :class:`ComponentReport` per component, area, volume
+        (None unless every component has one), bounding box.
+
+    Raises
+    ------
+    ValueError
+        If the mesh or ``precision`` is invalid.
+
+    Notes
+    -----
+    Degenerate: two corners on one welded vertex.  Twinned face groups:
+    non-degenerate faces on the same three welded vertices, either
+    orientation, counted once per group.  Edge valence: the number of
+    triangle sides on an undirected welded edge (a degenerate triangle's
+    side counts too); two on every edge of a closed manifold surface.
+
+    Examples
+    --------
+    A tetrahedron, and the same with one triangle flipped:
+
+    >>> pts = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]]
+    >>> tet = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]
+    >>> r = validate(pts, tet)
+    >>> r.closed, r.open_edges, round(r.volume, 6), r.defects()
+    (True, 0, 0.166667, ())
+    >>> r = validate(pts, [[0, 1, 2]] + tet[1:])
+    >>> r.volume, r.no_volume, [d.code for d in r.defects()]
+    (None, ('inconsistent_winding',), ['reversed_edges'])
+    """
+    pts, tri = as_mesh(points, triangles)
+    precision = check_precision(precision)
+    found = defect_locations(pts, tri, precision)
+    m = tri.shape[0]
+    box, diagonal = None, 0.0
+    if m:
+        used = found.vertices[np.unique(found.welded)]
+        box, diagonal = bounding_box(used)
+        box = np.asarray(box, dtype=FLOAT)
+    comps = component_reports(found.vertices, found.welded, found.labels, found.pieces)
+    return SurfaceReport(
+        vertices=int(pts.shape[0]),
+        welded_vertices=int(np.unique(found.welded).size) if m else 0,
+        triangles=int(m),
+        open_edges=int(found.open_edges.size),
+        reversed_edges=int(found.reversed_half_edges.size),
+        degenerate_faces=int(found.degenerate.sum()),
+        twinned_face_groups=found.twin_groups,
+        twinned_faces=int(found.twinned.sum()),
+        edge_valence=valence_counts(found),
+        components=comps,
+        single_valued=bool(single_valued(pts, tri)),
+        area=float(sum(c.area for c in comps)),
+        box=box,
+        diagonal=float(diagonal),
+    )
