@@ -81,10 +81,7 @@ WAIVER = "long because"
 # Today's violations, each removed by a step of issue 13 (the comment names
 # it).  Remove an entry when its step lands: the test that every entry is
 # still real fails until you do.
-KNOWN_IMPORTS = {
-    # marching cubes (scikit-image) spoken in adapters/
-    "foreign: rbf._contour imports skimage",
-}
+KNOWN_IMPORTS: set[str] = set()  # all fixed: keep it empty
 KNOWN_SIZES: set[str] = set()  # all fixed: keep it empty
 
 

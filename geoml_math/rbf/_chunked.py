@@ -24,7 +24,6 @@ from geoml_math.rbf._contour import (
     empty_contour,
     finish_contour,
     grid_axes,
-    skimage_measure,
     weld_exact,
 )
 
@@ -112,7 +111,7 @@ def chunked_contour(
         gradient = _central_differences(evaluate, ax)
     elif not callable(gradient):
         raise TypeError(f"gradient must be callable, got {type(gradient).__name__}")
-    measure = skimage_measure("chunked_contour")
+    from geoml_math.adapters._marching import marching_cubes
 
     shape = tuple(a.size for a in ax)
     steps = np.array([float(mean_step(a)) for a in ax])
@@ -131,12 +130,12 @@ def chunked_contour(
         if not (vmin <= 0.0 <= vmax) or vmin == vmax:
             continue
         try:
-            v, f, _, _ = measure.marching_cubes(vol, level=0.0, allow_degenerate=True)
+            v, f = marching_cubes(vol, feature="chunked_contour")
         except RuntimeError:  # "No surface found": zero only at corners
             continue
         # global grid-index coordinates: exact on shared faces
-        verts.append(v.astype(np.float64) + np.asarray(corner, dtype=np.float64))
-        faces.append(f.astype(np.int64) + count)
+        verts.append(v + np.asarray(corner, dtype=np.float64))
+        faces.append(f + count)
         count += len(v)
     if not (lo < 0.0 < hi) or not faces:
         return empty_contour(name)

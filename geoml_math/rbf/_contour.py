@@ -22,7 +22,6 @@ __all__ = [
     "empty_contour",
     "finish_contour",
     "grid_axes",
-    "skimage_measure",
     "weld_exact",
 ]
 
@@ -88,13 +87,6 @@ def weld_exact(points, triangles, *, stable=False):
     return unique, inverse[triangles]
 
 
-def skimage_measure(feature):
-    """scikit-image's measure module, or an ImportError naming ``feature``."""
-    from geoml_math._lazy import require
-
-    return require("skimage.measure", feature, "tf")
-
-
 def empty_contour(name):
     """The Contour of a field that does not reach zero over the grid."""
     empty = np.zeros((0, 3))
@@ -148,18 +140,16 @@ def contour_in_one_piece(evaluate, gradient, axes, name):
     vol = evaluate(nodes).reshape(mesh[0].shape)
     steps = [float(mean_step(a)) for a in axes]
     origin = np.array([a[0] for a in axes])
-    measure = skimage_measure("HermiteRBF.contour")
+    from geoml_math.adapters._marching import find_contours, marching_cubes
+
+    feature = "HermiteRBF.contour"
     if len(axes) == 2:
-        lines = measure.find_contours(vol, 0.0)
+        lines = find_contours(vol, feature=feature)
         return [origin + line * np.array(steps) for line in lines]
     if not (vol.min() < 0.0 < vol.max()):
         return empty_contour(name)
-    verts, faces, _, _ = measure.marching_cubes(
-        vol, level=0.0, spacing=tuple(steps), allow_degenerate=True
-    )
+    verts, faces = marching_cubes(vol, spacing=steps, feature=feature)
     # marching cubes repeats a vertex wherever the surface passes through
     # a grid node; merge the bitwise-equal copies, as the chunked path does
-    verts, tri = weld_exact(
-        np.asarray(verts, dtype=np.float64), faces.astype(np.int64), stable=True
-    )
+    verts, tri = weld_exact(verts, faces, stable=True)
     return finish_contour(verts + origin, tri, gradient, name)
