@@ -310,8 +310,3 @@ def weld(points, triangles, precision=DEFAULT_PRECISION):
     pts, tri = as_mesh(points, triangles)
     group, first = weld_groups(pts, precision)
     return np.take(pts, first, axis=0), np.take(group, tri)
-
-
-# Old names, kept until their callers in geometry/_sheet.py and plot.py switch
-# (issue 13): check_precision is the name.
-_check_precision = check_precision
