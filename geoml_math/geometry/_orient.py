@@ -20,7 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
+from geoml_math._numeric import DEFAULT_PRECISION, INDEX
 from geoml_math._triangles import (
     degenerate_triangles,
     linked_components,
@@ -56,7 +56,7 @@ class Orientation(NamedTuple):
     #: is walked exactly twice by them, once each way, after orientation.
     closed: np.ndarray
     #: (p,) float64: signed volume of each closed piece as it comes out,
-    #: centred on its own corners (NaN for a piece that is not closed).
+    #: centred on a corner of the piece (NaN for a piece that is not closed).
     volume: np.ndarray
 
 
@@ -106,7 +106,7 @@ def orient_consistently(
 
     Then each piece whose every edge is walked exactly twice by the piece's
     own triangles, once each way (closed), is flipped whole if its signed
-    volume, centred on the mean of its corners, is negative. A closed piece
+    volume, centred on a corner of the piece, is negative. A closed piece
     of zero volume is left. Edges on three or more triangles (touching
     bodies, fins) separate pieces, so two cubes sharing an edge are two
     closed pieces, each turned outward on its own; an edge of such a kind
@@ -197,7 +197,9 @@ def orientation(points, triangles, *, precision=DEFAULT_PRECISION, outward=True)
     piece[live] = label
     volume = np.full(count, np.nan)
     if closed.any():
-        volume[closed] = _piece_volumes(pts, out[live], label, count)[closed]
+        inside = np.flatnonzero(closed[label])
+        vol = _piece_volumes(pts, out[live[inside]], label[inside], count)
+        volume[closed] = vol[closed]
         if outward:
             turn = closed & (volume < 0)
             volume[turn] = -volume[turn]
@@ -235,13 +237,15 @@ def _breadth_first_flips(f1, f2, same_way, label):
     """(k,) bool: flip each face to agree with the one a breadth-first walk
     of its piece, from the piece's first face, reached it from.
 
-    The walk is one ``breadth_first_order`` from an extra node joined to
-    each piece's first face; a face's flip relative to its piece's first is
-    the exclusive-or of ``same_way`` along its path in the tree, found by
-    pointer jumping.
+    The walk is one ``breadth_first_tree`` from an extra node joined to
+    each piece's first face; the tree keeps the weight of each edge it
+    takes, which says whether the two faces walk their edge the same way
+    (weights 1 and 4, so two faces sharing several edges read "same way" if
+    any of them does). A face's flip relative to its piece's first is the
+    exclusive-or along its path in the tree, found by pointer jumping.
     """
     from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import breadth_first_order
+    from scipy.sparse.csgraph import breadth_first_tree
 
     k = label.size
     if k == 0:
@@ -250,22 +254,14 @@ def _breadth_first_flips(f1, f2, same_way, label):
     top = k  # the extra node
     a = np.concatenate([f1, np.full(root.size, top, dtype=INDEX)])
     b = np.concatenate([f2, root])
-    graph = coo_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(k + 1, k + 1))
-    _, pred = breadth_first_order(
-        graph.tocsr(), top, directed=False, return_predecessors=True
-    )
-    pred = pred.astype(INDEX)
-    # The relation to the face each was reached from, looked up by face pair.
-    width = k + 1
-    key = np.minimum(f1, f2) * width + np.maximum(f1, f2)
-    order = np.argsort(key, kind="stable")
-    skey = key[order]
-    child = np.flatnonzero(pred[:k] != top)
-    pk = np.minimum(pred[child], child) * width + np.maximum(pred[child], child)
+    weight = np.concatenate([np.where(same_way, 4.0, 1.0), np.ones(root.size)])
+    graph = coo_matrix((weight, (a, b)), shape=(k + 1, k + 1)).tocsr()
+    tree = breadth_first_tree(graph, top, directed=False)
+    parent = np.repeat(np.arange(k + 1, dtype=INDEX), np.diff(tree.indptr))
+    anc = np.full(k + 1, top, dtype=INDEX)
+    anc[tree.indices] = parent
     par = np.zeros(k + 1, dtype=bool)
-    par[child] = same_way[order[np.searchsorted(skey, pk)]]
-    anc = pred
-    anc[top] = top
+    par[tree.indices] = tree.data >= 4.0
     while True:
         far = anc != top
         if not far.any():
@@ -301,18 +297,11 @@ def _closed(table, walk, label, count):
 
 
 def _piece_volumes(points, triangles, label, count):
-    """(count,) signed volume of each piece, centred on its own corners."""
-    corners = np.take(points, triangles.reshape(-1), axis=0)
-    each = np.repeat(label, 3)
-    n = np.bincount(each, minlength=count).astype(FLOAT)
-    centre = (
-        np.column_stack(
-            [
-                np.bincount(each, weights=corners[:, j], minlength=count)
-                for j in range(3)
-            ]
-        )
-        / np.maximum(n, 1)[:, None]
-    )
-    det = volume_determinants(points, triangles, centre[label])
+    """(count,) signed volume of each piece, each on a corner of its first
+    triangle (any point near the piece keeps mine-grid coordinates exact
+    enough; over a closed piece the sum does not depend on it)."""
+    first = np.zeros(count, dtype=INDEX)  # (pieces with no face: unused)
+    first[label[::-1]] = np.arange(label.size - 1, -1, -1, dtype=INDEX)
+    centre = np.take(points, triangles[first, 0], axis=0)
+    det = volume_determinants(points, triangles, np.take(centre, label, axis=0))
     return np.bincount(label, weights=det, minlength=count) / 6.0

@@ -166,34 +166,48 @@ def sliver_faces(
     return _measure(pts, tri, rep, area_ratio, min_angle, min_edge)
 
 
+_BLOCK = 1 << 14  # triangles per block of _measure
+
+
 def _measure(pts, tri, rep, area_ratio, min_angle, min_edge) -> Slivers:
-    """sliver_faces on checked arguments; ``rep`` from weld_representatives."""
+    """sliver_faces on checked arguments; ``rep`` from weld_representatives.
+
+    In cache-sized blocks of triangles. The smallest angle is the one
+    opposite the shortest edge, between the other two: it is below
+    ``min_angle`` when twice the area is below ``sin(min_angle)`` times the
+    product of the middle and longest edges (no angle is computed).
+    """
     m = tri.shape[0]
-    live = ~degenerate_triangles(np.take(rep, tri)) if m else np.zeros(0, bool)
-    p0, p1, p2 = (np.take(pts, tri[:, k], axis=0) for k in range(3))
-    e = np.stack([p1 - p0, p2 - p1, p0 - p2], axis=1)  # (m, 3 edges, 3)
-    length = np.sqrt(np.einsum("mkc,mkc->mk", e, e))
-    cross = triangle_cross(pts, tri)
-    twice = np.sqrt(np.einsum("ij,ij->i", cross, cross))
-    ls = np.sort(length, axis=1)
-    short_e, mid_e, long_e = ls[:, 0], ls[:, 1], ls[:, 2]
-    scale = np.maximum(np.abs(p0).max(axis=1), np.abs(p1).max(axis=1))
-    scale = np.maximum(scale, np.abs(p2).max(axis=1))
-    collinear = twice <= _AREA_ULPS * np.finfo(FLOAT).eps * scale * long_e
-    flat = 0.5 * twice < area_ratio * long_e**2
-    # The angle at each corner from the two edges leaving it.
-    dots = -np.einsum("mkc,mkc->mk", e, np.roll(e, 1, axis=1))  # corner k
-    smallest = np.degrees(np.arctan2(twice[:, None], dots).min(axis=1))
-    sharp = smallest < min_angle
-    short = short_e < min_edge
-    collinear &= live
-    flat &= live
-    sharp &= live
-    short &= live
-    thin = collinear | flat | sharp
-    needle = thin & (short_e < 0.1 * mid_e)
-    cap = thin & ~needle
-    return Slivers(thin | short, collinear, flat, sharp, short, needle, cap)
+    masks = np.zeros((6, m), dtype=bool)  # collinear flat sharp short needle cap
+    sin_min = np.sin(np.radians(min_angle))
+    ulps = _AREA_ULPS * np.finfo(FLOAT).eps
+    for s in range(0, m, _BLOCK):
+        t = tri[s : s + _BLOCK]
+        corner = [np.take(pts, t[:, k], axis=0) for k in range(3)]
+        sq = np.empty((t.shape[0], 3))
+        for k in range(3):
+            d = corner[(k + 1) % 3] - corner[k]
+            sq[:, k] = np.einsum("ij,ij->i", d, d)
+        sq.sort(axis=1)
+        short_e, mid_e, long_e = np.sqrt(sq).T
+        cross = triangle_cross(pts, t)
+        twice = np.sqrt(np.einsum("ij,ij->i", cross, cross))
+        scale = np.abs(corner[0]).max(axis=1)
+        np.maximum(scale, np.abs(corner[1]).max(axis=1), out=scale)
+        np.maximum(scale, np.abs(corner[2]).max(axis=1), out=scale)
+        out = masks[:, s : s + t.shape[0]]
+        out[0] = twice <= ulps * scale * long_e
+        out[1] = 0.5 * twice < area_ratio * sq[:, 2]
+        out[2] = twice < sin_min * mid_e * long_e
+        out[3] = short_e < min_edge
+        thin = out[0] | out[1] | out[2]
+        out[4] = thin & (short_e < 0.1 * mid_e)
+        out[5] = thin & ~out[4]
+    if m:
+        masks &= ~degenerate_triangles(np.take(rep, tri))
+    collinear, flat, sharp, short, needle, cap = masks
+    return Slivers(collinear | flat | sharp | short, collinear, flat, sharp, short,
+                   needle, cap)  # fmt: skip
 
 
 class SliverRepair(NamedTuple):
