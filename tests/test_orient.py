@@ -289,3 +289,15 @@ def test_multibody_comes_out_as_closed_bodies_of_positive_volume():
     assert o.closed.all() and len(o.closed) == 2
     total = sum(signed_volume(p, o.triangles[o.piece == k]) for k in range(2))
     assert total == pytest.approx(o.volume.sum(), rel=1e-9)
+
+
+def test_the_output_of_split_touching_edges_is_oriented_on_its_own_indices():
+    from geoml_math.geometry import split_touching_edges
+
+    a, ta = box()
+    b, tb = box((1, 1, 0), (2, 2, 1))
+    p, t = split_touching_edges(np.vstack([a, b]), np.vstack([ta, tb + 8]))
+    inward = np.vstack([t[:12], t[12:, ::-1]])
+    o = orientation(p, inward, precision=None)
+    assert o.closed.tolist() == [True, True] and o.flipped[12:].all()
+    assert edge_defects(p, o.triangles, precision=None) == (0, 0)

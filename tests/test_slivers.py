@@ -276,3 +276,12 @@ def test_no_edge_opens_and_no_area_is_lost_wherever_the_caps_are(
     after = edge_defects(p, out.triangles)
     assert after[0] <= before[0] and after[1] <= before[1]
     assert area(p, out.triangles) == pytest.approx(area(p, t), rel=1e-9)
+
+
+def test_without_welding_two_corners_a_hair_apart_make_a_sliver_not_a_degenerate():
+    p, t = box()
+    p, t, i = with_face(p, t, [[0, 3, 0], [1, 3, 0], [1, 3, 1e-8]])
+    assert not sliver_faces(p, t).sliver.any()
+    s = sliver_faces(p, t, precision=None)
+    assert np.flatnonzero(s.sliver).tolist() == [i]
+    assert {"short", "needle"} <= reasons(s, i)

@@ -71,9 +71,11 @@ def orient_consistently(
         Vertex coordinates.
     triangles : (m, 3) array_like of int
         Vertex indices.
-    precision : int, default 6
+    precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`,
-        to decide which triangles share an edge.
+        to decide which triangles share an edge. None reads the indices as
+        given: how to orient the output of :func:`split_touching_edges`,
+        whose copies sit exactly on their originals and would weld back.
     outward : bool, default True
         Turn each closed, consistently wound piece so that its signed
         volume is positive.
@@ -168,11 +170,14 @@ def orientation(points, triangles, *, precision=DEFAULT_PRECISION, outward=True)
     >>> o.closed.tolist(), o.volume.tolist(), int(o.flipped.sum())
     ([True, True], [1.0, 1.0], 12)
     """
-    precision = check_precision(precision)
+    if precision is not None:
+        precision = check_precision(precision)
     outward = bool(outward)
     pts, tri = as_mesh(points, triangles)
     m, n = tri.shape[0], pts.shape[0]
-    welded = np.take(weld_representatives(pts, precision), tri) if n else tri
+    welded = tri
+    if n and precision is not None:
+        welded = np.take(weld_representatives(pts, precision), tri)
     live = np.flatnonzero(~degenerate_triangles(welded))
     table = edge_table(welded[live], n)
     h1, h2 = _manifold_pairs(table)

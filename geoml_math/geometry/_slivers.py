@@ -82,7 +82,8 @@ class Slivers(NamedTuple):
 
 
 def _thresholds(area_ratio, min_angle, min_edge, precision):
-    precision = check_precision(precision)
+    if precision is not None:
+        precision = check_precision(precision)
     area_ratio = as_float(area_ratio, "area_ratio", nonnegative=True)
     min_angle = as_float(min_angle, "min_angle", nonnegative=True)
     if min_angle > 60.0:
@@ -91,7 +92,7 @@ def _thresholds(area_ratio, min_angle, min_edge, precision):
             f"of 60 or less), got {min_angle}"
         )
     if min_edge is None:
-        min_edge = 10.0 ** (1 - precision)
+        min_edge = 10.0 ** (1 - (DEFAULT_PRECISION if precision is None else precision))
     min_edge = as_float(min_edge, "min_edge", nonnegative=True)
     return area_ratio, min_angle, min_edge, precision
 
@@ -122,10 +123,11 @@ def sliver_faces(
     min_edge : float, optional
         A face whose shortest edge is below this is ``short``; by default
         ``10 ** (1 - precision)``. 0 turns the test off.
-    precision : int, default 6
+    precision : int or None, default 6
         Decimal places vertices are welded to, as in :func:`weld`, to tell
         a degenerate face (two corners on one welded vertex: never a sliver)
-        from a sliver.
+        from a sliver. None reads the indices as given (and ``min_edge``
+        defaults as for 6).
 
     Returns
     -------
@@ -162,11 +164,19 @@ def sliver_faces(
         area_ratio, min_angle, min_edge, precision
     )
     pts, tri = as_mesh(points, triangles)
-    rep = weld_representatives(pts, precision)
-    return _measure(pts, tri, rep, area_ratio, min_angle, min_edge)
+    return _measure(
+        pts, tri, _representatives(pts, precision), area_ratio, min_angle, min_edge
+    )
 
 
 _BLOCK = 1 << 14  # triangles per block of _measure
+
+
+def _representatives(pts, precision):
+    """weld_representatives, or the identity for ``precision=None``."""
+    if precision is None:
+        return np.arange(pts.shape[0], dtype=INDEX)
+    return weld_representatives(pts, precision)
 
 
 def _measure(pts, tri, rep, area_ratio, min_angle, min_edge) -> Slivers:
@@ -314,7 +324,7 @@ def drop_slivers(
         area_ratio, min_angle, min_edge, precision
     )
     pts, tri = as_mesh(points, triangles)
-    rep = weld_representatives(pts, precision)
+    rep = _representatives(pts, precision)
     cur, source = tri.copy(), np.arange(tri.shape[0], dtype=INDEX)
     n_split = n_collapsed = 0
     for _ in range(int(passes)):
