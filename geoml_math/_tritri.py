@@ -1,0 +1,454 @@
+"""Exact-sign predicates and the triangle-triangle crossing test (private).
+
+Arrays in, arrays out, NumPy only.  Every decision is the sign of an
+orientation determinant (``orient3d``, or ``orient2d`` in a coordinate
+plane), so the answer is the exact answer for the float64 coordinates given:
+each sign is computed in floating point and certified by Shewchuk's static
+error bound [Shewchuk1997]_ (``|det| > bound``); the few rows the bound
+cannot certify (points on or within rounding of a plane or line: touching,
+coplanar neighbours) are recomputed exactly with Python integers, each row's
+coordinates scaled by one power of two.  The bounds assume no underflow
+(coordinates centred in metres never come near 1e-150).
+
+The crossing test works on pairs of triangles that are already known to have
+nonzero area (their three projected orientations, decided exactly, are not
+all zero) and share ``k`` vertex indices (0 to 3), and reduces every case to
+closed segment-triangle tests:
+
+* no shared vertex: they meet iff an edge of one meets the other (in a
+  plane, the boundary of one convex set meets the other unless one holds the
+  other, whose boundary then meets the first);
+* one shared vertex ``v``: they meet elsewhere than ``v`` iff the edge
+  opposite ``v`` in one meets the other (the extreme points of the
+  intersection other than ``v`` lie on those edges);
+* a shared edge ``ab``: two planes through ``ab`` meet only on its line, so
+  they meet elsewhere iff they are coplanar and their third corners lie on
+  the same side of ``ab``;
+* three shared vertices: the same triangle twice, which overlaps everywhere.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "orient2d",
+    "orient3d",
+    "triangle_frames",
+    "plane_sides",
+    "pairs_cross",
+    "pair_table",
+    "may_cross",
+]
+
+_EPS = 2.0**-53
+_O3_BOUND = (7.0 + 56.0 * _EPS) * _EPS  # Shewchuk's o3derrboundA
+_O2_BOUND = (3.0 + 16.0 * _EPS) * _EPS  # Shewchuk's ccwerrboundA
+
+
+# ---------------------------------------------------------------------------
+# Exact fallbacks
+# ---------------------------------------------------------------------------
+
+
+def _integers(rows: np.ndarray) -> np.ndarray:
+    """(k, c) float64 -> (k, c) object array of Python ints, each row scaled
+    by one power of two (so every sign of a homogeneous polynomial of the
+    row's entries is kept)."""
+    mant, expo = np.frexp(rows)
+    mant = (mant * 2.0**53).astype(np.int64)
+    expo = expo.astype(np.int64) - 53
+    shift = expo - expo.min(axis=1, keepdims=True)
+    out = np.empty(rows.size, dtype=object)
+    out[:] = [
+        m << s
+        for m, s in zip(mant.ravel().tolist(), shift.ravel().tolist(), strict=True)
+    ]
+    return out.reshape(rows.shape)
+
+
+def _sign(x: np.ndarray) -> np.ndarray:
+    return ((x > 0).astype(np.int8) - (x < 0).astype(np.int8)).astype(np.int8)
+
+
+def _int_signs(det) -> np.ndarray:
+    return np.array([(x > 0) - (x < 0) for x in det.tolist()], dtype=np.int8)
+
+
+def _orient3d_exact(a, b, c, d) -> np.ndarray:
+    q = _integers(np.concatenate([a, b, c, d], axis=1))
+    ad, bd, cd = q[:, 0:3] - q[:, 9:12], q[:, 3:6] - q[:, 9:12], q[:, 6:9] - q[:, 9:12]
+    det = (
+        ad[:, 0] * (bd[:, 1] * cd[:, 2] - bd[:, 2] * cd[:, 1])
+        + ad[:, 1] * (bd[:, 2] * cd[:, 0] - bd[:, 0] * cd[:, 2])
+        + ad[:, 2] * (bd[:, 0] * cd[:, 1] - bd[:, 1] * cd[:, 0])
+    )
+    return _int_signs(det)
+
+
+def _orient2d_exact(a, b, c) -> np.ndarray:
+    q = _integers(np.concatenate([a, b, c], axis=1))
+    ac, bc = q[:, 0:2] - q[:, 4:6], q[:, 2:4] - q[:, 4:6]
+    return _int_signs(ac[:, 0] * bc[:, 1] - ac[:, 1] * bc[:, 0])
+
+
+# ---------------------------------------------------------------------------
+# Filtered predicates
+# ---------------------------------------------------------------------------
+
+
+def _certified(det, bound, exact) -> np.ndarray:
+    """Signs of ``det`` where ``|det| > bound`` (or the bound is 0, when every
+    product is exactly 0); ``exact(rows)`` for the others."""
+    out = _sign(det)
+    unsure = np.abs(det) <= bound
+    unsure &= bound > 0
+    if unsure.any():
+        rows = np.flatnonzero(unsure)
+        out[rows] = exact(rows)
+    return out
+
+
+def orient3d(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """(k,) int8 exact sign of ``det[a - d; b - d; c - d]`` for (k, 3) rows.
+
+    Positive when ``d`` sees ``a, b, c`` clockwise, i.e. ``d`` lies below the
+    plane of the counter-clockwise ``a, b, c`` (Shewchuk's convention).
+
+    Examples
+    --------
+    >>> o, x, y, z = np.eye(4, 3, -1)[[0, 1, 2, 3]]
+    >>> orient3d(x[None], y[None], z[None], o[None]).tolist()
+    [1]
+    """
+    ad, bd, cd = a - d, b - d, c - d
+    bc, cb = bd[:, 0] * cd[:, 1], cd[:, 0] * bd[:, 1]
+    ca, ac = cd[:, 0] * ad[:, 1], ad[:, 0] * cd[:, 1]
+    ab, ba = ad[:, 0] * bd[:, 1], bd[:, 0] * ad[:, 1]
+    det = ad[:, 2] * (bc - cb) + bd[:, 2] * (ca - ac) + cd[:, 2] * (ab - ba)
+    perm = (
+        (np.abs(bc) + np.abs(cb)) * np.abs(ad[:, 2])
+        + (np.abs(ca) + np.abs(ac)) * np.abs(bd[:, 2])
+        + (np.abs(ab) + np.abs(ba)) * np.abs(cd[:, 2])
+    )
+    return _certified(
+        det, _O3_BOUND * perm, lambda r: _orient3d_exact(a[r], b[r], c[r], d[r])
+    )
+
+
+def orient2d(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """(k,) int8 exact sign of ``det[a - c; b - c]`` for (k, 2) rows:
+    positive when ``a, b, c`` turn counter-clockwise.
+
+    Examples
+    --------
+    >>> orient2d(np.array([[0.0, 0]]), np.array([[1.0, 0]]), np.array([[0, 1.0]]))
+    array([1], dtype=int8)
+    """
+    left = (a[:, 0] - c[:, 0]) * (b[:, 1] - c[:, 1])
+    right = (a[:, 1] - c[:, 1]) * (b[:, 0] - c[:, 0])
+    bound = _O2_BOUND * (np.abs(left) + np.abs(right))
+    return _certified(left - right, bound, lambda r: _orient2d_exact(a[r], b[r], c[r]))
+
+
+# ---------------------------------------------------------------------------
+# Triangles
+# ---------------------------------------------------------------------------
+
+
+def _keep(k):
+    """The two coordinates kept when axis ``k`` is dropped (cyclic order, so
+    the projected orientation is the sign of the normal's ``k`` component)."""
+    return (k + 1) % 3, (k + 2) % 3
+
+
+def triangle_frames(corners: np.ndarray, cross: np.ndarray):
+    """What every pair test needs of each triangle, and which have no area.
+
+    Parameters
+    ----------
+    corners : (m, 3, 3) ndarray of float64
+        Each triangle's corners, centred.
+    cross : (m, 3) ndarray of float64
+        ``(p1 - p0) x (p2 - p0)`` as ``_triangles.triangle_cross`` computes it.
+
+    Returns
+    -------
+    frames : (m, 7) ndarray of float64
+        The cross product, the permanents bounding its components' rounding
+        (``|u_y v_z| + |u_z v_y|``, ...) and the dropped axis of the
+        projection the triangle is tested in: one where its orientation is
+        certainly not zero (the largest such component).
+    flat : (m,) ndarray of bool
+        The triangle's three projected orientations are all exactly zero: its
+        corners are collinear or coincide (no area).
+    """
+    m = corners.shape[0]
+    u = corners[:, 1] - corners[:, 0]
+    v = corners[:, 2] - corners[:, 0]
+    frames = np.empty((m, 7))
+    frames[:, :3] = cross
+    size = np.abs(cross)
+    for k in range(3):
+        i, j = _keep(k)
+        perm = np.abs(u[:, i] * v[:, j]) + np.abs(u[:, j] * v[:, i])
+        frames[:, 3 + k] = perm
+        # A component within its bound is not known to be nonzero.
+        size[:, k][size[:, k] <= _O2_BOUND * perm] = 0.0
+    axis = np.argmax(size, axis=1)
+    unsure = np.flatnonzero(np.take_along_axis(size, axis[:, None], 1)[:, 0] == 0)
+    flat = np.zeros(m, dtype=bool)
+    if unsure.size:  # no component certified: decide them exactly
+        c = corners[unsure]
+        exact = np.stack(
+            [
+                _orient2d_exact(*(c[:, q][:, _keep(k)] for q in (1, 2, 0)))
+                for k in range(3)
+            ],
+            axis=1,
+        )
+        flat[unsure] = (exact == 0).all(axis=1)
+        axis[unsure] = np.argmax(exact != 0, axis=1)
+    frames[:, 6] = axis
+    return frames, flat
+
+
+def plane_sides(points, triangles, frames, t, p) -> np.ndarray:
+    """(k,) int8 exact side of point ``p[r]`` of the plane of triangle
+    ``t[r]``: the sign of ``(p - p0) . ((p1 - p0) x (p2 - p0))``."""
+    tri = np.take(triangles, t, axis=0)
+    f = np.take(frames, t, axis=0)
+    pp = np.take(points, p, axis=0)
+    w = pp - np.take(points, tri[:, 0], axis=0)
+    det = w[:, 0] * f[:, 0] + w[:, 1] * f[:, 1] + w[:, 2] * f[:, 2]
+    bound = np.abs(w[:, 0]) * f[:, 3] + np.abs(w[:, 1]) * f[:, 4]
+    bound += np.abs(w[:, 2]) * f[:, 5]
+    bound *= _O3_BOUND
+
+    def exact(r):
+        q = tri[r]
+        c = [np.take(points, q[:, i], axis=0) for i in (1, 2, 0)]
+        return _orient3d_exact(pp[r], c[0], c[1], c[2])
+
+    return _certified(det, bound, exact)
+
+
+def _in_plane(points, triangles, frames, t, p, q) -> np.ndarray:
+    """Closed segment ``p q`` meets closed triangle ``t``, all in one plane:
+    an end inside, or a proper or touching crossing of an edge (a collinear
+    overlap with an edge always shows as one of those, see the module)."""
+    k = np.take(frames[:, 6], t).astype(np.int64)
+    keep = np.stack([(k + 1) % 3, (k + 2) % 3], axis=1)
+
+    def flat(idx):
+        return np.take_along_axis(np.take(points, idx, axis=0), keep, axis=1)
+
+    tri = np.take(triangles, t, axis=0)
+    c = [flat(tri[:, i]) for i in range(3)]
+    p2, q2 = flat(p), flat(q)
+    hit = np.zeros(t.shape[0], dtype=bool)
+    for end in (p2, q2):
+        s = [orient2d(c[i], c[(i + 1) % 3], end) for i in range(3)]
+        hit |= ((s[0] >= 0) & (s[1] >= 0) & (s[2] >= 0)) | (
+            (s[0] <= 0) & (s[1] <= 0) & (s[2] <= 0)
+        )
+    for i in range(3):
+        r, s = c[i], c[(i + 1) % 3]
+        o1, o2 = orient2d(p2, q2, r), orient2d(p2, q2, s)
+        o3, o4 = orient2d(r, s, p2), orient2d(r, s, q2)
+        hit |= (o1 * o2 <= 0) & (o3 * o4 <= 0) & ((o1 != 0) | (o2 != 0))
+    return hit
+
+
+def _segment_meets(points, triangles, frames, t, p, q, sp, sq) -> np.ndarray:
+    """Closed segment ``p q`` (vertex indices) meets closed triangle ``t``,
+    given the sides ``sp, sq`` of its ends from the triangle's plane."""
+    out = np.zeros(t.shape[0], dtype=bool)
+    live = np.flatnonzero(sp * sq <= 0)
+    if live.size == 0:
+        return out
+    t, p, q, sp, sq = t[live], p[live], q[live], sp[live], sq[live]
+    coplanar = (sp == 0) & (sq == 0)
+    cop = np.flatnonzero(coplanar)
+    if cop.size:
+        out[live[cop]] = _in_plane(points, triangles, frames, t[cop], p[cop], q[cop])
+    cut = np.flatnonzero(~coplanar)
+    if cut.size:
+        tri = np.take(triangles, t[cut], axis=0)
+        c = [np.take(points, tri[:, i], axis=0) for i in range(3)]
+        pp = np.take(points, p[cut], axis=0)
+        qq = np.take(points, q[cut], axis=0)
+        s = [orient3d(pp, qq, c[i], c[(i + 1) % 3]) for i in range(3)]
+        out[live[cut]] = ((s[0] >= 0) & (s[1] >= 0) & (s[2] >= 0)) | (
+            (s[0] <= 0) & (s[1] <= 0) & (s[2] <= 0)
+        )
+    return out
+
+
+def _disjoint_cross(points, triangles, frames, i, j) -> np.ndarray:
+    """Pairs sharing no vertex: some edge of one meets the other."""
+    ti, tj = np.take(triangles, i, axis=0), np.take(triangles, j, axis=0)
+    si = np.stack(
+        [plane_sides(points, triangles, frames, j, ti[:, c]) for c in range(3)], 1
+    )
+    sj = np.stack(
+        [plane_sides(points, triangles, frames, i, tj[:, c]) for c in range(3)], 1
+    )
+    away = ((si > 0).all(1) | (si < 0).all(1)) | ((sj > 0).all(1) | (sj < 0).all(1))
+    out = np.zeros(i.shape[0], dtype=bool)
+    live = np.flatnonzero(~away)
+    for tri, other, side in ((ti, j, si), (tj, i, sj)):
+        for c in range(3):
+            d = (c + 1) % 3
+            rows = live[~out[live]]
+            out[rows] = _segment_meets(
+                points,
+                triangles,
+                frames,
+                other[rows],
+                tri[rows, c],
+                tri[rows, d],
+                side[rows, c],
+                side[rows, d],
+            )
+    return out
+
+
+def _vertex_cross(points, triangles, frames, i, j, match) -> np.ndarray:
+    """Pairs sharing one vertex: the edge opposite it in one meets the other."""
+    out = np.zeros(i.shape[0], dtype=bool)
+    for t, other, pos in ((i, j, match.any(2)), (j, i, match.any(1))):
+        at = np.argmax(pos, axis=1)
+        tri = np.take(triangles, t, axis=0)
+        rows = np.arange(t.shape[0])
+        p, q = tri[rows, (at + 1) % 3], tri[rows, (at + 2) % 3]
+        sp = plane_sides(points, triangles, frames, other, p)
+        sq = plane_sides(points, triangles, frames, other, q)
+        live = np.flatnonzero(~out)
+        out[live] = _segment_meets(
+            points, triangles, frames, other[live], p[live], q[live], sp[live], sq[live]
+        )
+    return out
+
+
+def _edge_cross(points, triangles, frames, i, j, match) -> np.ndarray:
+    """Pairs sharing an edge: coplanar, third corners on one side of it."""
+    rows = np.arange(i.shape[0])
+    ti, tj = np.take(triangles, i, axis=0), np.take(triangles, j, axis=0)
+    ci = np.argmin(match.any(2), axis=1)  # the corner of i not shared
+    cj = np.argmin(match.any(1), axis=1)
+    a, b = ti[rows, (ci + 1) % 3], ti[rows, (ci + 2) % 3]
+    c, d = ti[rows, ci], tj[rows, cj]
+    out = plane_sides(points, triangles, frames, i, d) == 0
+    live = np.flatnonzero(out)
+    if live.size:
+        k = np.take(frames[:, 6], i[live]).astype(np.int64)
+        keep = np.stack([(k + 1) % 3, (k + 2) % 3], axis=1)
+
+        def flat(idx):
+            return np.take_along_axis(np.take(points, idx, axis=0), keep, axis=1)
+
+        pa, pb = flat(a[live]), flat(b[live])
+        out[live] = orient2d(pa, pb, flat(c[live])) == orient2d(pa, pb, flat(d[live]))
+    return out
+
+
+def pair_table(corners: np.ndarray, frames: np.ndarray):
+    """(m, 8) float64 rows for :func:`may_cross`: the first corner, the cross
+    product, the largest of its rounding permanents times the error bound,
+    and the box's extents summed (``|dx| + |dy| + |dz|``)."""
+    table = np.empty((corners.shape[0], 8))
+    table[:, 0:3] = corners[:, 0]
+    table[:, 3:6] = frames[:, :3]
+    np.maximum(frames[:, 3], frames[:, 4], out=table[:, 6])
+    np.maximum(table[:, 6], frames[:, 5], out=table[:, 6])
+    table[:, 6] *= _O3_BOUND
+    lo = np.minimum(np.minimum(corners[:, 0], corners[:, 1]), corners[:, 2])
+    hi = np.maximum(np.maximum(corners[:, 0], corners[:, 1]), corners[:, 2])
+    hi -= lo
+    table[:, 7] = hi[:, 0] + hi[:, 1] + hi[:, 2]
+    table[:, 7] *= 1.0 + 2.0**-48  # covers the rounding of the extents
+    return table
+
+
+def _separated(points, table, i, tj, j, free):
+    """The ``free`` corners of ``j`` it does not share with ``i`` lie all
+    certainly on one side of the plane of ``i``.
+
+    The bound is looser than :func:`plane_sides`' (the largest permanent for
+    all three components, and the corner's offset bounded by the two boxes'
+    extents, which overlap), so it costs one comparison per corner; a corner
+    on the plane, a shared one too, counts on neither side.
+    """
+    gi = np.take(table, i, axis=0)
+    bound = np.take(table[:, 7], j)
+    bound += gi[:, 7]
+    bound *= gi[:, 6]
+    above = np.zeros(i.shape[0], dtype=np.int8)
+    below = np.zeros(i.shape[0], dtype=np.int8)
+    for c in range(3):
+        w = np.take(points, tj[:, c], axis=0)
+        w -= gi[:, 0:3]
+        det = w[:, 0] * gi[:, 3]
+        det += w[:, 1] * gi[:, 4]
+        det += w[:, 2] * gi[:, 5]
+        above += det > bound
+        det += bound
+        below += det < 0
+    return (above == free) | (below == free)
+
+
+def may_cross(points, table, triangles, i, j) -> np.ndarray:
+    """(k,) bool: a cheap certified rejection fails, so the pair needs
+    :func:`pairs_cross`.
+
+    A pair cannot cross when the corners of one that it does not share lie
+    all strictly on one side of the other's plane: the first then meets that
+    plane only in the shared vertices, or not at all.
+    """
+    ti, tj = np.take(triangles, i, axis=0), np.take(triangles, j, axis=0)
+    shared = np.zeros(i.shape[0], dtype=np.int8)
+    for a in range(3):
+        shared += (
+            (ti[:, a] == tj[:, 0]) | (ti[:, a] == tj[:, 1]) | (ti[:, a] == tj[:, 2])
+        )
+    free = 3 - shared
+    keep = ~_separated(points, table, i, tj, j, free)
+    keep &= free > 0
+    rest = np.flatnonzero(keep)
+    if rest.size:
+        keep[rest] = ~_separated(points, table, j[rest], ti[rest], i[rest], free[rest])
+    keep |= free == 0
+    return keep
+
+
+def pairs_cross(points, triangles, frames, i, j) -> np.ndarray:
+    """(k,) bool: triangles ``i[r]`` and ``j[r]`` cross.
+
+    Parameters
+    ----------
+    points : (n, 3) ndarray of float64
+        Centred coordinates.
+    triangles : (m, 3) ndarray of int64
+        Welded triangles, none without area (see :func:`triangle_frames`).
+    frames : (m, 7) ndarray of float64
+        From :func:`triangle_frames`.
+    i, j : (k,) ndarray of int64
+        Candidate pairs, ``i != j``.
+
+    Returns
+    -------
+    cross : (k,) ndarray of bool
+        They meet somewhere other than the vertices or the edge they share:
+        see the module docstring for the cases.
+    """
+    ti, tj = np.take(triangles, i, axis=0), np.take(triangles, j, axis=0)
+    match = ti[:, :, None] == tj[:, None, :]
+    shared = match.sum(axis=(1, 2))
+    out = shared == 3
+    for k, test in ((0, _disjoint_cross), (1, _vertex_cross), (2, _edge_cross)):
+        rows = np.flatnonzero(shared == k)
+        if rows.size:
+            args = (points, triangles, frames, i[rows], j[rows])
+            out[rows] = test(*args) if k == 0 else test(*args, match[rows])
+    return out

@@ -1,0 +1,266 @@
+"""Self-intersections: the pairs of triangles of a mesh that cross.
+
+A broad phase on a uniform grid of cells finds the pairs whose bounding boxes
+overlap; an exact narrow phase (``_tritri``) decides each.  Both run on whole
+arrays, chunked to bound memory; nothing loops over triangles in Python.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geoml_math._numeric import DEFAULT_PRECISION, INDEX
+from geoml_math._triangles import triangle_cross
+from geoml_math._tritri import may_cross, pair_table, pairs_cross, triangle_frames
+from geoml_math._validation import as_mesh
+from geoml_math.geometry._weld import check_precision, weld_representatives
+
+__all__: list[str] = []  # crossing_pairs is package-internal (the report's)
+
+# Candidate pairs decided per chunk (bounds the memory of the narrow phase).
+_PAIR_CHUNK = 1 << 18  # about the size that stays in cache
+# Most (triangle, cell) records per triangle before the cells are made larger.
+_RECORDS_PER_TRIANGLE = 6
+# The grid's cell side over the median box size: 2 puts nearly every box in
+# at most two cells per axis (about 3 records a triangle on a surface) at the
+# price of a few more pairs per cell than a side of 1 (6 records).
+_CELL_SIDE = 2.0
+
+
+def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndarray:
+    """The pairs of triangles that cross each other.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like of float
+    triangles : (m, 3) array_like of int
+    precision : int, optional
+        Decimal places vertices are welded to (see :func:`weld`): copies of a
+        vertex count as one shared vertex.
+
+    Returns
+    -------
+    pairs : (k, 2) ndarray of int64
+        Rows ``(i, j)``, ``i < j``, sorted lexicographically, of triangles
+        that meet somewhere other than what they share: sharing no welded
+        vertex and touching or crossing anywhere; sharing one vertex and
+        meeting elsewhere too; sharing an edge and meeting off it (folded
+        onto each other, overlapping in one plane).  Two copies of one
+        triangle (the same three welded vertices, either winding) overlap
+        everywhere and count.  Triangles that only touch along a shared edge,
+        or at a shared vertex, do not.
+
+    See Also
+    --------
+    weld : which vertices are one.
+
+    Notes
+    -----
+    Triangles without area take part in no pair: those repeating a welded
+    vertex (the degenerate faces) and those whose three corners are
+    collinear (decided exactly).  A segment has no sides, and these faces are
+    reported, and removed by ``clean``, as degenerate faces and slivers.
+
+    The coordinates are centred on the bounding-box centre of the vertices
+    the triangles use, in float64, and every decision is then the exact sign
+    of an orientation determinant (``orient3d``, or ``orient2d`` in a
+    coordinate plane for coplanar triangles): computed in floating point,
+    certified by Shewchuk's static error bound, and recomputed in exact
+    integer arithmetic on the few rows the bound cannot certify (touching,
+    coplanar neighbours).  So the answer is exact for the centred
+    coordinates, at mine-grid offsets too; centring itself is exact wherever
+    the span of the coordinates is small beside their offset (Sterbenz), and
+    otherwise rounds by at most half a unit in the last place of the largest
+    coordinate.  A floating-point test with a tolerance would instead call
+    the many exactly coplanar neighbours of a flat bench crossing or not by
+    chance; exact signs are what libigl's and CGAL's predicates give too.
+
+    The broad phase registers each triangle's box in the cells of a uniform
+    grid (side about the median box size, made larger while the records would
+    exceed a few per triangle) and keeps each pair of boxes that overlap once,
+    in the cell holding the lowest corner of their overlap.  The narrow phase
+    (module ``_tritri``) reduces every case to closed segment-triangle tests.
+
+    References
+    ----------
+    .. [Shewchuk1997] J. R. Shewchuk, "Adaptive precision floating-point
+       arithmetic and fast robust geometric predicates", Discrete &
+       Computational Geometry 18 (1997) 305-363.
+
+    Examples
+    --------
+    Two triangles crossing like the links of a chain, and a third far away:
+
+    >>> pts = [[0, 0, 0], [2, 0, 0], [0, 2, 0],
+    ...        [0.5, 0.5, -1], [0.5, 0.5, 1], [3, 3, 0],
+    ...        [9, 9, 9], [10, 9, 9], [9, 10, 9]]
+    >>> crossing_pairs(pts, [[0, 1, 2], [3, 4, 5], [6, 7, 8]]).tolist()
+    [[0, 1]]
+    """
+    pts, tri = as_mesh(points, triangles)
+    precision = check_precision(precision)
+    none = np.zeros((0, 2), dtype=INDEX)
+    if tri.shape[0] < 2:
+        return none
+    welded = np.take(weld_representatives(pts, precision), tri)
+    used = np.take(pts, welded.reshape(-1), axis=0)
+    centred = pts - 0.5 * (used.min(axis=0) + used.max(axis=0))
+    del used
+    corners = np.take(centred, welded, axis=0)  # (m, 3, 3)
+    frames, flat = triangle_frames(corners, triangle_cross(centred, welded))
+    keep = np.flatnonzero(~flat)
+    if keep.size < 2:
+        return none
+    corners = corners[keep]
+    lo = np.minimum(np.minimum(corners[:, 0], corners[:, 1]), corners[:, 2]).T
+    hi = np.maximum(np.maximum(corners[:, 0], corners[:, 1]), corners[:, 2]).T
+    first, width, count = _cells(lo, hi)
+    # Number the triangles along a Morton curve of their lowest cells, so
+    # that the pairs' gathers stay in cache.
+    order = np.argsort(_morton(first))
+    keep = np.take(keep, order)
+    welded, frames = np.take(welded, keep, axis=0), np.take(frames, keep, axis=0)
+    table = pair_table(np.take(corners, order, axis=0), frames)
+    del corners
+    lo, hi = np.ascontiguousarray(lo[:, order]), np.ascontiguousarray(hi[:, order])
+    first, width, count = first[:, order], width[:, order], np.take(count, order)
+    found = []
+    for i, j in _box_pairs(lo, hi, _records(first, width, count)):
+        live = np.flatnonzero(may_cross(centred, table, welded, i, j))
+        i, j = i[live], j[live]
+        hit = pairs_cross(centred, welded, frames, i, j)
+        if hit.any():
+            found.append(np.stack([i[hit], j[hit]]))
+    if not found:
+        return none
+    pairs = np.take(keep, np.concatenate(found, axis=1).T)
+    pairs.sort(axis=1)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def _cells(lo, hi):
+    """Each box's lowest cell and its number of cells along each axis
+    ((3, m) int64), on a grid whose cells are made larger until the boxes
+    cover no more than a few cells each."""
+    m = lo.shape[1]
+    origin = lo.min(axis=1, keepdims=True)
+    span = float((hi.max(axis=1, keepdims=True) - origin).max())
+    size = _CELL_SIDE * float(np.median((hi - lo).max(axis=0)))
+    # No more than 2**20 cells along an axis: the keys pack into 63 bits.
+    size = max(size, span * 2.0**-20, np.finfo(float).tiny)
+    while True:
+        first = np.floor((lo - origin) / size).astype(INDEX)
+        width = np.floor((hi - origin) / size).astype(INDEX)
+        width -= first
+        width += 1
+        count = width[0] * width[1] * width[2]
+        if count.sum() <= _RECORDS_PER_TRIANGLE * m + 1024:
+            return first, width, count
+        size *= 2.0
+
+
+def _records(first, width, count):
+    """(triangle, low-corner bits) of every cell each box covers, sorted by
+    the cells' Morton keys, and the keys.
+
+    Bit ``a`` says the cell is the box's lowest along axis ``a``.  Boxes at
+    most two cells wide (nearly all) are expanded by the eight offsets,
+    keying each from the box's lowest cell and the one above it per axis;
+    the rest cell by cell.
+    """
+    small = (width[0] <= 2) & (width[1] <= 2) & (width[2] <= 2)
+    spread = [[_spread(first[a]), _spread(first[a] + 1)] for a in range(3)]
+    tris, keys, bits = [], [], []
+    for off in np.ndindex(2, 2, 2):
+        sel = small.copy()
+        for a in range(3):
+            if off[a]:
+                sel &= width[a] == 2
+        sel = np.flatnonzero(sel)
+        key = np.take(spread[0][off[0]], sel)
+        key |= np.take(spread[1][off[1]], sel) << 1
+        key |= np.take(spread[2][off[2]], sel) << 2
+        tris.append(sel)
+        keys.append(key)
+        bits.append(
+            np.full(sel.size, (1 - off[0]) + 2 * (1 - off[1]) + 4 * (1 - off[2]))
+        )
+    big = np.flatnonzero(~small)
+    if big.size:
+        tri, key, bit = _cell_by_cell(first[:, big], width[:, big], np.take(count, big))
+        tris.append(np.take(big, tri))
+        keys.append(key)
+        bits.append(bit)
+    key = np.concatenate(keys)
+    order = np.argsort(key, kind="stable")
+    tri = np.take(np.concatenate(tris), order)
+    return (
+        tri,
+        np.take(key, order),
+        np.take(np.concatenate(bits).astype(np.int8), order),
+    )
+
+
+def _cell_by_cell(first, width, count):
+    """_records' (triangle, key, bits) of boxes of any width, unsorted."""
+    m = first.shape[1]
+    tri = np.repeat(np.arange(m, dtype=INDEX), count)
+    step = np.arange(tri.size, dtype=INDEX)
+    step -= np.repeat(np.cumsum(count) - count, count)
+    key = np.zeros(tri.size, dtype=INDEX)
+    bits = np.zeros(tri.size, dtype=np.int8)
+    for a in range(3):
+        w = np.take(width[a], tri)
+        off = step % w if a < 2 else step
+        if a < 2:
+            step //= w
+        bits += (off == 0) * np.int8(1 << a)
+        off += np.take(first[a], tri)
+        key |= _spread(off) << a
+    return tri, key, bits
+
+
+def _spread(x):
+    """The bits of ``x`` (int64 below ``2**21``) two places apart: one axis
+    of a Morton key."""
+    x = x & 0x1FFFFF
+    x = (x | (x << 32)) & 0x1F00000000FFFF
+    x = (x | (x << 16)) & 0x1F0000FF0000FF
+    x = (x | (x << 8)) & 0x100F00F00F00F00F
+    x = (x | (x << 4)) & 0x10C30C30C30C30C3
+    x = (x | (x << 2)) & 0x1249249249249249
+    return x
+
+
+def _morton(cell):
+    """(r,) int64 Morton keys of (3, r) cell coordinates below ``2**21``."""
+    return _spread(cell[0]) | (_spread(cell[1]) << 1) | (_spread(cell[2]) << 2)
+
+
+def _box_pairs(lo, hi, records):
+    """Yield chunks ``(i, j)`` (int64) of the pairs of boxes that overlap
+    (closed), each pair once: in the cell holding the low corner of their
+    overlap."""
+    tri, key, bits = records
+    r = tri.size
+    if r < 2:
+        return
+    start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    group_end = np.repeat(np.r_[start[1:], r], np.diff(np.r_[start, r]))
+    partners = group_end - np.arange(r) - 1  # later records in the same cell
+    total = np.cumsum(partners)
+    cuts = np.searchsorted(total, np.arange(_PAIR_CHUNK, int(total[-1]), _PAIR_CHUNK))
+    for a, b in zip(np.r_[0, cuts], np.r_[cuts, r], strict=True):
+        n = partners[a:b]
+        if not n.sum():
+            continue
+        left = np.repeat(np.arange(a, b, dtype=INDEX), n)
+        right = left + 1 + np.arange(left.size, dtype=INDEX)
+        right -= np.repeat(np.cumsum(n) - n, n)
+        ok = (np.take(bits, left) | np.take(bits, right)) == 7
+        i, j = np.take(tri, left[ok]), np.take(tri, right[ok])
+        ok = np.ones(i.size, dtype=bool)
+        for x in range(3):
+            ok &= np.take(lo[x], i) <= np.take(hi[x], j)
+            ok &= np.take(lo[x], j) <= np.take(hi[x], i)
+        yield i[ok], j[ok]

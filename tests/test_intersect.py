@@ -1,0 +1,405 @@
+"""Self-intersections: crossing_pairs on constructed meshes with the crossings
+at known places, its invariances, and libigl's exact routine as a peer."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import igl.predicates
+import numpy as np
+import pytest
+from geoml_math.adapters import read_dxf, read_mesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from geoml_math.geometry._intersect import crossing_pairs
+from geoml_math.geometry._weld import weld_representatives
+from tests._meshes import box, icosphere, read_only, soup
+
+REAL = sorted(
+    p
+    for p in (Path(__file__).parent.parent / "fixtures" / "real").iterdir()
+    if p.suffix != ".md"
+)
+MINE_GRID = np.array([5.5e5, 6.0e6, 1.2e3])
+OFFSETS = [np.zeros(3), MINE_GRID]
+
+
+def pairs(points, triangles, **kw):
+    return crossing_pairs(points, triangles, **kw).tolist()
+
+
+def two_boxes(offset=0.0):
+    """A unit box and one shifted by half a unit along the diagonal."""
+    p1, t1 = box()
+    p2, t2 = box((0.5, 0.5, 0.5), (1.5, 1.5, 1.5))
+    return np.vstack([p1, p2]) + offset, np.vstack([t1, t2 + 8])
+
+
+# Two triangles crossing like the links of a chain.
+LINKS = (
+    np.array(
+        [[0, 0, 0], [2, 0, 0], [0, 2, 0], [0.5, 0.5, -1], [0.5, 0.5, 1], [3, 3, 0]]
+    ),
+    np.array([[0, 1, 2], [3, 4, 5]]),
+)
+
+
+# ---------------------------------------------------------------------------
+# Constructed meshes
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+def test_two_interpenetrating_boxes_cross_where_their_faces_pass(offset):
+    points, triangles = two_boxes(offset)
+    found = crossing_pairs(points, triangles)
+    # The three faces of the first box through (1, 1, 1) meet the three of
+    # the second through (0.5, 0.5, 0.5): each pair of perpendicular faces
+    # (one per box) in a segment, two triangles each.
+    assert found.shape == (18, 2)
+    assert (found[:, 0] < 12).all() and (found[:, 1] >= 12).all()
+    assert found.tolist() == sorted(found.tolist())
+    assert found.tolist() == pairs(*two_boxes())
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+def test_a_fin_through_one_triangle_of_a_square_crosses_that_triangle_only(offset):
+    points = np.array(
+        [
+            [0, 0, 0],
+            [1, 0, 0],
+            [1, 1, 0],
+            [0, 1, 0],
+            [0.8, 0.1, -1],
+            [0.8, 0.5, -1],
+            [0.8, 0.3, 1],
+        ]
+    )
+    triangles = [[0, 1, 2], [0, 2, 3], [4, 5, 6]]
+    assert pairs(points + offset, triangles) == [[0, 2]]
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+def test_two_triangles_crossing_like_chain_links(offset):
+    assert pairs(LINKS[0] + offset, LINKS[1]) == [[0, 1]]
+
+
+def test_sharing_a_vertex_and_crossing_elsewhere_counts():
+    points = np.array([[0, 0, 0], [2, 0, 0], [0, 2, 0], [1, 1, -1], [1, 1, 1]], float)
+    assert pairs(points, [[0, 1, 2], [0, 3, 4]]) == [[0, 1]]
+
+
+def test_sharing_only_a_vertex_does_not_count():
+    points = np.array([[0, 0, 0], [2, 0, 0], [0, 2, 0], [-1, -1, 1], [-1, 1, 1]], float)
+    assert pairs(points, [[0, 1, 2], [0, 3, 4]]) == []
+
+
+def test_sharing_a_vertex_with_an_edge_along_the_others_edge_counts():
+    # A T-junction: the edge 0-3 runs along part of the edge 0-2.
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 0, 2], [0, 0, 1], [0, 1, 1]], float)
+    assert pairs(points, [[0, 1, 2], [0, 3, 4]]) == [[0, 1]]
+
+
+@pytest.mark.parametrize(
+    ("third", "expected"),
+    [
+        ((0.5, 0.5, 0.0), [[0, 1]]),  # folded flat onto the first
+        ((0.5, -1.0, 0.0), []),  # a flat quad: the other side of the edge
+        ((0.5, 0.5, 1.0), []),  # a hinge
+        ((0.5, 0.5, -1e-12), []),  # nearly folded, but not in the plane
+    ],
+    ids=["folded", "flat-quad", "hinge", "nearly-folded"],
+)
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+def test_sharing_an_edge_counts_only_when_folded_onto_each_other(
+    third, expected, offset
+):
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], third], float)
+    if offset.any() and third[2] == -1e-12:
+        pytest.skip("-1e-12 is below the resolution at z = 1200")
+    # Either winding of the second triangle.
+    for second in ([1, 0, 3], [0, 1, 3]):
+        assert pairs(points + offset, [[0, 1, 2], second]) == expected
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+def test_coplanar_overlapping_triangles_cross(offset):
+    points = np.array(
+        [[0, 0, 0], [2, 0, 0], [0, 2, 0], [0.5, 0.5, 0], [3, 0.5, 0], [0.5, 3, 0]],
+        float,
+    )
+    assert pairs(points + offset, [[0, 1, 2], [3, 4, 5]]) == [[0, 1]]
+    apart = points.copy()
+    apart[3:, 0] += 5
+    assert pairs(apart + offset, [[0, 1, 2], [3, 4, 5]]) == []
+
+
+def test_one_triangle_inside_another_in_their_plane_crosses():
+    points = np.array(
+        [[0, 0, 0], [4, 0, 0], [0, 4, 0], [1, 1, 0], [2, 1, 0], [1, 2, 0]], float
+    )
+    assert pairs(points, [[0, 1, 2], [3, 4, 5]]) == [[0, 1]]
+
+
+def test_a_vertex_touching_a_face_counts_and_one_ulp_above_does_not():
+    z = MINE_GRID[2]
+    points = np.array(
+        [[0, 0, z], [4, 0, z], [0, 4, z], [1, 1, z], [2, 1, z + 1], [1, 2, z + 1]]
+    )
+    points[:, :2] += MINE_GRID[:2]
+    triangles = [[0, 1, 2], [3, 4, 5]]
+    assert pairs(points, triangles) == [[0, 1]]
+    points[3, 2] = np.nextafter(z, np.inf)
+    assert pairs(points, triangles) == []
+
+
+def test_an_inclined_touch_at_mine_grid_coordinates_is_decided_exactly():
+    # The plane x + y = const through three exactly representable points,
+    # and a fourth point exactly on it (and one unit in the last place off).
+    x0, y0, z0 = MINE_GRID
+    points = np.array(
+        [
+            [x0, y0, z0],
+            [x0 + 4, y0 - 4, z0],
+            [x0, y0, z0 + 4],
+            [x0 + 1, y0 - 1, z0 + 1],  # on the first triangle's plane, inside
+            [x0 + 3, y0, z0 + 1],
+            [x0 + 1, y0 + 2, z0 + 2],
+        ]
+    )
+    triangles = [[0, 1, 2], [3, 4, 5]]
+    assert pairs(points, triangles) == [[0, 1]]
+    points[3, 0] = np.nextafter(points[3, 0], np.inf)  # now off, on the far side
+    assert pairs(points, triangles) == []
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+def test_two_boxes_touching_along_an_edge_do_not_cross(offset):
+    p1, t1 = box()
+    p2, t2 = box((1, 1, 0), (2, 2, 1))  # shares the edge x = y = 1
+    points, triangles = np.vstack([p1, p2]) + offset, np.vstack([t1, t2 + 8])
+    assert pairs(points, triangles) == []
+    # So does the soup of the same triangles: copies weld to one vertex.
+    assert pairs(*soup(points, triangles)) == []
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+@pytest.mark.parametrize("mesh", ["box", "icosphere"])
+def test_a_clean_closed_surface_has_no_crossings(mesh, offset):
+    points, triangles = box() if mesh == "box" else icosphere(3)
+    assert pairs(points + offset, triangles) == []
+    assert pairs(*soup(points + offset, triangles)) == []
+
+
+def test_copies_within_the_weld_radius_count_as_shared():
+    points, triangles = soup(*box())
+    points += np.random.default_rng(0).uniform(-4e-7, 4e-7, points.shape)
+    assert pairs(points, triangles) == []
+    # Unwelded (precision 9: copies 1e-7 apart are separate vertices) the
+    # neighbours overlap or touch.
+    assert len(pairs(points, triangles, precision=9)) > 0
+
+
+def test_the_same_triangle_twice_crosses_in_either_winding():
+    points = LINKS[0]
+    assert pairs(points, [[0, 1, 2], [0, 1, 2]]) == [[0, 1]]
+    assert pairs(points, [[0, 1, 2], [2, 1, 0]]) == [[0, 1]]
+
+
+def test_triangles_without_area_take_part_in_no_pair():
+    points = np.vstack([LINKS[0], [[0.5, 0.5, -1], [0.5, 0.5, 0], [0.5, 0.5, 1]]])
+    # 2 repeats a vertex, 3 has three collinear corners; both pierce face 0.
+    triangles = [[0, 1, 2], [3, 4, 5], [3, 4, 4], [6, 7, 8]]
+    assert pairs(points, triangles) == [[0, 1]]
+
+
+def test_empty_and_single_triangle_meshes_have_no_pairs():
+    assert crossing_pairs(np.zeros((0, 3)), np.zeros((0, 3), int)).shape == (0, 2)
+    assert crossing_pairs(LINKS[0], [[0, 1, 2]]).dtype == np.int64
+
+
+def test_read_only_input_is_accepted_and_not_written():
+    points, triangles = read_only(*two_boxes())
+    assert len(pairs(points, triangles)) == 18
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"points": np.zeros((3, 2))}, ValueError, "points must be a"),
+        ({"triangles": [[0, 1, 9]]}, ValueError, "index vertex 9"),
+        ({"precision": 1.5}, TypeError, "precision"),
+    ],
+)
+def test_bad_input_is_named(kwargs, error, match):
+    args = {"points": LINKS[0], "triangles": LINKS[1], **kwargs}
+    with pytest.raises(error, match=match):
+        crossing_pairs(args.pop("points"), args.pop("triangles"), **args)
+
+
+# ---------------------------------------------------------------------------
+# Invariances
+# ---------------------------------------------------------------------------
+
+
+def _crossing_mesh():
+    """Two interpenetrating boxes, a folded neighbour and a piercing fin."""
+    points, triangles = two_boxes()
+    extra = np.array([[0.3, 0.3, 0], [0.7, 0.1, 0], [0.5, 0.5, -0.5], [0.5, 0.5, 0.5]])
+    points = np.vstack([points, extra])
+    n = len(points) - 4
+    triangles = np.vstack([triangles, [[0, 1, n], [n + 1, n + 2, n + 3]]])
+    return points, triangles
+
+
+def test_the_crossing_mesh_has_crossings_of_each_kind():
+    found = pairs(*_crossing_mesh())
+    assert [0, 24] in found and len(found) > 18
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.randoms(use_true_random=False))
+def test_pairs_follow_a_permutation_of_triangles_and_corners(rnd):
+    points, triangles = _crossing_mesh()
+    expected = {tuple(p) for p in pairs(points, triangles)}
+    perm = list(range(len(triangles)))
+    rnd.shuffle(perm)
+    perm = np.array(perm)
+    shuffled = triangles[perm]
+    # Turn each triangle's corners (keeping its winding) by a random amount.
+    turn = np.array([rnd.randrange(3) for _ in perm])
+    shuffled = np.take_along_axis(shuffled, (np.arange(3) + turn[:, None]) % 3, axis=1)
+    got = {tuple(sorted(perm[p])) for p in pairs(points, shuffled)}
+    assert got == expected
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.randoms(use_true_random=False), st.booleans())
+def test_pairs_do_not_depend_on_vertex_numbering_or_copies(rnd, offset):
+    points, triangles = _crossing_mesh()
+    points = points + (MINE_GRID if offset else 0)
+    expected = pairs(points, triangles)
+    order = list(range(len(points)))
+    rnd.shuffle(order)
+    order = np.array(order)
+    relabel = np.argsort(order)  # new index of each old vertex
+    assert pairs(points[order], relabel[triangles]) == expected
+    assert pairs(*soup(points, triangles)) == expected
+
+
+# ---------------------------------------------------------------------------
+# libigl's exact routine as a peer
+# ---------------------------------------------------------------------------
+
+
+def _load(path):
+    if path.suffix.lower() == ".dxf":
+        mesh = read_dxf(path)
+        return mesh.points, mesh.triangles
+    return read_mesh(path)
+
+
+def _igl_pairs(points, triangles):
+    """libigl's pairs on the same welded triangles (its predicates are exact;
+    it does not weld, so it is given the welded indices), those without area
+    left out as crossing_pairs leaves them out."""
+    welded = np.take(weld_representatives(points, 6), triangles)
+    keep = np.flatnonzero(_has_area(points, welded))
+    _, found, _ = igl.predicates.find_self_intersections(
+        np.ascontiguousarray(points), np.ascontiguousarray(welded[keep])
+    )
+    found = np.sort(keep[found], axis=1)
+    return {tuple(p) for p in found.tolist()}, welded
+
+
+def _has_area(points, welded):
+    cross = np.cross(
+        points[welded[:, 1]] - points[welded[:, 0]],
+        points[welded[:, 2]] - points[welded[:, 0]],
+    )
+    distinct = (welded[:, 0] != welded[:, 1]) & (welded[:, 1] != welded[:, 2])
+    return distinct & (welded[:, 0] != welded[:, 2]) & (np.abs(cross).max(axis=1) > 0)
+
+
+def _exact(v):
+    return [Fraction(x) for x in v]
+
+
+def _same_direction_edge(a, b):
+    edges = {(a[k], a[(k + 1) % 3]) for k in range(3)}
+    return any((b[k], b[(k + 1) % 3]) in edges for k in range(3))
+
+
+def _edges_overlap_beyond_a_shared_vertex(points, a, b):
+    """The two triangles share one vertex and an edge of one from it runs
+    along an edge of the other (a T-junction), decided in exact arithmetic."""
+    (v,) = set(a.tolist()) & set(b.tolist())
+    pv = _exact(points[v])
+    for p in set(a.tolist()) - {v}:
+        for q in set(b.tolist()) - {v}:
+            d1 = [x - y for x, y in zip(_exact(points[p]), pv, strict=True)]
+            d2 = [x - y for x, y in zip(_exact(points[q]), pv, strict=True)]
+            cross = [
+                d1[1] * d2[2] - d1[2] * d2[1],
+                d1[2] * d2[0] - d1[0] * d2[2],
+                d1[0] * d2[1] - d1[1] * d2[0],
+            ]
+            if not any(cross) and sum(x * y for x, y in zip(d1, d2, strict=True)) > 0:
+                return True
+    return False
+
+
+def _assert_agrees_with_libigl(points, triangles):
+    mine = {tuple(p) for p in pairs(points, triangles)}
+    theirs, welded = _igl_pairs(points, triangles)
+    for i, j in sorted(theirs - mine):
+        # libigl takes a shared edge for one only when the two triangles run
+        # it in opposite directions; otherwise its general test reports the
+        # contact along the shared edge itself.
+        assert _same_direction_edge(welded[i], welded[j]), (i, j)
+    for i, j in sorted(mine - theirs):
+        # libigl's shared-vertex test misses contact along collinear edges.
+        assert _edges_overlap_beyond_a_shared_vertex(points, welded[i], welded[j]), (
+            i,
+            j,
+        )
+    return mine, theirs
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+@pytest.mark.parametrize(
+    "build",
+    [two_boxes, _crossing_mesh, lambda: LINKS, lambda: icosphere(2)],
+    ids=["two-boxes", "crossing-mesh", "links", "icosphere"],
+)
+def test_constructed_meshes_agree_with_libigl(build, offset):
+    points, triangles = build()
+    mine, theirs = _assert_agrees_with_libigl(points + offset, triangles)
+    assert mine == theirs
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+@pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
+def test_real_fixtures_agree_with_libigl_but_where_the_definitions_differ(path, offset):
+    points, triangles = _load(path)
+    points = points + offset - (points.min(axis=0) if offset.any() else 0)
+    _assert_agrees_with_libigl(points, triangles)
+
+
+# Pairs found on the fixtures (reviewed: see the two differences above).
+EXPECTED_COUNTS = {
+    "gebco7510_49cl.stl": 1,
+    "joined_tetrahedra.obj": 1,
+    "not_convex.obj": 156,
+    "shafts_small.dxf": 51,
+    "soup.stl": 1248,
+    "teapot.stl": 56,
+    "wallhole.obj": 50,
+}
+
+
+@pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
+def test_real_fixture_counts(path):
+    assert len(pairs(*_load(path))) == EXPECTED_COUNTS.get(path.name, 0)
