@@ -217,10 +217,13 @@ def test_a_precision_that_is_not_an_integer_is_a_type_error():
         orient_consistently(*box(), precision=6.5)
 
 
+_ICO = icosphere(1)
+
+
 @settings(max_examples=15, deadline=None)
 @given(st.randoms(use_true_random=False), st.booleans())
 def test_the_answer_does_not_depend_on_the_order_of_the_triangles(rnd, offset):
-    p, t = icosphere(1)
+    p, t = _ICO
     if offset:
         p = p + MINE
     flip = np.array([rnd.random() < 0.3 for _ in range(len(t))])

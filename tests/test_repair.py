@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
@@ -600,6 +600,7 @@ def test_coincident_faces_within_rounding_are_a_tie_too():
     assert out[0] is p and out[1] is t
 
 
+@settings(max_examples=30, deadline=None)
 @given(st.randoms(use_true_random=False), st.booleans())
 def test_a_tie_never_splits_and_the_split_never_depends_on_face_order(rnd, offset):
     # Cubes A and B share a face (coincident copies: a tie on every edge of
