@@ -154,6 +154,11 @@ def _defect_rows(r: dict) -> list[tuple[str, ...]]:
             "" if not r["degenerate_faces"] else "triangles with no area",
         ),
         (
+            "sliver faces",
+            str(r["sliver_faces"]),
+            "" if not r["sliver_faces"] else "needles and caps: (almost) no area",
+        ),
+        (
             "twinned face groups",
             str(r["twinned_face_groups"]),
             ""
@@ -238,6 +243,7 @@ def print_clean(src, out, before, after, steps, remaining) -> None:
         ("open_edges", "open edges"),
         ("reversed_edges", "reversed edges"),
         ("degenerate_faces", "degenerate faces"),
+        ("sliver_faces", "sliver faces"),
         ("twinned_face_groups", "twinned face groups"),
         ("components", "components"),
         ("inward_components", "inward components"),
@@ -263,9 +269,10 @@ def print_clean(src, out, before, after, steps, remaining) -> None:
         "triangles; copied {split_vertices} vertices to split touching edges; "
         "flipped {flipped_triangles} triangles in {flipped_components} "
         "piece{s}; dropped {dropped_small_triangles} triangles in "
-        "{dropped_small_components} small components".format(
-            s="s" * (steps["flipped_components"] != 1), **steps
-        )
+        "{dropped_small_components} small components; slivers: split "
+        "{split_sliver_caps} caps into their neighbours, collapsed "
+        "{collapsed_sliver_edges} short edges, dropped {dropped_slivers} "
+        "triangles".format(s="s" * (steps["flipped_components"] != 1), **steps)
     )
     if remaining:
         print("  STILL:")

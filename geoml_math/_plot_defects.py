@@ -94,21 +94,13 @@ def _located(points: np.ndarray, triangles: np.ndarray, precision: int):
         "vertices": vertices,
         "open_edges": vertices[edges.vertices[found.open_edges]],
         "reversed_edges": vertices[np.column_stack([src[half], dst[half]])],
-        **{
-            key: vertices[edges.vertices[found.non_manifold_edges[pick]]]
-            for key, pick in _by_valence(edges.edge_count[found.non_manifold_edges])
-        },
+        "edges_on_3_faces": vertices[found.valence.edges_3],
+        "touching_edges": vertices[found.valence.edges_4],
+        "edges_on_5_or_more_faces": vertices[found.valence.edges_5_or_more],
         "degenerate_faces": vertices[welded[found.degenerate]],
         "twinned_faces": vertices[welded[found.twinned]],
     }
     return drawn, origin
-
-
-def _by_valence(valence: np.ndarray):
-    """(kind, mask) of the non-manifold edges on 3, on 4 and on 5+ faces."""
-    yield "edges_on_3_faces", valence == 3
-    yield "touching_edges", valence == 4
-    yield "edges_on_5_or_more_faces", valence >= 5
 
 
 def _draw_surface(ax, drawn: dict, wireframe) -> None:

@@ -16,6 +16,7 @@ from geoml_math._triangles import pieces, triangle_areas
 from geoml_math._validation import as_float, as_int, as_mesh
 from geoml_math.adapters._distance import point_mesh_distance
 from geoml_math.geometry._orient import orientation
+from geoml_math.geometry._slivers import drop_slivers
 from geoml_math.geometry._weld import weld_groups
 from geoml_math.validate import SurfaceReport, validate
 
@@ -96,6 +97,8 @@ def clean_surface(
     orient=True,
     min_area=None,
     min_triangles=None,
+    slivers=True,
+    **thresholds,
 ):
     """The repair ``geoml-math clean`` makes; never adds geometry.
 
@@ -114,6 +117,14 @@ def clean_surface(
         Drop components of smaller area.
     min_triangles : int, optional
         Drop components of fewer triangles.
+    slivers : bool
+        Remove the sliver faces (:func:`~geoml_math.geometry.drop_slivers`):
+        a cap by an edge flip with its neighbour across the long edge (or
+        dropped where that edge is open), a needle by collapsing its short
+        edge; a sliver no repair applies to stays.
+    **thresholds
+        ``area_ratio``, ``min_angle``, ``min_edge``: what a sliver is, as
+        for :func:`~geoml_math.geometry.sliver_faces`.
 
     Returns
     -------
@@ -132,7 +143,9 @@ def clean_surface(
     In order: :func:`~geoml_math.geometry.drop_degenerate_faces`, then
     :func:`~geoml_math.geometry.split_touching_edges`, then, per component
     (triangles connected through shared vertices once the touching edges are
-    split), orientation and the size filters.
+    split), orientation and the size filters, then the slivers.  No vertex
+    is added (but the copies of a split) or moved; a cap's neighbour split
+    in two is the one new pair of triangles, on existing vertices.
 
     Examples
     --------
@@ -155,6 +168,9 @@ def clean_surface(
         "flipped_components": 0,
         "dropped_small_components": 0,
         "dropped_small_triangles": 0,
+        "split_sliver_caps": 0,
+        "collapsed_sliver_edges": 0,
+        "dropped_slivers": 0,
     }
     p1, t1 = _g.drop_degenerate_faces(pts, tri, precision)
     kept = _kept_rows(tri, t1)
@@ -194,6 +210,12 @@ def clean_surface(
         steps["dropped_small_components"] = int((~keep_piece).sum())
         steps["dropped_small_triangles"] = int((~keep).sum())
         out_tri, kept = out_tri[keep], kept[keep]
+    if slivers and out_tri.shape[0]:
+        fixed = drop_slivers(out_pts, out_tri, precision=precision, **thresholds)
+        out_tri, kept = fixed.triangles, kept[fixed.source]
+        steps["split_sliver_caps"] = int(fixed.split)
+        steps["collapsed_sliver_edges"] = int(fixed.collapsed)
+        steps["dropped_slivers"] = int(fixed.dropped)
     return out_pts, out_tri, kept, steps
 
 

@@ -275,8 +275,9 @@ WHY_REMAINING = {
     "agrees, or on a piece that cannot be wound consistently (a Moebius strip)",
     "twinned_face_groups": "a twin copy is kept where dropping it would open a hole",
     "edges_on_3_faces": "a flap or fin: clean never moves or adds geometry",
-    "touching_edges": "split into pieces of their own, which still touch in "
-    "space (vertices are never moved, so a check welds them again)",
+    "touching_edges": "two pieces meet along the edge: clean gives each its "
+    "own copies of the edge's vertices where they alternate round it, but "
+    "vertices are never moved, so they still touch and a check welds them again",
     "edges_on_5_or_more_faces": "split where pieces alternate round the edge; "
     "they still touch in space",
     "degenerate_faces": "kept where dropping it would open a hole",

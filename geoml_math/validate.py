@@ -33,8 +33,14 @@ from geoml_math._triangles import (
 )
 from geoml_math._validation import as_mesh
 from geoml_math.geometry import bounding_box, single_valued
-from geoml_math.geometry._edges import EdgeTable, edge_table
+from geoml_math.geometry._edges import (
+    EdgeTable,
+    EdgeValence,
+    edge_table,
+    edge_valence_counts,
+)
 from geoml_math.geometry._repair import twin_groups
+from geoml_math.geometry._slivers import AREA_RATIO, MIN_ANGLE, sliver_faces
 from geoml_math.geometry._weld import check_precision, weld_groups
 
 __all__ = [
@@ -59,6 +65,7 @@ DEFECT_CODES = {
     "open_edges": ("open edge", "open edges"),
     "reversed_edges": ("reversed edge", "reversed edges"),
     "degenerate_faces": ("degenerate face", "degenerate faces"),
+    "sliver_faces": ("sliver face", "sliver faces"),
     "twinned_face_groups": ("twinned face group", "twinned face groups"),
     "edges_on_3_faces": ("edge on 3 faces", "edges on 3 faces"),
     "touching_edges": ("touching edge (on 4 faces)", "touching edges (on 4 faces)"),
@@ -119,9 +126,10 @@ class DefectLocations(NamedTuple):
     edges: EdgeTable
     #: (k,) int64: ids of the undirected edges on one triangle.
     open_edges: np.ndarray
-    #: (k,) int64: ids of the undirected edges on more than two triangles
-    #: (their valence is ``edges.edge_count``).
-    non_manifold_edges: np.ndarray
+    #: The edges on three, four and five or more triangles
+    #: (:func:`~geoml_math.geometry._edges.edge_valence_counts`), as pairs of
+    #: welded vertices (rows of ``vertices``).
+    valence: EdgeValence
     #: (k,) int64: one half-edge per directed edge walked more than once
     #: the same way (its first in input order), ascending.
     reversed_half_edges: np.ndarray
@@ -140,12 +148,8 @@ class DefectLocations(NamedTuple):
 
 def valence_counts(found: DefectLocations) -> dict[str, int]:
     """Non-manifold edges by valence: ``{"3": ..., "4": ..., "5+": ...}``."""
-    valence = found.edges.edge_count[found.non_manifold_edges]
-    return {
-        "3": int((valence == 3).sum()),
-        "4": int((valence == 4).sum()),
-        "5+": int((valence >= 5).sum()),
-    }
+    v = found.valence
+    return {"3": int(v.on_3), "4": int(v.on_4), "5+": int(v.on_5_or_more)}
 
 
 def defect_locations(
@@ -181,7 +185,7 @@ def defect_locations(
         welded=welded,
         edges=table,
         open_edges=np.flatnonzero(table.edge_count == 1),
-        non_manifold_edges=np.flatnonzero(table.edge_count > 2),
+        valence=edge_valence_counts(points[first], welded, precision=None),
         reversed_half_edges=repeated[np.sort(first_half)],
         degenerate=degenerate,
         twinned=twinned,
@@ -236,7 +240,7 @@ class ComponentReport:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SurfaceReport:
     """What :func:`validate` found on one surface; every field plain.
 
@@ -252,6 +256,10 @@ class SurfaceReport:
     degenerate_faces: int  #: Triangles with two corners on one vertex.
     twinned_face_groups: int  #: Groups of triangles on the same 3 vertices.
     twinned_faces: int  #: Triangles in those groups.
+    #: (k,) int64: the sliver faces (:func:`geoml_math.geometry.sliver_faces`:
+    #: three distinct welded corners, and collinear, flat, sharp or short),
+    #: ascending.
+    sliver_faces: np.ndarray = field(repr=False)
     #: Non-manifold edges by the number of triangles on them:
     #: ``{"3": ..., "4": ..., "5+": ...}`` (on four: two pieces touching).
     edge_valence: dict = field(repr=False)
@@ -312,6 +320,7 @@ class SurfaceReport:
             "open_edges": self.open_edges if require_closed else 0,
             "reversed_edges": self.reversed_edges,
             "degenerate_faces": self.degenerate_faces,
+            "sliver_faces": int(self.sliver_faces.size),
             "twinned_face_groups": self.twinned_face_groups,
             "edges_on_3_faces": self.edge_valence["3"],
             "touching_edges": self.edge_valence["4"],
@@ -334,6 +343,8 @@ class SurfaceReport:
             "open_edges": self.open_edges,
             "reversed_edges": self.reversed_edges,
             "degenerate_faces": self.degenerate_faces,
+            "sliver_faces": int(self.sliver_faces.size),
+            "sliver_face_ids": self.sliver_faces.tolist(),
             "twinned_face_groups": self.twinned_face_groups,
             "twinned_faces": self.twinned_faces,
             "edge_valence": dict(self.edge_valence),
@@ -431,7 +442,15 @@ def _centred_measures(vertices, triangles, labels, count):
     )
 
 
-def validate(points, triangles, *, precision=DEFAULT_PRECISION) -> SurfaceReport:
+def validate(
+    points,
+    triangles,
+    *,
+    precision=DEFAULT_PRECISION,
+    area_ratio=AREA_RATIO,
+    min_angle=MIN_ANGLE,
+    min_edge=None,
+) -> SurfaceReport:
     """Validate a triangulated surface: its defects, components and volume.
 
     Parameters
@@ -443,6 +462,11 @@ def validate(points, triangles, *, precision=DEFAULT_PRECISION) -> SurfaceReport
     precision : int, default 6
         Decimal places vertices are welded to, as in
         :func:`geoml_math.geometry.weld`.
+    area_ratio, min_angle, min_edge : float
+        What a sliver face is, as for :func:`geoml_math.geometry.sliver_faces`
+        (area under ``area_ratio`` times the longest edge squared, smallest
+        angle under ``min_angle`` degrees, shortest edge under ``min_edge``,
+        by default ten units of the weld's last place; 0 turns a test off).
 
     Returns
     -------
@@ -485,6 +509,14 @@ def validate(points, triangles, *, precision=DEFAULT_PRECISION) -> SurfaceReport
         used = found.vertices[np.unique(found.welded)]
         box, diagonal = bounding_box(used)
         box = np.asarray(box, dtype=FLOAT)
+    slivers = sliver_faces(
+        pts,
+        tri,
+        area_ratio=area_ratio,
+        min_angle=min_angle,
+        min_edge=min_edge,
+        precision=precision,
+    )
     comps = component_reports(found.vertices, found.welded, found.labels, found.pieces)
     return SurfaceReport(
         vertices=int(pts.shape[0]),
@@ -495,6 +527,7 @@ def validate(points, triangles, *, precision=DEFAULT_PRECISION) -> SurfaceReport
         degenerate_faces=int(found.degenerate.sum()),
         twinned_face_groups=found.twin_groups,
         twinned_faces=int(found.twinned.sum()),
+        sliver_faces=np.flatnonzero(slivers.sliver).astype(INDEX, copy=False),
         edge_valence=valence_counts(found),
         components=comps,
         single_valued=bool(single_valued(pts, tri)),

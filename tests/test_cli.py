@@ -310,7 +310,7 @@ def test_clean_splits_touching_edges_by_appending_vertex_copies(capsys, tmp_path
     # The pieces still touch in space: a check of OUT welds them again, so
     # the touching edge remains, and clean says so and why (exit 1).
     assert status == 1
-    assert "1 touching edge (on 4 faces): split into pieces of their own" in text
+    assert "1 touching edge (on 4 faces): two pieces meet along the edge" in text
     src_pts, src_tri = read_mesh(BUILT / "cubes_touching.obj")
     pts, tri = read_mesh(out)
     assert pts.shape == (16 + 2, 3)
@@ -326,9 +326,10 @@ def test_clean_never_adds_geometry(capsys, tmp_path):
     src_pts, src_tri = read_mesh(REAL / "wallhole.obj")
     pts, tri = read_mesh(out)
     assert tri.shape[0] <= src_tri.shape[0]
-    before = {frozenset(map(tuple, c)) for c in src_pts[src_tri].tolist()}
-    after = {frozenset(map(tuple, c)) for c in pts[tri].tolist()}
-    assert after <= before
+    # Every corner is a vertex of the input: nothing added, nothing moved.
+    # (A sliver cap is removed by an edge flip with its neighbour, issue 14,
+    # so the triangles themselves may be new ones on the old vertices.)
+    assert {tuple(p) for p in pts[tri.reshape(-1)]} <= {tuple(p) for p in src_pts}
 
 
 @pytest.mark.parametrize(
@@ -598,3 +599,189 @@ def test_check_plot_refuses_several_files(capsys, tmp_path):
     assert status == 2
     assert "one FILE only" in err
     assert not out.exists()
+
+
+# --- issue 14: the JSON's schema, conventions, clean and compare -----------------
+
+from schema_check import check_schema, load_schema  # noqa: E402
+
+
+def test_check_json_is_valid_against_the_shipped_schema(capsys, tmp_path):
+    bad = tmp_path / "bad.obj"
+    bad.write_text("nonsense\n")
+    files = (REAL / "shafts_small.dxf", BUILT / "sheet_two_layers.dxf", bad)
+    status, data = check_json(capsys, *files)
+    assert status == 2
+    schema = load_schema()
+    check_schema(data, schema, schema)
+    assert data["schema_version"] == 1 and data["command"] == "check"
+    assert data["summary"] == {"files": 3, "with_defects": 2, "unreadable": 1}
+
+
+def test_compare_json_is_valid_against_the_shipped_schema(capsys):
+    path = REAL / "104.dxf"
+    argv = ("compare", "--json", path, path, "--tolerance", "1e-9")
+    status, out, _ = run(capsys, *argv)
+    data = json.loads(out)
+    schema = load_schema()
+    check_schema(data, schema, schema)
+    assert status == 0 and data["command"] == "compare"
+
+
+def test_version_is_printed_by_the_command_and_by_python_m(capsys):
+    from geoml_math import __version__
+
+    status, out, _ = run(capsys, "--version")
+    assert (status, out.strip()) == (0, f"geoml-math {__version__}")
+    done = subprocess.run(
+        [sys.executable, "-m", "geoml_math", "--version"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert (done.returncode, done.stdout.strip()) == (0, f"geoml-math {__version__}")
+
+
+@pytest.mark.parametrize("value", ["-1", "nan", "inf", "-inf", "one"])
+@pytest.mark.parametrize("option", ["--tolerance", "--area-rtol", "--volume-rtol"])
+def test_compare_refuses_a_tolerance_not_finite_and_not_negative(capsys, option, value):
+    path = REAL / "104.dxf"
+    argv = ["compare", path, path, f"{option}={value}"]
+    if option != "--tolerance":
+        argv.append("--tolerance=1")
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and out == ""
+    assert f"argument {option}" in err and "usage:" in err
+
+
+def test_compare_gives_no_volume_difference_for_open_sheets(capsys, tmp_path):
+    path = REAL / "Fault.dxf"
+    status, out, _ = run(capsys, "compare", path, path, "--tolerance", "1e-6")
+    assert status == 0
+    assert "volume difference    none: no volume for the new and reference" in out
+    status, _, err = run(
+        capsys, "compare", path, path, "--tolerance", "1", "--volume-rtol", "0.1"
+    )
+    assert status == 2 and "no volume to compare" in err
+
+
+def test_compare_gives_deviations_both_ways_and_where_the_largest_is(capsys, tmp_path):
+    pts, tri = box(hi=(10.0, 10.0, 10.0))
+    moved = pts.copy()
+    moved[6] += [0.0, 0.0, 0.5]  # one corner lifted: the farthest place
+    ref = write_mesh(tmp_path / "ref.ply", pts, tri)
+    new = write_mesh(tmp_path / "new.ply", moved, tri)
+    argv = ("compare", "--json", "--samples", "2000", new, ref, "--tolerance", "1")
+    status, out, _ = run(capsys, *argv)
+    dev = json.loads(out)["deviation"]
+    assert status == 0
+    assert dev["new_to_reference"]["max"] == pytest.approx(0.5, rel=1e-9)
+    assert dev["new_to_reference"]["max_at"] == pytest.approx(moved[6].tolist())
+    for way in dev.values():
+        assert 0 <= way["mean"] <= way["p95"] <= way["max"]
+    # where on the reference: a point of its surface (a face of the box)
+    at = np.array(dev["reference_to_new"]["max_at"])
+    assert np.all((at >= 0) & (at <= 10)) and np.any((at == 0) | (at == 10))
+
+
+@pytest.mark.parametrize("command", ["check", "clean", "compare"])
+def test_quiet_prints_nothing_but_the_status_tells(capsys, tmp_path, command):
+    argv = {
+        "check": ("check", "-q", BUILT / "cube_one_flipped.obj"),
+        "clean": ("clean", "-q", REAL / "shafts_small.dxf", "-o", tmp_path / "s.obj"),
+        "compare": ("compare", "-q", REAL / "104.dxf", BUILT / "cube_inward.obj"),
+    }[command]
+    if command == "compare":
+        argv += ("--tolerance", "0")
+    status, out, err = run(capsys, *argv)
+    assert status == 1 and out == "" and err == ""
+
+
+def test_many_files_each_reported_an_unreadable_one_skipped_then_a_summary(
+    capsys, tmp_path
+):
+    bad = tmp_path / "bad.obj"
+    bad.write_text("nonsense\n")
+    status, out, err = run(capsys, "check", REAL / "Fault.dxf", bad, REAL / "104.dxf")
+    assert status == 2
+    assert f"{bad}: ERROR" in err
+    assert out.index("Fault.dxf") < out.index("104.dxf")
+    assert out.rstrip().splitlines()[-1] == (
+        "3 files checked: 1 with defects, 1 without, 1 unreadable"
+    )
+
+
+def test_check_gives_a_volume_only_for_a_body_and_says_why_not(capsys):
+    _, out, _ = run(capsys, "check", REAL / "shafts_small.dxf")
+    row = next(line for line in out.splitlines() if line.split()[:1] == ["volume"])
+    assert row.split() == ["volume", "none", "non-manifold,", "inconsistently", "wound"]
+    assert "positive: faces outward" not in out
+    _, out, _ = run(capsys, "check", REAL / "104.dxf")
+    assert "volume               3.000           cubic units; wound inward" in out
+
+
+def test_the_table_json_and_picture_count_the_same_non_manifold_edges(capsys, tmp_path):
+    status, data = check_json(capsys, REAL / "shafts_small.dxf")
+    assert data["files"][0]["report"]["edge_valence"] == {"3": 23, "4": 20, "5+": 0}
+    _, out, _ = run(capsys, "check", REAL / "shafts_small.dxf")
+    for words in ("edges on 3 faces     23", "touching edges       20"):
+        assert words in out
+    from geoml_math.plot import plot_defects
+
+    mesh = read_dxf(REAL / "shafts_small.dxf")
+    ax = plot_defects(mesh.points, mesh.triangles).axes[0]
+    kinds = ("edges_on_3_faces", "touching_edges", "edges_on_5_or_more_faces")
+    drawn = {c.get_gid(): c for c in ax.collections}
+    assert [len(drawn[k]._segments3d) for k in kinds] == [23, 20, 0]
+
+
+@pytest.mark.parametrize(
+    "path",
+    [BUILT / "cube_one_flipped.obj", REAL / "uncommon.dxf", REAL / "multibody.stl"],
+)
+def test_clean_winds_every_piece_consistently(capsys, tmp_path, path):
+    """Issue 14: clean left 3, 1 and 12 reversed edges on these."""
+    out = tmp_path / "c.ply"
+    status, text, _ = run(capsys, "clean", path, "-o", out)
+    assert status == 0 and "no defects left" in text
+    status, data = check_json(capsys, out)
+    assert status == 0 and data["files"][0]["report"]["reversed_edges"] == 0
+
+
+def test_clean_gives_the_flipped_cube_its_volume_back(capsys, tmp_path):
+    out = tmp_path / "c.obj"
+    assert run(capsys, "clean", BUILT / "cube_one_flipped.obj", "-o", out)[0] == 0
+    _, data = check_json(capsys, out)
+    assert data["files"][0]["report"]["volume"] == pytest.approx(1.0, rel=1e-12)
+
+
+def test_clean_removes_slivers(capsys, tmp_path):
+    """Issue 14: a zero-area face with collinear corners and a 1e-9 m sliver
+    were 'no defects'; check now finds them and clean removes them."""
+    pts = np.array([[0, 0, 0], [10, 0, 0], [5, 8, 0], [5, -1e-9, 0]], float)
+    src = write_mesh(tmp_path / "s.ply", pts, np.array([[0, 1, 2], [0, 3, 1]]))
+    status, data = check_json(capsys, src)
+    assert status == 1
+    assert [d["code"] for d in data["files"][0]["defects"]] == ["sliver_faces"]
+    out = tmp_path / "o.ply"
+    status, text, _ = run(capsys, "clean", src, "-o", out)
+    # the sliver is a cap: its neighbour is split across the long edge (an
+    # edge flip), so no hole opens and nothing moves
+    assert status == 0 and "split 1 caps into their neighbours" in text
+    status, data = check_json(capsys, out)
+    assert status == 0 and data["files"][0]["report"]["sliver_faces"] == 0
+    assert data["files"][0]["report"]["area"] == pytest.approx(40.0, rel=1e-9)
+
+
+def test_clean_exits_1_and_says_what_remains_and_why(capsys, tmp_path):
+    out = tmp_path / "s.obj"
+    status, text, _ = run(capsys, "clean", REAL / "shafts_small.dxf", "-o", out)
+    assert status == 1
+    still = text.split("STILL:")[1].strip().splitlines()
+    assert [line.split(":")[0].strip() for line in still] == [
+        "22 reversed edges",
+        "22 edges on 3 faces",
+    ]
+    # the summary's vertex counts are of the vertices the triangles use
+    row = next(line for line in text.splitlines() if "vertices used" in line)
+    assert row.split()[-2:] == ["155", "155"]

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 from geoml_math.adapters._dxf import read_dxf, write_dxf
+from schema_check import check_schema, load_schema
 
 from fixtures.expected.make_expected import fixture_files
 from geoml_math.cli import main
@@ -39,6 +40,14 @@ def test_every_fixture_has_an_expected_report():
     names = {f"{f.rsplit('/', 1)[1]}.json" for f in FILES}
     have = {p.name for p in EXPECTED.glob("*.json")}
     assert names == have
+
+
+@pytest.mark.parametrize("fixture", FILES)
+def test_every_expected_report_is_valid_against_the_schema(fixture):
+    schema = load_schema()
+    entry = json.loads((EXPECTED / f"{fixture.rsplit('/', 1)[1]}.json").read_text())
+    entry.pop("exit_status")
+    check_schema(entry, schema["$defs"]["file"], schema)
 
 
 @pytest.mark.parametrize("fixture", FILES)

@@ -352,7 +352,9 @@ def test_the_defects_located_always_number_what_the_geometry_counts(faces):
     sides = Counter(
         frozenset((int(a), int(b))) for t in tri for a, b in zip(t, np.roll(t, -1))
     )
-    assert found.non_manifold_edges.size == sum(c > 2 for c in sides.values())
+    valence = found.valence
+    on_more = valence.on_3 + valence.on_4 + valence.on_5_or_more
+    assert on_more == sum(c > 2 for e, c in sides.items() if len(e) == 2)
     degenerate = [len(set(t.tolist())) < 3 for t in tri]
     assert found.degenerate.sum() == sum(degenerate)
     sets = Counter(frozenset(t.tolist()) for t, d in zip(tri, degenerate) if not d)

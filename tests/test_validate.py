@@ -1,0 +1,209 @@
+"""geoml_math.validate: the report of one surface, as a value.
+
+Constructed meshes with each defect at a known place; a volume only where it
+means something, and then the same wherever the reference point or unused
+vertices are; the JSON valid against the shipped schema.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from _meshes import box, read_only
+from schema_check import check_schema, load_schema
+
+from geoml_math.geometry._edges import edge_valence_counts
+from geoml_math.validate import (
+    DEFECT_CODES,
+    NO_VOLUME_REASONS,
+    SCHEMA_VERSION,
+    SurfaceReport,
+    validate,
+)
+from tests.conftest import FIXTURES
+
+MINE = np.array([588210.5, 6641871.25, 33.0])
+
+
+def _two_boxes_and_a_sheet():
+    """An outward unit cube, an inward 2 x 1 x 1 box, a flat open square."""
+    a_pts, a_tri = box()
+    b_pts, b_tri = box(lo=(3, 0, 0), hi=(5, 1, 1))
+    sheet = np.array([[0, 0, 5], [1, 0, 5], [1, 1, 5], [0, 1, 5]], float)
+    pts = np.vstack([a_pts, b_pts, sheet])
+    tri = np.vstack([a_tri, b_tri[:, ::-1] + 8, [[16, 17, 18], [16, 18, 19]]])
+    return pts, tri
+
+
+def test_each_component_has_its_volume_or_says_why_not():
+    r = validate(*read_only(*_two_boxes_and_a_sheet()))
+    got = [(c.triangles, c.volume, c.outward, c.no_volume) for c in r.components]
+    assert got == [
+        (12, pytest.approx(1.0), True, ()),
+        (12, pytest.approx(2.0), False, ()),
+        (2, None, None, ("open",)),
+    ]
+    assert r.components[1].signed_volume == pytest.approx(-2.0)
+    # Not every component is a body: no total, and why.
+    assert r.volume is None and r.signed_volume is None
+    assert r.no_volume == ("open",)
+    assert r.inward_components == 1
+    assert [d.code for d in r.defects()] == ["inward_components"]
+
+
+def test_a_flipped_triangle_takes_the_volume_away():
+    pts, tri = box()
+    tri[4] = tri[4, ::-1]
+    r = validate(pts, tri)
+    assert r.closed and r.reversed_edges == 3
+    assert r.volume is None
+    assert r.components[0].no_volume == ("inconsistent_winding",)
+    assert not r.components[0].consistently_wound
+
+
+def test_two_cubes_on_one_edge_are_non_manifold_and_have_no_volume():
+    p, t = box()
+    q, u = box((1.0, 1.0, 0.0), (2.0, 2.0, 1.0))
+    r = validate(np.vstack([p, q]), np.vstack([t, u + 8]))
+    assert r.edge_valence == {"3": 0, "4": 1, "5+": 0}
+    assert r.touching_edges == 1
+    assert r.volume is None and "non_manifold" in r.no_volume
+
+
+def test_the_shaft_has_no_volume_wherever_it_lies():
+    """Issue 14: its 'signed volume' moved from 29.8 to 113.4 m3 with the
+    reference point; with 63 reversed edges it is no volume at all."""
+    from geoml_math.adapters._dxf import read_dxf
+
+    mesh = read_dxf(FIXTURES / "real" / "shafts_small.dxf")
+    r = validate(mesh.points, mesh.triangles)
+    assert r.closed and r.reversed_edges == 63
+    assert r.volume is None
+    assert r.no_volume == ("non_manifold", "inconsistent_winding")
+
+
+def test_unused_vertices_shift_nothing():
+    pts, tri = box(lo=MINE, hi=MINE + [2.0, 3.0, 4.0])
+    far = np.vstack([pts, MINE + [900.0, -700.0, 50.0], [0.0, 0.0, 0.0]])
+    a, b = validate(pts, tri), validate(far, tri)
+    assert b.vertices == a.vertices + 2
+    assert (b.volume, b.area) == (a.volume, a.area)  # bit for bit
+    assert a.volume == pytest.approx(24.0, rel=1e-12)
+    np.testing.assert_array_equal(a.box, b.box)
+
+
+@pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0), (5.5e5, 6.0e6, 1.2e3)])
+def test_volume_and_area_are_right_at_mine_grid_coordinates(offset):
+    pts, tri = box(hi=(2.0, 3.0, 4.0))
+    r = validate(pts + offset, tri)
+    assert r.volume == pytest.approx(24.0, rel=1e-12)
+    assert r.area == pytest.approx(52.0, rel=1e-12)
+
+
+def test_slivers_are_counted_apart_from_degenerate_faces():
+    """Issue 14: a zero-area face with three distinct collinear corners and a
+    1e-9 m sliver were 'no defects'."""
+    pts = np.array(
+        [[0, 0, 0], [10, 0, 0], [5, 8, 0], [5, -1e-9, 0], [20, 0, 0], [0, 0, 0]],
+        float,
+    )
+    tri = [[0, 1, 2], [0, 3, 1], [0, 1, 4], [0, 5, 2]]  # the last: degenerate
+    r = validate(pts, tri)
+    assert r.sliver_faces.tolist() == [1, 2]
+    assert r.degenerate_faces == 1
+    codes = {d.code: d.count for d in r.defects()}
+    assert codes["sliver_faces"] == 2 and codes["degenerate_faces"] == 1
+    # Thresholds are the caller's: with every test off only the collinear
+    # face is left (zero area within rounding is always a sliver).
+    off = validate(pts, tri, area_ratio=0, min_angle=0, min_edge=0)
+    assert off.sliver_faces.tolist() == [2]
+
+
+@pytest.mark.parametrize(
+    "name", ["shafts_small.dxf", "3dface.dxf", "joined_tetrahedra.obj", "wallhole.obj"]
+)
+def test_edge_valence_is_the_geometrys_count(name):
+    from geoml_math.adapters._dxf import read_dxf
+    from geoml_math.adapters._files import read_mesh
+
+    path = FIXTURES / "real" / name
+    if name.endswith(".dxf"):
+        pts, tri = read_dxf(path)[:3:2]
+    else:
+        pts, tri = read_mesh(path)
+    v = edge_valence_counts(pts, tri)
+    assert validate(pts, tri).edge_valence == {
+        "3": v.on_3,
+        "4": v.on_4,
+        "5+": v.on_5_or_more,
+    }
+
+
+def test_an_empty_surface_is_the_defect_no_triangles():
+    r = validate(np.zeros((0, 3)), np.zeros((0, 3), dtype=int))
+    assert [d.code for d in r.defects()] == ["no_triangles"]
+    assert r.volume is None and r.no_volume == ("no_triangles",)
+    assert r.to_json()["bounding_box"] == {"min": None, "max": None, "diagonal": 0.0}
+
+
+def test_the_report_is_a_frozen_value():
+    r = validate(*box())
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        r.triangles = 3
+    assert isinstance(r, SurfaceReport)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"precision": 2.5}, TypeError, "precision"),
+        ({"precision": 400}, ValueError, "precision"),
+        ({"min_angle": -1}, ValueError, "min_angle"),
+    ],
+)
+def test_bad_arguments_are_refused_by_name(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        validate(*box(), **kwargs)
+
+
+def test_a_triangle_index_out_of_range_is_refused():
+    pts, tri = box()
+    tri[3, 1] = 99
+    with pytest.raises(ValueError, match="99"):
+        validate(pts, tri)
+
+
+# --- the JSON and its schema ---------------------------------------------------
+
+
+def test_every_defect_code_and_reason_is_in_the_schema():
+    schema = load_schema()
+    codes = schema["$defs"]["defect"]["properties"]["code"]["enum"]
+    assert codes == [*DEFECT_CODES, "no_triangles"]
+    reasons = schema["$defs"]["no_volume"]["items"]["enum"]
+    assert reasons == [*NO_VOLUME_REASONS, "no_triangles"]
+    assert schema["properties"]["schema_version"]["const"] == SCHEMA_VERSION
+
+
+@pytest.mark.parametrize(
+    "build", [_two_boxes_and_a_sheet, box], ids=["boxes_and_sheet", "cube"]
+)
+def test_a_report_is_valid_json_of_the_schema(build):
+    report = json.loads(json.dumps(validate(*build()).to_json()))
+    check_schema(report, load_schema()["$defs"]["report"], load_schema())
+
+
+def test_the_schema_check_refuses_what_the_schema_does_not_allow():
+    schema = load_schema()
+    report = validate(*box()).to_json()
+    for bad in (
+        {**report, "volume": "1.0"},  # a string
+        {**report, "no_volume": ["leaky"]},  # not a reason code
+        {k: v for k, v in report.items() if k != "area"},  # missing
+        {**report, "surprise": 1},  # not in the schema
+    ):
+        with pytest.raises(AssertionError):
+            check_schema(bad, schema["$defs"]["report"], schema)
