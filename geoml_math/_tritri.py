@@ -35,7 +35,6 @@ __all__ = [
     "orient2d",
     "orient3d",
     "triangle_frames",
-    "plane_sides",
     "pairs_cross",
     "pair_table",
     "may_cross",
@@ -213,40 +212,45 @@ def triangle_frames(corners: np.ndarray, cross: np.ndarray):
     return frames, flat
 
 
-def plane_sides(points, triangles, frames, t, p) -> np.ndarray:
-    """(k,) int8 exact side of point ``p[r]`` of the plane of triangle
-    ``t[r]``: the sign of ``(p - p0) . ((p1 - p0) x (p2 - p0))``."""
-    tri = np.take(triangles, t, axis=0)
-    f = np.take(frames, t, axis=0)
-    pp = np.take(points, p, axis=0)
-    w = pp - np.take(points, tri[:, 0], axis=0)
-    det = w[:, 0] * f[:, 0] + w[:, 1] * f[:, 1] + w[:, 2] * f[:, 2]
-    bound = np.abs(w[:, 0]) * f[:, 3] + np.abs(w[:, 1]) * f[:, 4]
-    bound += np.abs(w[:, 2]) * f[:, 5]
-    bound *= _O3_BOUND
+def _sides(a, fa, b, on) -> np.ndarray:
+    """(k, 3) int8 exact side of each corner of ``b`` (k, 3, 3) from the
+    plane of ``a`` (k, 3, 3): the sign of ``(q - a0) . ((a1 - a0) x (a2 - a0))``,
+    with the cross product and its permanents ``fa`` (k, 7) from
+    :func:`triangle_frames` (Shewchuk's orient3d bound, written by rows).
+    Corners known to be on the plane (``on`` (k, 3) bool: shared) are 0."""
+    out = np.empty(b.shape[:2], dtype=np.int8)
+    for c in range(3):
+        w = b[:, c] - a[:, 0]
+        det = w[:, 0] * fa[:, 0] + w[:, 1] * fa[:, 1] + w[:, 2] * fa[:, 2]
+        np.abs(w, out=w)
+        bound = w[:, 0] * fa[:, 3] + w[:, 1] * fa[:, 4] + w[:, 2] * fa[:, 5]
+        bound *= _O3_BOUND
+        det[on[:, c]] = 0.0
+        bound[on[:, c]] = 0.0
+        out[:, c] = _certified(
+            det,
+            bound,
+            lambda r, c=c: _orient3d_exact(b[r, c], a[r, 1], a[r, 2], a[r, 0]),
+        )
+    return out
 
-    def exact(r):
-        q = tri[r]
-        c = [np.take(points, q[:, i], axis=0) for i in (1, 2, 0)]
-        return _orient3d_exact(pp[r], c[0], c[1], c[2])
 
-    return _certified(det, bound, exact)
+def _projected(x, axis):
+    """(k, 2) the coordinates of the (k, 3) points ``x`` kept when ``axis``
+    (k,) is dropped."""
+    keep = np.stack([(axis + 1) % 3, (axis + 2) % 3], axis=1)
+    return np.take_along_axis(x, keep, axis=1)
 
 
-def _in_plane(points, triangles, frames, t, p, q) -> np.ndarray:
-    """Closed segment ``p q`` meets closed triangle ``t``, all in one plane:
-    an end inside, or a proper or touching crossing of an edge (a collinear
-    overlap with an edge always shows as one of those, see the module)."""
-    k = np.take(frames[:, 6], t).astype(np.int64)
-    keep = np.stack([(k + 1) % 3, (k + 2) % 3], axis=1)
-
-    def flat(idx):
-        return np.take_along_axis(np.take(points, idx, axis=0), keep, axis=1)
-
-    tri = np.take(triangles, t, axis=0)
-    c = [flat(tri[:, i]) for i in range(3)]
-    p2, q2 = flat(p), flat(q)
-    hit = np.zeros(t.shape[0], dtype=bool)
+def _in_plane(p, q, t, axis) -> np.ndarray:
+    """Closed segment ``p q`` (k, 3) meets closed triangle ``t`` (k, 3, 3),
+    all in one plane: an end inside, or a proper or touching crossing of an
+    edge (a collinear overlap with an edge always shows as one of those: an
+    end on the edge, or the edge's end inside the segment, where the other
+    edge from that corner is crossed)."""
+    c = [_projected(t[:, i], axis) for i in range(3)]
+    p2, q2 = _projected(p, axis), _projected(q, axis)
+    hit = np.zeros(p.shape[0], dtype=bool)
     for end in (p2, q2):
         s = [orient2d(c[i], c[(i + 1) % 3], end) for i in range(3)]
         hit |= ((s[0] >= 0) & (s[1] >= 0) & (s[2] >= 0)) | (
@@ -260,96 +264,55 @@ def _in_plane(points, triangles, frames, t, p, q) -> np.ndarray:
     return hit
 
 
-def _segment_meets(points, triangles, frames, t, p, q, sp, sq) -> np.ndarray:
-    """Closed segment ``p q`` (vertex indices) meets closed triangle ``t``,
-    given the sides ``sp, sq`` of its ends from the triangle's plane."""
-    out = np.zeros(t.shape[0], dtype=bool)
-    live = np.flatnonzero(sp * sq <= 0)
-    if live.size == 0:
-        return out
-    t, p, q, sp, sq = t[live], p[live], q[live], sp[live], sq[live]
+def _segments_meet(p, q, sp, sq, t, axis) -> np.ndarray:
+    """Closed segment ``p q`` (k, 3) meets closed triangle ``t`` (k, 3, 3),
+    given the sides ``sp, sq`` of its ends from the triangle's plane, and the
+    triangle's projection ``axis`` for the coplanar case."""
+    out = np.zeros(p.shape[0], dtype=bool)
     coplanar = (sp == 0) & (sq == 0)
     cop = np.flatnonzero(coplanar)
     if cop.size:
-        out[live[cop]] = _in_plane(points, triangles, frames, t[cop], p[cop], q[cop])
+        out[cop] = _in_plane(p[cop], q[cop], t[cop], axis[cop])
     cut = np.flatnonzero(~coplanar)
     if cut.size:
-        tri = np.take(triangles, t[cut], axis=0)
-        c = [np.take(points, tri[:, i], axis=0) for i in range(3)]
-        pp = np.take(points, p[cut], axis=0)
-        qq = np.take(points, q[cut], axis=0)
-        s = [orient3d(pp, qq, c[i], c[(i + 1) % 3]) for i in range(3)]
-        out[live[cut]] = ((s[0] >= 0) & (s[1] >= 0) & (s[2] >= 0)) | (
+        pp, qq, tt = p[cut], q[cut], t[cut]
+        s = [orient3d(pp, qq, tt[:, i], tt[:, (i + 1) % 3]) for i in range(3)]
+        out[cut] = ((s[0] >= 0) & (s[1] >= 0) & (s[2] >= 0)) | (
             (s[0] <= 0) & (s[1] <= 0) & (s[2] <= 0)
         )
     return out
 
 
-def _disjoint_cross(points, triangles, frames, i, j) -> np.ndarray:
-    """Pairs sharing no vertex: some edge of one meets the other."""
-    ti, tj = np.take(triangles, i, axis=0), np.take(triangles, j, axis=0)
-    si = np.stack(
-        [plane_sides(points, triangles, frames, j, ti[:, c]) for c in range(3)], 1
-    )
-    sj = np.stack(
-        [plane_sides(points, triangles, frames, i, tj[:, c]) for c in range(3)], 1
-    )
-    away = ((si > 0).all(1) | (si < 0).all(1)) | ((sj > 0).all(1) | (sj < 0).all(1))
-    out = np.zeros(i.shape[0], dtype=bool)
-    live = np.flatnonzero(~away)
-    for tri, other, side in ((ti, j, si), (tj, i, sj)):
-        for c in range(3):
-            d = (c + 1) % 3
-            rows = live[~out[live]]
-            out[rows] = _segment_meets(
-                points,
-                triangles,
-                frames,
-                other[rows],
-                tri[rows, c],
-                tri[rows, d],
-                side[rows, c],
-                side[rows, d],
+def _edges_meet(a, sa, free_a, b, axis_b) -> np.ndarray:
+    """(k,) bool: an edge of ``a`` between two corners it does not share
+    (``free_a`` (k, 3) bool) meets triangle ``b``; ``sa`` (k, 3) are the sides
+    of ``a``'s corners from ``b``'s plane."""
+    out = np.zeros(a.shape[0], dtype=bool)
+    for c in range(3):
+        d = (c + 1) % 3
+        rows = np.flatnonzero(
+            free_a[:, c] & free_a[:, d] & (sa[:, c] * sa[:, d] <= 0) & ~out
+        )
+        if rows.size:
+            out[rows] = _segments_meet(
+                a[rows, c], a[rows, d], sa[rows, c], sa[rows, d], b[rows], axis_b[rows]
             )
     return out
 
 
-def _vertex_cross(points, triangles, frames, i, j, match) -> np.ndarray:
-    """Pairs sharing one vertex: the edge opposite it in one meets the other."""
-    out = np.zeros(i.shape[0], dtype=bool)
-    for t, other, pos in ((i, j, match.any(2)), (j, i, match.any(1))):
-        at = np.argmax(pos, axis=1)
-        tri = np.take(triangles, t, axis=0)
-        rows = np.arange(t.shape[0])
-        p, q = tri[rows, (at + 1) % 3], tri[rows, (at + 2) % 3]
-        sp = plane_sides(points, triangles, frames, other, p)
-        sq = plane_sides(points, triangles, frames, other, q)
-        live = np.flatnonzero(~out)
-        out[live] = _segment_meets(
-            points, triangles, frames, other[live], p[live], q[live], sp[live], sq[live]
-        )
-    return out
-
-
-def _edge_cross(points, triangles, frames, i, j, match) -> np.ndarray:
+def _folded(a, b, axis_a, on_a, on_b, sb) -> np.ndarray:
     """Pairs sharing an edge: coplanar, third corners on one side of it."""
-    rows = np.arange(i.shape[0])
-    ti, tj = np.take(triangles, i, axis=0), np.take(triangles, j, axis=0)
-    ci = np.argmin(match.any(2), axis=1)  # the corner of i not shared
-    cj = np.argmin(match.any(1), axis=1)
-    a, b = ti[rows, (ci + 1) % 3], ti[rows, (ci + 2) % 3]
-    c, d = ti[rows, ci], tj[rows, cj]
-    out = plane_sides(points, triangles, frames, i, d) == 0
+    rows = np.arange(a.shape[0])
+    ci = np.argmin(on_a, axis=1)  # the corner of a not shared
+    cj = np.argmin(on_b, axis=1)
+    out = sb[rows, cj] == 0
     live = np.flatnonzero(out)
     if live.size:
-        k = np.take(frames[:, 6], i[live]).astype(np.int64)
-        keep = np.stack([(k + 1) % 3, (k + 2) % 3], axis=1)
-
-        def flat(idx):
-            return np.take_along_axis(np.take(points, idx, axis=0), keep, axis=1)
-
-        pa, pb = flat(a[live]), flat(b[live])
-        out[live] = orient2d(pa, pb, flat(c[live])) == orient2d(pa, pb, flat(d[live]))
+        ax, r, c = axis_a[live], live, ci[live]
+        pa = _projected(a[r, (c + 1) % 3], ax)
+        pb = _projected(a[r, (c + 2) % 3], ax)
+        side_c = orient2d(pa, pb, _projected(a[r, c], ax))
+        out[live] = side_c == orient2d(pa, pb, _projected(b[r, cj[live]], ax))
     return out
 
 
@@ -444,11 +407,27 @@ def pairs_cross(points, triangles, frames, i, j) -> np.ndarray:
     """
     ti, tj = np.take(triangles, i, axis=0), np.take(triangles, j, axis=0)
     match = ti[:, :, None] == tj[:, None, :]
-    shared = match.sum(axis=(1, 2))
+    on_a = match[:, :, 0] | match[:, :, 1] | match[:, :, 2]
+    on_b = match[:, 0] | match[:, 1] | match[:, 2]
+    shared = on_a.view(np.int8).sum(axis=1, dtype=np.int8)
+    a, b = np.take(points, ti, axis=0), np.take(points, tj, axis=0)
+    fa, fb = np.take(frames, i, axis=0), np.take(frames, j, axis=0)
+    axis_a, axis_b = fa[:, 6].astype(np.int64), fb[:, 6].astype(np.int64)
+    # Shared corners lie on both planes.
+    sa, sb = _sides(b, fb, a, on_a), _sides(a, fa, b, on_b)
     out = shared == 3
-    for k, test in ((0, _disjoint_cross), (1, _vertex_cross), (2, _edge_cross)):
-        rows = np.flatnonzero(shared == k)
-        if rows.size:
-            args = (points, triangles, frames, i[rows], j[rows])
-            out[rows] = test(*args) if k == 0 else test(*args, match[rows])
+    edge = np.flatnonzero(shared == 2)
+    if edge.size:
+        out[edge] = _folded(
+            a[edge], b[edge], axis_a[edge], on_a[edge], on_b[edge], sb[edge]
+        )
+    rest = np.flatnonzero(shared < 2)
+    if rest.size:
+        a, b, sa, sb, m = a[rest], b[rest], sa[rest], sb[rest], match[rest]
+        hit = _edges_meet(a, sa, ~m.any(2), b, axis_b[rest])
+        live = np.flatnonzero(~hit)
+        hit[live] = _edges_meet(
+            b[live], sb[live], ~m[live].any(1), a[live], axis_a[rest][live]
+        )
+        out[rest] = hit
     return out
