@@ -181,6 +181,13 @@ def _defect_rows(r: dict) -> list[tuple[str, ...]]:
             "" if not v["5+"] else "three or more pieces meet along a line",
         ),
         (
+            "self-intersections",
+            "not looked for"
+            if r["self_intersections"] is None
+            else str(r["self_intersections"]),
+            "" if not r["self_intersections"] else "pairs of triangles that cross",
+        ),
+        (
             "components",
             str(r["components"]),
             f"{r['closed_components']} closed, {r['inward_components']} wound inward"

@@ -31,6 +31,7 @@ DEFECT_COLOURS = {
     "edges_on_5_or_more_faces": "#7a00cc",  # violet
     "degenerate_faces": "#ff8000",  # orange
     "twinned_faces": "#00b000",  # green
+    "self_intersections": "#8b4000",  # brown
 }
 
 # Pale fills for the components, cycled (Okabe-Ito hues lightened).
@@ -72,7 +73,7 @@ _WIREFRAME_TRIANGLES = 20_000
 _LEGEND_COMPONENTS = 6
 
 
-def _located(points: np.ndarray, triangles: np.ndarray, precision: int):
+def _located(points, triangles, precision: int, intersections: bool):
     """(drawn, origin): the coordinates of every defect, less a round origin.
 
     ``drawn`` holds, per kind of :data:`_DRAWN`, the segments (edges) or
@@ -82,6 +83,11 @@ def _located(points: np.ndarray, triangles: np.ndarray, precision: int):
     from geoml_math.validate import defect_locations
 
     found = defect_locations(points, triangles, precision)
+    pairs = np.zeros((0, 2), dtype=INDEX)
+    if intersections:
+        from geoml_math.geometry._intersect import crossing_pairs
+
+        pairs = crossing_pairs(points, triangles, precision=precision)
     vertices, welded, edges = found.vertices, found.welded, found.edges
     used = np.unique(welded)
     origin = display_origin(vertices[used])
@@ -99,6 +105,8 @@ def _located(points: np.ndarray, triangles: np.ndarray, precision: int):
         "edges_on_5_or_more_faces": vertices[found.valence.edges_5_or_more],
         "degenerate_faces": vertices[welded[found.degenerate]],
         "twinned_faces": vertices[welded[found.twinned]],
+        "crossing_pairs": pairs,
+        "self_intersections": vertices[welded[np.unique(pairs)]],
     }
     return drawn, origin
 
@@ -147,6 +155,18 @@ def _draw_defects(ax, drawn: dict, linewidth: float) -> None:
     )
     twins.set_gid("twinned_faces")
     ax.add_collection3d(twins, autolim=False)
+    # Filled at half size about their centroids, so a crossing twin still
+    # shows green round it and the edges along its sides stay visible.
+    faces = drawn["self_intersections"].reshape(-1, 3, 3)
+    centroid = faces.mean(axis=1, keepdims=True)
+    crossing = Poly3DCollection(
+        centroid + 0.5 * (faces - centroid),
+        facecolors=DEFECT_COLOURS["self_intersections"],
+        edgecolors="none",
+        zorder=3,
+    )
+    crossing.set_gid("self_intersections")
+    ax.add_collection3d(crossing, autolim=False)
     # A touching edge is usually reversed too: drawn wider underneath, it
     # shows as a magenta rim around the blue line.
     widths = dict.fromkeys(_EDGE_KINDS, 2.2) | {
@@ -201,6 +221,12 @@ def _legend(fig, counts: dict, found, linewidth: float) -> None:
             label=counted(counts["twinned_faces"], "twinned_faces"),
         )
     )
+    handles.append(
+        Patch(
+            color=DEFECT_COLOURS["self_intersections"],
+            label=counted(counts["self_intersections"], "self_intersections"),
+        )
+    )
     count = found.pieces
     sizes = np.bincount(found.labels, minlength=count) if count else np.zeros(0, INDEX)
     for piece in range(min(count, _LEGEND_COMPONENTS)):
@@ -226,6 +252,7 @@ def _counts_line(counts: dict, count: int) -> str:
         f"{counts['touching_edges']}/{counts['edges_on_5_or_more_faces']}\n"
         f"{counts['degenerate_faces']} degenerate · "
         f"{counts['twinned_faces']} twinned faces · "
+        f"{counts['self_intersections']} crossing pairs · "
         f"{count} piece{'s' * (count != 1)}"
     )
 
@@ -241,6 +268,7 @@ def plot_defects(
     figsize=(8.0, 6.0),
     linewidth=2.5,
     wireframe=None,
+    intersections=True,
 ):
     """Draw a triangulated surface with its defects marked.
 
@@ -275,6 +303,9 @@ def plot_defects(
         Draw the triangles' edges thinly in grey. By default only up to
         20 000 triangles, beyond which the lines fill the picture and cost
         more than the surface to draw.
+    intersections : bool, default True
+        Look for triangles that cross each other
+        (:func:`geoml_math.geometry.crossing_pairs`) and mark them.
 
     Returns
     -------
@@ -319,6 +350,11 @@ def plot_defects(
     ``degenerate_faces`` (orange, ``#ff8000``)
         Triangles with two corners on one welded vertex, which have no
         area: drawn as a marker at the centroid.
+    ``self_intersections`` (brown, ``#8b4000``)
+        Every triangle of a pair that crosses another
+        (:func:`geoml_math.geometry.crossing_pairs`), filled at half its
+        size about its centroid (so what lies under it shows); the legend
+        and the title count the pairs, as ``geoml-math check`` does.
     ``twinned_faces`` (green, ``#00b000``)
         Every copy of a non-degenerate triangle whose three welded vertices
         another triangle also has, either way round, filled.
@@ -352,7 +388,7 @@ def plot_defects(
     >>> print(fig.axes[0].get_title())
     cube with a hole
     3 open · 0 reversed edges · edges on 3/4/5+ faces 0/0/0
-    0 degenerate · 0 twinned faces · 1 piece
+    0 degenerate · 0 twinned faces · 0 crossing pairs · 1 piece
     >>> [c for c in fig.axes[0].collections if c.get_gid() == "open_edges"][0]
     <...Line3DCollection object at ...>
     """
@@ -362,7 +398,7 @@ def plot_defects(
     pts, tri = as_mesh(points, triangles)
     check_title(title)
     linewidth = as_float(linewidth, "linewidth", positive=True)
-    drawn, origin = _located(pts, tri, precision)
+    drawn, origin = _located(pts, tri, precision, bool(intersections))
     fig, ax = new_axes(ax, three_d=True, figsize=figsize)
     ax.computed_zorder = False
     _draw_surface(ax, drawn, wireframe)
@@ -375,6 +411,7 @@ def plot_defects(
     axis_labels(ax, origin)
 
     counts = {key: int(len(drawn[key])) for key in _DRAWN}
+    counts["self_intersections"] = int(len(drawn["crossing_pairs"]))
     found = drawn["located"]
     _legend(fig, counts, found, linewidth)
     line = _counts_line(counts, found.pieces)

@@ -282,6 +282,10 @@ WHY_REMAINING = {
     "they still touch in space",
     "degenerate_faces": "kept where dropping it would open a hole",
     "inward_components": "--no-orient was given",
+    "self_intersections": "triangles that cross: clean never moves vertices "
+    "(remesh the crossing parts, or drop the piece with --min-area)",
+    "sliver_faces": "no repair applies: its long edge is on three or more "
+    "triangles, or a collapse would join two parts of the surface",
     "no_triangles": "nothing was left",
 }
 

@@ -39,6 +39,7 @@ from geoml_math.geometry._edges import (
     edge_table,
     edge_valence_counts,
 )
+from geoml_math.geometry._intersect import crossing_pairs
 from geoml_math.geometry._repair import twin_groups
 from geoml_math.geometry._slivers import AREA_RATIO, MIN_ANGLE, sliver_faces
 from geoml_math.geometry._weld import check_precision, weld_groups
@@ -73,6 +74,10 @@ DEFECT_CODES = {
         "edge on 5 or more faces",
         "edges on 5 or more faces",
     ),
+    "self_intersections": (
+        "pair of crossing triangles",
+        "pairs of crossing triangles",
+    ),
     "inward_components": (
         "closed component wound inward",
         "closed components wound inward",
@@ -88,7 +93,8 @@ NO_VOLUME_REASONS = {
     "open": "it has open edges (a sheet, or a body with holes)",
     "non_manifold": "an edge of it is on three or more triangles",
     "inconsistent_winding": "its triangles are not wound consistently",
-    "self_intersecting": "its triangles cross one another",
+    "self_intersecting": "a triangle of it crosses another (of it, or of "
+    "another component)",
 }
 
 
@@ -210,6 +216,8 @@ class ComponentReport:
     manifold: bool
     #: No edge walked twice the same way.
     consistently_wound: bool
+    #: A triangle of it crosses another; None when not looked for.
+    self_intersecting: bool | None
     #: Its area, in square coordinate units.
     area: float
     #: What it encloses (positive), or None where that means nothing.
@@ -232,6 +240,7 @@ class ComponentReport:
             "closed": self.closed,
             "manifold": self.manifold,
             "consistently_wound": self.consistently_wound,
+            "self_intersecting": self.self_intersecting,
             "area": self.area,
             "volume": self.volume,
             "signed_volume": self.signed_volume,
@@ -260,6 +269,10 @@ class SurfaceReport:
     #: three distinct welded corners, and collinear, flat, sharp or short),
     #: ascending.
     sliver_faces: np.ndarray = field(repr=False)
+    #: (k, 2) int64: the pairs of triangles that cross
+    #: (:func:`geoml_math.geometry.crossing_pairs`), ``i < j``, sorted; None
+    #: when not looked for (``intersections=False``).
+    crossing_pairs: np.ndarray | None = field(repr=False)
     #: Non-manifold edges by the number of triangles on them:
     #: ``{"3": ..., "4": ..., "5+": ...}`` (on four: two pieces touching).
     edge_valence: dict = field(repr=False)
@@ -305,6 +318,12 @@ class SurfaceReport:
         return tuple(r for r in NO_VOLUME_REASONS if r in found)
 
     @property
+    def self_intersections(self) -> int | None:
+        """The number of crossing pairs, None when not looked for."""
+        pairs = self.crossing_pairs
+        return None if pairs is None else int(pairs.shape[0])
+
+    @property
     def inward_components(self) -> int:
         """Components with a volume whose triangles face inward."""
         return sum(c.outward is False for c in self.components)
@@ -325,6 +344,7 @@ class SurfaceReport:
             "edges_on_3_faces": self.edge_valence["3"],
             "touching_edges": self.edge_valence["4"],
             "edges_on_5_or_more_faces": self.edge_valence["5+"],
+            "self_intersections": self.self_intersections or 0,
             "inward_components": self.inward_components,
         }
         found = [Defect(k, n, counted(n, k)) for k, n in counts.items() if n]
@@ -349,6 +369,10 @@ class SurfaceReport:
             "twinned_faces": self.twinned_faces,
             "edge_valence": dict(self.edge_valence),
             "touching_edges": self.touching_edges,
+            "self_intersections": self.self_intersections,
+            "crossing_pairs": (
+                None if self.crossing_pairs is None else self.crossing_pairs.tolist()
+            ),
             "components": len(self.components),
             "closed_components": sum(c.closed for c in self.components),
             "inward_components": self.inward_components,
@@ -373,13 +397,18 @@ def _per_triangle_any(flags_half: np.ndarray, m: int) -> np.ndarray:
 
 
 def component_reports(
-    vertices: np.ndarray, triangles: np.ndarray, labels: np.ndarray, count: int
+    vertices: np.ndarray,
+    triangles: np.ndarray,
+    labels: np.ndarray,
+    count: int,
+    crossing: np.ndarray | None = None,
 ) -> tuple[ComponentReport, ...]:
     """One :class:`ComponentReport` per piece of a triangulation.
 
     ``triangles`` index ``vertices`` (welded, where coincident vertices
     should count as one); ``labels`` and ``count`` are its
-    :func:`~geoml_math._triangles.pieces`.
+    :func:`~geoml_math._triangles.pieces`; ``crossing`` the (k, 2) pairs of
+    crossing triangles, None when not looked for.
     """
     m = triangles.shape[0]
     if m == 0:
@@ -392,11 +421,14 @@ def component_reports(
 
     is_open, crowded = per_piece(valence == 1), per_piece(valence > 2)
     unwound = per_piece((table.directed_count > 1).reshape(m, 3))
+    crossed = np.zeros(count, dtype=bool)
+    if crossing is not None:
+        crossed[labels[crossing.reshape(-1)]] = True
     signed, areas = _centred_measures(vertices, triangles, labels, count)
     sizes = np.bincount(labels, minlength=count)
     out = []
     for i in range(count):
-        flags = (is_open[i], crowded[i], unwound[i])
+        flags = (is_open[i], crowded[i], unwound[i], crossed[i])
         reasons = tuple(r for r, bad in zip(NO_VOLUME_REASONS, flags) if bad)
         vol = None if reasons else float(signed[i])
         out.append(
@@ -406,6 +438,7 @@ def component_reports(
                 closed=not is_open[i],
                 manifold=not crowded[i],
                 consistently_wound=not unwound[i],
+                self_intersecting=None if crossing is None else bool(crossed[i]),
                 area=float(areas[i]),
                 volume=None if vol is None else abs(vol),
                 signed_volume=vol,
@@ -450,6 +483,7 @@ def validate(
     area_ratio=AREA_RATIO,
     min_angle=MIN_ANGLE,
     min_edge=None,
+    intersections=True,
 ) -> SurfaceReport:
     """Validate a triangulated surface: its defects, components and volume.
 
@@ -467,6 +501,11 @@ def validate(
         (area under ``area_ratio`` times the longest edge squared, smallest
         angle under ``min_angle`` degrees, shortest edge under ``min_edge``,
         by default ten units of the weld's last place; 0 turns a test off).
+    intersections : bool, default True
+        Look for crossing triangles (:func:`geoml_math.geometry.crossing_pairs`,
+        exact predicates on centred coordinates; about a second per million
+        triangles).  Without, ``crossing_pairs`` is None and a volume is
+        given without that check.
 
     Returns
     -------
@@ -517,7 +556,10 @@ def validate(
         min_edge=min_edge,
         precision=precision,
     )
-    comps = component_reports(found.vertices, found.welded, found.labels, found.pieces)
+    pairs = crossing_pairs(pts, tri, precision=precision) if intersections else None
+    comps = component_reports(
+        found.vertices, found.welded, found.labels, found.pieces, pairs
+    )
     return SurfaceReport(
         vertices=int(pts.shape[0]),
         welded_vertices=int(np.unique(found.welded).size) if m else 0,
@@ -528,6 +570,7 @@ def validate(
         twinned_face_groups=found.twin_groups,
         twinned_faces=int(found.twinned.sum()),
         sliver_faces=np.flatnonzero(slivers.sliver).astype(INDEX, copy=False),
+        crossing_pairs=pairs,
         edge_valence=valence_counts(found),
         components=comps,
         single_valued=bool(single_valued(pts, tri)),

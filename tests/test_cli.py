@@ -322,7 +322,8 @@ def test_clean_splits_touching_edges_by_appending_vertex_copies(capsys, tmp_path
 
 def test_clean_never_adds_geometry(capsys, tmp_path):
     out = tmp_path / "c.obj"
-    assert run(capsys, "clean", REAL / "wallhole.obj", "-o", out)[0] == 0
+    # 1: 50 pairs of crossing triangles remain (clean moves no vertex)
+    assert run(capsys, "clean", REAL / "wallhole.obj", "-o", out)[0] == 1
     src_pts, src_tri = read_mesh(REAL / "wallhole.obj")
     pts, tri = read_mesh(out)
     assert tri.shape[0] <= src_tri.shape[0]
@@ -714,7 +715,10 @@ def test_many_files_each_reported_an_unreadable_one_skipped_then_a_summary(
 def test_check_gives_a_volume_only_for_a_body_and_says_why_not(capsys):
     _, out, _ = run(capsys, "check", REAL / "shafts_small.dxf")
     row = next(line for line in out.splitlines() if line.split()[:1] == ["volume"])
-    assert row.split() == ["volume", "none", "non-manifold,", "inconsistently", "wound"]
+    assert row.split()[:2] == ["volume", "none"]
+    assert row.split(None, 2)[2] == (
+        "non-manifold, inconsistently wound, self-intersecting"
+    )
     assert "positive: faces outward" not in out
     _, out, _ = run(capsys, "check", REAL / "104.dxf")
     assert "volume               3.000           cubic units; wound inward" in out
@@ -781,6 +785,7 @@ def test_clean_exits_1_and_says_what_remains_and_why(capsys, tmp_path):
     assert [line.split(":")[0].strip() for line in still] == [
         "22 reversed edges",
         "22 edges on 3 faces",
+        "41 pairs of crossing triangles",
     ]
     # the summary's vertex counts are of the vertices the triangles use
     row = next(line for line in text.splitlines() if "vertices used" in line)

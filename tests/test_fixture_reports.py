@@ -97,7 +97,11 @@ def test_the_shaft_has_no_volume_and_says_why():
     report = json.loads((EXPECTED / "shafts_small.dxf.json").read_text())["report"]
     assert report["closed"] and report["reversed_edges"] == 63
     assert report["volume"] is None and report["signed_volume"] is None
-    assert report["no_volume"] == ["non_manifold", "inconsistent_winding"]
+    assert report["no_volume"] == [
+        "non_manifold",
+        "inconsistent_winding",
+        "self_intersecting",
+    ]
     assert report["edge_valence"] == {"3": 23, "4": 20, "5+": 0}
 
 

@@ -123,6 +123,7 @@ def _drawn(fig):
     counts = {k: len(_by_gid(fig, k).get_segments()) for k in EDGE_KINDS}
     counts["degenerate_faces"] = len(_by_gid(fig, "degenerate_faces").get_offsets())
     counts["twinned_faces"] = len(_by_gid(fig, "twinned_faces").get_paths())
+    counts["self_intersections"] = len(_by_gid(fig, "self_intersections").get_paths())
     return image[rows, cols, :3], counts
 
 
@@ -218,6 +219,25 @@ def test_the_edges_drawn_by_valence_are_what_validate_counts(drawn, name):
     }
 
 
+def test_crossing_triangles_are_marked_and_their_pairs_counted():
+    from geoml_math.geometry._intersect import crossing_pairs
+
+    # Two triangles crossing like the links of a chain, and one far away.
+    pts = np.array(
+        [[0, 0, 0], [2, 0, 0], [0, 2, 0], [0.5, 0.5, -1], [0.5, 0.5, 1], [3, 3, 0],
+         [9, 9, 9], [10, 9, 9], [9, 10, 9]], float
+    )  # fmt: skip
+    tri = np.array([[0, 1, 2], [3, 4, 5], [6, 7, 8]])
+    fig = plot_defects(pts, tri, figsize=(6.0, 4.5))
+    image, counts = _drawn(fig)
+    assert crossing_pairs(pts, tri).tolist() == [[0, 1]]
+    assert counts["self_intersections"] == 2  # the two triangles marked
+    assert "1 crossing pairs" in fig.axes[0].get_title()
+    assert _pixels_of(image, DEFECT_COLOURS["self_intersections"]) >= 5
+    off = plot_defects(pts, tri, intersections=False)
+    assert len(_by_gid(off, "self_intersections").get_paths()) == 0
+
+
 def test_a_clean_cube_shows_no_defect_colour():
     pts, tri = box()
     image, counts = _drawn(plot_defects(pts, tri, figsize=(6.0, 4.5)))
@@ -228,7 +248,7 @@ def test_a_clean_cube_shows_no_defect_colour():
 def test_the_legend_gives_each_kind_with_its_count(drawn):
     fig = drawn["cube_twinned"][2]
     texts = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert texts[:7] == [
+    assert texts[:8] == [
         "0 open edges",
         "3 reversed edges",
         "3 edges on 3 faces",
@@ -236,8 +256,10 @@ def test_the_legend_gives_each_kind_with_its_count(drawn):
         "0 edges on 5 or more faces",
         "0 degenerate faces",
         "2 twinned faces",
+        # the twins lie on one another: they overlap, so they cross
+        "1 pair of crossing triangles",
     ]
-    assert texts[7] == "piece 0: 13 triangles"
+    assert texts[8] == "piece 0: 13 triangles"
 
 
 def test_the_pieces_are_filled_apart():
@@ -254,7 +276,7 @@ def test_the_pieces_are_filled_apart():
     assert np.allclose(hue[labels == 1], hue[12])
     assert not np.allclose(hue[0], hue[12])
     texts = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert texts[7:] == ["piece 0: 12 triangles", "piece 1: 12 triangles"]
+    assert texts[8:] == ["piece 0: 12 triangles", "piece 1: 12 triangles"]
     assert fig.axes[0].get_title().endswith("2 pieces")
 
 

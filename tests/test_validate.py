@@ -82,7 +82,8 @@ def test_the_shaft_has_no_volume_wherever_it_lies():
     r = validate(mesh.points, mesh.triangles)
     assert r.closed and r.reversed_edges == 63
     assert r.volume is None
-    assert r.no_volume == ("non_manifold", "inconsistent_winding")
+    assert r.no_volume == ("non_manifold", "inconsistent_winding", "self_intersecting")
+    assert r.self_intersections == 51
 
 
 def test_unused_vertices_shift_nothing():
