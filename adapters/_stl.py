@@ -5,7 +5,7 @@ back three per triangle, facet after facet, never merged (welding is the
 business of the functions that need it), and triangle ``k`` is
 ``(3k, 3k + 1, 3k + 2)``.  Both kinds are read with NumPy: a binary file as
 one structured array over its 50-byte records, an ASCII file as one pass of
-tokens (:class:`._text.Tokens`) whose numbers are parsed in one call
+tokens whose numbers are parsed in one call
 (:func:`._text.parse_numbers`).  Normals are read and ignored.  Every error
 names the file and the line (ASCII) or the facet (binary) at fault.
 
@@ -25,7 +25,6 @@ from geoml_math._numeric import FLOAT, INDEX
 
 from ._text import (
     SPACE,
-    Tokens,
     bad_token,
     byte_set,
     line_number,
@@ -191,28 +190,44 @@ def _read_ascii(path: Path, data: bytes) -> np.ndarray:
 
 
 class _AsciiStl:
-    """The tokens of an ASCII STL file and the lines holding them.
+    """The tokens of an ASCII STL file and its ``solid`` blocks.
 
-    ``starts`` and ``stops`` bound every token (``a[starts[i]:stops[i]]``);
-    ``row`` is the number of the line holding it among the lines that hold
-    tokens (:class:`._text.Tokens`), and ``kind`` says for each such line
-    whether it is a ``solid`` (1), ``endsolid`` (2) or other (0) line.
+    ``starts`` and ``stops`` bound every token (``a[starts[i]:stops[i]]``,
+    a token being a run of bytes other than ASCII whitespace).  ``heads``
+    are the tokens ``solid`` and ``endsolid`` that begin a line, in order,
+    ``kinds`` says which (1 and 2) and ``head_stops`` where each such line's
+    tokens end (its name is the rest of the line).
     """
 
     def __init__(self, path: Path, data: bytes):
         self.path, self.data = path, data
         self.a = a = np.frombuffer(data + b"\n", dtype=np.uint8)
-        tokens = Tokens(a)
-        self.starts, self.first, count = tokens.starts, tokens.first, tokens.count
         space = SPACE[a]
-        tail = ~space
-        tail[:-1] &= space[1:]
-        self.stops = np.flatnonzero(tail) + 1
-        self.row = np.repeat(np.arange(len(self.first)), count)
-        heads = self.first
-        self.kind = np.zeros(len(heads), dtype=np.int8)
-        self.kind[self.is_word(heads, b"solid")] = 1
-        self.kind[self.is_word(heads, b"endsolid")] = 2
+        change = np.flatnonzero(space[1:] != space[:-1]) + 1
+        if not space[0]:
+            change = np.concatenate([[0], change])
+        self.starts, self.stops = change[0::2], change[1::2]
+        self._find_heads()
+
+    def _find_heads(self) -> None:
+        a, starts, stops = self.a, self.starts, self.stops
+        length, first = stops - starts, a[starts] | 0x20
+        maybe = np.flatnonzero(
+            ((length == 5) & (first == ord("s")))
+            | ((length == 8) & (first == ord("e")))
+        )
+        kinds = np.zeros(len(maybe), dtype=np.int8)
+        kinds[self.is_word(maybe, b"solid")] = 1
+        kinds[self.is_word(maybe, b"endsolid")] = 2
+        heads, kinds = maybe[kinds > 0], kinds[kinds > 0]
+        breaks = np.flatnonzero((a == 10) | (a == 13))
+        before = np.searchsorted(breaks, starts[heads])
+        gap = np.searchsorted(breaks, stops[np.maximum(heads - 1, 0)])
+        on_own_line = (heads == 0) | (before > gap)
+        heads, kinds = heads[on_own_line], kinds[on_own_line]
+        line_end = np.append(breaks, len(a))[before[on_own_line]]
+        self.heads, self.kinds = heads, kinds
+        self.head_stops = np.searchsorted(starts, line_end)
 
     def is_word(self, idx: np.ndarray, word: bytes) -> np.ndarray:
         """Whether the tokens ``idx`` are ``word``, in any case."""
@@ -237,49 +252,75 @@ class _AsciiStl:
     def facet_tokens(self) -> np.ndarray:
         """The index of every facet token, in order, 21 a facet; the earliest
         departure from the grammar raises ValueError naming its line."""
-        kind, row = self.kind, self.row
-        headers = np.flatnonzero(kind)
-        section = np.cumsum(kind > 0)[row]  # header lines at or before
-        body = np.flatnonzero(kind[row] == 0)
-        inside = section[body] % 2 == 1
-        solid = (section[body] - 1) // 2  # which solid a body token is in
-        rank = np.arange(len(body)) - np.searchsorted(solid, solid)
-        pos = rank % len(_FACET)
-        errors = [
-            self._header_error(headers),
-            self._outside_error(body, inside),
-            self._grammar_error(body, pos),
-            self._unfinished_error(headers, solid[inside]),
-        ]
+        n = len(self.starts)
+        errors = [self._header_error()]
+        end = errors[0][0] if errors[0] else n  # read up to a misplaced head
+        ok = self.heads < end
+        heads, stops = self.heads[ok], self.head_stops[ok]
+        opens = stops[0::2]  # where each solid's facets start, and end:
+        closes = np.append(heads[1::2], end)[: len(opens)]
+        outside_lo = np.concatenate([[0], stops[1::2]])[: len(heads) // 2 + 1]
+        outside_hi = np.append(heads[0::2], end)[: len(outside_lo)]
+        errors.append(self._outside_error(outside_lo, outside_hi))
+        sizes = closes - opens
+        body = np.flatnonzero(range_mask(n, opens, closes))
+        if (sizes % len(_FACET) == 0).all():
+            errors.append(self._aligned_error(body.reshape(-1, len(_FACET))))
+        else:
+            pos = np.arange(len(body)) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+            errors.append(self._grammar_error(body, pos % len(_FACET)))
+            errors.append(self._unfinished_error(closes, sizes))
+        if len(heads) % 2 and errors[0] is None:
+            opened = self.where(int(heads[-1]))
+            errors.append((n, f"the solid opened on {opened} has no 'endsolid'"))
         found = [e for e in errors if e is not None]
         if found:
             at, message = min(found, key=lambda e: e[0])
+            if at == n:
+                message += " (the file is truncated?)"
             raise ValueError(f"{self.path}: {self.where(at)}: {message}")
         return body
 
-    def _header_error(self, headers: np.ndarray) -> tuple[int, str] | None:
+    def _header_error(self) -> tuple[int, str] | None:
         """``solid`` and ``endsolid`` lines that do not alternate."""
-        kinds = self.kind[headers]
-        expected = np.arange(len(kinds)) % 2 + 1
-        wrong = kinds != expected
+        kinds = self.kinds
+        wrong = kinds != np.arange(len(kinds)) % 2 + 1
         if not wrong.any():
             return None
         i = int(np.argmax(wrong))
-        at = int(self.first[headers[i]])
+        at = int(self.heads[i])
         if kinds[i] == 1:
-            opened = self.where(int(self.first[headers[i - 1]]))
+            opened = self.where(int(self.heads[i - 1]))
             return at, f"'solid' inside the solid opened on {opened} (no 'endsolid')"
         return at, "'endsolid' with no solid open"
 
-    def _outside_error(self, body, inside) -> tuple[int, str] | None:
-        """Tokens before the first ``solid`` or between solids."""
-        if inside.all():
+    def _outside_error(self, lo, hi) -> tuple[int, str] | None:
+        """Tokens before the first ``solid``, between solids or after."""
+        stray = hi > lo
+        if not stray.any():
             return None
-        at = int(body[np.argmax(~inside)])
+        at = int(lo[np.argmax(stray)])
+        if at == len(self.starts):  # nothing at all
+            return at, "expected 'solid', got the end of the file"
         return at, f"expected 'solid', got {self.token(at)!r}"
 
+    def _aligned_error(self, facets: np.ndarray) -> tuple[int, str] | None:
+        """The first token of ``facets`` (m, 21) not what the grammar wants."""
+        bad = np.zeros(facets.shape, dtype=bool)
+        for p, word in enumerate(_FACET):
+            column = facets[:, p]
+            if word is None:
+                bad[:, p] = ~_NUMBER_START[self.a[self.starts[column]]]
+            else:
+                bad[:, p] = ~self.is_word(column, word)
+        if not bad.any():
+            return None
+        k = int(np.argmax(bad.ravel()))
+        at = int(facets.ravel()[k])
+        return at, _expected(k % len(_FACET), self.token(at))
+
     def _grammar_error(self, body, pos) -> tuple[int, str] | None:
-        """The first facet token that is not what the grammar wants there."""
+        """The first token ``body`` not what the grammar wants at ``pos``."""
         bad = np.zeros(len(body), dtype=bool)
         for word, at in _WORD_AT.items():
             here = np.flatnonzero(np.isin(pos, at))
@@ -291,42 +332,23 @@ class _AsciiStl:
         k = int(np.argmax(bad))
         return int(body[k]), _expected(int(pos[k]), self.token(int(body[k])))
 
-    def _unfinished_error(self, headers, solid) -> tuple[int, str] | None:
-        """A solid whose last facet is cut short, or left open at the end;
-        ``solid`` says which solid each token inside one is in."""
-        n_solids = (len(headers) + 1) // 2
-        sizes = np.bincount(solid, minlength=n_solids)
+    def _unfinished_error(self, closes, sizes) -> tuple[int, str]:
+        """The first solid whose last facet is cut short by its end."""
         short = sizes % len(_FACET) != 0
-        open_at_end = len(headers) % 2 == 1
-        if not short.any() and not open_at_end:
-            return None
-        k = int(np.argmax(short)) if short.any() else n_solids - 1
-        closing = 2 * k + 1
-        at = (
-            int(self.first[headers[closing]])
-            if closing < len(headers)
-            else len(self.starts)
-        )
-        if short[k]:
-            message = _expected(int(sizes[k] % len(_FACET)), self.token(at))
-        else:
-            opened = self.where(int(self.first[headers[-1]]))
-            message = f"the solid opened on {opened} has no 'endsolid'"
-        if at == len(self.starts):
-            message += " (the file is truncated?)"
-        return at, message
+        k = int(np.argmax(short))
+        at = int(closes[k])
+        return at, _expected(int(sizes[k] % len(_FACET)), self.token(at))
 
     def parse(self, numbers: np.ndarray) -> np.ndarray:
         """The tokens ``numbers`` (in order) parsed as float64, in one call."""
-        drop = np.ones(len(self.starts), dtype=bool)
-        drop[numbers] = False
-        text = self.a.copy()
-        text[range_mask(len(text), self.starts[drop], self.stops[drop])] = 32
+        starts, stops = self.starts[numbers], self.stops[numbers]
+        keep = range_mask(len(self.a), starts, stops + 1)  # and a space after
+        text = self.a[keep]
         values = parse_numbers(text, len(numbers), FLOAT)
         if values is not None:
             return values
         offset, seen = bad_token(text.tobytes())
-        line = line_number(self.data, offset)
+        line = line_number(self.data, int(np.flatnonzero(keep)[offset]))
         raise ValueError(f"{self.path}: line {line}: {seen!r} is not a number")
 
 

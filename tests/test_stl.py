@@ -283,3 +283,20 @@ def test_write_then_read_gives_every_corner_back_bit_for_bit(tmp_path_factory, r
     out = write_mesh(tmp_path_factory.mktemp("h") / "h.stl", corners, tri)
     points, triangles = read_mesh(out)
     np.testing.assert_array_equal(points[triangles], corners[tri])
+
+
+def test_a_solid_name_may_hold_any_words_even_keywords(tmp_path):
+    data = _ascii(_CORNERS[:1]).replace(
+        b"solid part 0\n", b"solid endsolid facet 1 2\n", 1
+    )
+    data = data.replace(b"endsolid part 0", b"endsolid solid vertex")
+    points, _ = read_mesh(_write(tmp_path, "names.stl", data))
+    np.testing.assert_array_equal(points, _CORNERS[0])
+
+
+def test_an_error_in_a_later_solid_names_its_own_line(tmp_path):
+    head, tail = _ascii(_CORNERS[:1], _CORNERS[1:]).split(b"endsolid part 0")
+    data = head + b"endsolid part 0" + tail.replace(b"outer", b"inner", 1)
+    _read_error(tmp_path, data, r"line 12: expected 'outer', got 'inner'")
+    data = _ascii(_CORNERS[:1], _CORNERS[1:]).replace(b"1.0 1.0 0.0", b"1 1 nan")
+    _read_error(tmp_path, data, r"line 14: the corner coordinate 'nan'")

@@ -1,6 +1,7 @@
-"""Benchmark: read_mesh on large OBJ, PLY and OFF files against trimesh.
+"""Benchmark: read_mesh on large OBJ, PLY, OFF and STL files against trimesh.
 
-Run: ``.venv/bin/python tests/benchmarks/bench_files.py [--faces N] [--repeat N]``.
+Run: ``.venv/bin/python tests/benchmarks/bench_files.py [--faces N] [--repeat N]
+[--only TEXT]`` (``--only .stl`` times only the files whose name holds it).
 
 Writes, into a temporary directory, a wavy sheet of about ``--faces``
 triangles (default 600 000, on about 300 000 vertices) at mine-grid
@@ -16,7 +17,10 @@ coordinates, every coordinate with all 17 significant digits:
   as quads with every tenth one split into two triangles, interleaved,
 * ``messy.obj``: a colour on every other ``v`` line and every seventh
   face continued on a second line (``\\``), which ``read_mesh`` reads token
-  by token rather than as tables.
+  by token rather than as tables,
+* ``binary.stl`` (the sheet rounded to float32, as ``write_mesh`` writes it
+  binary) and ``ascii.stl`` (every digit, as ``write_mesh`` writes it ASCII),
+  three corners a facet,
 
 and times, as medians of ``--repeat`` runs taken round-robin (so that both
 see the same load on a shared machine), ``read_mesh`` against
@@ -24,7 +28,8 @@ see the same load on a shared machine), ``read_mesh`` against
 for OBJ also the line-by-line reader ``read_mesh`` falls back to.  A ratio
 below 1 means read_mesh is faster.  It also checks that both give the same
 vertices and, where trimesh keeps the file's order (all-triangle files),
-the same triangles.
+the same triangles; for STL, which stores corners per facet, that both
+give the same corners per triangle (``points[triangles]``).
 """
 
 from __future__ import annotations
@@ -131,6 +136,10 @@ def write_files(directory: Path, faces: int) -> dict[str, Path]:
             "property list uchar int vertex_indices\nend_header\n" + body
         )
     out["quads.ply"] = directory / "quads.ply"
+    single = pts.astype(np.float32).astype(np.float64)
+    out["binary.stl"] = write_mesh(directory / "binary.stl", single, tri)
+    out["ascii.stl"] = write_mesh(directory / "ascii.stl", pts, tri)
+    assert out["binary.stl"].stat().st_size == 84 + 50 * len(tri)
     return out
 
 
@@ -146,6 +155,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--faces", type=int, default=600_000)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--only", default="", help="time only names holding this")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         files = write_files(Path(tmp), args.faces)
@@ -154,6 +164,8 @@ def main():
             f"{'trimesh s':>9} {'ratio':>6} {'general s':>9} {'same':>5}"
         )
         for name, path in files.items():
+            if args.only not in name:
+                continue
             fns = [lambda p=path: read_mesh(p), lambda p=path: trimesh_read(p)]
             if name.endswith(".obj"):
                 data = path.read_bytes()
@@ -161,7 +173,11 @@ def main():
             wall, _, out = interleaved(fns, args.repeat)
             (pts, tri), theirs = out[0], out[1]
             same = theirs is not None and np.array_equal(pts, theirs[0])
-            if "quads" not in name:
+            if name.endswith(".stl"):  # corners per facet, however stored
+                same = theirs is not None and np.array_equal(
+                    pts[tri], theirs[0][theirs[1]]
+                )
+            elif "quads" not in name:
                 same = same and np.array_equal(tri, theirs[1])
             if len(out) > 2:
                 same = same and all(
