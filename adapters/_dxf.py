@@ -37,7 +37,9 @@ from geoml_math._triangles import fan_faces, fan_rows
 from geoml_math._validation import as_mesh, check_choice
 
 from ._dxf_entities import gather_meshes
+from ._dxf_fast import file_handles, read_tags
 from ._dxf_raw import parse_dxf, sniff_dxf
+from ._dxf_tags import scan_tags
 from ._files import atomic_output
 
 __all__ = [
@@ -252,13 +254,18 @@ def read_dxf(path, *, layers=None, inserts=True, progress=None) -> DxfMesh:
         raise FileNotFoundError(f"{path}: no such file")
     content = path.read_bytes()
     binary = sniff_dxf(path, content)
-    doc = parse_dxf(path, content, binary, progress)
     if layers is not None:
         if isinstance(layers, str):
             layers = [layers]
         wanted = {str(name).casefold() for name in layers}
     else:
         wanted = None
+    tags = None if binary else scan_tags(content)
+    if tags is not None:
+        fast = read_tags(path, tags, wanted=wanted, inserts=inserts, progress=progress)
+        if fast is not None:
+            return _mesh(path, *fast)
+    doc = parse_dxf(path, content, binary, progress)
     msp = doc.modelspace()
     found, seen = gather_meshes(
         path,
@@ -272,19 +279,35 @@ def read_dxf(path, *, layers=None, inserts=True, progress=None) -> DxfMesh:
     if not found.sizes:
         raise _no_mesh(path, msp, seen, None if wanted is None else layers)
     points, indices, offsets = found.finish()
-    faces = Faces(indices, offsets)
-    triangles, triangle_face = fan(faces)
+    handles = found.handles
+    if tags is not None:  # a handle ezdxf made up is no handle of the file's
+        held = file_handles(tags)
+        handles = [h if h.upper() in held else "" for h in handles]
     if progress is not None:
         total = len(msp)
         progress("entities", total, total)
+    return _mesh(
+        path,
+        points,
+        indices,
+        offsets,
+        np.asarray(found.layers, dtype=str),
+        np.asarray(found.kinds, dtype=str),
+        np.asarray(handles, dtype=str),
+    )
+
+
+def _mesh(path, points, indices, offsets, layers, kinds, handles) -> DxfMesh:
+    faces = Faces(indices, offsets)
+    triangles, triangle_face = fan(faces)
     return DxfMesh(
         points=points,
         faces=faces,
         triangles=triangles,
         triangle_face=triangle_face,
-        layers=np.asarray(found.layers, dtype=str),
-        entity_types=np.asarray(found.kinds, dtype=str),
-        handles=np.asarray(found.handles, dtype=str),
+        layers=layers,
+        entity_types=kinds,
+        handles=handles,
         path=path,
     )
 

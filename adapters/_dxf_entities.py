@@ -27,6 +27,7 @@ __all__ = [
     "mesh_part",
     "polyface_part",
     "polymesh_part",
+    "polymesh_quads",
 ]
 
 #: The entity types that may hold a mesh (POLYFACE and POLYMESH are POLYLINEs).
@@ -98,10 +99,16 @@ def mesh_part(path, e, what: str, claims, handle: str) -> tuple[np.ndarray, list
     its group codes claim (``claims.get(handle)``: claimed and listed)."""
     verts = np.array(e.vertices.values, dtype=FLOAT).reshape(-1, 3)
     claim = claims.get(handle)
-    if claim is not None and claim[0] != claim[1]:
+    if claim is not None and claim[0] is not None and claim[0] != claim[1]:
         raise ValueError(
             f"{path}: {what} claims {claim[0]} vertices but holds "
             f"{claim[1]}: the entity is corrupt"
+        )
+    if claim is not None and claim[2] is not None:
+        face, claimed, present = claim[2]
+        raise ValueError(
+            f"{path}: {what}: face {face}'s size tag (group code 90) claims "
+            f"{claimed} corners but {present} follow: the entity is corrupt"
         )
     return verts, [list(f) for f in e.faces]
 
@@ -129,13 +136,20 @@ def polymesh_part(path, e, what: str) -> tuple[np.ndarray, list]:
             f"{path}: {what} claims {m} x {n} = {m * n} vertices but "
             f"holds {verts.shape[0]}: the entity is corrupt"
         )
-    rows = m if e.is_m_closed else m - 1
-    cols = n if e.is_n_closed else n - 1
+    return verts, polymesh_quads(m, n, e.is_m_closed, e.is_n_closed).tolist()
+
+
+def polymesh_quads(m: int, n: int, m_closed: bool, n_closed: bool) -> np.ndarray:
+    """(q, 4) int64: the quads ``(i, j), (i, j+1), (i+1, j+1), (i+1, j)`` of
+    an ``M x N`` POLYMESH, wrapping where closed; none unless M, N > 1."""
+    if m <= 1 or n <= 1:
+        return np.zeros((0, 4), dtype=INDEX)
+    rows = m if m_closed else m - 1
+    cols = n if n_closed else n - 1
     i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
     i, j = i.ravel(), j.ravel()
     i1, j1 = (i + 1) % m, (j + 1) % n
-    quads = np.column_stack([i * n + j, i * n + j1, i1 * n + j1, i1 * n + j])
-    return verts, quads.tolist() if m > 1 and n > 1 else []
+    return np.column_stack([i * n + j, i * n + j1, i1 * n + j1, i1 * n + j])
 
 
 # --------------------------------------------------------------------------

@@ -28,7 +28,7 @@ _BINARY_SENTINEL = b"AutoCAD Binary DXF\r\n\x1a\x00"
 
 def sniff_dxf(path: Path, content: bytes) -> bool:
     """Check ``content`` looks like DXF; return True for binary DXF."""
-    if not content.strip():
+    if not content or content.isspace():
         raise ValueError(
             f"{path}: the file is empty ({len(content)} bytes), not a DXF file"
         )
@@ -54,7 +54,7 @@ def sniff_dxf(path: Path, content: bytes) -> bool:
             f"{path}: is not a DXF file: the first group code is {code}, "
             "where a DXF file starts with 0 (SECTION) or 999 (a comment)"
         )
-    tail = content.rstrip().rsplit(b"\n", 1)[-1].strip()
+    tail = content[-4096:].rstrip().rsplit(b"\n", 1)[-1].strip()
     if tail != b"EOF":
         raise ValueError(
             f"{path}: is truncated: a DXF file ends with the EOF marker but this "
@@ -102,6 +102,9 @@ def parse_dxf(path: Path, content: bytes, binary: bool, progress):
         poller.start()
     # OverflowError: ezdxf stores a MESH's face indices as unsigned integers,
     # and a negative (or beyond 64-bit) index fails there, at load time.
+    # StopIteration, AssertionError, KeyError, AttributeError: what ezdxf's
+    # loaders let out of a broken structure (a missing TABLE marker, swapped
+    # group pairs)
     errors = (
         DXFError,
         UnicodeDecodeError,
@@ -109,6 +112,10 @@ def parse_dxf(path: Path, content: bytes, binary: bool, progress):
         TypeError,
         IndexError,
         OverflowError,
+        StopIteration,
+        AssertionError,
+        KeyError,
+        AttributeError,
     )
     try:
         try:
@@ -179,7 +186,11 @@ def _raw_meshes(content: bytes, *, faces: bool):
 
 
 def _raw_faces(lines: list[bytes], k: int, n: int):
-    """A MESH's faces from its ``90`` tags at line ``k``; and the next line."""
+    """A MESH's faces from its ``90`` tags at line ``k``; and the next line.
+
+    A last face whose size tag claims more corners than follow is listed
+    with the claim: ``face + [None] * missing``.
+    """
     faces, face, left = [], [], 0
     try:
         while k < n and lines[k] == b"90":
@@ -194,18 +205,23 @@ def _raw_faces(lines: list[bytes], k: int, n: int):
             k += 2
     except ValueError:  # not an integer: the loader said so
         pass
-    if face:
-        faces.append(face)
+    if face or left:
+        faces.append(face + [None] * left)
     return faces, k
 
 
-def mesh_vertex_claims(content: bytes) -> dict[str, tuple[int, int]]:
-    """Per MESH handle, (vertex count the entity claims, vertices it lists)."""
-    return {
-        handle.upper(): (claim, held)
-        for handle, _, claim, held, _ in _raw_meshes(content, faces=False)
-        if claim is not None
-    }
+def mesh_vertex_claims(content: bytes) -> dict[str, tuple]:
+    """Per MESH handle: (vertex count the entity claims or None, vertices it
+    lists, and None or ``(face, corners claimed, corners present)`` for a
+    face whose size tag (group code 90) claims more corners than follow)."""
+    out = {}
+    for handle, _, claim, held, faces in _raw_meshes(content, faces=True):
+        short = None
+        if faces and None in faces[-1]:
+            last = faces[-1]
+            short = (len(faces) - 1, len(last), last.index(None))
+        out[handle.upper()] = (claim, held, short)
+    return out
 
 
 def _check_mesh_face_indices(path: Path, content: bytes) -> None:
@@ -215,6 +231,7 @@ def _check_mesh_face_indices(path: Path, content: bytes) -> None:
     when the raw faces show nothing wrong.
     """
     for handle, layer, _, held, faces in _raw_meshes(content, faces=True):
+        faces = [[i for i in f if i is not None] for f in faces or []]
         if faces:
             check_indices(path, entity_label("MESH", handle, layer), faces, held)
 

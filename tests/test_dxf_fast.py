@@ -1,0 +1,356 @@
+"""The vectorised DXF reader (adapters/_dxf_fast.py) against the ezdxf path.
+
+Both paths of ``read_dxf`` run on every DXF fixture, on files ezdxf writes
+for each mesh entity type and DXF version (and the same files with CRLF line
+endings, unpadded and padded group codes), and on mutated copies of them
+(truncated, bytes flipped, lines swapped, pairs dropped or doubled, counts
+that lie).  Their arrays must be identical, dtype included, or the fast path
+must have declined.  The mutations are a seeded sample here; set
+``GEOML_DXF_FUZZ=5000`` (say) for a long run.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+from contextlib import contextmanager
+from pathlib import Path
+from unittest import mock
+
+import numpy as np
+import pytest
+from geoml_math.adapters import _dxf
+from geoml_math.adapters._dxf_fast import read_fast
+
+from tests.conftest import FIXTURES
+
+SHARED = Path("/work/shared/fixtures/real")
+FIXTURE_FILES = sorted(
+    {
+        p.resolve()
+        for d in (FIXTURES / "real", FIXTURES / "constructed", SHARED)
+        if d.is_dir()
+        for p in d.glob("*.dxf")
+    }
+)
+FIELDS = ("points", "triangles", "triangle_face", "layers", "entity_types", "handles")
+
+
+@contextmanager
+def _ezdxf_only():
+    with mock.patch.object(_dxf, "read_tags", lambda *a, **k: None):
+        yield
+
+
+def _outcome(fn):
+    try:
+        return fn(), None
+    except ValueError as exc:
+        return None, str(exc)
+
+
+def _same(a, b) -> bool:
+    arrays = [(getattr(a, k), getattr(b, k)) for k in FIELDS]
+    arrays += [(a.faces.indices, b.faces.indices), (a.faces.offsets, b.faces.offsets)]
+    return all(x.dtype == y.dtype and np.array_equal(x, y) for x, y in arrays)
+
+
+def compare(path: Path, **kw) -> str:
+    """``"fast"`` when the fast path read ``path`` as ezdxf does, ``"declined"``
+    when it left the file to ezdxf (which then read it or refused it),
+    ``"error"`` when the file was refused before ezdxf (a value that is not a
+    number); an AssertionError when the paths disagree."""
+    calls = []
+    real = _dxf.read_tags
+
+    def spy(*args, **kwargs):
+        out = real(*args, **kwargs)
+        calls.append(out is not None)
+        return out
+
+    with mock.patch.object(_dxf, "read_tags", spy):
+        full, full_err = _outcome(lambda: _dxf.read_dxf(path, **kw))
+    with _ezdxf_only():
+        slow, slow_err = _outcome(lambda: _dxf.read_dxf(path, **kw))
+    if calls and calls[0]:
+        assert slow_err is None, f"{path}: fast path read it, ezdxf said {slow_err}"
+        assert _same(full, slow), f"{path}: the paths disagree"
+        return "fast"
+    if full_err is not None and "which is not a number" in full_err:
+        return "error"
+    assert (full_err is None) == (slow_err is None), (full_err, slow_err)
+    if full is not None:
+        assert _same(full, slow)
+    return "declined"
+
+
+# --- fixtures and generated files -------------------------------------------
+
+
+@pytest.mark.parametrize("path", FIXTURE_FILES, ids=lambda p: p.name)
+def test_both_paths_agree_on_every_fixture(path):
+    compare(path)
+
+
+def test_the_fast_path_reads_the_plain_mesh_fixtures():
+    fast = {p.name for p in FIXTURE_FILES if compare(p) == "fast"}
+    assert {"shafts_small.dxf", "Fault.dxf", "3dface.dxf", "104.dxf"} <= fast
+
+
+def test_layers_and_inserts_keywords_agree(tmp_path):
+    path = FIXTURES / "constructed" / "sheet_two_layers.dxf"
+    mesh = _dxf.read_dxf(path)
+    for layer in sorted(set(mesh.layers.tolist())):
+        assert compare(path, layers=[layer.upper()]) == "fast"
+    assert compare(FIXTURES / "real" / "uncommon.dxf", inserts=False) in (
+        "fast",
+        "declined",
+    )
+
+
+def _coords(rng, n):
+    base = np.array([5.9e5, 6.6e6, 120.0])
+    pts = base + rng.uniform(-500, 500, (n, 3))
+    pts[::7] = np.round(pts[::7], 2)  # some short decimals, some integers
+    pts[::11] = np.round(pts[::11])
+    pts[3::13] *= -1
+    return pts
+
+
+def _write(path, kind, version, seed=0):
+    import ezdxf
+
+    rng = np.random.default_rng(seed)
+    doc = ezdxf.new(version)
+    msp = doc.modelspace()
+    for layer_no in range(2):
+        layer = f"L{layer_no} pit"
+        pts = _coords(rng, 12)
+        faces = [tuple(rng.choice(12, 3, replace=False).tolist()) for _ in range(6)]
+        faces.append((0, 1, 2, 3))
+        if kind == "3dface":
+            for f in faces:
+                corners = [pts[i].tolist() for i in f]
+                msp.add_3dface(corners, dxfattribs={"layer": layer})
+        elif kind == "mesh":
+            mesh = msp.add_mesh(dxfattribs={"layer": layer})
+            with mesh.edit_data() as data:
+                data.vertices = pts.tolist()
+                data.faces = faces
+        elif kind == "polyface":
+            pf = msp.add_polyface(dxfattribs={"layer": layer})
+            pf.append_faces([[pts[i].tolist() for i in f] for f in faces])
+        else:
+            pm = msp.add_polymesh(size=(3, 4), dxfattribs={"layer": layer})
+            for i in range(3):
+                for j in range(4):
+                    pm.set_mesh_vertex((i, j), pts[i * 4 + j].tolist())
+        msp.add_line((0, 0), (1, 1))  # other entities in between
+    doc.saveas(path)
+    return path
+
+
+KINDS = ("3dface", "mesh", "polyface", "polymesh")
+VERSIONS = ("R12", "R2000", "R2013", "R2018")
+CASES = [(k, v) for k in KINDS for v in VERSIONS if not (k == "mesh" and v == "R12")]
+
+
+@pytest.mark.parametrize("kind,version", CASES)
+def test_the_fast_path_reads_what_ezdxf_writes(tmp_path, kind, version):
+    path = _write(tmp_path / f"{kind}.dxf", kind, version)
+    assert compare(path) == "fast"
+
+
+def _recode(text: str, how: str) -> str:
+    lines = text.split("\n")
+    if how == "crlf":
+        return "\r\n".join(lines)
+    codes = range(0, len(lines) - 1, 2)
+    for i in codes:
+        c = lines[i].strip()
+        lines[i] = c if how == "unpadded" else c.rjust(3 if len(c) < 3 else 4)
+    return "\n".join(lines)
+
+
+@pytest.mark.parametrize("how", ["crlf", "unpadded", "padded"])
+@pytest.mark.parametrize("kind", KINDS)
+def test_line_endings_and_code_padding_change_nothing(tmp_path, how, kind):
+    src = _write(tmp_path / "a.dxf", kind, "R2013", seed=3)
+    path = tmp_path / "b.dxf"
+    path.write_bytes(_recode(src.read_text(), how).encode())
+    assert compare(path) == "fast"
+    np.testing.assert_array_equal(_dxf.read_dxf(path).points, _dxf.read_dxf(src).points)
+
+
+def test_floats_round_as_python_float_does(tmp_path):
+    rng = np.random.default_rng(7)
+    values = np.concatenate(
+        [
+            rng.uniform(-1e7, 1e7, 3000),
+            rng.uniform(-1, 1, 1000) * 10.0 ** rng.integers(-30, 30, 1000),
+        ]
+    )
+    texts = [repr(float(v)) for v in values] + [f"{v:.6f}" for v in values[:1500]]
+    texts += ["-0.0", "0", "+5", ".5", "5.", "-.25", "1e5", "1E-3", "  7.5", "0.1"]
+    texts += ["123456789012345678.5", "0.30000000000000004", "9007199254740993"]
+    texts += ["1" * 15, "9" * 15 + ".5", "0." + "0" * 20 + "1", "-" + "7" * 16]
+    texts = texts[: len(texts) // 12 * 12]
+    body = "".join(
+        "  0\n3DFACE\n  8\n0\n"
+        + "".join(
+            f" {10 * (1 + j % 3) + j // 3}\n{texts[12 * i + j]}\n" for j in range(12)
+        )
+        for i in range(len(texts) // 12)
+    )
+    path = tmp_path / "floats.dxf"
+    path.write_text(f"  0\nSECTION\n  2\nENTITIES\n{body}  0\nENDSEC\n  0\nEOF\n")
+    assert compare(path) == "fast"
+    want = np.array([float(t) for t in texts]).reshape(-1, 4, 3)
+    got = _dxf.read_dxf(path).points
+    assert got.shape == (want.shape[0] * 4, 3)  # no fourth corner repeats
+    assert np.array_equal(got, want.reshape(-1, 3))
+    assert np.array_equal(np.signbit(got), np.signbit(want.reshape(-1, 3)))
+
+
+# --- values that do not parse, faces that lie -------------------------------
+
+BAD_VALUES = ["6641874.7O655", "0x1p3", "1_000.5", "1.5.2", "", "12,5", "--1"]
+
+
+@pytest.mark.parametrize("text", BAD_VALUES)
+@pytest.mark.parametrize("kind", ["3dface", "mesh", "insert"])
+def test_a_value_that_is_not_a_number_names_file_line_and_text(tmp_path, kind, text):
+    import ezdxf
+
+    doc = ezdxf.new("R2013")
+    msp = doc.modelspace()
+    tri = [(1.25, 2.5, 3.0), (4.0, 5.0, 6.0), (7.0, 8.5, 9.0)]
+    if kind == "mesh":
+        mesh = msp.add_mesh()
+        with mesh.edit_data() as data:
+            data.vertices = tri
+            data.faces = [(0, 1, 2)]
+    else:
+        block = doc.blocks.new("B") if kind == "insert" else msp
+        block.add_3dface(tri)
+        if kind == "insert":  # a structure the fast path leaves to ezdxf
+            msp.add_blockref("B", (0, 0))
+    path = tmp_path / "bad.dxf"
+    doc.saveas(path)
+    lines = path.read_text().split("\n")
+    at = lines.index("8.5")
+    lines[at] = text
+    path.write_text("\n".join(lines))
+    message = rf"bad\.dxf: line {at + 1}: group code \d+ holds {text!r}, which is"
+    with pytest.raises(ValueError, match=message):
+        _dxf.read_dxf(path)
+
+
+def _mesh_with_sizes(path, last_size):
+    import ezdxf
+
+    doc = ezdxf.new("R2013")
+    mesh = doc.modelspace().add_mesh(dxfattribs={"layer": "ore"})
+    with mesh.edit_data() as data:
+        data.vertices = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0)]
+        data.faces = [(0, 1, 2), (1, 3, 2)]
+    doc.saveas(path)
+    lines = path.read_text().split("\n")
+    k = lines.index(" 93")
+    assert lines[k + 11] == "3"  # the second face's size tag
+    lines[k + 11] = str(last_size)
+    path.write_text("\n".join(lines))
+    return path
+
+
+@pytest.mark.parametrize("claim", [4, 100])
+def test_a_mesh_face_claiming_more_corners_than_follow_names_the_mesh(tmp_path, claim):
+    path = _mesh_with_sizes(tmp_path / "lie.dxf", claim)
+    assert read_fast(path, path.read_bytes()) is None
+    assert compare(path) == "declined"
+    message = rf"lie\.dxf: MESH #\w+ on layer 'ore': face 1's size tag .* {claim} "
+    with pytest.raises(ValueError, match=message + "corners but 3 follow"):
+        _dxf.read_dxf(path)
+
+
+def test_an_honest_face_size_is_read(tmp_path):
+    path = _mesh_with_sizes(tmp_path / "ok.dxf", 3)
+    assert compare(path) == "fast"
+
+
+# --- mutated files ------------------------------------------------------------
+
+
+def _mutate(data: bytes, rng: random.Random) -> bytes:
+    lines = data.split(b"\n")
+    how = rng.choice(["truncate", "flip", "swap", "drop", "double", "count", "digit"])
+    i = rng.randrange(len(lines) - 1)
+    if how == "truncate":
+        return b"\n".join(lines[:i] + [b"  0", b"EOF", b""])
+    if how == "flip":
+        b = bytearray(data)
+        j = rng.randrange(len(b))
+        b[j] ^= 1 << rng.randrange(7)
+        return bytes(b)
+    if how == "swap":
+        j = rng.randrange(len(lines) - 1)
+        lines[i], lines[j] = lines[j], lines[i]
+    elif how == "drop":
+        i -= i % 2
+        del lines[i : i + 2]
+    elif how == "double":
+        i -= i % 2
+        lines[i:i] = lines[i : i + 2]
+    elif how == "count":  # a count or an index that lies
+        ints = [k for k in range(1, len(lines), 2) if lines[k].strip().isdigit()]
+        if ints:
+            k = rng.choice(ints)
+            lines[k] = b"%d" % (int(lines[k]) + rng.choice([-2, -1, 1, 2, 50]))
+    else:  # a digit changed inside a number
+        nums = [k for k in range(1, len(lines), 2) if b"." in lines[k]]
+        if nums:
+            k = rng.choice(nums)
+            s = bytearray(lines[k])
+            s[rng.randrange(len(s))] = ord(rng.choice("0123456789.-eO "))
+            lines[k] = bytes(s)
+    return b"\n".join(lines)
+
+
+def _bases(tmp_path):
+    out = [_write(tmp_path / f"{k}.dxf", k, "R2000", seed=5) for k in KINDS]
+    out.append(FIXTURES / "constructed" / "sheet_two_layers.dxf")
+    return [p.read_bytes() for p in out]
+
+
+def _entities_section(data: bytes) -> bytes | None:
+    at = data.find(b"\nENTITIES")
+    end = data.find(b"\nENDSEC", at)
+    return data[at:end] if at >= 0 and end >= 0 else None
+
+
+def test_mutated_files_never_read_differently(tmp_path):
+    """Identical arrays, or the fast path declined; where the fast path read
+    a file ezdxf refuses, the damage is outside the ENTITIES section (a
+    broken table) and the fast path read what the undamaged file holds."""
+    n = int(os.environ.get("GEOML_DXF_FUZZ", "60"))
+    rng = random.Random(20261220)
+    bases = _bases(tmp_path)
+    seen = {"fast": 0, "declined": 0, "error": 0, "elsewhere": 0}
+    for t in range(n):
+        base = rng.choice(bases)
+        data = _mutate(base, rng)
+        path = tmp_path / f"m{t % 4}.dxf"
+        path.write_bytes(data)
+        try:
+            seen[compare(path)] += 1
+        except AssertionError as exc:
+            (tmp_path / "base.dxf").write_bytes(base)
+            same = _entities_section(data) == _entities_section(base)
+            if same and "fast path read it, ezdxf said" in str(exc):
+                got = _dxf.read_dxf(path)
+                assert _same(got, _dxf.read_dxf(tmp_path / "base.dxf"))
+                seen["elsewhere"] += 1
+                continue
+            raise AssertionError(f"mutation {t}: {exc}") from None
+    assert seen["fast"] > 0
+    print(seen)
