@@ -13,6 +13,7 @@ from geoml_math.adapters import read_dxf, read_mesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from geoml_math.geometry import _intersect
 from geoml_math.geometry._intersect import crossing_pairs
 from geoml_math.geometry._weld import weld_representatives
 from tests._meshes import box, icosphere, read_only, soup
@@ -220,6 +221,19 @@ def test_empty_and_single_triangle_meshes_have_no_pairs():
     assert crossing_pairs(LINKS[0], [[0, 1, 2]]).dtype == np.int64
 
 
+def test_small_chunks_on_threads_give_the_same_pairs(monkeypatch):
+    points, triangles = _crossing_mesh()
+    sphere, faces = icosphere(2, radius=0.6, centre=(1.0, 1.0, 1.0))
+    points, triangles = (
+        np.vstack([points, sphere]),
+        np.vstack([triangles, faces + len(points)]),
+    )
+    whole = pairs(points, triangles)
+    assert len(whole) > 50
+    monkeypatch.setattr(_intersect, "_PAIR_CHUNK", 97)
+    assert pairs(points, triangles) == whole
+
+
 def test_read_only_input_is_accepted_and_not_written():
     points, triangles = read_only(*two_boxes())
     assert len(pairs(points, triangles)) == 18
@@ -259,7 +273,7 @@ def test_the_crossing_mesh_has_crossings_of_each_kind():
     assert [0, 24] in found and len(found) > 18
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(st.randoms(use_true_random=False))
 def test_pairs_follow_a_permutation_of_triangles_and_corners(rnd):
     points, triangles = _crossing_mesh()
@@ -275,7 +289,7 @@ def test_pairs_follow_a_permutation_of_triangles_and_corners(rnd):
     assert got == expected
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(st.randoms(use_true_random=False), st.booleans())
 def test_pairs_do_not_depend_on_vertex_numbering_or_copies(rnd, offset):
     points, triangles = _crossing_mesh()

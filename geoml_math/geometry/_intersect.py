@@ -7,6 +7,11 @@ arrays, chunked to bound memory; nothing loops over triangles in Python.
 
 from __future__ import annotations
 
+import itertools
+import os
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
@@ -78,8 +83,14 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     The broad phase registers each triangle's box in the cells of a uniform
     grid (side about the median box size, made larger while the records would
     exceed a few per triangle) and keeps each pair of boxes that overlap once,
-    in the cell holding the lowest corner of their overlap.  The narrow phase
-    (module ``_tritri``) reduces every case to closed segment-triangle tests.
+    in the cell holding the lowest corner of their overlap; the triangles are
+    numbered along a Morton curve first, so that a pair's gathers stay in
+    cache.  Most candidates (on a surface, nearly all are neighbours sharing
+    a vertex or an edge) are then rejected by one certified test: the corners
+    of one that it does not share lie all strictly on one side of the other's
+    plane.  The rest go to the exact narrow phase (module ``_tritri``), which
+    reduces every case to closed segment-triangle tests.  Candidates are
+    decided in chunks of about 2**18 pairs, which bounds the memory.
 
     References
     ----------
@@ -124,18 +135,44 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     del corners
     lo, hi = np.ascontiguousarray(lo[:, order]), np.ascontiguousarray(hi[:, order])
     first, width, count = first[:, order], width[:, order], np.take(count, order)
-    found = []
-    for i, j in _box_pairs(lo, hi, _records(first, width, count)):
+
+    def decide(i_j):
+        i, j = i_j
         live = np.flatnonzero(may_cross(centred, table, welded, i, j))
         i, j = i[live], j[live]
         hit = pairs_cross(centred, welded, frames, i, j)
-        if hit.any():
-            found.append(np.stack([i[hit], j[hit]]))
+        return np.stack([i[hit], j[hit]])
+
+    chunks = _box_pairs(lo, hi, _records(first, width, count))
+    found = [f for f in _in_threads(decide, chunks) if f.shape[1]]
     if not found:
         return none
     pairs = np.take(keep, np.concatenate(found, axis=1).T)
     pairs.sort(axis=1)
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def _in_threads(fn, items):
+    """``fn`` of each item, in order, on a thread per core (NumPy releases
+    the GIL in its loops), with no more than two items per thread in flight
+    so that memory stays bounded."""
+    try:
+        threads = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        threads = os.cpu_count() or 1
+    items = iter(items)
+    head = list(itertools.islice(items, 2))
+    if threads < 2 or len(head) < 2:  # one chunk: no pool
+        return [fn(item) for item in itertools.chain(head, items)]
+    items = itertools.chain(head, items)
+    out, pending = [], deque()
+    with ThreadPoolExecutor(threads) as pool:
+        for item in items:
+            pending.append(pool.submit(fn, item))
+            if len(pending) >= 2 * threads:
+                out.append(pending.popleft().result())
+        out.extend(f.result() for f in pending)
+    return out
 
 
 def _cells(lo, hi):
