@@ -381,8 +381,41 @@ def may_cross(points, table, triangles, i, j) -> np.ndarray:
     rest = np.flatnonzero(keep)
     if rest.size:
         keep[rest] = ~_separated(points, table, j[rest], ti[rest], i[rest], free[rest])
+    rest = np.flatnonzero(keep & (free > 1))
+    if rest.size:
+        keep[rest] = ~_touch_apart(points, ti[rest], tj[rest])
     keep |= free == 0
     return keep
+
+
+def _touch_apart(points, ti, tj) -> np.ndarray:
+    """(k,) bool: the boxes only touch, in a plane ``x = c`` of some axis,
+    where the two triangles cannot meet other than in a shared vertex.
+
+    Each triangle meets that plane in the hull of its corners on it; when
+    one of those is a single corner, shared, or both are single corners
+    (distinct, being welded apart), nothing else is common.  Coordinates are
+    only compared, so this is exact.  It settles the neighbours of a regular
+    grid (terrain models, marching cubes), whose boxes touch along the grid
+    planes and whose corners straddle each other's planes.
+    """
+    a, b = np.take(points, ti, axis=0), np.take(points, tj, axis=0)
+    on_a = (ti[:, :, None] == tj[:, None, :]).any(axis=2)
+    on_b = (tj[:, :, None] == ti[:, None, :]).any(axis=2)
+    out = np.zeros(ti.shape[0], dtype=bool)
+    for x in range(3):
+        ax, bx = a[:, :, x], b[:, :, x]
+        for ca, cb in (
+            (ax.max(axis=1), bx.min(axis=1)),
+            (ax.min(axis=1), bx.max(axis=1)),
+        ):
+            fa, fb = ax == ca[:, None], bx == cb[:, None]
+            na, nb = fa.sum(axis=1), fb.sum(axis=1)
+            apart = (na == 1) & (nb == 1)
+            apart |= (na == 1) & (fa & on_a).any(axis=1)
+            apart |= (nb == 1) & (fb & on_b).any(axis=1)
+            out |= apart & (ca == cb)
+    return out
 
 
 def pairs_cross(points, triangles, frames, i, j) -> np.ndarray:

@@ -394,6 +394,33 @@ def test_constructed_meshes_agree_with_libigl(build, offset):
     assert mine == theirs
 
 
+def _terrain(k=40, crumpled=True):
+    """A grid sheet on a hill (1 m cells, boxes touching along the grid
+    planes), with a disc pushed 1.5 m east and crumpled half a metre."""
+    x, y = np.meshgrid(np.arange(k, dtype=float), np.arange(k, dtype=float))
+    z = 10.0 * np.exp(-((x - k / 2) ** 2 + (y - k / 3) ** 2) / (0.1 * k * k))
+    points = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
+    if crumpled:
+        disc = (np.hypot(x - k / 2, y - k / 2) < k / 5).ravel()
+        points[disc, 0] += 1.5
+        points[disc, 2] += 0.5 * (((x + y).ravel() % 2) * 2 - 1)[disc]
+    i, j = np.meshgrid(np.arange(k - 1), np.arange(k - 1))
+    a = (j * k + i).ravel()
+    triangles = np.concatenate(
+        [np.column_stack([a, a + 1, a + k + 1]), np.column_stack([a, a + k + 1, a + k])]
+    )
+    return points, triangles
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+@pytest.mark.parametrize("crumpled", [False, True])
+def test_a_terrain_grid_agrees_with_libigl(crumpled, offset):
+    points, triangles = _terrain(crumpled=crumpled)
+    mine, theirs = _assert_agrees_with_libigl(points + offset, triangles)
+    assert mine == theirs
+    assert (len(mine) > 20) == crumpled
+
+
 @pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
 @pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
 def test_real_fixtures_agree_with_libigl_but_where_the_definitions_differ(path, offset):
