@@ -24,7 +24,6 @@ refused with a ValueError naming the file and the problem.
 
 from __future__ import annotations
 
-import os
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -40,6 +39,13 @@ from ._dxf_entities import gather_meshes
 from ._dxf_fast import file_handles, read_tags
 from ._dxf_raw import parse_dxf, sniff_dxf
 from ._dxf_tags import scan_tags
+from ._dxf_write import (
+    check_layer_names,
+    check_version,
+    entities,
+    handles_needed,
+    skeleton,
+)
 from ._files import atomic_output
 
 __all__ = [
@@ -342,44 +348,6 @@ def _per_triangle(value, m: int, name: str) -> np.ndarray:
     return arr
 
 
-def _add_polyface(msp, verts: np.ndarray, tris: np.ndarray, layer: str):
-    """A POLYFACE with exactly these vertices in this order."""
-    from ezdxf.lldxf import const
-
-    if verts.shape[0] > POLYFACE_MAX_VERTICES:
-        raise ValueError(
-            f"a POLYFACE holds at most {POLYFACE_MAX_VERTICES} vertices (its "
-            f"face records are 16-bit) but layer {layer!r} needs "
-            f"{verts.shape[0]}; write MESH or 3DFACE instead"
-        )
-    poly = msp.add_polyface(dxfattribs={"layer": layer})
-    vflags = const.VTX_3D_POLYFACE_MESH_VERTEX | const.VTX_3D_POLYGON_MESH_VERTEX
-    subs = []
-    for p in verts.tolist():
-        subs.append(
-            poly._new_compound_entity(
-                "VERTEX", {"layer": layer, "flags": vflags, "location": p}
-            )
-        )
-    for a, b, c in (tris + 1).tolist():
-        subs.append(
-            poly._new_compound_entity(
-                "VERTEX",
-                {
-                    "layer": layer,
-                    "flags": const.VTX_3D_POLYFACE_MESH_VERTEX,
-                    "location": (0.0, 0.0, 0.0),
-                    "vtx0": a,
-                    "vtx1": b,
-                    "vtx2": c,
-                },
-            )
-        )
-    poly._sub_entities = subs
-    poly.update_count(verts.shape[0], tris.shape[0])
-    return poly
-
-
 def write_dxf(
     path,
     points,
@@ -408,14 +376,26 @@ def write_dxf(
     source : str or os.PathLike, optional
         The file the mesh was read from: writing over it raises ValueError.
     dxfversion : str
-        The DXF version written (MESH needs R2000 or later).
+        The DXF version written: ``"R12"``, ``"R2000"``, ``"R2004"``,
+        ``"R2007"``, ``"R2010"``, ``"R2013"`` or ``"R2018"`` (or its
+        ``$ACADVER`` code, ``"AC1009"`` ...).  MESH needs R2000 or later.
 
     Returns
     -------
     path : pathlib.Path
 
+    Raises
+    ------
+    ValueError
+        For an entity type or DXF version not listed, MESH with R12, a layer
+        name that is empty, not a string, holds a control character (a line
+        break would inject group codes) or a character DXF forbids, or a
+        POLYFACE of more than 32767 vertices.
+
     Notes
     -----
+    The entities are formatted with NumPy and ``repr`` (every coordinate to
+    the last bit of its float64), the document around them by ezdxf.
     Triangles are grouped by (layer, entity type) in order of first
     appearance; each 3DFACE triangle is its own entity (the fourth corner
     repeats the third), and each MESH or POLYFACE group is one entity.  When
@@ -434,8 +414,6 @@ def write_dxf(
     >>> back.points.shape, back.layers.tolist(), back.entity_types.tolist()
     ((4, 3), ['ore'], ['MESH'])
     """
-    import ezdxf
-
     points, triangles = as_mesh(points, triangles)
     m = triangles.shape[0]
     if isinstance(entity, str):
@@ -446,42 +424,40 @@ def write_dxf(
     for k in set(kinds.tolist()):
         check_choice(k, "entity", WRITE_ENTITIES)
     lays = _per_triangle(layers, m, "layers")
-    if any(not isinstance(name, str) or not name for name in set(lays.tolist())):
-        raise ValueError("layers must be non-empty strings")
+    names = list(dict.fromkeys(lays.tolist()))
+    check_layer_names(names)
+    version = check_version(dxfversion, set(kinds.tolist()))
     if m == 0:
         raise ValueError("triangles is empty: a DXF file needs at least one face")
 
-    doc = ezdxf.new(dxfversion)
-    msp = doc.modelspace()
     keys = np.array([f"{a}\x00{b}" for a, b in zip(lays, kinds)], dtype=object)
     _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")
     single = len(first) == 1
-    for g in order:
+    groups = []
+    for g in np.argsort(first, kind="stable"):
         sel = np.flatnonzero(inverse == g)
         layer, kind = str(lays[sel[0]]), str(kinds[sel[0]])
-        if layer not in doc.layers:
-            doc.layers.add(layer)
         tris = triangles[sel]
-        if kind == "3dface":
-            attribs = {"layer": layer}
-            corners = points[tris].tolist()
-            for a, b, c in corners:
-                msp.add_3dface([a, b, c, c], dxfattribs=attribs)
-            continue
-        if single:
+        if kind == "3dface" or single:
             verts, local = points, tris
         else:
             used, local = np.unique(tris, return_inverse=True)
             verts, local = points[used], local.reshape(-1, 3)
-        if kind == "mesh":
-            mesh = msp.add_mesh(dxfattribs={"layer": layer})
-            with mesh.edit_data() as data:
-                data.vertices = verts.tolist()
-                data.faces = local.tolist()
-        else:
-            _add_polyface(msp, verts, local, layer)
-
+        if kind == "polyface" and verts.shape[0] > POLYFACE_MAX_VERTICES:
+            raise ValueError(
+                f"a POLYFACE holds at most {POLYFACE_MAX_VERTICES} vertices (its "
+                f"face records are 16-bit) but layer {layer!r} needs "
+                f"{verts.shape[0]}; write MESH or 3DFACE instead"
+            )
+        groups.append((kind, verts, local, layer))
+    total = sum(handles_needed(k, len(v), len(t)) for k, v, t, _ in groups)
+    head, tail, handle, owner, encoding = skeleton(version, names, total)
+    r12 = version == "R12"
     with atomic_output(path, source=source) as tmp:
-        doc.saveas(os.fspath(tmp))
+        with open(tmp, "w", encoding=encoding, errors="dxfreplace") as out:
+            out.write(head)
+            for kind, verts, local, layer in groups:
+                out.write(entities(kind, verts, local, layer, r12, owner, handle))
+                handle += handles_needed(kind, len(verts), len(local))
+            out.write(tail)
     return Path(path)

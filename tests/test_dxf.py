@@ -301,15 +301,15 @@ def test_writing_refuses_to_overwrite_the_file_it_read(tmp_path):
 
 
 def test_a_failed_write_leaves_the_old_file_and_no_temporary(tmp_path, monkeypatch):
-    import ezdxf.document
+    from geoml_math.adapters import _dxf
 
     out = tmp_path / "o.dxf"
     out.write_text("old")
 
-    def broken(self, *args, **kwargs):
+    def broken(*args, **kwargs):
         raise OSError("disk full")
 
-    monkeypatch.setattr(ezdxf.document.Drawing, "saveas", broken)
+    monkeypatch.setattr(_dxf, "entities", broken)  # fails mid-write
     pts, tri = box()
     with pytest.raises(OSError, match="disk full"):
         write_dxf(out, pts, tri)
@@ -523,3 +523,114 @@ def test_a_mesh_face_index_ezdxf_overflows_on_is_a_clear_error(tmp_path, value):
     with pytest.raises(ValueError, match=r"neg\.dxf: MESH #\w+ on layer 'ore'") as info:
         read_dxf(path)
     assert f"face 1 indexes vertex {value} " in str(info.value)
+
+
+# --- the text writer ----------------------------------------------------------
+
+WRITE_VERSIONS = ["R12", "R2000", "R2013", "R2018"]
+
+
+def _mine_mesh(seed=0, n=40):
+    rng = np.random.default_rng(seed)
+    pts = np.array([5.9e5, 6.6e6, 100.0]) + rng.uniform(-50, 50, (n, 3))
+    pts[0] = [-0.0, 1e-300, 1 / 3]
+    tri = np.array([rng.choice(n, 3, replace=False) for _ in range(60)])
+    return pts, tri
+
+
+@pytest.mark.parametrize("version", WRITE_VERSIONS)
+@pytest.mark.parametrize("entity", ["3dface", "mesh", "polyface"])
+def test_ezdxf_reads_back_every_coordinate_of_what_is_written(
+    tmp_path, entity, version
+):
+    import ezdxf
+
+    pts, tri = _mine_mesh()
+    out = tmp_path / "w.dxf"
+    if entity == "mesh" and version == "R12":
+        with pytest.raises(ValueError, match="dxfversion 'R12' has no MESH"):
+            write_dxf(out, pts, tri, entity=entity, dxfversion=version)
+        assert not list(tmp_path.iterdir())
+        return
+    write_dxf(out, pts, tri, entity=entity, layers="pit 1", dxfversion=version)
+    doc = ezdxf.readfile(out)  # the plain loader: no recovery needed
+    assert doc.dxfversion == {"R12": "AC1009", "R2000": "AC1015"}.get(
+        version, doc.dxfversion
+    )
+    assert not doc.audit().has_errors
+    msp = doc.modelspace()
+    if entity == "3dface":
+        got = np.array([[f.dxf.get(f"vtx{i}") for i in range(3)] for f in msp])
+        np.testing.assert_array_equal(got, pts[tri])
+    elif entity == "mesh":
+        (mesh,) = msp
+        np.testing.assert_array_equal(np.array(mesh.vertices), pts)
+        assert [list(f) for f in mesh.faces] == tri.tolist()
+    else:
+        (poly,) = msp
+        verts, faces = poly.indexed_faces()
+        np.testing.assert_array_equal([v.dxf.location for v in verts], pts)
+        assert [list(f.indices) for f in faces] == tri.tolist()
+    back = read_dxf(out)
+    want = pts[tri].reshape(-1, 3) if entity == "3dface" else pts
+    np.testing.assert_array_equal(back.points, want)
+    assert np.array_equal(np.signbit(back.points), np.signbit(want))  # -0.0
+    assert set(back.layers.tolist()) == {"pit 1"}
+
+
+def test_handles_are_unique_and_below_the_seed(tmp_path):
+    import ezdxf
+
+    pts, tri = _mine_mesh(1)
+    out = tmp_path / "h.dxf"
+    kinds = np.array(["3dface", "mesh", "polyface"] * 20)
+    write_dxf(out, pts, tri, entity=kinds, layers=np.array(["a", "b"] * 30))
+    doc = ezdxf.readfile(out)
+    handles = [int(h, 16) for h in doc.entitydb.keys()]
+    assert len(handles) == len(set(handles))
+    assert max(handles) < int(doc.header["$HANDSEED"], 16)
+    mesh = read_dxf(out)
+    assert sorted(set(mesh.entity_types.tolist())) == ["3DFACE", "MESH", "POLYFACE"]
+    assert mesh.triangles.shape == (60, 3)
+
+
+@pytest.mark.parametrize("bad", ["R13", "", None, 2013, "AC9999", "r20l3"])
+def test_an_unknown_dxf_version_is_a_value_error_naming_it(tmp_path, bad):
+    pts, tri = _mine_mesh()
+    with pytest.raises(ValueError, match=r"dxfversion must be one of .*got"):
+        write_dxf(tmp_path / "v.dxf", pts, tri, dxfversion=bad)
+    assert not list(tmp_path.iterdir())
+
+
+def test_acadver_codes_and_lower_case_names_are_taken(tmp_path):
+    import ezdxf
+
+    pts, tri = _mine_mesh()
+    write_dxf(tmp_path / "a.dxf", pts, tri, dxfversion="AC1009")
+    write_dxf(tmp_path / "b.dxf", pts, tri, dxfversion="r2018")
+    assert ezdxf.readfile(tmp_path / "a.dxf").dxfversion == "AC1009"
+    assert ezdxf.readfile(tmp_path / "b.dxf").dxfversion == "AC1032"
+
+
+@pytest.mark.parametrize(
+    "name", ["ore\n  0\nLINE", "a\rb", "tab\there", "bell\x07", "a<b", "", 5]
+)
+def test_a_layer_name_that_would_break_the_file_is_a_value_error(tmp_path, name):
+    pts, tri = _mine_mesh()
+    with pytest.raises(ValueError, match="layers"):
+        write_dxf(tmp_path / "l.dxf", pts, tri, layers=name)
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_non_ascii_layer_name_round_trips(tmp_path):
+    pts, tri = _mine_mesh()
+    for version in ("R12", "R2018"):
+        out = tmp_path / f"{version}.dxf"
+        write_dxf(out, pts, tri, layers="malm ö", dxfversion=version)
+        assert set(read_dxf(out).layers.tolist()) == {"malm ö"}
+
+
+def test_a_percent_sign_in_a_layer_name_is_written_as_is(tmp_path):
+    pts, tri = _mine_mesh()
+    write_dxf(tmp_path / "p.dxf", pts, tri, layers="50% ore %s", entity="polyface")
+    assert set(read_dxf(tmp_path / "p.dxf").layers.tolist()) == {"50% ore %s"}
