@@ -341,8 +341,11 @@ class _AsciiStl:
 
     def parse(self, numbers: np.ndarray) -> np.ndarray:
         """The tokens ``numbers`` (in order) parsed as float64, in one call."""
-        starts, stops = self.starts[numbers], self.stops[numbers]
-        keep = range_mask(len(self.a), starts, stops + 1)  # and a space after
+        run = np.ones(len(numbers), dtype=bool)  # runs of adjacent tokens
+        np.not_equal(numbers[1:], numbers[:-1] + 1, out=run[1:])
+        first, last = numbers[run], numbers[np.append(run[1:], True)]
+        # each run's bytes and the space after it (whitespace within a run)
+        keep = range_mask(len(self.a), self.starts[first], self.stops[last] + 1)
         text = self.a[keep]
         values = parse_numbers(text, len(numbers), FLOAT)
         if values is not None:

@@ -20,7 +20,8 @@ coordinates, every coordinate with all 17 significant digits:
   by token rather than as tables,
 * ``binary.stl`` (the sheet rounded to float32, as ``write_mesh`` writes it
   binary) and ``ascii.stl`` (every digit, as ``write_mesh`` writes it ASCII),
-  three corners a facet,
+  three corners a facet, and ``cad.stl``, ASCII the way CAD exporters write
+  it (``%e``: seven significant digits, upper-case keywords, CRLF),
 
 and times, as medians of ``--repeat`` runs taken round-robin (so that both
 see the same load on a shared machine), ``read_mesh`` against
@@ -140,7 +141,24 @@ def write_files(directory: Path, faces: int) -> dict[str, Path]:
     out["binary.stl"] = write_mesh(directory / "binary.stl", single, tri)
     out["ascii.stl"] = write_mesh(directory / "ascii.stl", pts, tri)
     assert out["binary.stl"].stat().st_size == 84 + 50 * len(tri)
+    out["cad.stl"] = _cad_stl(directory / "cad.stl", pts - pts.min(axis=0), tri)
     return out
+
+
+def _cad_stl(path: Path, pts, tri) -> Path:
+    """An ASCII STL as CAD exporters write it: ``%e``, upper case, CRLF."""
+    facet = (
+        "  FACET NORMAL %e %e %e\r\n    OUTER LOOP\r\n"
+        + "      VERTEX %e %e %e\r\n" * 3
+        + "    ENDLOOP\r\n  ENDFACET\r\n"
+    )
+    normals = np.tile([0.0, 0.0, 1.0], (len(tri), 1))
+    rows = np.column_stack([normals, pts[tri].reshape(-1, 9)])
+    with open(path, "w", newline="") as f:
+        f.write("SOLID sheet\r\n")
+        f.writelines(facet % tuple(r) for r in rows.tolist())
+        f.write("ENDSOLID sheet\r\n")
+    return path
 
 
 def trimesh_read(path: Path):
