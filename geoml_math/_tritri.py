@@ -400,21 +400,41 @@ def _touch_apart(points, ti, tj) -> np.ndarray:
     planes and whose corners straddle each other's planes.
     """
     a, b = np.take(points, ti, axis=0), np.take(points, tj, axis=0)
-    on_a = (ti[:, :, None] == tj[:, None, :]).any(axis=2)
-    on_b = (tj[:, :, None] == ti[:, None, :]).any(axis=2)
+    # Short-axis reductions are slow in NumPy: columns are combined instead.
+    on_a = [
+        (ti[:, c] == tj[:, 0]) | (ti[:, c] == tj[:, 1]) | (ti[:, c] == tj[:, 2])
+        for c in range(3)
+    ]
+    on_b = [
+        (tj[:, c] == ti[:, 0]) | (tj[:, c] == ti[:, 1]) | (tj[:, c] == ti[:, 2])
+        for c in range(3)
+    ]
     out = np.zeros(ti.shape[0], dtype=bool)
     for x in range(3):
-        ax, bx = a[:, :, x], b[:, :, x]
-        for ca, cb in (
-            (ax.max(axis=1), bx.min(axis=1)),
-            (ax.min(axis=1), bx.max(axis=1)),
-        ):
-            fa, fb = ax == ca[:, None], bx == cb[:, None]
-            na, nb = fa.sum(axis=1), fb.sum(axis=1)
-            apart = (na == 1) & (nb == 1)
-            apart |= (na == 1) & (fa & on_a).any(axis=1)
-            apart |= (nb == 1) & (fb & on_b).any(axis=1)
-            out |= apart & (ca == cb)
+        ax = [a[:, c, x] for c in range(3)]
+        bx = [b[:, c, x] for c in range(3)]
+        top_a = np.maximum(np.maximum(ax[0], ax[1]), ax[2])
+        low_a = np.minimum(np.minimum(ax[0], ax[1]), ax[2])
+        top_b = np.maximum(np.maximum(bx[0], bx[1]), bx[2])
+        low_b = np.minimum(np.minimum(bx[0], bx[1]), bx[2])
+        for ca, cb in ((top_a, low_b), (low_a, top_b)):
+            touch = np.flatnonzero(ca == cb)
+            if not touch.size:
+                continue
+            fa = [np.take(ax[c], touch) == np.take(ca, touch) for c in range(3)]
+            fb = [np.take(bx[c], touch) == np.take(cb, touch) for c in range(3)]
+            one_a = (
+                fa[0].view(np.int8) + fa[1].view(np.int8) + fa[2].view(np.int8)
+            ) == 1
+            one_b = (
+                fb[0].view(np.int8) + fb[1].view(np.int8) + fb[2].view(np.int8)
+            ) == 1
+            shared_a = np.zeros(touch.size, dtype=bool)
+            shared_b = np.zeros(touch.size, dtype=bool)
+            for c in range(3):
+                shared_a |= fa[c] & np.take(on_a[c], touch)
+                shared_b |= fb[c] & np.take(on_b[c], touch)
+            out[touch] |= (one_a & one_b) | (one_a & shared_a) | (one_b & shared_b)
     return out
 
 
