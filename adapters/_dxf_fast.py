@@ -311,9 +311,17 @@ def _one_mesh(tags, c, fv, base):
     items = parse_ints(tags, np.arange(i93 + 1, i93 + 1 + nf) + base)
     if items is None:
         return None
+    first = int(items[0])
+    if first >= 1 and nf % (first + 1) == 0:  # faces all of one size
+        rows = items.reshape(-1, first + 1)
+        if (rows[:, 0] == first).all():
+            flat = rows[:, 1:].ravel()
+            if (flat < 0).any() or (flat >= nv).any():
+                return None
+            return verts, np.full(len(rows), first, dtype=INDEX), flat
     sizes, flat, k = [], [], 0
     items_l = items.tolist()
-    while k < nf:  # the face-size chain (a MESH holds few faces per tag)
+    while k < nf:  # the face-size chain, one face at a time
         s = items_l[k]
         if s < 1 or k + 1 + s > nf:
             return None

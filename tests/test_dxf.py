@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from geoml_math.adapters._dxf import Faces, fan, read_dxf, write_dxf
@@ -634,3 +636,41 @@ def test_a_percent_sign_in_a_layer_name_is_written_as_is(tmp_path):
     pts, tri = _mine_mesh()
     write_dxf(tmp_path / "p.dxf", pts, tri, layers="50% ore %s", entity="polyface")
     assert set(read_dxf(tmp_path / "p.dxf").layers.tolist()) == {"50% ore %s"}
+
+
+def _wkb_polygons(g: bytes) -> list:
+    """The rings of a WKB Polygon Z or PolyhedralSurface/TIN Z, as (k, 3)."""
+    import struct
+
+    order = "<" if g[0] == 1 else ">"
+    kind = (struct.unpack(order + "I", g[1:5])[0] & 0x0FFFFFFF) % 1000
+    at, out = 5, []
+    parts = 1
+    if kind in (15, 16):
+        parts = struct.unpack(order + "I", g[at : at + 4])[0]
+        at += 4
+    for _ in range(parts):
+        if kind in (15, 16):
+            at += 5
+        at += 4  # one ring
+        k = struct.unpack(order + "I", g[at : at + 4])[0]
+        at += 4
+        out.append(np.frombuffer(g[at : at + 24 * k], dtype=order + "f8").reshape(k, 3))
+        at += 24 * k
+    return out
+
+
+@pytest.mark.parametrize("version", ["R12", "R2018"])
+@pytest.mark.parametrize("entity", ["3dface", "polyface"])
+def test_gdal_reads_back_every_coordinate_of_what_is_written(tmp_path, entity, version):
+    """GDAL's DXF driver (through pyogrio) as the second reader; it has no
+    MESH.  Skipped where pyogrio is not installed."""
+    raw = pytest.importorskip("pyogrio.raw")
+    pts, tri = _mine_mesh(2)
+    out = tmp_path / "g.dxf"
+    write_dxf(out, pts, tri, entity=entity, dxfversion=version)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # GDAL: "non closed ring"
+        geometry = raw.read(out)[2]
+    rings = [r for g in geometry for r in _wkb_polygons(g)]
+    np.testing.assert_array_equal(np.array([r[:3] for r in rings]), pts[tri])

@@ -1,28 +1,30 @@
-"""Reading and checking a large 3DFACE DXF, and the CLI's start-up time.
+"""Reading and writing large mesh DXF files: ours beside ezdxf, in one run.
 
-    .venv/bin/python tests/benchmarks/bench_dxf.py [--faces 1000000] [--repeat 3]
+    .venv/bin/python tests/benchmarks/bench_dxf.py [--faces 200000 1000000]
+        [--kinds 3dface mesh polyface] [--repeat 3] [--ezdxf-repeat 1]
+        [--no-memory] [--check]
 
-Writes a sheet of about ``--faces`` triangles as 3DFACE entities (an R12
-ENTITIES-only file, as mine software exports them) into a temporary
-directory, then times, as medians of ``--repeat`` runs:
+For each size, writes a wavy sheet of that many triangles at mine-grid
+coordinates into /tmp (3DFACE as an R12 ENTITIES-only file, as mine software
+exports them; MESH and POLYFACE through ``write_dxf``, R2013, POLYFACE one
+entity per band of rows since a POLYFACE holds at most 32767 vertices), then
+times, as medians (wall and CPU seconds, round-robin on the shared machine):
 
-* ezdxf parsing (``ezdxf.read`` on the bytes, what ``read_dxf`` uses; it
-  falls back to ``ezdxf.recover`` only for a broken file),
-* reading the entities into arrays (the rest of ``read_dxf``),
-* the geometry of ``geoml-math check`` (``surface_report``), against trimesh
-  doing the same counts on the same arrays (``Trimesh(process=False)`` then
-  ``merge_vertices``, ``is_watertight``, ``is_winding_consistent``,
-  ``body_count``, ``area``, ``volume``; it pays its own conversion),
-* the whole ``geoml-math check`` in a fresh process on the large file and
-  on ``fixtures/real/shafts_small.dxf`` (start-up included), next to a bare
-  ``python -c pass`` and ``import numpy``.
+* reading: ``ezdxf.readfile``; ezdxf's ``iterdxf.modelspace`` collecting the
+  same coordinates; trimesh's DXF loading (``trimesh.load``) where it
+  applies (it reads 2D paths only, so it gives no mesh: timed for the record
+  on 3DFACE); ``read_dxf`` (the fast path; it must not have declined);
+* writing the same triangles: ezdxf entity by entity then ``saveas`` (what
+  ``write_dxf`` did before), and ``write_dxf``;
+* the peak resident memory of a fresh process that reads the file, less
+  that of one that only imports, beside the returned arrays' bytes;
+* with ``--check``, ``geoml-math check`` in a fresh process on the 3DFACE file.
 """
 
 from __future__ import annotations
 
 import argparse
 import resource
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -31,158 +33,217 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _timing import interleaved
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def write_3dface_sheet(path: Path, faces: int) -> int:
-    """A wavy sheet of about ``faces`` triangles at mine-grid coordinates."""
-    n = int(np.sqrt(faces / 2)) + 1
+def sheet(faces: int):
+    """A wavy sheet of ``faces`` triangles: points, triangles, row of each."""
+    n = int(np.sqrt(faces / 2)) + 2
     x, y = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
     z = 10 * np.sin(x / 17) * np.cos(y / 23)
     pts = np.column_stack([5.9e5 + x.ravel(), 6.6e6 + y.ravel(), 100 + z.ravel()])
+    pts += np.random.default_rng(0).uniform(0, 1e-3, pts.shape)  # 17 digits
     idx = np.arange(n * n).reshape(n, n)
     a, b = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel()
     c, d = idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
-    tri = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
-    tri = tri[:faces]
+    tri = np.stack([np.column_stack([a, b, c]), np.column_stack([a, c, d])], 1)
+    tri = tri.reshape(-1, 3)[:faces]
+    return pts, tri, tri[:, 0] // n
+
+
+def write_3dface_r12(path: Path, pts, tri) -> None:
+    """An ENTITIES-only R12 file of 3DFACEs, codes padded, "%.6f" values."""
     corners = pts[tri[:, [0, 1, 2, 2]]].reshape(len(tri), 12)
     template = "  0\n3DFACE\n  8\nsheet\n" + "".join(
         f" {10 + k}\n%.6f\n {20 + k}\n%.6f\n {30 + k}\n%.6f\n" for k in range(4)
     )
     with open(path, "w") as out:
         out.write("  0\nSECTION\n  2\nENTITIES\n")
-        chunk = 100_000
-        for s in range(0, len(corners), chunk):
-            out.write(_format(corners[s : s + chunk], template))
+        for s in range(0, len(corners), 100_000):
+            block = corners[s : s + 100_000].tolist()
+            out.write("".join(template % tuple(row) for row in block))
         out.write("  0\nENDSEC\n  0\nEOF\n")
-    return len(tri)
 
 
-def _format(block: np.ndarray, template: str) -> str:
-    return "".join(template % tuple(row) for row in block.tolist())
+def make_file(kind: str, faces: int, where: Path) -> Path:
+    from geoml_math.adapters._dxf import write_dxf
+
+    pts, tri, row = sheet(faces)
+    path = where / f"sheet_{kind}_{faces}.dxf"
+    if path.exists():
+        return path
+    if kind == "3dface":
+        write_3dface_r12(path, pts, tri)
+    elif kind == "mesh":
+        write_dxf(path, pts, tri, entity="mesh", layers="sheet")
+    else:
+        band = row // 40  # 41 rows of vertices per POLYFACE: under 32767
+        layers = np.char.add("band", band.astype(str))
+        write_dxf(path, pts, tri, entity="polyface", layers=layers)
+    return path
 
 
-def _cpu() -> float:
-    """CPU seconds of this process and its finished children."""
-    me = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+def ezdxf_iter(path: Path) -> int:
+    from ezdxf.addons import iterdxf
+
+    n = 0
+    for e in iterdxf.modelspace(path):
+        kind = e.dxftype()
+        if kind == "3DFACE":
+            n += len([e.dxf.vtx0, e.dxf.vtx1, e.dxf.vtx2, e.dxf.vtx3])
+        elif kind in ("MESH", "VERTEX"):
+            n += 1
+    return n
 
 
-def median_time(fn, repeat: int):
-    """Median wall and CPU seconds of ``repeat`` calls, and the last result.
+def ezdxf_write(path: Path, pts, tri, kind: str) -> None:
+    """ezdxf entity by entity, then saveas: write_dxf's way until now."""
+    import ezdxf
 
-    The machine is shared, so CPU time (which other processes do not inflate
-    much) is printed beside wall time.
-    """
-    walls, cpus, result = [], [], None
-    for _ in range(repeat):
-        c, t = _cpu(), time.perf_counter()
-        result = fn()
-        walls.append(time.perf_counter() - t)
-        cpus.append(_cpu() - c)
-    return (statistics.median(walls), statistics.median(cpus)), result
+    doc = ezdxf.new("R2013")
+    msp = doc.modelspace()
+    if kind == "3dface":
+        for a, b, c in pts[tri].tolist():
+            msp.add_3dface([a, b, c, c])
+    elif kind == "mesh":
+        mesh = msp.add_mesh()
+        with mesh.edit_data() as data:
+            data.vertices = pts.tolist()
+            data.faces = tri.tolist()
+    else:
+        for s in range(0, len(tri), 30000):
+            part = tri[s : s + 30000]
+            used, local = np.unique(part, return_inverse=True)
+            pf = msp.add_polyface()
+            pf.append_faces(pts[used][local.reshape(-1, 3)].tolist())
+    doc.saveas(path)
 
 
-def trimesh_report(points, triangles):
-    import trimesh
-
-    m = trimesh.Trimesh(points, triangles, process=False)
-    m.merge_vertices()
-    return (
-        m.is_watertight,
-        m.is_winding_consistent,
-        m.body_count,
-        m.area,
-        m.volume,
+def peak_memory(path: Path) -> tuple[float, float, int]:
+    """Peak RSS (MB) of a fresh process reading ``path``, of one that only
+    imports, and the bytes of the arrays read_dxf returned."""
+    imports = "from geoml_math.adapters._dxf import read_dxf"
+    code = (
+        f"{imports}\nimport resource\nm = read_dxf({str(path)!r})\n"
+        "n = sum(a.nbytes for a in (m.points, m.triangles, m.triangle_face,"
+        " m.layers, m.entity_types, m.handles, m.faces.indices, m.faces.offsets))\n"
+        "print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
     )
+    base = (
+        f"{imports}\nimport resource\n"
+        "print(0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+    )
+    runs = []
+    for c in (code, base):
+        out = subprocess.run([sys.executable, "-c", c], capture_output=True, text=True)
+        nbytes, kb = out.stdout.split()
+        runs.append((int(nbytes), int(kb) / 1e3))
+    return runs[0][1], runs[1][1], runs[0][0]
 
 
-def cli_time(args, repeat):
-    cmd = [str(ROOT / ".venv" / "bin" / "geoml-math"), *args]
-    if not Path(cmd[0]).exists():
-        cmd = [sys.executable, "-m", "geoml_math.cli", *args]
-    return median_time(lambda: subprocess.run(cmd, capture_output=True), repeat)[0]
+def _row(name, wall, cpu, ref):
+    ratio = f"{ref / cpu:8.1f}x" if ref and cpu else "        "
+    print(f"  {name:<34}{wall:>9.2f}{cpu:>9.2f}{ratio}")
 
 
-def python_time(code, repeat):
-    return median_time(
-        lambda: subprocess.run([sys.executable, "-c", code], capture_output=True),
-        repeat,
-    )[0]
+def bench_size(kind, faces, where, opts):
+    import ezdxf
+    from geoml_math.adapters import _dxf
+
+    path = make_file(kind, faces, where)
+    mb = path.stat().st_size / 1e6
+    print(f"\n{kind.upper()} {faces} faces, {mb:.0f} MB: read (wall, CPU s; vs ezdxf)")
+    calls = []
+    real = _dxf.read_tags
+
+    def spy(*a, **k):
+        out = real(*a, **k)
+        calls.append(out is not None)
+        return out
+
+    _dxf.read_tags = spy
+    try:
+        (ours_w,), (ours_c,), (mesh,) = interleaved(
+            [lambda: _dxf.read_dxf(path)], opts.repeat
+        )
+    finally:
+        _dxf.read_tags = real
+    assert all(calls), "the fast path declined"
+    peers = [("ezdxf.readfile", lambda: ezdxf.readfile(path))]
+    peers.append(("ezdxf iterdxf.modelspace", lambda: ezdxf_iter(path)))
+    if kind == "3dface":
+        import trimesh
+
+        peers.append(("trimesh.load (2D paths: no mesh)", lambda: trimesh.load(path)))
+    walls, cpus, _ = interleaved([fn for _, fn in peers], opts.ezdxf_repeat)
+    ref = cpus[0]
+    for (name, _), w, c in zip(peers, walls, cpus):
+        _row(name, w, c, ref)
+    _row("read_dxf (fast path)", ours_w, ours_c, ref)
+    pts, tri = mesh.points, mesh.triangles
+    if kind == "3dface":  # write the sheet itself, not its unwelded corners
+        pts, tri, _ = sheet(faces)
+    out = where / "out.dxf"
+    (w_ez,), (c_ez,), _ = interleaved(
+        [lambda: ezdxf_write(out, pts, tri, kind)], opts.ezdxf_repeat
+    )
+    (w_us,), (c_us,), _ = interleaved(
+        [
+            lambda: _dxf.write_dxf(
+                out, pts, tri, entity=kind, layers=mesh.layers[mesh.triangle_face]
+            )
+        ],
+        opts.repeat,
+    )
+    print("  write")
+    _row("ezdxf entities + saveas", w_ez, c_ez, c_ez)
+    _row("write_dxf", w_us, c_us, c_ez)
+    result = {"read": (ours_c, ref), "write": (c_us, c_ez)}
+    if not opts.no_memory:
+        peak, base, nbytes = peak_memory(path)
+        print(
+            f"  memory: read peak {peak:.0f} MB, imports alone {base:.0f} MB: "
+            f"{peak - base:.0f} MB for {nbytes / 1e6:.0f} MB of arrays "
+            f"({(peak - base) / (nbytes / 1e6):.1f}x; file {mb:.0f} MB)"
+        )
+    if opts.check and kind == "3dface":
+        cmd = [str(ROOT / ".venv" / "bin" / "geoml-math"), "check", "-q", str(path)]
+        t = time.perf_counter()
+        subprocess.run(cmd, capture_output=True)
+        print(f"  geoml-math check, fresh process: {time.perf_counter() - t:.1f} s")
+    return result
 
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--faces", type=int, default=1_000_000)
+    parser.add_argument("--faces", type=int, nargs="+", default=[200_000, 1_000_000])
+    parser.add_argument("--kinds", nargs="+", default=["3dface", "mesh", "polyface"])
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--ezdxf-repeat", type=int, default=1)
+    parser.add_argument("--no-memory", action="store_true")
+    parser.add_argument("--check", action="store_true")
+    parser.add_argument("--dir", default=None, help="where the files go (/tmp)")
     opts = parser.parse_args()
-
-    import trimesh  # noqa: F401  (imported before its peer run is timed)
-    from geoml_math.adapters import _dxf, _dxf_raw
-
-    from geoml_math._report import surface_report
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "sheet.dxf"
-        t = time.perf_counter()
-        m = write_3dface_sheet(path, opts.faces)
-        size = path.stat().st_size
-        print(
-            f"wrote {m} 3DFACE ({size / 1e6:.0f} MB) in {time.perf_counter() - t:.1f} s"
-        )
-        content = path.read_bytes()
-
-        t_parse, _ = median_time(
-            lambda: _dxf_raw.parse_dxf(path, content, False, None), opts.repeat
-        )
-        t_read, mesh = median_time(lambda: _dxf.read_dxf(path), opts.repeat)
-        t_geom, report = median_time(
-            lambda: surface_report(mesh.points, mesh.triangles), opts.repeat
-        )
-        t_trimesh, _ = median_time(
-            lambda: trimesh_report(mesh.points, mesh.triangles), opts.repeat
-        )
-        t_cli_big = cli_time(["check", "-q", str(path)], 1)
-    t_cli_small = cli_time(
-        ["check", "-q", str(ROOT / "fixtures" / "real" / "shafts_small.dxf")],
-        max(opts.repeat, 5),
-    )
-    t_python = python_time("pass", 5)
-    t_numpy = python_time("import numpy", 5)
-    t_imports = python_time("import geoml_math.geometry, ezdxf", 5)
-
-    total = t_read[1] + t_geom[1]
-    print(f"\n{m} triangles, medians of {opts.repeat} runs (seconds: wall, CPU)")
-    rows = [
-        ("ezdxf parsing (ezdxf.read)", t_parse),
-        (
-            "entities -> arrays (rest of read_dxf)",
-            (t_read[0] - t_parse[0], t_read[1] - t_parse[1]),
-        ),
-        ("read_dxf total", t_read),
-        ("geometry: surface_report", t_geom),
-        ("trimesh, same counts (peer)", t_trimesh),
-        ("geoml-math check, fresh process", t_cli_big),
-    ]
-    for name, (wall, cpu) in rows:
-        print(f"  {name:<40}{wall:>9.2f}{cpu:>9.2f}")
-    share = 100 * t_geom[1] / total
-    print(f"  geometry share of read + check (CPU):  {share:>8.1f} %")
-    print(f"  surface_report / trimesh (CPU):        {t_geom[1] / t_trimesh[1]:>9.2f}")
-    print("\nstart-up (fresh process, medians of 5; wall, CPU)")
-    for name, value in [
-        ("geoml-math check shafts_small.dxf", t_cli_small),
-        ("python -c pass", t_python),
-        ("python -c 'import numpy'", t_numpy),
-        ("python -c 'import geoml_math.geometry, ezdxf'", t_imports),
-    ]:
-        print(f"  {name:<46}{value[0]:>7.2f}{value[1]:>7.2f}")
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6  # kB -> GB
-    print(
-        f"\nreport: {report['triangles']} triangles, {report['open_edges']} "
-        f"open edges; peak memory of this process {peak:.1f} GB"
-    )
+    with tempfile.TemporaryDirectory(dir=opts.dir) as tmp:
+        where = Path(tmp)
+        results = {}
+        for faces in opts.faces:
+            for kind in opts.kinds:
+                results[kind, faces] = bench_size(kind, faces, where, opts)
+                for p in where.glob("sheet_*"):
+                    p.unlink()
+        print("\nsummary (CPU seconds, ours vs ezdxf)")
+        for (kind, faces), r in results.items():
+            (rc, re_), (wc, we) = r["read"], r["write"]
+            print(
+                f"  {kind:<9}{faces:>9}  read {rc:6.2f} ({re_ / rc:5.1f}x)"
+                f"  write {wc:6.2f} ({we / wc:5.1f}x)"
+            )
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
+    print(f"peak memory of this process {peak:.1f} GB")
 
 
 if __name__ == "__main__":
