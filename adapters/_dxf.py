@@ -4,22 +4,28 @@ Read: 3DFACE (three or four corners; a fourth corner equal to the third makes
 a triangle; invisible-edge flags change nothing), MESH (faces of any length),
 POLYFACE and POLYMESH (POLYLINE entities), from modelspace, optionally only
 some layers; INSERTs are expanded into the mesh entities of their blocks by
-default.  The points are the file's own vertices in the file's own order:
-each 3DFACE contributes its corners, in order, none merged; a MESH, POLYFACE
-or POLYMESH its vertex list.  Faces are split into triangles as a fan from
-their first corner, ``(f0, fk, fk+1)``, exactly as
-``geoml_math.geometry.fan_triangulation`` does.  The file is checked and
-parsed in :mod:`._dxf_raw`, its entities read one kind at a time and
-gathered in :mod:`._dxf_entities`.
+default (MINSERT rows and columns too), up to ``max_insert_depth`` blocks
+deep and ``max_inserted`` mesh entities, a block inserting itself refused.
+An ASCII file is read first by the vectorised reader of :mod:`._dxf_fast`,
+which declines what it does not handle (INSERTs to expand among it); ezdxf
+reads the rest, with the same answer.  The points are the file's own
+vertices in the file's own order: each 3DFACE contributes its corners, in
+order, none merged; a MESH, POLYFACE or POLYMESH its vertex list.  Faces
+are split into triangles as a fan from their first corner,
+``(f0, fk, fk+1)``, exactly as ``geoml_math.geometry.fan_triangulation``
+does.  On the ezdxf path the file is checked and parsed in :mod:`._dxf_raw`,
+its entities read one kind at a time and gathered in :mod:`._dxf_entities`.
+A handle ezdxf makes up for an entity the file gives none is read as ``""``.
 
 Write: triangles as 3DFACE, MESH or POLYFACE entities, one entity per layer
-for MESH and POLYFACE, to a temporary file beside the destination that is
-then renamed over it.
+for MESH and POLYFACE, formatted in :mod:`._dxf_write`, to a temporary file
+beside the destination that is then renamed over it.
 
 A file that is empty, not DXF, truncated (no EOF marker), or holds no mesh
-entity, a non-finite corner, a face indexing a vertex the entity does not
-hold, or a MESH whose vertex count disagrees with the vertices it lists, is
-refused with a ValueError naming the file and the problem.
+entity, a value that is not a number, a non-finite corner, a face indexing a
+vertex the entity does not hold, a MESH whose vertex count disagrees with
+the vertices it lists or whose face-size tag claims more corners than
+follow, is refused with a ValueError naming the file and the problem.
 """
 
 from __future__ import annotations
@@ -35,7 +41,7 @@ from geoml_math._numeric import INDEX
 from geoml_math._triangles import fan_faces, fan_rows
 from geoml_math._validation import as_mesh, check_choice
 
-from ._dxf_entities import gather_meshes
+from ._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED, gather_meshes
 from ._dxf_fast import file_handles, read_tags
 from ._dxf_raw import parse_dxf, sniff_dxf
 from ._dxf_tags import scan_tags
@@ -199,7 +205,15 @@ def fan(faces: Faces) -> tuple[np.ndarray, np.ndarray]:
 # --------------------------------------------------------------------------
 
 
-def read_dxf(path, *, layers=None, inserts=True, progress=None) -> DxfMesh:
+def read_dxf(
+    path,
+    *,
+    layers=None,
+    inserts=True,
+    progress=None,
+    max_insert_depth=MAX_INSERT_DEPTH,
+    max_inserted=MAX_INSERTED,
+) -> DxfMesh:
     """Read the mesh entities of a DXF file.
 
     Parameters
@@ -216,6 +230,13 @@ def read_dxf(path, *, layers=None, inserts=True, progress=None) -> DxfMesh:
         Called as ``progress(stage, done, total)`` while the file is parsed
         (``stage="parsing"``, bytes) and its entities read
         (``stage="entities"``, entities).
+    max_insert_depth : int
+        The deepest chain of INSERTs followed (default 32); a deeper one is
+        a ValueError, never a silent cut.
+    max_inserted : int
+        The most mesh entities INSERTs may bring in, MINSERT rows and
+        columns counted (default 1,000,000), so that a small file cannot
+        expand without bound; more is a ValueError.
 
     Returns
     -------
@@ -230,9 +251,13 @@ def read_dxf(path, *, layers=None, inserts=True, progress=None) -> DxfMesh:
         If there is no such file.
     ValueError
         If the file is empty, not DXF, truncated, holds no mesh entity (on the
-        layers asked for), a non-finite coordinate, a face indexing a vertex
-        its entity does not hold, or a MESH whose vertex count disagrees with
-        its vertex list.  The message names the file and the entity.
+        layers asked for), a value that is not a number where its group code
+        asks for one (the line and the text named), a non-finite coordinate,
+        a face indexing a vertex its entity does not hold, a MESH whose
+        vertex count disagrees with its vertex list or whose face-size tag
+        claims more corners than follow, a block that INSERTs itself, or
+        INSERTs past ``max_insert_depth`` or ``max_inserted``.  The message
+        names the file and the entity.
 
     See Also
     --------
@@ -255,6 +280,14 @@ def read_dxf(path, *, layers=None, inserts=True, progress=None) -> DxfMesh:
     >>> mesh.points.shape, mesh.triangles.tolist(), mesh.entity_types.tolist()
     ((3, 3), [[0, 1, 2]], ['3DFACE'])
     """
+    for name, value in (
+        ("max_insert_depth", max_insert_depth),
+        ("max_inserted", max_inserted),
+    ):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise TypeError(f"{name} must be an integer, got {value!r}")
+        if value < 0:
+            raise ValueError(f"{name} must be 0 or more, got {value}")
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no such file")
@@ -281,6 +314,8 @@ def read_dxf(path, *, layers=None, inserts=True, progress=None) -> DxfMesh:
         wanted=wanted,
         inserts=inserts,
         progress=progress,
+        max_insert_depth=max_insert_depth,
+        max_inserted=max_inserted,
     )
     if not found.sizes:
         raise _no_mesh(path, msp, seen, None if wanted is None else layers)

@@ -28,34 +28,57 @@ __all__ = [
     "polyface_part",
     "polymesh_part",
     "polymesh_quads",
+    "MAX_INSERT_DEPTH",
+    "MAX_INSERTED",
 ]
 
 #: The entity types that may hold a mesh (POLYFACE and POLYMESH are POLYLINEs).
 _MESH_TYPES = ("3DFACE", "MESH", "POLYLINE")
 
 
-def _entities(msp, inserts: bool):
+#: The deepest chain of INSERTs followed, and the most mesh entities INSERTs
+#: may bring in, unless read_dxf is asked for more.
+MAX_INSERT_DEPTH = 32
+MAX_INSERTED = 1_000_000
+
+
+def _entities(msp, inserts: bool, depth: int, most: int):
     """Modelspace mesh entities in file order, INSERTs expanded if asked."""
+    budget = [most, most]
     for e in msp:
         kind = e.dxftype()
         if kind == "INSERT" and inserts:
-            yield from _expand(e, depth=0)
+            yield from _expand(e, (), depth, budget)
         elif kind in _MESH_TYPES:
             yield e
 
 
 class _InsertError(ValueError):
-    """An INSERT ezdxf could not expand."""
+    """An INSERT ezdxf could not expand, or one past the limits."""
 
 
-def _expand(insert, depth: int):
-    if depth > 16:  # blocks nested deeper than this are not followed
-        return
+def _expand(insert, chain: tuple, depth: int, budget: list):
+    """The mesh entities an INSERT (or MINSERT: every row and column)
+    brings in, nested INSERTs followed; ``chain`` the blocks it is inside."""
+    name = insert.dxf.get("name", "?")
+    handle = insert.dxf.get("handle", "?")
+    if name in chain:
+        path = " -> ".join(map(repr, (*chain, name)))
+        raise _InsertError(
+            f"INSERT #{handle} of block {name!r} inserts the block into itself "
+            f"({path}); read with inserts=False to skip INSERTs"
+        )
+    chain = (*chain, name)
+    if len(chain) > depth:
+        raise _InsertError(
+            f"INSERTs nest {len(chain)} deep (blocks {' -> '.join(map(repr, chain))}"
+            f"), past the limit of {depth}; read with max_insert_depth raised, "
+            "or inserts=False"
+        )
     try:
-        virtual = list(insert.virtual_entities())
+        copies = list(insert.multi_insert()) if insert.mcount > 1 else [insert]
+        virtual = [e for c in copies for e in c.virtual_entities()]
     except Exception as exc:  # ezdxf refuses some transforms
-        name = insert.dxf.get("name", "?")
-        handle = insert.dxf.get("handle", "?")
         raise _InsertError(
             f"INSERT #{handle} of block {name!r} could not be expanded "
             f"({type(exc).__name__}: {exc}); read with inserts=False to skip "
@@ -64,8 +87,15 @@ def _expand(insert, depth: int):
     for e in virtual:
         kind = e.dxftype()
         if kind == "INSERT":
-            yield from _expand(e, depth + 1)
+            yield from _expand(e, chain, depth, budget)
         elif kind in _MESH_TYPES:
+            budget[0] -= 1
+            if budget[0] < 0:
+                raise _InsertError(
+                    f"INSERTs bring in more than {budget[1]} mesh entities (the "
+                    f"limit; INSERT #{handle} of block {name!r} was being "
+                    "expanded); read with max_inserted raised, or inserts=False"
+                )
             yield e
 
 
@@ -255,7 +285,16 @@ class _VertexClaims:
 
 
 def gather_meshes(
-    path, msp, *, content, binary, wanted, inserts, progress
+    path,
+    msp,
+    *,
+    content,
+    binary,
+    wanted,
+    inserts,
+    progress,
+    max_insert_depth=MAX_INSERT_DEPTH,
+    max_inserted=MAX_INSERTED,
 ) -> tuple[MeshAccumulator, Counter]:
     """Every mesh entity of ``msp`` on the ``wanted`` layers (None: all).
 
@@ -266,7 +305,7 @@ def gather_meshes(
     found, seen = MeshAccumulator(path), Counter()
     claims = _VertexClaims(content, binary)
     total = len(msp)
-    entities = _entities(msp, inserts)
+    entities = _entities(msp, inserts, max_insert_depth, max_inserted)
     done = -1
     while True:
         try:

@@ -674,3 +674,83 @@ def test_gdal_reads_back_every_coordinate_of_what_is_written(tmp_path, entity, v
         geometry = raw.read(out)[2]
     rings = [r for g in geometry for r in _wkb_polygons(g)]
     np.testing.assert_array_equal(np.array([r[:3] for r in rings]), pts[tri])
+
+
+# --- INSERTs: recursion, depth, fan-out, MINSERT -----------------------------
+
+
+def _tri_block(doc, name, inserts=()):
+    block = doc.blocks.new(name)
+    block.add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    for other in inserts:
+        block.add_blockref(other, (1, 1))
+    return block
+
+
+def test_a_block_inserting_itself_is_an_error_not_a_hang(tmp_path):
+    for cycle in (["A"], ["A", "B"], ["A", "B", "C"]):
+        doc = _new_doc()
+        for name in cycle:
+            _tri_block(doc, name)
+        for i, name in enumerate(cycle):  # each inserts the next, the last the first
+            doc.blocks.get(name).add_blockref(cycle[(i + 1) % len(cycle)], (0, 0))
+        doc.modelspace().add_blockref("A", (0, 0))
+        path = _save(doc, tmp_path / "self.dxf")
+        with pytest.raises(ValueError, match=r"self\.dxf: INSERT .*inserts the block"):
+            read_dxf(path)
+        with pytest.raises(ValueError, match="holds no mesh entity"):
+            read_dxf(path, inserts=False)
+
+
+@pytest.mark.parametrize("deep", [17, 20, 31])
+def test_a_deep_chain_of_inserts_is_read_whole(tmp_path, deep):
+    doc = _new_doc()
+    names = [f"B{i}" for i in range(deep)]
+    for i in reversed(range(deep)):
+        _tri_block(doc, names[i], names[i + 1 : i + 2])
+    doc.modelspace().add_blockref("B0", (0, 0))
+    doc.modelspace().add_3dface([(5, 5, 5), (6, 5, 5), (5, 6, 5)])
+    mesh = read_dxf(_save(doc, tmp_path / "deep.dxf"))
+    assert mesh.triangles.shape == (deep + 1, 3)
+
+
+def test_a_chain_past_the_depth_limit_is_an_error_naming_it(tmp_path):
+    doc = _new_doc()
+    names = [f"B{i}" for i in range(40)]
+    for i in reversed(range(40)):
+        _tri_block(doc, names[i], names[i + 1 : i + 2])
+    doc.modelspace().add_blockref("B0", (0, 0))
+    path = _save(doc, tmp_path / "deeper.dxf")
+    with pytest.raises(ValueError, match=r"nest 33 deep .* limit of 32.*max_insert"):
+        read_dxf(path)
+    assert read_dxf(path, max_insert_depth=40).triangles.shape == (40, 3)
+
+
+def test_a_wide_fan_out_of_inserts_is_bounded(tmp_path):
+    doc = _new_doc()
+    _tri_block(doc, "L3")
+    for level in (2, 1, 0):  # 10 x 10 x 10 copies of L3's face, and theirs
+        _tri_block(doc, f"L{level}", [f"L{level + 1}"] * 10)
+    doc.modelspace().add_blockref("L0", (0, 0))
+    path = _save(doc, tmp_path / "fan.dxf")
+    with pytest.raises(ValueError, match=r"more than 500 mesh entities .*max_inserted"):
+        read_dxf(path, max_inserted=500)
+    assert read_dxf(path).triangles.shape == (1 + 10 + 100 + 1000, 3)
+
+
+def test_a_minsert_brings_in_every_row_and_column(tmp_path):
+    doc = _new_doc()
+    _tri_block(doc, "T")
+    doc.modelspace().add_blockref("T", (0, 0)).grid(size=(3, 3), spacing=(10, 10))
+    mesh = read_dxf(_save(doc, tmp_path / "minsert.dxf"))
+    assert mesh.triangles.shape == (9, 3)
+    corners = mesh.points[mesh.triangles[:, 0]]
+    assert sorted(map(tuple, corners[:, :2].tolist())) == [
+        (float(x), float(y)) for x in (0, 10, 20) for y in (0, 10, 20)
+    ]
+
+
+@pytest.mark.parametrize("bad", [-1, 1.5, "3", True])
+def test_insert_limits_must_be_counts(tmp_path, bad):
+    with pytest.raises((TypeError, ValueError), match="max_insert_depth"):
+        read_dxf(REAL / "Fault.dxf", max_insert_depth=bad)
