@@ -20,12 +20,15 @@ Peers, each on the same arrays:
   a Python that has ``meshlib`` (``python -m venv /tmp/mrvenv &&
   /tmp/mrvenv/bin/pip install meshlib``).  It runs in that interpreter, on
   the arrays saved to a temporary ``.npy`` file; its timer covers only the
-  call (the mesh is built before), and it runs between the rounds of the
-  other two, so all see the same load.
+  call (the mesh is built before), and it runs after the rounds of the
+  other two.
 
-Wall-clock medians of ``--repeat`` rounds, and ratios to libigl.  The table
-also gives the number of pairs each found (MeshLib counts touching pairs
-only with ``touchIsIntersection``, left at its default False).
+Medians of ``--repeat`` rounds (geoml_math and libigl round-robin, so both
+see the same load on a shared machine; MeshLib after them), wall-clock and
+CPU seconds (CPU counts both cores' work for libigl and for geoml_math's
+threads), and ratios to libigl.  The table also gives the number of pairs
+each found (MeshLib counts touching pairs only with ``touchIsIntersection``,
+left at its default False).
 """
 
 from __future__ import annotations
@@ -36,11 +39,11 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import igl.predicates
 import numpy as np
+from _timing import interleaved
 
 from geoml_math.geometry._intersect import crossing_pairs
 
@@ -81,14 +84,8 @@ def sheet(size: float, crossing: bool):
     return points + ORIGIN, triangles.astype(np.int64)
 
 
-def _timed(fn):
-    t = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - t, out
-
-
 def run(points, triangles, repeat, meshlib_python):
-    """Median seconds and pairs found of each engine."""
+    """{engine: (median wall seconds, median CPU seconds or None, pairs)}."""
     points = np.ascontiguousarray(points)
     triangles = np.ascontiguousarray(triangles)
     engines = {
@@ -97,29 +94,25 @@ def run(points, triangles, repeat, meshlib_python):
             igl.predicates.find_self_intersections(points, triangles)[1]
         ),
     }
-    seconds = {name: [] for name in engines}
-    found = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        files = [str(Path(tmp) / "p.npy"), str(Path(tmp) / "t.npy")]
-        np.save(files[0], points)
-        np.save(files[1], triangles)
-        if meshlib_python:
-            seconds["MeshLib findSelfCollidingTriangles"] = []
-        for _ in range(repeat):
-            for name, fn in engines.items():
-                s, found[name] = _timed(fn)
-                seconds[name].append(s)
-            if meshlib_python:
-                out = subprocess.run(
+    wall, cpu, found = interleaved(list(engines.values()), repeat)
+    out = {name: (wall[k], cpu[k], found[k]) for k, name in enumerate(engines)}
+    if meshlib_python:
+        with tempfile.TemporaryDirectory() as tmp:
+            files = [str(Path(tmp) / "p.npy"), str(Path(tmp) / "t.npy")]
+            np.save(files[0], points)
+            np.save(files[1], triangles)
+            runs = []
+            for _ in range(repeat):
+                done = subprocess.run(
                     [meshlib_python, "-c", _MESHLIB, *files],
                     capture_output=True,
                     text=True,
                     check=True,
                 )
-                res = json.loads(out.stdout.strip().splitlines()[-1])
-                seconds["MeshLib findSelfCollidingTriangles"].append(res["seconds"])
-                found["MeshLib findSelfCollidingTriangles"] = res["pairs"]
-    return {name: (statistics.median(s), found[name]) for name, s in seconds.items()}
+                runs.append(json.loads(done.stdout.strip().splitlines()[-1]))
+        seconds = statistics.median(r["seconds"] for r in runs)
+        out["MeshLib findSelfCollidingTriangles"] = (seconds, None, runs[-1]["pairs"])
+    return out
 
 
 def main(argv=None):
@@ -133,10 +126,15 @@ def main(argv=None):
         label = "with a folded patch" if crossing else "clean"
         print(f"\n{len(triangles):,} triangles, {label} (median of {args.repeat})")
         res = run(points, triangles, args.repeat, args.meshlib_python)
-        ref = res["libigl find_self_intersections"][0]
-        print(f"{'engine':36} {'seconds':>8} {'/ libigl':>9} {'pairs':>7}")
-        for name, (s, n) in res.items():
-            print(f"{name:36} {s:8.2f} {s / ref:9.2f} {n:7d}")
+        ref = res["libigl find_self_intersections"]
+        head = ("wall s", "/ libigl", "CPU s", "/ libigl", "pairs")
+        print(
+            f"{'engine':36} "
+            + " ".join(f"{h:>{w}}" for h, w in zip(head, (7, 9, 7, 9, 6)))
+        )
+        for name, (w, c, n) in res.items():
+            cpu = f"{c:7.2f} {c / ref[1]:9.2f}" if c is not None else f"{'':7} {'':9}"
+            print(f"{name:36} {w:7.2f} {w / ref[0]:9.2f} {cpu} {n:6d}")
 
 
 if __name__ == "__main__":
