@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from geoml_math.geometry import _intersect
 from geoml_math.geometry._intersect import crossing_pairs
 from geoml_math.geometry._weld import weld_representatives
-from tests._meshes import box, icosphere, read_only, soup
+from tests._meshes import box, grid_sheet, icosphere, read_only, soup
 
 REAL = sorted(
     p
@@ -397,18 +397,18 @@ def test_constructed_meshes_agree_with_libigl(build, offset):
 def _terrain(k=40, crumpled=True):
     """A grid sheet on a hill (1 m cells, boxes touching along the grid
     planes), with a disc pushed 1.5 m east and crumpled half a metre."""
-    x, y = np.meshgrid(np.arange(k, dtype=float), np.arange(k, dtype=float))
-    z = 10.0 * np.exp(-((x - k / 2) ** 2 + (y - k / 3) ** 2) / (0.1 * k * k))
-    points = np.column_stack([x.ravel(), y.ravel(), z.ravel()])
-    if crumpled:
-        disc = (np.hypot(x - k / 2, y - k / 2) < k / 5).ravel()
-        points[disc, 0] += 1.5
-        points[disc, 2] += 0.5 * (((x + y).ravel() % 2) * 2 - 1)[disc]
-    i, j = np.meshgrid(np.arange(k - 1), np.arange(k - 1))
-    a = (j * k + i).ravel()
-    triangles = np.concatenate(
-        [np.column_stack([a, a + 1, a + k + 1]), np.column_stack([a, a + k + 1, a + k])]
+    points, triangles = grid_sheet(
+        k,
+        k,
+        lambda x, y: (
+            10.0 * np.exp(-((x - k / 2) ** 2 + (y - k / 3) ** 2) / (0.1 * k * k))
+        ),
     )
+    if crumpled:
+        x, y = points[:, 0].copy(), points[:, 1].copy()
+        disc = np.hypot(x - k / 2, y - k / 2) < k / 5
+        points[disc, 0] += 1.5
+        points[disc, 2] += 0.5 * (((x + y) % 2) * 2 - 1)[disc]
     return points, triangles
 
 
