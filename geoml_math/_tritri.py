@@ -334,11 +334,11 @@ def pair_table(corners: np.ndarray, frames: np.ndarray):
     return table
 
 
-def _separated(points, table, i, tj, j, free):
+def _separated(corners, table, i, j, free):
     """The ``free`` corners of ``j`` it does not share with ``i`` lie all
     certainly on one side of the plane of ``i``.
 
-    The bound is looser than :func:`plane_sides`' (the largest permanent for
+    The bound is looser than :func:`_sides`' (the largest permanent for
     all three components, and the corner's offset bounded by the two boxes'
     extents, which overlap), so it costs one comparison per corner; a corner
     on the plane, a shared one too, counts on neither side.
@@ -349,9 +349,9 @@ def _separated(points, table, i, tj, j, free):
     bound *= gi[:, 6]
     above = np.zeros(i.shape[0], dtype=np.int8)
     below = np.zeros(i.shape[0], dtype=np.int8)
+    gj = np.take(corners, j, axis=0)
     for c in range(3):
-        w = np.take(points, tj[:, c], axis=0)
-        w -= gi[:, 0:3]
+        w = gj[:, c] - gi[:, 0:3]
         det = w[:, 0] * gi[:, 3]
         det += w[:, 1] * gi[:, 4]
         det += w[:, 2] * gi[:, 5]
@@ -361,7 +361,7 @@ def _separated(points, table, i, tj, j, free):
     return (above == free) | (below == free)
 
 
-def may_cross(points, table, triangles, i, j) -> np.ndarray:
+def may_cross(corners, table, triangles, i, j) -> np.ndarray:
     """(k,) bool: a cheap certified rejection fails, so the pair needs
     :func:`pairs_cross`.
 
@@ -376,19 +376,19 @@ def may_cross(points, table, triangles, i, j) -> np.ndarray:
             (ti[:, a] == tj[:, 0]) | (ti[:, a] == tj[:, 1]) | (ti[:, a] == tj[:, 2])
         )
     free = 3 - shared
-    keep = ~_separated(points, table, i, tj, j, free)
+    keep = ~_separated(corners, table, i, j, free)
     keep &= free > 0
     rest = np.flatnonzero(keep)
     if rest.size:
-        keep[rest] = ~_separated(points, table, j[rest], ti[rest], i[rest], free[rest])
+        keep[rest] = ~_separated(corners, table, j[rest], i[rest], free[rest])
     rest = np.flatnonzero(keep & (free > 1))
     if rest.size:
-        keep[rest] = ~_touch_apart(points, ti[rest], tj[rest])
+        keep[rest] = ~_touch_apart(corners, ti[rest], tj[rest], i[rest], j[rest])
     keep |= free == 0
     return keep
 
 
-def _touch_apart(points, ti, tj) -> np.ndarray:
+def _touch_apart(corners, ti, tj, i, j) -> np.ndarray:
     """(k,) bool: the boxes only touch, in a plane ``x = c`` of some axis,
     where the two triangles cannot meet other than in a shared vertex.
 
@@ -399,7 +399,7 @@ def _touch_apart(points, ti, tj) -> np.ndarray:
     grid (terrain models, marching cubes), whose boxes touch along the grid
     planes and whose corners straddle each other's planes.
     """
-    a, b = np.take(points, ti, axis=0), np.take(points, tj, axis=0)
+    a, b = np.take(corners, i, axis=0), np.take(corners, j, axis=0)
     # Short-axis reductions are slow in NumPy: columns are combined instead.
     on_a = [
         (ti[:, c] == tj[:, 0]) | (ti[:, c] == tj[:, 1]) | (ti[:, c] == tj[:, 2])

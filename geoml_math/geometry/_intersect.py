@@ -131,14 +131,14 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     order = np.argsort(_morton(first))
     keep = np.take(keep, order)
     welded, frames = np.take(welded, keep, axis=0), np.take(frames, keep, axis=0)
-    table = pair_table(np.take(corners, order, axis=0), frames)
-    del corners
+    corners = np.take(corners, order, axis=0)
+    table = pair_table(corners, frames)
     lo, hi = np.ascontiguousarray(lo[:, order]), np.ascontiguousarray(hi[:, order])
     first, width, count = first[:, order], width[:, order], np.take(count, order)
 
     def decide(i_j):
         i, j = i_j
-        live = np.flatnonzero(may_cross(centred, table, welded, i, j))
+        live = np.flatnonzero(may_cross(corners, table, welded, i, j))
         i, j = i[live], j[live]
         hit = pairs_cross(centred, welded, frames, i, j)
         return np.stack([i[hit], j[hit]])
