@@ -174,7 +174,7 @@ def _read_entities(tags, frows, fvals, wanted, inserts):
         return None
     is_face, is_mesh = kind == b"3DFACE", kind == b"MESH"
     stop = np.append(ent[1:], b)
-    eid = np.cumsum(code[a:b] == 0) - 1  # entity number of each tag
+    eid = np.cumsum(code[a:b] == 0, dtype=np.int32) - 1  # entity of each tag
     fval = np.full(b - a, np.nan)
     fin = (frows >= a) & (frows < b)
     fval[frows[fin] - a] = fvals[fin]

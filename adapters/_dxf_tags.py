@@ -97,7 +97,7 @@ class Tags:
 
 def _parse_codes(win, start, width) -> np.ndarray | None:
     """Group codes: digits, spaces before them allowed; None if any is not."""
-    code = np.empty(len(start), dtype=INDEX)
+    code = np.empty(len(start), dtype=np.int32)
     counts = np.bincount(width, minlength=1)
     if counts[0] or len(counts) > 9:
         return None
@@ -143,11 +143,13 @@ def scan_tags(content: bytes) -> Tags | None:
     ends = np.flatnonzero(buf == 10)
     if ends.size == 0 or ends[-1] != len(buf) - 1:  # no final line break
         ends = np.append(ends, len(buf))
+    if len(pad) < 2**31:  # byte offsets in half the memory
+        ends = ends.astype(np.int32)
     n = len(ends) // 2
     if n == 0:
         return None
     code_end, value_end = ends[0 : 2 * n : 2], ends[1 : 2 * n : 2]
-    code_start = np.empty(n, dtype=INDEX)
+    code_start = np.empty(n, dtype=ends.dtype)
     code_start[0] = 0
     np.add(value_end[:-1], 1, out=code_start[1:])
     value_start = code_end + 1
@@ -157,6 +159,7 @@ def scan_tags(content: bytes) -> Tags | None:
         cw -= pad[np.maximum(code_end - 1, 0)] == 13
         vw -= pad[np.maximum(value_end - 1, 0)] == 13
     code = _parse_codes(win, code_start, cw)
+    del code_start, cw, code_end, ends
     if code is None:
         return None
     zero = np.flatnonzero((code == 0) & (vw >= 3))

@@ -122,20 +122,24 @@ def ezdxf_write(path: Path, pts, tri, kind: str) -> None:
     doc.saveas(path)
 
 
+_HWM = (
+    "\nhwm = next(int(line.split()[1]) for line in open('/proc/self/status')"
+    " if line.startswith('VmHWM'))"
+)
+
+
 def peak_memory(path: Path) -> tuple[float, float, int]:
-    """Peak RSS (MB) of a fresh process reading ``path``, of one that only
-    imports, and the bytes of the arrays read_dxf returned."""
+    """Peak RSS (MB, the kernel's VmHWM: ru_maxrss survives exec) of a fresh
+    process reading ``path``, of one that only imports, and the bytes of the
+    arrays read_dxf returned."""
     imports = "from geoml_math.adapters._dxf import read_dxf"
     code = (
-        f"{imports}\nimport resource\nm = read_dxf({str(path)!r})\n"
+        f"{imports}\nm = read_dxf({str(path)!r})\n"
         "n = sum(a.nbytes for a in (m.points, m.triangles, m.triangle_face,"
-        " m.layers, m.entity_types, m.handles, m.faces.indices, m.faces.offsets))\n"
-        "print(n, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+        " m.layers, m.entity_types, m.handles, m.faces.indices, m.faces.offsets))"
+        f"{_HWM}\nprint(n, hwm)"
     )
-    base = (
-        f"{imports}\nimport resource\n"
-        "print(0, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
-    )
+    base = f"{imports}{_HWM}\nprint(0, hwm)"
     runs = []
     for c in (code, base):
         out = subprocess.run([sys.executable, "-c", c], capture_output=True, text=True)
@@ -144,7 +148,7 @@ def peak_memory(path: Path) -> tuple[float, float, int]:
     return runs[0][1], runs[1][1], runs[0][0]
 
 
-def _row(name, wall, cpu, ref):
+def _row(name, wall, cpu, ref=None):
     ratio = f"{ref / cpu:8.1f}x" if ref and cpu else "        "
     print(f"  {name:<34}{wall:>9.2f}{cpu:>9.2f}{ratio}")
 
@@ -173,13 +177,16 @@ def bench_size(kind, faces, where, opts):
         _dxf.read_tags = real
     assert all(calls), "the fast path declined"
     peers = [("ezdxf.readfile", lambda: ezdxf.readfile(path))]
-    peers.append(("ezdxf iterdxf.modelspace", lambda: ezdxf_iter(path)))
-    if kind == "3dface":
+    if kind in opts.ours_only:
+        peers = []
+    else:
+        peers.append(("ezdxf iterdxf.modelspace", lambda: ezdxf_iter(path)))
+    if kind == "3dface" and peers:
         import trimesh
 
         peers.append(("trimesh.load (2D paths: no mesh)", lambda: trimesh.load(path)))
     walls, cpus, _ = interleaved([fn for _, fn in peers], opts.ezdxf_repeat)
-    ref = cpus[0]
+    ref = cpus[0] if peers else None
     for (name, _), w, c in zip(peers, walls, cpus):
         _row(name, w, c, ref)
     _row("read_dxf (fast path)", ours_w, ours_c, ref)
@@ -187,9 +194,11 @@ def bench_size(kind, faces, where, opts):
     if kind == "3dface":  # write the sheet itself, not its unwelded corners
         pts, tri, _ = sheet(faces)
     out = where / "out.dxf"
-    (w_ez,), (c_ez,), _ = interleaved(
-        [lambda: ezdxf_write(out, pts, tri, kind)], opts.ezdxf_repeat
-    )
+    w_ez = c_ez = None
+    if peers:
+        (w_ez,), (c_ez,), _ = interleaved(
+            [lambda: ezdxf_write(out, pts, tri, kind)], opts.ezdxf_repeat
+        )
     (w_us,), (c_us,), _ = interleaved(
         [
             lambda: _dxf.write_dxf(
@@ -199,7 +208,8 @@ def bench_size(kind, faces, where, opts):
         opts.repeat,
     )
     print("  write")
-    _row("ezdxf entities + saveas", w_ez, c_ez, c_ez)
+    if peers:
+        _row("ezdxf entities + saveas", w_ez, c_ez, c_ez)
     _row("write_dxf", w_us, c_us, c_ez)
     result = {"read": (ours_c, ref), "write": (c_us, c_ez)}
     if not opts.no_memory:
@@ -225,6 +235,9 @@ def main():
     parser.add_argument("--ezdxf-repeat", type=int, default=1)
     parser.add_argument("--no-memory", action="store_true")
     parser.add_argument("--check", action="store_true")
+    parser.add_argument(
+        "--ours-only", nargs="*", default=[], help="kinds timed without peers"
+    )
     parser.add_argument("--dir", default=None, help="where the files go (/tmp)")
     opts = parser.parse_args()
     with tempfile.TemporaryDirectory(dir=opts.dir) as tmp:
@@ -238,10 +251,10 @@ def main():
         print("\nsummary (CPU seconds, ours vs ezdxf)")
         for (kind, faces), r in results.items():
             (rc, re_), (wc, we) = r["read"], r["write"]
-            print(
-                f"  {kind:<9}{faces:>9}  read {rc:6.2f} ({re_ / rc:5.1f}x)"
-                f"  write {wc:6.2f} ({we / wc:5.1f}x)"
-            )
+            vs_r = f"({re_ / rc:5.1f}x)" if re_ else "(  n/a )"
+            vs_w = f"({we / wc:5.1f}x)" if we else "(  n/a )"
+            print(f"  {kind:<9}{faces:>9}  read {rc:6.2f} {vs_r}", end="")
+            print(f"  write {wc:6.2f} {vs_w}")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
     print(f"peak memory of this process {peak:.1f} GB")
 
