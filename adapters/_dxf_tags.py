@@ -76,6 +76,7 @@ class Tags:
     def __init__(self, buf, window, code, start, width):
         self.buf, self.window = buf, window
         self.code, self.start, self.width = code, start, width
+        self.int_rows = self.int_values = None  # set by check_values
 
     def line(self, i: int) -> int:
         """The 1-based line number of tag ``i``'s value."""
@@ -281,6 +282,7 @@ def check_values(path, tags: Tags) -> tuple[np.ndarray, np.ndarray, bool]:
     values, nonfinite, bad = parse_floats(tags, rows)
     irows = np.flatnonzero(INT_CODES[code])
     ivalues, _, ibad = parse_floats(tags, irows)
+    tags.int_rows, tags.int_values = irows, ivalues  # for parse_ints
     odd = np.flatnonzero(~np.isfinite(ivalues))
     if odd.size:
         ibad = min(int(irows[odd[0]]), ibad) if ibad >= 0 else int(irows[odd[0]])
@@ -296,9 +298,18 @@ def check_values(path, tags: Tags) -> tuple[np.ndarray, np.ndarray, bool]:
 
 
 def parse_ints(tags: Tags, rows: np.ndarray) -> np.ndarray | None:
-    """Plain integers (optional '-', digits, spaces before): None if not."""
+    """The integers of tags ``rows`` (ezdxf's ``int()``, or ``int(float())``
+    where that fails), or None if one is not a whole number."""
     if rows.size == 0:
         return np.zeros(0, dtype=INDEX)
+    known = getattr(tags, "int_rows", None)
+    if known is not None and known.size:  # parsed by check_values already
+        at = np.minimum(np.searchsorted(known, rows), len(known) - 1)
+        if (known[at] == rows).all():
+            v = tags.int_values[at]
+            if not ((v == np.floor(v)) & (np.abs(v) < 2**53)).all():
+                return None
+            return v.astype(INDEX)
     start, width = tags.start[rows], tags.width[rows]
     if width.min() < 1 or width.max() > 18:
         return None
