@@ -32,6 +32,9 @@ __all__ = [
 
 WINDOW = 40  # the widest value parsed by NumPy; wider ones go to float()
 _MAX_DIGITS = 15  # below 2**53: the mantissa is exact in float64
+#: 16 to 19 digits (what repr writes at mine-grid coordinates) go through
+#: x87 extended precision where NumPy has it (a 64-bit mantissa).
+_LONG_DIGITS = 19 if np.finfo(np.longdouble).nmant >= 63 else _MAX_DIGITS
 _POW10 = 10.0 ** np.arange(23)
 
 #: The group codes whose values are floating-point numbers.
@@ -246,10 +249,13 @@ def _parse_chunk(tags: Tags, rows: np.ndarray, out: np.ndarray) -> np.ndarray:
         (k, pos), signed = divmod(key // 2, WINDOW), key % 2
         digits = [j for j in range(signed, k) if j != pos]
         frac = k - pos - 1 if pos < k else 0
-        if not digits or len(digits) > _MAX_DIGITS:
+        if not digits or len(digits) > _LONG_DIGITS:
             left.append(sub)
             continue
         mm = m[sub]
+        if len(digits) > _MAX_DIGITS:
+            left.append(_parse_long(mm, sub, digits, frac, signed, out))
+            continue
         val = np.zeros(len(sub), dtype=FLOAT)
         bad = np.zeros(len(sub), dtype=bool)
         for j in digits:  # Horner: exact, every partial sum below 2**53
@@ -266,6 +272,32 @@ def _parse_chunk(tags: Tags, rows: np.ndarray, out: np.ndarray) -> np.ndarray:
         if bad.any():
             left.append(sub[bad])
     return np.concatenate(left) if left else np.zeros(0, dtype=INDEX)
+
+
+def _parse_long(mm, sub, digits, frac, signed, out) -> np.ndarray:
+    """16 to 19 digits: the mantissa exact in uint64, divided by an exact
+    power of ten in extended precision, then rounded to float64.  That second
+    rounding can differ from one correct rounding only when the extended
+    quotient lies exactly halfway between two float64s: those rows, and any
+    with a non-digit, are returned for ``float()``."""
+    val = np.zeros(len(sub), dtype=np.uint64)
+    bad = np.zeros(len(sub), dtype=bool)
+    for j in digits:
+        d = mm[:, j] - np.uint8(48)
+        bad |= d > 9
+        val *= np.uint64(10)
+        val += d
+    q = val.astype(np.longdouble)
+    if frac:
+        q /= np.longdouble(10) ** frac  # exact: 10**19 < 2**64
+    r = q.astype(FLOAT)
+    toward = np.where(q > r, np.inf, -np.inf)
+    half = (r.astype(np.longdouble) + np.nextafter(r, toward)) / 2
+    bad |= (q != r) & (q == half)
+    if signed:
+        np.negative(r, out=r, where=mm[:, 0] == 45)
+    out[sub] = r
+    return sub[bad]
 
 
 def check_values(path, tags: Tags) -> tuple[np.ndarray, np.ndarray, bool]:
