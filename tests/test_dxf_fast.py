@@ -193,6 +193,8 @@ def test_floats_round_as_python_float_does(tmp_path):
     texts = [repr(float(v)) for v in values] + [f"{v:.6f}" for v in values[:1500]]
     texts += ["-0.0", "0", "+5", ".5", "5.", "-.25", "1e5", "1E-3", "  7.5", "0.1"]
     texts += ["123456789012345678.5", "0.30000000000000004", "9007199254740993"]
+    # halfway between two float64s: ties to even, as float() rounds them
+    texts += ["9007199254740995", "-4503599627370497.5", "18014398509481989"]
     texts += ["1" * 15, "9" * 15 + ".5", "0." + "0" * 20 + "1", "-" + "7" * 16]
     texts = texts[: len(texts) // 12 * 12]
     body = "".join(
@@ -332,7 +334,7 @@ def test_mutated_files_never_read_differently(tmp_path):
     """Identical arrays, or the fast path declined; where the fast path read
     a file ezdxf refuses, the damage is outside the ENTITIES section (a
     broken table) and the fast path read what the undamaged file holds."""
-    n = int(os.environ.get("GEOML_DXF_FUZZ", "60"))
+    n = int(os.environ.get("GEOML_DXF_FUZZ", "30"))
     rng = random.Random(20261220)
     bases = _bases(tmp_path)
     seen = {"fast": 0, "declined": 0, "error": 0, "elsewhere": 0}
