@@ -10,11 +10,12 @@ cheap.
 Reading and writing files:
 
 * :func:`read_dxf` / :func:`write_dxf`: DXF 3DFACE, MESH, POLYFACE and
-  POLYMESH entities (ezdxf), the file's own vertices in the file's own order.
+  POLYMESH entities (ASCII DXF read by a vectorised scanner, ezdxf for what
+  it declines), the file's own vertices in the file's own order.
 * :func:`read_mesh` / :func:`write_mesh`: OBJ, PLY, STL and OFF, never
-  merging or reordering anything behind the caller's back (OBJ, PLY and OFF
-  read here in file order, polygons fanned in place; STL through trimesh;
-  OBJ and OFF written so that coordinates round-trip).
+  merging or reordering anything behind the caller's back (all four read
+  here in file order, polygons fanned in place, STL three points per
+  triangle; coordinates written so that they round-trip).
 
 Converting meshes:
 
