@@ -12,6 +12,7 @@ entity.
 from __future__ import annotations
 
 import io
+import struct
 import threading
 from pathlib import Path
 
@@ -77,12 +78,17 @@ def parse_dxf(path: Path, content: bytes, binary: bool, progress):
     if binary:  # the recovering reader takes ASCII only
         try:
             return ezdxf.readfile(path)
-        except (
+        except (  # struct.error, IndexError: a truncated binary file
             DXFError,
             OSError,
             UnicodeDecodeError,
             ValueError,
             OverflowError,
+            struct.error,
+            IndexError,
+            StopIteration,
+            AssertionError,
+            KeyError,
         ) as exc:
             raise ValueError(
                 f"{path}: could not be read as binary DXF ({type(exc).__name__}: {exc})"

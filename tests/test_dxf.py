@@ -754,3 +754,14 @@ def test_a_minsert_brings_in_every_row_and_column(tmp_path):
 def test_insert_limits_must_be_counts(tmp_path, bad):
     with pytest.raises((TypeError, ValueError), match="max_insert_depth"):
         read_dxf(REAL / "Fault.dxf", max_insert_depth=bad)
+
+
+def test_a_truncated_binary_dxf_is_a_value_error_naming_it(tmp_path):
+    doc = _new_doc()
+    doc.modelspace().add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    doc.saveas(tmp_path / "b.dxf", fmt="bin")
+    data = (tmp_path / "b.dxf").read_bytes()
+    for cut in range(30, len(data), max(1, len(data) // 60)):
+        (tmp_path / "cut.dxf").write_bytes(data[:cut])
+        with pytest.raises(ValueError, match=r"cut\.dxf"):
+            read_dxf(tmp_path / "cut.dxf")
