@@ -22,6 +22,7 @@ from geoml_math._numeric import FLOAT, INDEX
 
 __all__ = [
     "Tags",
+    "Window",
     "scan_tags",
     "parse_floats",
     "parse_ints",
@@ -61,6 +62,33 @@ _NUMBER = re.compile(rb"[ \t]*[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?[ \t]*")
 _NONFINITE = re.compile(rb"[ \t]*[+-]?(?:nan|inf|infinity)[ \t]*", re.I)
 
 
+class Window:
+    """The bytes ``buf`` seen ``WINDOW`` at a time from each offset, zeros
+    past the end, without a padded copy of the file: ``window[rows, :k]``
+    gathers the first ``k`` bytes from each of the offsets ``rows``."""
+
+    def __init__(self, buf: np.ndarray):
+        n = len(buf)
+        self.last = n - WINDOW  # the plain view's last row
+        view = np.lib.stride_tricks.sliding_window_view
+        self.view = view(buf, WINDOW) if n >= WINDOW else None
+        self.lo = max(n - WINDOW, 0)
+        tail = np.zeros(2 * WINDOW, dtype=np.uint8)
+        tail[: n - self.lo] = buf[self.lo :]
+        self.tail = view(tail, WINDOW)
+
+    def __getitem__(self, key):
+        rows, cols = key
+        if self.view is None:
+            return self.tail[rows - self.lo, cols]
+        near = rows > self.last
+        if not near.any():
+            return self.view[rows, cols]
+        out = self.view[np.minimum(rows, self.last), cols]
+        out[near] = self.tail[rows[near] - self.lo, cols]
+        return out
+
+
 class Tags:
     """The tag stream of an ASCII DXF file, up to its EOF tag.
 
@@ -71,9 +99,9 @@ class Tags:
     start, width : (t,) int64
         Where each tag's value line starts (byte offset) and its length
         without the line break.
-    window : (size, 40) uint8 view
+    window : Window
         The file's bytes seen 40 at a time from each offset (zeros past
-        the end): ``window[start]`` gathers the values' first 40 bytes.
+        the end): ``window[start, :k]`` gathers the values' first k bytes.
     """
 
     def __init__(self, buf, window, code, start, width):
@@ -141,13 +169,11 @@ def scan_tags(content: bytes) -> Tags | None:
     if crlf and content.count(b"\r") != content.count(b"\r\n"):
         return None
     buf = np.frombuffer(content, dtype=np.uint8)
-    pad = np.zeros(len(buf) + WINDOW, dtype=np.uint8)
-    pad[: len(buf)] = buf
-    win = np.lib.stride_tricks.sliding_window_view(pad, WINDOW)
+    win = Window(buf)
     ends = np.flatnonzero(buf == 10)
     if ends.size == 0 or ends[-1] != len(buf) - 1:  # no final line break
         ends = np.append(ends, len(buf))
-    if len(pad) < 2**31:  # byte offsets in half the memory
+    if len(buf) < 2**31 - WINDOW:  # byte offsets in half the memory
         ends = ends.astype(np.int32)
     n = len(ends) // 2
     if n == 0:
@@ -160,8 +186,8 @@ def scan_tags(content: bytes) -> Tags | None:
     cw = code_end - code_start
     vw = value_end - value_start
     if crlf:  # the CR of a CRLF is no part of the line
-        cw -= pad[np.maximum(code_end - 1, 0)] == 13
-        vw -= pad[np.maximum(value_end - 1, 0)] == 13
+        cw -= buf[np.clip(code_end - 1, 0, len(buf) - 1)] == 13
+        vw -= buf[np.clip(value_end - 1, 0, len(buf) - 1)] == 13
     code = _parse_codes(win, code_start, cw)
     del code_start, cw, code_end, ends
     if code is None:
