@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -13,6 +12,7 @@ from geoml_math._blockwise import (
     is_dask_array,
     map_points,
 )
+from geoml_math._cores import usable_cores
 from geoml_math._numeric import DEFAULT_PRECISION
 from geoml_math._validation import as_int, as_points, check_choice
 
@@ -25,14 +25,6 @@ METHODS = ("auto", "embree", "fast_winding_number", "winding_number", "vtk")
 DEFAULT_CHUNK = 2**18
 
 
-def _workers() -> int:
-    """Threads for engines that release the GIL: the cores this process may use."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return max(1, os.cpu_count() or 1)
-
-
 def _engine(method, points, triangles):
     """``(queries -> inside, threads)`` for the chosen engine (centred arrays).
 
@@ -43,7 +35,11 @@ def _engine(method, points, triangles):
         from geoml_math.adapters._embree import build_scene, inside_by_rays
 
         scene = build_scene(points, triangles)
-        return lambda q: inside_by_rays(points, triangles, q, scene=scene), _workers()
+
+        def cast(q):
+            return inside_by_rays(points, triangles, q, scene=scene)
+
+        return cast, usable_cores()
     if method in ("fast_winding_number", "winding_number"):
         from geoml_math.adapters._winding import inside_by_winding
 

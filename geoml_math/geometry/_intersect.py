@@ -8,12 +8,12 @@ arrays, chunked to bound memory; nothing loops over triangles in Python.
 from __future__ import annotations
 
 import itertools
-import os
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from geoml_math._cores import usable_cores
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
 from geoml_math._triangles import triangle_cross
 from geoml_math._tritri import may_cross, pair_table, pairs_cross, triangle_frames
@@ -156,10 +156,7 @@ def _in_threads(fn, items):
     """``fn`` of each item, in order, on a thread per core (NumPy releases
     the GIL in its loops), with no more than two items per thread in flight
     so that memory stays bounded."""
-    try:
-        threads = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        threads = os.cpu_count() or 1
+    threads = usable_cores()
     items = iter(items)
     head = list(itertools.islice(items, 2))
     if threads < 2 or len(head) < 2:  # one chunk: no pool
