@@ -93,7 +93,7 @@ def test_both_paths_agree_on_every_fixture(path):
 
 
 def test_the_fast_path_reads_the_plain_mesh_fixtures():
-    fast = {p.name for p in FIXTURE_FILES if compare(p) == "fast"}
+    fast = {p.name for p in FIXTURE_FILES if read_fast(p, p.read_bytes())}
     assert {"shafts_small.dxf", "Fault.dxf", "3dface.dxf", "104.dxf"} <= fast
 
 
