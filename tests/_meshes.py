@@ -85,3 +85,13 @@ def read_only(*arrays):
         a.setflags(write=False)
         out.append(a)
     return out if len(out) > 1 else out[0]
+
+
+def load_fixture(path):
+    """A mesh file's (points, triangles): DXF through read_dxf, the rest read_mesh."""
+    from geoml_math.adapters import read_dxf, read_mesh
+
+    if path.suffix.lower() == ".dxf":
+        mesh = read_dxf(path)
+        return mesh.points, mesh.triangles
+    return read_mesh(path)

@@ -9,14 +9,13 @@ from pathlib import Path
 import igl.predicates
 import numpy as np
 import pytest
-from geoml_math.adapters import read_dxf, read_mesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from geoml_math.geometry import _intersect
 from geoml_math.geometry._intersect import crossing_pairs
 from geoml_math.geometry._weld import weld_representatives
-from tests._meshes import box, grid_sheet, icosphere, read_only, soup
+from tests._meshes import box, grid_sheet, icosphere, load_fixture, read_only, soup
 
 REAL = sorted(
     p
@@ -308,13 +307,6 @@ def test_pairs_do_not_depend_on_vertex_numbering_or_copies(rnd, offset):
 # ---------------------------------------------------------------------------
 
 
-def _load(path):
-    if path.suffix.lower() == ".dxf":
-        mesh = read_dxf(path)
-        return mesh.points, mesh.triangles
-    return read_mesh(path)
-
-
 def _igl_pairs(points, triangles):
     """libigl's pairs on the same welded triangles (its predicates are exact;
     it does not weld, so it is given the welded indices), those without area
@@ -424,7 +416,7 @@ def test_a_terrain_grid_agrees_with_libigl(crumpled, offset):
 @pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
 @pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
 def test_real_fixtures_agree_with_libigl_but_where_the_definitions_differ(path, offset):
-    points, triangles = _load(path)
+    points, triangles = load_fixture(path)
     points = points + offset - (points.min(axis=0) if offset.any() else 0)
     _assert_agrees_with_libigl(points, triangles)
 
@@ -443,4 +435,4 @@ EXPECTED_COUNTS = {
 
 @pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
 def test_real_fixture_counts(path):
-    assert len(pairs(*_load(path))) == EXPECTED_COUNTS.get(path.name, 0)
+    assert len(pairs(*load_fixture(path))) == EXPECTED_COUNTS.get(path.name, 0)

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from geoml_math.adapters import read_dxf, read_mesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -23,7 +22,7 @@ from geoml_math.geometry import (
     weld,
 )
 from geoml_math.geometry._orient import orient_consistently, orientation
-from tests._meshes import box, grid_sheet, icosphere, read_only, soup
+from tests._meshes import box, grid_sheet, icosphere, load_fixture, read_only, soup
 
 MINE = np.array([5.5e5, 6.0e6, 1.2e3])
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
@@ -33,13 +32,6 @@ FILES = sorted(
     for f in (FIXTURES / d).iterdir()
     if f.suffix.lower() in {".dxf", ".stl", ".obj", ".ply", ".off"}
 )
-
-
-def load(path):
-    if path.suffix.lower() == ".dxf":
-        mesh = read_dxf(path)
-        return mesh.points, mesh.triangles
-    return read_mesh(path)
 
 
 def same_winding(a, b):
@@ -255,7 +247,7 @@ def peers(points, triangles):
 @pytest.mark.parametrize("offset", [np.zeros(3), MINE], ids=["origin", "mine"])
 @pytest.mark.parametrize("path", FILES, ids=[f.name for f in FILES])
 def test_no_more_reversed_edges_or_flips_than_trimesh_and_libigl(path, offset):
-    p, t = load(path)
+    p, t = load_fixture(path)
     p = p + offset
     for prepared in ((p, t), drop_degenerate_faces(p, t)):
         pp, pt = prepared
@@ -276,7 +268,7 @@ def test_the_files_the_issue_names_leave_only_what_edges_on_three_faces_force(
     # on three triangles: each is walked twice the same way whatever the
     # winding, so 22 is the least any orientation can leave.
     path = next(f for f in FILES if f.name == name)
-    p, t = drop_degenerate_faces(*load(path))
+    p, t = drop_degenerate_faces(*load_fixture(path))
     assert reversed_edges(p, t) == before
     o = orientation(p, t)
     assert reversed_edges(p, o.triangles) == after
@@ -287,7 +279,7 @@ def test_the_files_the_issue_names_leave_only_what_edges_on_three_faces_force(
 
 def test_multibody_comes_out_as_closed_bodies_of_positive_volume():
     path = next(f for f in FILES if f.name == "multibody.stl")
-    p, t = load(path)
+    p, t = load_fixture(path)
     o = orientation(p, t)
     assert o.closed.all() and len(o.closed) == 2
     total = sum(signed_volume(p, o.triangles[o.piece == k]) for k in range(2))
