@@ -12,8 +12,9 @@ import argparse
 import math
 
 from geoml_math._numeric import MAX_PRECISION
+from geoml_math.adapters._dxf_write import VERSIONS
 
-__all__ = ["PRECISION_RANGE", "DXF_VERSIONS", "build_parser"]
+__all__ = ["PRECISION_RANGE", "DXF_VERSIONS", "build_parser", "sliver_thresholds"]
 
 #: The --precision values accepted: the library's (``weld`` refuses others).
 PRECISION_RANGE = (-MAX_PRECISION, MAX_PRECISION)
@@ -26,47 +27,60 @@ last of --precision decimals are one vertex):
   reversed edges       edges two triangles walk the same way round: some
                        triangles face the wrong way
   degenerate faces     triangles with two corners on one vertex (no area)
+  sliver faces         three distinct corners, collinear, flat, sharp or with
+                       a tiny edge (--sliver-* set what that means)
   twinned face groups  sets of triangles on the same three vertices (a wall
                        recorded twice, a zero-thickness flap)
-  touching edges       edges on exactly four triangles: two pieces touching
-                       along a line
-  components           pieces connected through shared vertices
+  edges on 3 faces,    non-manifold edges by the number of triangles on them
+  touching edges (4),  (4: two pieces touching along a line)
+  edges on 5+ faces
+  self-intersections   pairs of triangles that cross (exact predicates)
+  components           pieces connected through shared vertices, each with
+                       its volume, or why it has none
   closed               no open edge anywhere (a body; else a sheet)
   single valued        one height over each (x, y): what a surface grid needs
-  signed volume        positive when the triangles face outward; meaningful
-                       only when closed
-exit status: 0 no defect, 1 defects found, 2 error (unreadable file).
+  volume               only of closed, manifold, consistently wound pieces
+                       that cross nothing; else "none" and why
+--json prints the report as JSON (schema: geoml_math/schema/report-1.json).
+exit status: 0 no defect, 1 defects found, 2 error (a file unreadable: it
+is reported and skipped, and the others checked).
 """
 
 _EPILOG_CLEAN = """\
-steps, in order; nothing is ever added, and vertices are never moved:
+steps, in order; no vertex is ever moved, and none added but split copies:
   1. drop degenerate faces and twinned faces (a twin copy is kept where
      dropping it would open a hole), geoml_math.geometry.drop_degenerate_faces
   2. split touching edges: each piece meeting at an edge of four triangles
      gets its own copies of the edge's vertices, appended after the file's
      vertices (the pieces still touch in space, so a check that welds still
      sees the edge), geoml_math.geometry.split_touching_edges
-  3. orient: every closed component (triangles connected through shared
-     vertices once touching edges are split, with no edge on a single
-     triangle) whose signed volume is negative has all its triangles flipped
-     (two corners swapped), so every closed body faces outward; sheets are
-     left as they are (--no-orient skips this)
+  3. orient: wind every piece consistently across its manifold edges (the
+     choice with fewer flips), then every closed piece whose signed volume
+     is negative has all its triangles flipped, so every closed body faces
+     outward; --no-orient skips this
   4. with --min-area / --min-triangles, drop components smaller than that
+  5. remove slivers: a cap by an edge flip with its neighbour across the
+     long edge, a needle by collapsing its short edge; one no repair
+     applies to stays
 The format written is OUT's suffix (or --format). A DXF keeps each face's
 layer and entity type unless --entity says otherwise: a MESH stays a MESH
 with its vertices in their order, a POLYFACE a POLYFACE, a POLYMESH becomes a
 POLYFACE, and faces of four or more corners are written as their triangles.
 OUT is written to a temporary file beside it and then renamed, and never
 over the input.
-exit status: 0 written, 2 error.
+exit status: 0 written and no defect left, 1 written but defects remain
+(each named, with why clean could not repair it), 2 error.
 """
 
 _EPILOG_COMPARE = """\
-The symmetric Hausdorff distance is measured by sampling: each surface's
-vertices and --samples random points on it (area-weighted, seeded) are
-measured exactly to the other surface (libigl point_mesh_squared_distance);
-the largest distance found either way is reported. It can fall short of the
-true maximum by at most the sample spacing, and is exact when the farthest
+Distances are measured by sampling: each surface's vertices and --samples
+random points on it (area-weighted, seeded) are measured exactly to the
+other surface (libigl point_mesh_squared_distance); their mean, 95th
+percentile and maximum are reported both ways, the symmetric Hausdorff
+distance is the larger maximum, and where on the reference it lies. The
+tolerances must be finite and >= 0. A volume difference is given only
+between two bodies that have a volume. A sampled maximum can fall short of
+the true one by at most the sample spacing, and is exact when the farthest
 point is a vertex (as for a shifted or deformed copy).
 exit status: 0 within --tolerance, 1 beyond it, 2 error.
 """
@@ -100,8 +114,8 @@ def _tolerance(text: str) -> float:
     return value
 
 
-#: The DXF versions ``clean`` writes (ezdxf's names; MESH needs R2000+).
-DXF_VERSIONS = ("R12", "R2000", "R2004", "R2007", "R2010", "R2013", "R2018")
+#: The DXF versions ``clean`` writes: write_dxf's (MESH needs R2000+).
+DXF_VERSIONS = tuple(VERSIONS)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -140,6 +154,42 @@ def _add_common(p) -> None:
     )
 
 
+def _add_slivers(p) -> None:
+    """What a sliver face is: the thresholds of geometry.sliver_faces."""
+    p.add_argument(
+        "--sliver-area-ratio",
+        type=_tolerance,
+        default=1e-5,
+        metavar="R",
+        help="a face of area under R times its longest edge squared is a "
+        "sliver (default 1e-5; 0: off)",
+    )
+    p.add_argument(
+        "--sliver-min-angle",
+        type=_tolerance,
+        default=1e-3,
+        metavar="DEG",
+        help="a face whose smallest angle is under DEG degrees is a sliver "
+        "(default 1e-3; 0: off)",
+    )
+    p.add_argument(
+        "--sliver-min-edge",
+        type=_tolerance,
+        metavar="L",
+        help="a face with an edge under L is a sliver (default: ten units of "
+        "the last decimal welded to; 0: off)",
+    )
+
+
+def sliver_thresholds(args) -> dict:
+    """The keyword arguments of sliver_faces / drop_slivers from ``args``."""
+    return {
+        "area_ratio": args.sliver_area_ratio,
+        "min_angle": args.sliver_min_angle,
+        "min_edge": args.sliver_min_edge,
+    }
+
+
 def _command(sub, name: str, help: str, epilog: str) -> argparse.ArgumentParser:
     """A command's parser, its epilog printed as written."""
     formatter = argparse.RawDescriptionHelpFormatter
@@ -171,6 +221,13 @@ def _add_check(sub) -> None:
         metavar="OUT.png",
         help="draw the mesh with its defects marked (format by suffix); one FILE only",
     )
+    check.add_argument(
+        "--no-intersections",
+        action="store_true",
+        help="do not look for crossing triangles (faster on big files; a "
+        "volume is then given without that check)",
+    )
+    _add_slivers(check)
     _add_common(check)
 
 
@@ -191,7 +248,15 @@ def _add_clean(sub) -> None:
         help="DXF entity type written (default: the type each face was read as)",
     )
     clean.add_argument(
-        "--min-area", type=float, metavar="A", help="drop components of smaller area"
+        "--dxf-version",
+        choices=DXF_VERSIONS,
+        help="DXF version written (default: the input's, when a DXF; else R2013)",
+    )
+    clean.add_argument(
+        "--min-area",
+        type=_tolerance,
+        metavar="A",
+        help="drop components of smaller area",
     )
     clean.add_argument(
         "--min-triangles",
@@ -211,6 +276,7 @@ def _add_clean(sub) -> None:
         help="clean and write only this DXF layer (repeatable; the other "
         "layers are not written)",
     )
+    _add_slivers(clean)
     _add_common(clean)
 
 

@@ -131,6 +131,23 @@ def _component_lines(r: dict, indent: str) -> list[str]:
 def _defect_rows(r: dict) -> list[tuple[str, ...]]:
     """(name, value, note) of the counts, a note where a count is not zero."""
     v = r["edge_valence"]
+    twins = f"{r['twinned_faces']} triangles lying on one another"
+    counts = [
+        ("open edges", r["open_edges"], "outline of a sheet, or holes in a body"),
+        ("reversed edges", r["reversed_edges"], "some triangles face the wrong way"),
+        ("degenerate faces", r["degenerate_faces"], "triangles with no area"),
+        ("sliver faces", r["sliver_faces"], "needles and caps: (almost) no area"),
+        ("twinned face groups", r["twinned_face_groups"], twins),
+        ("edges on 3 faces", v["3"], "a flap or fin on an edge"),
+        ("touching edges", v["4"], "on 4 faces: two pieces meet along a line"),
+        ("edges on 5+ faces", v["5+"], "three or more pieces meet along a line"),
+        (
+            "self-intersections",
+            r["self_intersections"],
+            "pairs of triangles that cross",
+        ),
+    ]
+    comps = r["components"]
     return [
         (
             "vertices",
@@ -138,58 +155,13 @@ def _defect_rows(r: dict) -> list[tuple[str, ...]]:
             f"{r['welded_vertices']} distinct once welded",
         ),
         ("triangles", str(r["triangles"])),
-        (
-            "open edges",
-            str(r["open_edges"]),
-            "" if r["open_edges"] == 0 else "outline of a sheet, or holes in a body",
-        ),
-        (
-            "reversed edges",
-            str(r["reversed_edges"]),
-            "" if not r["reversed_edges"] else "some triangles face the wrong way",
-        ),
-        (
-            "degenerate faces",
-            str(r["degenerate_faces"]),
-            "" if not r["degenerate_faces"] else "triangles with no area",
-        ),
-        (
-            "sliver faces",
-            str(r["sliver_faces"]),
-            "" if not r["sliver_faces"] else "needles and caps: (almost) no area",
-        ),
-        (
-            "twinned face groups",
-            str(r["twinned_face_groups"]),
-            ""
-            if not r["twinned_face_groups"]
-            else f"{r['twinned_faces']} triangles lying on one another",
-        ),
-        (
-            "edges on 3 faces",
-            str(v["3"]),
-            "" if not v["3"] else "a flap or fin on an edge",
-        ),
-        (
-            "touching edges",
-            str(v["4"]),
-            "" if not v["4"] else "on 4 faces: two pieces meet along a line",
-        ),
-        (
-            "edges on 5+ faces",
-            str(v["5+"]),
-            "" if not v["5+"] else "three or more pieces meet along a line",
-        ),
-        (
-            "self-intersections",
-            "not looked for"
-            if r["self_intersections"] is None
-            else str(r["self_intersections"]),
-            "" if not r["self_intersections"] else "pairs of triangles that cross",
+        *(
+            (name, "not looked for" if n is None else str(n), note if n else "")
+            for name, n, note in counts
         ),
         (
             "components",
-            str(r["components"]),
+            str(comps),
             f"{r['closed_components']} closed, {r['inward_components']} wound inward"
             if r["closed_components"]
             else "",

@@ -19,6 +19,7 @@ from geoml_math._plot_axes import (
 )
 from geoml_math._triangles import half_edges, triangle_cross
 from geoml_math._validation import as_float, as_mesh
+from geoml_math.geometry._slivers import AREA_RATIO, MIN_ANGLE
 
 __all__ = ["DEFECT_COLOURS", "plot_defects"]
 
@@ -30,6 +31,7 @@ DEFECT_COLOURS = {
     "touching_edges": "#ff00ff",  # magenta
     "edges_on_5_or_more_faces": "#7a00cc",  # violet
     "degenerate_faces": "#ff8000",  # orange
+    "sliver_faces": "#c8a000",  # ochre
     "twinned_faces": "#00b000",  # green
     "self_intersections": "#8b4000",  # brown
 }
@@ -54,6 +56,7 @@ _DRAWN = (
     "touching_edges",
     "edges_on_5_or_more_faces",
     "degenerate_faces",
+    "sliver_faces",
     "twinned_faces",
 )
 
@@ -73,7 +76,7 @@ _WIREFRAME_TRIANGLES = 20_000
 _LEGEND_COMPONENTS = 6
 
 
-def _located(points, triangles, precision: int, intersections: bool):
+def _located(points, triangles, precision: int, intersections: bool, slivers):
     """(drawn, origin): the coordinates of every defect, less a round origin.
 
     ``drawn`` holds, per kind of :data:`_DRAWN`, the segments (edges) or
@@ -88,6 +91,11 @@ def _located(points, triangles, precision: int, intersections: bool):
         from geoml_math.geometry._intersect import crossing_pairs
 
         pairs = crossing_pairs(points, triangles, precision=precision)
+    sliver = np.zeros(triangles.shape[0], dtype=bool)
+    if slivers is not None:
+        from geoml_math.geometry._slivers import sliver_faces
+
+        sliver = sliver_faces(points, triangles, precision=precision, **slivers).sliver
     vertices, welded, edges = found.vertices, found.welded, found.edges
     used = np.unique(welded)
     origin = display_origin(vertices[used])
@@ -104,6 +112,7 @@ def _located(points, triangles, precision: int, intersections: bool):
         "touching_edges": vertices[found.valence.edges_4],
         "edges_on_5_or_more_faces": vertices[found.valence.edges_5_or_more],
         "degenerate_faces": vertices[welded[found.degenerate]],
+        "sliver_faces": vertices[welded[sliver]],
         "twinned_faces": vertices[welded[found.twinned]],
         "crossing_pairs": pairs,
         "self_intersections": vertices[welded[np.unique(pairs)]],
@@ -194,6 +203,18 @@ def _draw_defects(ax, drawn: dict, linewidth: float) -> None:
         zorder=7,
     )
     markers.set_gid("degenerate_faces")
+    centroids = drawn["sliver_faces"].reshape(-1, 3, 3).mean(axis=1)
+    markers = ax.scatter(
+        centroids[:, 0],
+        centroids[:, 1],
+        centroids[:, 2],
+        s=50.0,
+        c=DEFECT_COLOURS["sliver_faces"],
+        marker="^",
+        depthshade=False,
+        zorder=7,
+    )
+    markers.set_gid("sliver_faces")
 
 
 def _legend(fig, counts: dict, found, linewidth: float) -> None:
@@ -213,6 +234,12 @@ def _legend(fig, counts: dict, found, linewidth: float) -> None:
         Line2D(
             [], [], color=DEFECT_COLOURS["degenerate_faces"], marker="o", ls="none",
             label=counted(counts["degenerate_faces"], "degenerate_faces"),
+        )
+    )  # fmt: skip
+    handles.append(
+        Line2D(
+            [], [], color=DEFECT_COLOURS["sliver_faces"], marker="^", ls="none",
+            label=counted(counts["sliver_faces"], "sliver_faces"),
         )
     )  # fmt: skip
     handles.append(
@@ -251,6 +278,7 @@ def _counts_line(counts: dict, count: int) -> str:
         f"edges on 3/4/5+ faces {counts['edges_on_3_faces']}/"
         f"{counts['touching_edges']}/{counts['edges_on_5_or_more_faces']}\n"
         f"{counts['degenerate_faces']} degenerate · "
+        f"{counts['sliver_faces']} slivers · "
         f"{counts['twinned_faces']} twinned faces · "
         f"{counts['self_intersections']} crossing pairs · "
         f"{count} piece{'s' * (count != 1)}"
@@ -269,6 +297,10 @@ def plot_defects(
     linewidth=2.5,
     wireframe=None,
     intersections=True,
+    slivers=True,
+    area_ratio=AREA_RATIO,
+    min_angle=MIN_ANGLE,
+    min_edge=None,
 ):
     """Draw a triangulated surface with its defects marked.
 
@@ -306,6 +338,10 @@ def plot_defects(
     intersections : bool, default True
         Look for triangles that cross each other
         (:func:`geoml_math.geometry.crossing_pairs`) and mark them.
+    slivers : bool, default True
+        Mark the sliver faces (:func:`geoml_math.geometry.sliver_faces`).
+    area_ratio, min_angle, min_edge : float
+        What a sliver is, as for :func:`geoml_math.geometry.sliver_faces`.
 
     Returns
     -------
@@ -355,6 +391,11 @@ def plot_defects(
         (:func:`geoml_math.geometry.crossing_pairs`), filled at half its
         size about its centroid (so what lies under it shows); the legend
         and the title count the pairs, as ``geoml-math check`` does.
+    ``sliver_faces`` (ochre, ``#c8a000``)
+        Triangles with three distinct welded corners that are collinear,
+        flat, sharp or short (:func:`~geoml_math.geometry.sliver_faces`,
+        with the thresholds given): drawn as a triangle marker at the
+        centroid.
     ``twinned_faces`` (green, ``#00b000``)
         Every copy of a non-degenerate triangle whose three welded vertices
         another triangle also has, either way round, filled.
@@ -388,7 +429,7 @@ def plot_defects(
     >>> print(fig.axes[0].get_title())
     cube with a hole
     3 open · 0 reversed edges · edges on 3/4/5+ faces 0/0/0
-    0 degenerate · 0 twinned faces · 0 crossing pairs · 1 piece
+    0 degenerate · 0 slivers · 0 twinned faces · 0 crossing pairs · 1 piece
     >>> [c for c in fig.axes[0].collections if c.get_gid() == "open_edges"][0]
     <...Line3DCollection object at ...>
     """
@@ -398,7 +439,11 @@ def plot_defects(
     pts, tri = as_mesh(points, triangles)
     check_title(title)
     linewidth = as_float(linewidth, "linewidth", positive=True)
-    drawn, origin = _located(pts, tri, precision, bool(intersections))
+    thresholds = None
+    if slivers:
+        thresholds = {"area_ratio": area_ratio, "min_angle": min_angle}
+        thresholds["min_edge"] = min_edge
+    drawn, origin = _located(pts, tri, precision, bool(intersections), thresholds)
     fig, ax = new_axes(ax, three_d=True, figsize=figsize)
     ax.computed_zorder = False
     _draw_surface(ax, drawn, wireframe)

@@ -2,15 +2,18 @@
 
 ::
 
-    geoml-math check FILE... [--json] [--layer NAME] [--require-closed]
+    geoml-math check FILE... [--json] [--layer NAME] [--require-closed] [--plot OUT]
     geoml-math clean IN -o OUT [--min-area A] [--min-triangles N] [--format F]
     geoml-math compare NEW REFERENCE --tolerance T [--json]
 
 Files are DXF (3DFACE, MESH, POLYFACE, POLYMESH entities), OBJ, PLY, STL or
 OFF, told apart by their suffix.  Exit status: 0 when nothing was found
-(check: no defect; clean: written; compare: within tolerance), 1 when
-defects were found or the surfaces differ beyond the tolerance, 2 on an
-error (a file that cannot be read, a bad argument).
+(check: no defect; clean: written with no defect left; compare: within
+tolerance), 1 when defects were found or left or the surfaces differ beyond
+the tolerance, 2 on an error (a file that cannot be read, a bad argument).
+``-q`` prints nothing but errors and ``--json``'s output in every command.
+docs/cli.rst describes the table, the JSON (``geoml_math/schema``) and
+every step.
 
 :func:`main` takes the argument list and returns the exit status, so it can
 be called from Python as well as from the shell.  The argument parser lives
@@ -28,7 +31,11 @@ from pathlib import Path
 
 import numpy as np
 
-from geoml_math._cli_parser import PRECISION_RANGE, build_parser  # noqa: F401 (cli's name)
+from geoml_math._cli_parser import (  # noqa: F401 (PRECISION_RANGE: cli's name)
+    PRECISION_RANGE,
+    build_parser,
+    sliver_thresholds,
+)
 from geoml_math._cli_table import check_table, print_clean, print_compare
 
 __all__ = ["main"]
@@ -178,7 +185,12 @@ def _check_one(path, args, progress) -> dict:
 
     loaded = _load(path, layers=args.layer, progress=progress)
     progress("checking", 0, 1)
-    report = validate(loaded.points, loaded.triangles, precision=args.precision)
+    options = {
+        "precision": args.precision,
+        "intersections": not args.no_intersections,
+        **sliver_thresholds(args),
+    }
+    report = validate(loaded.points, loaded.triangles, **options)
     entry = {
         "file": str(path),
         "format": loaded.format,
@@ -189,7 +201,7 @@ def _check_one(path, args, progress) -> dict:
     if loaded.layers is not None:
         entry["layers"] = {}
         for name, pts, tri in _layer_meshes(loaded):
-            r = validate(pts, tri, precision=args.precision)
+            r = validate(pts, tri, **options)
             entry["layers"][name] = {
                 "report": r.to_json(),
                 "defects": defects(r, require_closed=args.require_closed),
@@ -199,10 +211,7 @@ def _check_one(path, args, progress) -> dict:
 
         progress("drawing", 0, 1)
         figure = plot_defects(
-            loaded.points,
-            loaded.triangles,
-            precision=args.precision,
-            title=Path(path).name,
+            loaded.points, loaded.triangles, title=Path(path).name, **options
         )
         save_figure(figure, args.plot, source=path)
         entry["plot"] = str(args.plot)
@@ -227,8 +236,22 @@ def summary_line(summary: dict) -> str:
     )
 
 
+def expand_files(names: list[str]) -> list[str]:
+    """The FILE arguments, a quoted glob (``"pit/*.dxf"``) expanded here as
+    the shell would have (sorted); a name that is a file is kept as given,
+    and a pattern matching nothing is kept, to be reported unreadable."""
+    import glob
+
+    out = []
+    for name in names:
+        matches = [] if Path(name).exists() else sorted(glob.glob(name))
+        out.extend(matches or [name])
+    return out
+
+
 def _cmd_check(args) -> int:
     entries = []
+    args.files = expand_files(args.files)
     if args.plot and len(args.files) != 1:
         print("geoml-math check: --plot takes one FILE only", file=sys.stderr)
         return EXIT_ERROR
@@ -319,7 +342,7 @@ def _write(out, out_fmt, args, loaded, pts, tri, kept, src) -> None:
     else:
         entity = "3dface"
     layers = loaded.layers[kept] if loaded.layers is not None else "0"
-    version = getattr(args, "dxf_version", None) or loaded.dxf_version or "R2013"
+    version = args.dxf_version or loaded.dxf_version or "R2013"
     write_dxf(
         out, pts, tri, entity=entity, layers=layers, source=src, dxfversion=version
     )
@@ -337,7 +360,8 @@ def _cmd_clean(args) -> int:
         out_fmt = mesh_format(out, args.format)
         loaded = _load(src, layers=args.layer, progress=progress)
         progress("cleaning", 0, 1)
-        before = validate(loaded.points, loaded.triangles, precision=args.precision)
+        options = {"precision": args.precision, **sliver_thresholds(args)}
+        before = validate(loaded.points, loaded.triangles, **options)
         pts, tri, kept, steps = clean_surface(
             loaded.points,
             loaded.triangles,
@@ -345,13 +369,14 @@ def _cmd_clean(args) -> int:
             orient=not args.no_orient,
             min_area=args.min_area,
             min_triangles=args.min_triangles,
+            **sliver_thresholds(args),
         )
         if tri.shape[0] == 0:
             raise ValueError(
                 f"{src}: nothing would be left after cleaning "
                 f"({steps}); nothing written"
             )
-        after = validate(pts, tri, precision=args.precision)
+        after = validate(pts, tri, **options)
         progress("writing", 0, 1)
         _write(out, out_fmt, args, loaded, pts, tri, kept, src)
     except (OSError, ValueError) as exc:

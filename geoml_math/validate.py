@@ -152,7 +152,7 @@ class DefectLocations(NamedTuple):
     labels: np.ndarray
 
 
-def valence_counts(found: DefectLocations) -> dict[str, int]:
+def _valence_counts(found: DefectLocations) -> dict[str, int]:
     """Non-manifold edges by valence: ``{"3": ..., "4": ..., "5+": ...}``."""
     v = found.valence
     return {"3": int(v.on_3), "4": int(v.on_4), "5+": int(v.on_5_or_more)}
@@ -396,24 +396,28 @@ def _per_triangle_any(flags_half: np.ndarray, m: int) -> np.ndarray:
     return flags_half.reshape(m, 3).any(axis=1)
 
 
-def component_reports(
+def _component_reports(
     vertices: np.ndarray,
     triangles: np.ndarray,
     labels: np.ndarray,
     count: int,
     crossing: np.ndarray | None = None,
+    table: EdgeTable | None = None,
 ) -> tuple[ComponentReport, ...]:
     """One :class:`ComponentReport` per piece of a triangulation.
 
     ``triangles`` index ``vertices`` (welded, where coincident vertices
     should count as one); ``labels`` and ``count`` are its
     :func:`~geoml_math._triangles.pieces`; ``crossing`` the (k, 2) pairs of
-    crossing triangles, None when not looked for.
+    crossing triangles, None when not looked for; ``table`` the
+    :func:`~geoml_math.geometry._edges.edge_table` of ``triangles`` when
+    the caller has it.
     """
     m = triangles.shape[0]
     if m == 0:
         return ()
-    table = edge_table(triangles, vertices.shape[0])
+    if table is None:
+        table = edge_table(triangles, vertices.shape[0])
     valence = table.edge_count[table.edge].reshape(m, 3)
 
     def per_piece(flags):
@@ -557,8 +561,8 @@ def validate(
         precision=precision,
     )
     pairs = crossing_pairs(pts, tri, precision=precision) if intersections else None
-    comps = component_reports(
-        found.vertices, found.welded, found.labels, found.pieces, pairs
+    comps = _component_reports(
+        found.vertices, found.welded, found.labels, found.pieces, pairs, found.edges
     )
     return SurfaceReport(
         vertices=int(pts.shape[0]),
@@ -571,7 +575,7 @@ def validate(
         twinned_faces=int(found.twinned.sum()),
         sliver_faces=np.flatnonzero(slivers.sliver).astype(INDEX, copy=False),
         crossing_pairs=pairs,
-        edge_valence=valence_counts(found),
+        edge_valence=_valence_counts(found),
         components=comps,
         single_valued=bool(single_valued(pts, tri)),
         area=float(sum(c.area for c in comps)),

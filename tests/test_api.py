@@ -248,6 +248,10 @@ CLI_OPTIONS = {
         "--layer NAME",
         "--require-closed",
         "--plot OUT.png",
+        "--no-intersections",
+        "--sliver-area-ratio R",
+        "--sliver-min-angle DEG",
+        "--sliver-min-edge L",
         "--precision PRECISION",
         "-q, --quiet",
     },
@@ -256,10 +260,14 @@ CLI_OPTIONS = {
         "-o OUT, --output OUT",
         "--format {dxf,obj,ply,stl,off}",
         "--entity {3dface,mesh,polyface}",
+        "--dxf-version {R12,R2000,R2004,R2007,R2010,R2013,R2018}",
         "--min-area A",
         "--min-triangles N",
         "--no-orient",
         "--layer NAME",
+        "--sliver-area-ratio R",
+        "--sliver-min-angle DEG",
+        "--sliver-min-edge L",
         "--precision PRECISION",
         "-q, --quiet",
     },
@@ -275,6 +283,8 @@ CLI_OPTIONS = {
         "-q, --quiet",
     },
 }
+#: The options of ``geoml-math`` itself, before a subcommand.
+CLI_TOP_OPTIONS = {"-h, --help", "--version"}
 #: Subcommand -> its positional arguments, as ``--help`` names them.
 CLI_POSITIONALS = {
     "check": ["FILE"],
@@ -334,10 +344,15 @@ def _documented_options():
     return found
 
 
+def test_the_command_has_the_pinned_options(capsys, monkeypatch):
+    text = _help(capsys, monkeypatch)
+    assert set(_section(text, "options")) == CLI_TOP_OPTIONS
+
+
 def test_options_the_docs_name_exist():
     known = {
         opt
-        for entries in CLI_OPTIONS.values()
+        for entries in [*CLI_OPTIONS.values(), CLI_TOP_OPTIONS]
         for entry in entries
         for opt in re.findall(r"(?<![\w-])(--?[a-z][\w-]*)", entry)
     }

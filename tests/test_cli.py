@@ -790,3 +790,44 @@ def test_clean_exits_1_and_says_what_remains_and_why(capsys, tmp_path):
     # the summary's vertex counts are of the vertices the triangles use
     row = next(line for line in text.splitlines() if "vertices used" in line)
     assert row.split()[-2:] == ["155", "155"]
+
+
+@pytest.mark.parametrize(("flag", "acadver"), [("R12", "AC1009"), ("R2018", "AC1032")])
+def test_clean_writes_the_dxf_version_asked_for(capsys, tmp_path, flag, acadver):
+    import ezdxf
+
+    out = tmp_path / "f.dxf"
+    argv = ("clean", REAL / "Fault.dxf", "-o", out, "--dxf-version", flag)
+    assert run(capsys, *argv)[0] == 0
+    assert ezdxf.readfile(out).dxfversion == acadver
+    assert read_dxf(out).triangles.shape == (73, 3)
+
+
+def test_sliver_thresholds_are_the_callers(capsys, tmp_path):
+    pts = np.array([[0, 0, 0], [10, 0, 0], [5, 8, 0], [5, -1e-3, 0]], float)
+    src = write_mesh(tmp_path / "s.ply", pts, np.array([[0, 1, 2], [0, 3, 1]]))
+    assert check_json(capsys, src)[0] == 0  # 1e-3 m high: no sliver by default
+    status, data = check_json(capsys, src, "--sliver-area-ratio", "1e-3")
+    assert status == 1 and data["files"][0]["report"]["sliver_face_ids"] == [1]
+    status, _, err = run(capsys, "check", src, "--sliver-min-angle", "-1")
+    assert status == 2 and "argument --sliver-min-angle" in err
+
+
+def test_check_can_skip_the_crossing_test(capsys):
+    _, data = check_json(capsys, "--no-intersections", REAL / "shafts_small.dxf")
+    report = data["files"][0]["report"]
+    assert report["self_intersections"] is None and report["crossing_pairs"] is None
+    assert "self_intersecting" not in report["no_volume"]
+
+
+def test_a_quoted_glob_is_expanded_and_a_pattern_matching_nothing_reported(capsys):
+    pattern = str(BUILT / "cube_*.obj")
+    status, data = check_json(capsys, pattern, str(BUILT / "no_such_*.obj"))
+    names = [e["file"].rsplit("/", 1)[-1] for e in data["files"]]
+    assert names == [
+        "cube_hole.obj",
+        "cube_inward.obj",
+        "cube_one_flipped.obj",
+        "no_such_*.obj",
+    ]
+    assert status == 2 and "error" in data["files"][-1]

@@ -140,3 +140,38 @@ def test_compare_with_a_shifted_copy_equals_the_shift(capsys, tmp_path, name):
     assert data["area_difference"] == pytest.approx(0.0, abs=1e-6 * data["new"]["area"])
     status, _ = _compare(capsys, moved, path, tolerance="1")
     assert status == 1
+
+
+# What `clean` cannot repair on each fixture (the rest clean to no defect),
+# and why (issue 14): touching edges and what they leave reversed, because
+# vertices are never moved; flaps (edges on three triangles); and crossing
+# triangles, which only a remesh would remove.
+LEFT_AFTER_CLEAN = {
+    # the end discs at z = 33 and 43 are triangulated twice, differently:
+    # their triangles overlap in one plane (41 pairs), and the rings they
+    # share are edges on three triangles
+    "shafts_small.dxf": ["reversed_edges", "edges_on_3_faces", "self_intersections"],
+    # twelve edges where pieces touch without alternating round the edge
+    "not_convex.obj": ["reversed_edges", "touching_edges", "self_intersections"],
+    # two boxes sharing an edge: split, yet still touching in space
+    "shared.STL": ["reversed_edges", "touching_edges"],
+    "cubes_touching.obj": ["reversed_edges", "touching_edges"],
+    # a soup of random triangles; the teapot's parts (body, spout, handle)
+    # pass through one another; wallhole's non-convex polygons (a wall
+    # around a hole, 6 to 11 corners) fan into triangles that overlap
+    "soup.stl": ["self_intersections"],
+    "teapot.stl": ["self_intersections"],
+    "wallhole.obj": ["self_intersections"],
+}
+
+
+@pytest.mark.parametrize("fixture", FILES)
+def test_clean_leaves_only_what_it_cannot_repair(capsys, tmp_path, fixture):
+    name = fixture.rsplit("/", 1)[1]
+    out = tmp_path / f"clean.{'obj' if name.endswith('.dxf') else 'ply'}"
+    status = main(["clean", "-q", str(ROOT / fixture), "-o", str(out)])
+    left = LEFT_AFTER_CLEAN.get(name, [])
+    assert status == (1 if left else 0)
+    main(["check", "--json", "-q", str(out)])
+    entry = json.loads(capsys.readouterr().out)["files"][0]
+    assert [d["code"] for d in entry["defects"]] == left

@@ -122,6 +122,7 @@ def _drawn(fig):
     cols = slice(int(box_.x0) + 1, int(box_.x1) - 1)
     counts = {k: len(_by_gid(fig, k).get_segments()) for k in EDGE_KINDS}
     counts["degenerate_faces"] = len(_by_gid(fig, "degenerate_faces").get_offsets())
+    counts["sliver_faces"] = len(_by_gid(fig, "sliver_faces").get_offsets())
     counts["twinned_faces"] = len(_by_gid(fig, "twinned_faces").get_paths())
     counts["self_intersections"] = len(_by_gid(fig, "self_intersections").get_paths())
     return image[rows, cols, :3], counts
@@ -238,6 +239,26 @@ def test_crossing_triangles_are_marked_and_their_pairs_counted():
     assert len(_by_gid(off, "self_intersections").get_paths()) == 0
 
 
+def test_slivers_are_marked_where_validate_finds_them():
+    from geoml_math.validate import validate
+
+    pts = np.array([[0, 0, 0], [10, 0, 0], [5, 8, 0], [5, -1e-9, 0], [20, 0, 0]])
+    tri = np.array([[0, 1, 2], [0, 3, 1], [0, 1, 4]])
+    fig = plot_defects(pts, tri, figsize=(6.0, 4.5))
+    image, counts = _drawn(fig)
+    assert counts["sliver_faces"] == validate(pts, tri).sliver_faces.size == 2
+    assert "2 slivers" in fig.axes[0].get_title()
+    assert _pixels_of(image, DEFECT_COLOURS["sliver_faces"]) >= 5
+    looser = plot_defects(pts, tri, area_ratio=0, min_angle=0, min_edge=0)
+    assert len(_by_gid(looser, "sliver_faces").get_offsets()) == 1  # collinear
+    assert (
+        len(
+            _by_gid(plot_defects(pts, tri, slivers=False), "sliver_faces").get_offsets()
+        )
+        == 0
+    )
+
+
 def test_a_clean_cube_shows_no_defect_colour():
     pts, tri = box()
     image, counts = _drawn(plot_defects(pts, tri, figsize=(6.0, 4.5)))
@@ -248,18 +269,19 @@ def test_a_clean_cube_shows_no_defect_colour():
 def test_the_legend_gives_each_kind_with_its_count(drawn):
     fig = drawn["cube_twinned"][2]
     texts = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert texts[:8] == [
+    assert texts[:9] == [
         "0 open edges",
         "3 reversed edges",
         "3 edges on 3 faces",
         "0 touching edges (on 4 faces)",
         "0 edges on 5 or more faces",
         "0 degenerate faces",
+        "0 sliver faces",
         "2 twinned faces",
         # the twins lie on one another: they overlap, so they cross
         "1 pair of crossing triangles",
     ]
-    assert texts[8] == "piece 0: 13 triangles"
+    assert texts[9] == "piece 0: 13 triangles"
 
 
 def test_the_pieces_are_filled_apart():
@@ -276,7 +298,7 @@ def test_the_pieces_are_filled_apart():
     assert np.allclose(hue[labels == 1], hue[12])
     assert not np.allclose(hue[0], hue[12])
     texts = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert texts[8:] == ["piece 0: 12 triangles", "piece 1: 12 triangles"]
+    assert texts[9:] == ["piece 0: 12 triangles", "piece 1: 12 triangles"]
     assert fig.axes[0].get_title().endswith("2 pieces")
 
 
