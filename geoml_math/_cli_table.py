@@ -46,18 +46,19 @@ def check_table(entry: dict) -> str:
         width = max(len(n) for n in layers)
         lines.append(
             f"    {'layer':<{width}}  {'triangles':>9}  {'open':>6}  "
-            f"{'reversed':>8}  {'degen':>5}  {'twins':>5}  {'on 3':>5}  "
-            f"{'on 4':>5}  {'on 5+':>5}  {'pieces':>6}  closed  {'area':>12}  "
-            f"{'volume':>12}"
+            f"{'reversed':>8}  {'degen':>5}  {'sliver':>6}  {'twins':>5}  "
+            f"{'on 3':>5}  {'on 4':>5}  {'on 5+':>5}  {'cross':>5}  {'pieces':>6}  "
+            f"closed  {'area':>12}  {'volume':>12}"
         )
         for name, item in layers.items():
             q = item["report"]
-            v = q["edge_valence"]
+            v, cross = q["edge_valence"], q["self_intersections"]
             lines.append(
                 f"    {name:<{width}}  {q['triangles']:>9}  {q['open_edges']:>6}  "
                 f"{q['reversed_edges']:>8}  {q['degenerate_faces']:>5}  "
-                f"{q['twinned_face_groups']:>5}  {v['3']:>5}  {v['4']:>5}  "
-                f"{v['5+']:>5}  {q['components']:>6}  "
+                f"{q['sliver_faces']:>6}  {q['twinned_face_groups']:>5}  "
+                f"{v['3']:>5}  {v['4']:>5}  {v['5+']:>5}  "
+                f"{'-' if cross is None else cross:>5}  {q['components']:>6}  "
                 f"{'yes' if q['closed'] else 'no':<6}  "
                 f"{format_number(q['area']):>12}  {_volume_cell(q):>12}"
             )
