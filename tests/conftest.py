@@ -17,7 +17,21 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow],
 )
 settings.register_profile("dev", max_examples=25, deadline=None)
+settings.register_profile(
+    "quick",
+    max_examples=8,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def pytest_configure(config):
+    """The quick loop (``-m "not slow"``) also asks hypothesis for fewer examples."""
+    if config.option.markexpr.strip() == "not slow" and not os.environ.get(
+        "HYPOTHESIS_PROFILE"
+    ):
+        settings.load_profile("quick")
 
 
 # --- the slow tests ----------------------------------------------------------
@@ -43,6 +57,84 @@ SLOW_TESTS = {
     "test_importing_the_engines_loads_none_of_their_libraries",
     "test_importing_geometry_does_not_load_matplotlib_tri",
     "test_tutorial_code_runs_and_its_output_numbers_and_pictures_are_put_in",
+    # measured at 0.6 s or more in the quick loop (2026-12-20, load 4)
+    "test_invert_is_within_1e_3_after_three_steps",
+    "test_tight_clusters_keep_the_direct_solve",
+    "test_the_marks_drawn_number_the_defects_built_in",
+    "test_interpolation_is_traceable_inside_tf_function",
+    "test_same_fit_at_the_origin_gives_the_same_surface_shifted",
+    "test_mutated_files_never_read_differently",
+    "test_sphere_contour_at_mine_coordinates_is_closed",
+    "test_complement_emits_the_largest_aligned_cells",
+    "test_monotonic_spline_never_leaves_its_neighbouring_knots",
+    "test_real_fixtures_agree_with_libigl_but_where_the_definitions_differ",
+    "test_coarser_precision_welds_more",
+    "test_one_lattice_matches_gslib_declus_exactly",
+    "test_both_paths_agree_on_every_fixture",
+    "test_tutorial_code_that_fails_is_a_build_error",
+    "test_static_shapes_are_checked_while_tracing",
+    "test_trilinear_weights_match_vtk_hexahedron_interpolation",
+    "test_field_reproduces_every_value_to_1e8_of_the_data_scale",
+    "test_splitting_is_unchanged_by_triangle_order_but_for_labels",
+    "test_solve_hermite_and_field_run_inside_tf_function",
+    "test_contour_in_one_piece_is_welded_like_the_chunked_contour",
+    "test_dropping_is_unchanged_by_triangle_order_but_for_order",
+    "test_check_plot_draws_the_defects_to_a_png",
+    "test_derived_normals_contour_is_wound_inward",
+    "test_max_error_on_a_smooth_surface_keeps_a_small_fraction",
+    "test_sphere_fit_reproduces_zero_values_and_given_gradients",
+    "test_a_callable_transform_equals_the_same_matrix",
+    "test_off_surface_bases_point_the_gradient_along_each_normal",
+    "test_interpolate_runs_inside_tf_function",
+    # and a second pass, at 0.35 s or more
+    "test_a_block_inserting_itself_is_an_error_not_a_hang",
+    "test_a_clean_cube_shows_no_defect_colour",
+    "test_a_duplicate_without_a_normal_merges_with_the_copy_that_has_one",
+    "test_a_tie_never_splits_and_the_split_never_depends_on_face_order",
+    "test_a_value_that_is_not_a_number_names_file_line_and_text",
+    "test_a_wide_fan_out_of_inserts_is_bounded",
+    "test_an_anisotropic_transform_stretches_the_field_as_expected",
+    "test_an_empty_mesh_draws_with_zero_counts",
+    "test_check_counts_entities_and_their_faces",
+    "test_check_reports_what_was_reviewed",
+    "test_compare_with_a_shifted_copy_equals_the_shift",
+    "test_complement_in_a_huge_box_adds_only_whole_cubes_around_the_small_one",
+    "test_component_labels_follow_the_triangles_when_permuted",
+    "test_counts_survive_permutation_relabelling_motion_and_offset",
+    "test_crossing_triangles_are_marked_and_their_pairs_counted",
+    "test_cubes_touching_along_edges_come_apart_into_closed_unit_pieces",
+    "test_derived_normals_make_the_field_positive_inside_a_convex_body",
+    "test_doubled_faces_of_a_closed_surface_match_trimesh_unique_faces",
+    "test_dropping_is_unchanged_by_a_mine_grid_offset",
+    "test_dropping_is_unchanged_by_vertex_relabelling",
+    "test_engines_agree_with_exact_winding_number_away_from_the_surface",
+    "test_fast_weld_matches_the_reference_twin",
+    "test_field_is_negative_behind_the_normals_and_positive_ahead",
+    "test_four_lattices_differ_from_gslib_only_by_its_per_lattice_scaling",
+    "test_interpolate_gradient_takes_one_direction_per_point_or_one_for_all",
+    "test_invert_finds_a_true_root_where_the_cubic_overshoots",
+    "test_invert_is_within_1e_7_after_eight_steps",
+    "test_invert_on_a_flat_run_gives_a_root_and_no_nan",
+    "test_layers_and_inserts_keywords_agree",
+    "test_max_error_leaves_every_point_within_the_budget",
+    "test_no_import_breaks_the_layering",
+    "test_obj_text_beyond_space_tab_cr_and_lf_is_left_to_the_general_reader",
+    "test_pairs_do_not_depend_on_vertex_numbering_or_copies",
+    "test_pairs_follow_a_permutation_of_triangles_and_corners",
+    "test_pairwise_dist_runs_inside_tf_function",
+    "test_rotated_grids_at_an_infinite_length_give_the_convex_hull",
+    "test_save_figure_writes_a_png_and_leaves_no_temporary",
+    "test_small_chunks_on_threads_give_the_same_pairs",
+    "test_solve_hermite_and_field_agree_with_hermite_rbf",
+    "test_sphere_contour_has_no_open_or_reversed_edges",
+    "test_the_defects_located_always_number_what_the_geometry_counts",
+    "test_the_fast_obj_readers_give_what_the_general_one_gives",
+    "test_the_open_and_reversed_marks_are_what_edge_defects_counts",
+    "test_the_report_ignores_triangle_order_vertex_labels_and_mine_grid_offsets",
+    "test_version_is_printed_by_the_command_and_by_python_m",
+    "test_welded_vertices_are_the_components_of_within_half_a_unit",
+    "test_whatever_is_kept_beside_flat_simplices_the_boundary_stays_closed",
+    "test_write_then_read_gives_every_corner_back_bit_for_bit",
 }
 
 
