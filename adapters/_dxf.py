@@ -453,9 +453,12 @@ def write_dxf(
     m = triangles.shape[0]
     if isinstance(entity, str):
         check_choice(entity.lower(), "entity", WRITE_ENTITIES)
-    kinds = np.array(
-        [str(k).lower() for k in _per_triangle(entity, m, "entity")], dtype=object
-    )
+    if isinstance(entity, str):
+        kinds = np.full(m, entity.lower(), dtype=object)
+    else:
+        kinds = np.array(
+            [str(k).lower() for k in _per_triangle(entity, m, "entity")], dtype=object
+        )
     for k in set(kinds.tolist()):
         check_choice(k, "entity", WRITE_ENTITIES)
     lays = _per_triangle(layers, m, "layers")
@@ -465,12 +468,15 @@ def write_dxf(
     if m == 0:
         raise ValueError("triangles is empty: a DXF file needs at least one face")
 
-    keys = np.array([f"{a}\x00{b}" for a, b in zip(lays, kinds)], dtype=object)
-    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    if len(names) == 1 and len(set(kinds.tolist())) == 1:  # one group
+        first, inverse = np.zeros(1, dtype=INDEX), np.zeros(m, dtype=INDEX)
+    else:
+        keys = np.array([f"{a}\x00{b}" for a, b in zip(lays, kinds)], dtype=object)
+        _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
     single = len(first) == 1
     groups = []
     for g in np.argsort(first, kind="stable"):
-        sel = np.flatnonzero(inverse == g)
+        sel = np.flatnonzero(inverse == g) if not single else np.arange(m)
         layer, kind = str(lays[sel[0]]), str(kinds[sel[0]])
         tris = triangles[sel]
         if kind == "3dface" or single:
