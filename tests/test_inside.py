@@ -560,3 +560,94 @@ def test_an_unwelded_pyvista_cylinder_with_polygon_caps_is_a_closed_body(method)
     cylinder.points = cylinder.points + MINE
     got = inside_solid(cylinder, q + MINE, method=method, check=True)
     np.testing.assert_array_equal(got, [True, True, True, False, False, False])
+
+
+# --- cross_check: two engines, one answer -------------------------------------
+
+OFFSETS = [np.zeros(3), np.array([5.5e5, 6.0e6, 1.2e3])]
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+def test_cross_check_gives_the_default_answer_on_a_closed_body(offset):
+    points, triangles = icosphere(3)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1.2, 1.2, (5000, 3))
+    expected = inside_solid((points, triangles), q)
+    got = inside_solid((points + offset, triangles), q + offset, cross_check=True)
+    np.testing.assert_array_equal(got, expected)
+
+
+def test_cross_check_names_how_many_and_the_first_where_the_engines_disagree():
+    points, triangles = icosphere(3)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1.2, 1.2, (20000, 3))
+    holed = (points, triangles[5:])  # five faces gone: inside is not defined
+    with pytest.raises(ValueError, match=r"disagree on \d+ of 20000 queries.*row \d+"):
+        inside_solid(holed, q, cross_check=True)
+
+
+def flip(engine):
+    def flipped(*args, **kwargs):
+        return ~engine(*args, **kwargs)
+
+    return flipped
+
+
+def test_cross_check_refuses_a_wrong_engine_away_from_the_surface(monkeypatch):
+    monkeypatch.setattr(_embree, "inside_by_rays", flip(_embree.inside_by_rays))
+    q = np.array([[0.5, 0.5, 0.5], [0.2, 0.3, 0.9]])  # well inside the cube
+    with pytest.raises(ValueError, match="2 of 2 queries.*row 0.*embree says outside"):
+        inside_solid(box(), q, cross_check=True)
+
+
+def test_cross_check_lets_the_engines_differ_on_the_surface(monkeypatch):
+    """On a face (distance 0) either answer is right: no error; where the two
+    engines differ there, libigl's exact answer is given."""
+    points, triangles = box()
+    centred = points - 0.5, triangles
+    on_faces = points[triangles].mean(axis=1)
+    rays = ~_embree.inside_by_rays(*centred, on_faces - 0.5)
+    fast = _winding.inside_by_winding(*centred, on_faces - 0.5)
+    exact = _winding.inside_by_winding(*centred, on_faces - 0.5, exact=True)
+    assert (rays != fast).any()  # the case is exercised
+    monkeypatch.setattr(_embree, "inside_by_rays", flip(_embree.inside_by_rays))
+    got = inside_solid((points, triangles), on_faces, cross_check=True)
+    np.testing.assert_array_equal(got[rays != fast], exact[rays != fast])
+    np.testing.assert_array_equal(got[rays == fast], rays[rays == fast])
+
+
+def test_cross_check_runs_after_the_manifold_check():
+    points, triangles = box()
+    with pytest.raises(ValueError, match="not a closed manifold"):
+        inside_solid(
+            (points, triangles[1:]), [[0.5, 0.5, 0.5]], check=True, cross_check=True
+        )
+    got = inside_solid(
+        box(), [[0.5, 0.5, 0.5], [2, 2, 2]], check=True, cross_check=True
+    )
+    np.testing.assert_array_equal(got, [True, False])
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, match",
+    [
+        ({"cross_check": "yes"}, TypeError, "cross_check must be True or False"),
+        ({"cross_check": True, "method": "vtk"}, ValueError, "leave method at 'auto'"),
+    ],
+)
+def test_cross_check_refuses_bad_arguments(kwargs, error, match):
+    with pytest.raises(error, match=match):
+        inside_solid(box(), [[0.5, 0.5, 0.5]], **kwargs)
+
+
+def test_cross_check_on_a_dask_array_gives_the_numpy_answer():
+    da = pytest.importorskip("dask.array")
+    points, triangles = icosphere(2)
+    rng = np.random.default_rng(1)
+    q = rng.uniform(-1.2, 1.2, (3000, 3))
+    lazy = inside_solid(
+        (points, triangles), da.from_array(q, chunks=700), cross_check=True
+    )
+    np.testing.assert_array_equal(
+        lazy.compute(scheduler="threads"), inside_solid((points, triangles), q)
+    )

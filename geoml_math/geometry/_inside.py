@@ -24,6 +24,11 @@ METHODS = ("auto", "embree", "fast_winding_number", "winding_number", "vtk")
 #: Query points handed to an engine at a time.
 DEFAULT_CHUNK = 2**18
 
+#: ``cross_check=True``: how far from the surface, as a fraction of the
+#: mesh's bounding-box diagonal, the two engines may disagree (rounding, and
+#: Embree's single precision on the centred coordinates) without an error.
+CROSS_CHECK_TOLERANCE = 1e-6
+
 
 def _engine(method, points, triangles):
     """``(queries -> inside, threads)`` for the chosen engine (centred arrays).
@@ -57,6 +62,7 @@ def inside_solid(
     method="auto",
     check=False,
     chunk_size=DEFAULT_CHUNK,
+    cross_check=False,
 ):
     """Whether each location falls within a closed body.
 
@@ -93,6 +99,17 @@ def inside_solid(
     chunk_size : int
         How many locations an engine is given at a time, bounding its
         temporary memory; the answer does not depend on it.
+    cross_check : bool
+        When True, two independent engines answer: Embree's ray parity and
+        libigl's winding number (the fast one, and the exact one wherever the
+        two differ).  Where they agree, that is the answer; where they
+        disagree within ``CROSS_CHECK_TOLERANCE`` (1e-6) of the bounding-box
+        diagonal from the surface, libigl's exact answer is given (either is
+        right within rounding there); where they disagree farther from the
+        surface, a ``ValueError`` names how many and the first.  Use it
+        before a volume or a block model rests on the answer.  ``method`` must
+        then be left at ``"auto"``.  Combine with ``check=True`` to have
+        manifold3d certify the body first.
 
     Returns
     -------
@@ -105,8 +122,9 @@ def inside_solid(
         If ``mesh`` is not one of the accepted kinds, or ``check`` is not a bool.
     ValueError
         On a mesh with no triangles, wrong shapes, NaN or infinite values,
-        out-of-range indices, an unknown ``method``, or (with ``check=True``) a
-        body that is not a closed manifold.
+        out-of-range indices, an unknown ``method``, (with ``check=True``) a
+        body that is not a closed manifold, or (with ``cross_check=True``)
+        engines that disagree away from the surface.
 
     See Also
     --------
@@ -175,12 +193,21 @@ def inside_solid(
     else:
         query = as_points(coordinates, "coordinates")
     method = check_choice(method, "method", METHODS)
-    if not isinstance(check, (bool, np.bool_)):
-        raise TypeError(f"check must be True or False, got {check!r}")
+    for name, flag in (("check", check), ("cross_check", cross_check)):
+        if not isinstance(flag, (bool, np.bool_)):
+            raise TypeError(f"{name} must be True or False, got {flag!r}")
+    if cross_check and method != "auto":
+        raise ValueError(
+            "cross_check=True runs embree and libigl's winding number itself; "
+            f"leave method at 'auto' (got {method!r})"
+        )
     chunk_size = as_int(chunk_size, "chunk_size", minimum=1)
     if check:
         _check_closed(points, triangles)
-    body = _Body(points, triangles, method, chunk_size)
+    if cross_check:
+        body = _CrossCheckedBody(points, triangles, chunk_size)
+    else:
+        body = _Body(points, triangles, method, chunk_size)
     if lazy:
         feature = "inside_solid on a dask array"
         return map_points(_inside_block, query, body, dtype=bool, feature=feature)
@@ -213,6 +240,54 @@ class _Body(PerProcess):
         return _classify(
             query, self.lo, self.hi, self.centre, self.built, self.chunk_size
         )
+
+
+class _CrossCheckedBody:
+    """Embree's ray parity and libigl's winding number on one body.
+
+    Each engine is a :class:`_Body` of its own (so each is built once per
+    process and pickles without its engine); their answer where they agree,
+    the exact winding number where they do not, and an error where that
+    still differs from the rays away from the surface.
+    """
+
+    def __init__(self, points, triangles, chunk_size):
+        self.rays = _Body(points, triangles, "embree", chunk_size)
+        self.winding = _Body(points, triangles, "fast_winding_number", chunk_size)
+        diagonal = float(np.linalg.norm(self.rays.hi - self.rays.lo))
+        self.tolerance = CROSS_CHECK_TOLERANCE * diagonal
+
+    def inside(self, query):
+        """Inside flags of a checked ``(k, 3)`` float64 query, cross-checked."""
+        from geoml_math.adapters._distance import point_mesh_distance
+        from geoml_math.adapters._winding import inside_by_winding
+
+        rays = self.rays.inside(query)
+        answer = self.winding.inside(query)
+        disputed = np.flatnonzero(rays != answer)
+        if not disputed.size:
+            return rays
+        body = self.rays
+        mesh = body.points - body.centre, body.triangles
+        centred = query[disputed] - body.centre
+        answer[disputed] = inside_by_winding(*mesh, centred, exact=True)
+        differ = answer[disputed] != rays[disputed]
+        disputed, centred = disputed[differ], centred[differ]
+        if disputed.size:
+            far = disputed[point_mesh_distance(centred, *mesh) > self.tolerance]
+            if far.size:
+                first = int(far[0])
+                raise ValueError(
+                    "inside_solid(cross_check=True): embree's ray parity and "
+                    "libigl's winding number disagree on "
+                    f"{far.size} of {query.shape[0]} queries farther than "
+                    f"{self.tolerance:.3g} from the surface; the first is row "
+                    f"{first} at {query[first].tolist()} (embree says "
+                    f"{'inside' if rays[first] else 'outside'}). The body is "
+                    "probably not closed, or its shells cross: check=True, "
+                    "open_edges and reversed_edges say more"
+                )
+        return answer
 
 
 def _inside_block(body, block):
