@@ -155,7 +155,12 @@ def pytest_collection_modifyitems(config, items):
     whole_suite = not config.args or config.args == config.getini("testpaths")
     missing = SLOW_TESTS - seen
     if whole_suite and missing and not config.option.keyword:
-        raise pytest.UsageError(
-            "tests/conftest.py SLOW_TESTS names tests that do not exist: "
-            f"{sorted(missing)}"
+        # Said, not raised: a collection error elsewhere must not hide behind
+        # this (the names then go unseen), and a stale name marks nothing.
+        config.issue_config_time_warning(
+            pytest.PytestConfigWarning(
+                "tests/conftest.py SLOW_TESTS names tests that were not "
+                f"collected: {sorted(missing)}"
+            ),
+            stacklevel=2,
         )

@@ -6,7 +6,6 @@ from __future__ import annotations
 from fractions import Fraction
 from pathlib import Path
 
-import igl.predicates
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -310,10 +309,12 @@ def test_pairs_do_not_depend_on_vertex_numbering_or_copies(rnd, offset):
 def _igl_pairs(points, triangles):
     """libigl's pairs on the same welded triangles (its predicates are exact;
     it does not weld, so it is given the welded indices), those without area
-    left out as crossing_pairs leaves them out."""
+    left out as crossing_pairs leaves them out.  libigl has the routine from
+    2.6.1 on; at the 2.6.0 floor the comparisons skip."""
+    predicates = pytest.importorskip("igl.predicates")
     welded = np.take(weld_representatives(points, 6), triangles)
     keep = np.flatnonzero(_has_area(points, welded))
-    _, found, _ = igl.predicates.find_self_intersections(
+    _, found, _ = predicates.find_self_intersections(
         np.ascontiguousarray(points), np.ascontiguousarray(welded[keep])
     )
     found = np.sort(keep[found], axis=1)

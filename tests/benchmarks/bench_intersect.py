@@ -41,7 +41,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import igl.predicates
 import numpy as np
 from _timing import interleaved
 
@@ -86,6 +85,8 @@ def sheet(size: float, crossing: bool):
 
 def run(points, triangles, repeat, meshlib_python):
     """{engine: (median wall seconds, median CPU seconds or None, pairs)}."""
+    import igl.predicates  # libigl 2.6.1 on
+
     points = np.ascontiguousarray(points)
     triangles = np.ascontiguousarray(triangles)
     engines = {
