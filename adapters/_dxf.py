@@ -30,6 +30,7 @@ follow, is refused with a ValueError naming the file and the problem.
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -147,6 +148,10 @@ class DxfMesh(NamedTuple):
         The DXF handle of the entity each face came from.
     path : pathlib.Path
         The file read.
+    dxf_version : str
+        The file's ``$ACADVER`` (``"AC1009"`` is R12, ``"AC1032"`` R2018);
+        a file without one is R12, as the DXF reference has it.  Hand it to
+        :func:`write_dxf` to write the same version back.
     """
 
     points: np.ndarray
@@ -157,6 +162,7 @@ class DxfMesh(NamedTuple):
     entity_types: np.ndarray
     handles: np.ndarray
     path: Path
+    dxf_version: str = "AC1009"
 
     @property
     def triangle_layers(self) -> np.ndarray:
@@ -303,7 +309,7 @@ def read_dxf(
     if tags is not None:
         fast = read_tags(path, tags, wanted=wanted, inserts=inserts, progress=progress)
         if fast is not None:
-            return _mesh(path, *fast)
+            return _mesh(path, *fast, version=_header_version(content))
     doc = parse_dxf(path, content, binary, progress)
     msp = doc.modelspace()
     found, seen = gather_meshes(
@@ -335,10 +341,22 @@ def read_dxf(
         np.asarray(found.layers, dtype=str),
         np.asarray(found.kinds, dtype=str),
         np.asarray(handles, dtype=str),
+        version=str(doc.dxfversion),
     )
 
 
-def _mesh(path, points, indices, offsets, layers, kinds, handles) -> DxfMesh:
+def _header_version(content: bytes) -> str:
+    """An ASCII file's ``$ACADVER`` (the HEADER comes before the entities);
+    R12's ``"AC1009"`` where there is none, as ezdxf reads it."""
+    end = content.find(b"ENTITIES")
+    found = _ACADVER.search(content, 0, end if end > 0 else len(content))
+    return found.group(1).decode("ascii") if found else "AC1009"
+
+
+_ACADVER = re.compile(rb"\$ACADVER[ \t]*\r?\n[ \t]*1[ \t]*\r?\n[ \t]*(AC\d{4})")
+
+
+def _mesh(path, points, indices, offsets, layers, kinds, handles, *, version):
     faces = Faces(indices, offsets)
     triangles, triangle_face = fan(faces)
     return DxfMesh(
@@ -350,6 +368,7 @@ def _mesh(path, points, indices, offsets, layers, kinds, handles) -> DxfMesh:
         entity_types=kinds,
         handles=handles,
         path=path,
+        dxf_version=version,
     )
 
 

@@ -250,7 +250,10 @@ def _add_clean(sub) -> None:
     clean.add_argument(
         "--dxf-version",
         choices=DXF_VERSIONS,
-        help="DXF version written (default: the input's, when a DXF; else R2013)",
+        help=(
+            "DXF version written (default: the input's, when a DXF that can "
+            "hold the entities written; else R2013)"
+        ),
     )
     clean.add_argument(
         "--min-area",

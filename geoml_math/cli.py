@@ -142,6 +142,7 @@ def _load(path, *, layers=None, progress=None) -> _Loaded:
             mesh.triangle_layers,
             mesh.triangle_entity_types,
             counts,
+            version=mesh.dxf_version,
         )
     if layers:
         raise ValueError(f"{path}: --layer applies to DXF files only")
@@ -343,6 +344,8 @@ def _write(out, out_fmt, args, loaded, pts, tri, kept, src) -> None:
         entity = "3dface"
     layers = loaded.layers[kept] if loaded.layers is not None else "0"
     version = args.dxf_version or loaded.dxf_version or "R2013"
+    if not args.dxf_version and version == "AC1009" and "mesh" in np.atleast_1d(entity):
+        version = "R2013"  # R12 holds no MESH: the input's version cannot be kept
     write_dxf(
         out, pts, tri, entity=entity, layers=layers, source=src, dxfversion=version
     )

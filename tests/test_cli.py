@@ -831,3 +831,26 @@ def test_a_quoted_glob_is_expanded_and_a_pattern_matching_nothing_reported(capsy
         "no_such_*.obj",
     ]
     assert status == 2 and "error" in data["files"][-1]
+
+
+@pytest.mark.parametrize(
+    "fixture, version",
+    [("real/shafts_small.dxf", "AC1009"), ("real/uncommon.dxf", "AC1032")],
+)
+def test_clean_writes_the_dxf_version_it_read(tmp_path, fixture, version):
+    from geoml_math.adapters import read_dxf
+
+    source = FIXTURES / fixture
+    assert read_dxf(source).dxf_version == version
+    out = tmp_path / "clean.dxf"
+    main(["clean", str(source), "-o", str(out), "-q"])
+    assert read_dxf(out).dxf_version == version
+
+
+def test_clean_writes_another_dxf_version_when_asked(tmp_path):
+    from geoml_math.adapters import read_dxf
+
+    out = tmp_path / "clean.dxf"
+    source = REAL / "shafts_small.dxf"
+    main(["clean", str(source), "-o", str(out), "-q", "--dxf-version", "R2018"])
+    assert read_dxf(out).dxf_version == "AC1032"
