@@ -605,3 +605,15 @@ def test_complement_in_a_huge_box_adds_only_whole_cubes_around_the_small_one(cas
     assert sorted(big_s[~inside].tolist()) == sorted(
         [2**k for k in range(4, 22) for _ in range(7)]
     )
+
+
+@pytest.mark.parametrize("k", [2, 8])
+def test_grow_takes_a_fortran_ordered_corner_array(k):
+    rng = np.random.default_rng(k)
+    corners = rng.integers(0, 40, (60, k))
+    marked = rng.random(60) < 0.1
+    expected = grow(corners, marked, 2)
+    np.testing.assert_array_equal(grow(np.asfortranarray(corners), marked, 2), expected)
+    np.testing.assert_array_equal(
+        grow(np.asfortranarray(corners) + 10**12, marked, 2), expected
+    )

@@ -551,6 +551,9 @@ def grow(corners, marked, rings):
         _, slot = np.unique(ids, return_inverse=True)
         slot = slot.reshape(ids.shape)
         n_ids = int(slot.max()) + 1
+    # rows contiguous whatever the input's order (a Fortran-ordered corner
+    # array too), so each row's k bools can be read as one word below
+    slot = np.ascontiguousarray(slot)
     # a row of k bools is k contiguous bytes: for k = 1, 2, 4 or 8 "any" is
     # one unsigned integer per row being non-zero
     word = {1: np.uint8, 2: np.uint16, 4: np.uint32, 8: np.uint64}.get(ids.shape[1])
