@@ -199,13 +199,17 @@ def as_vector(x, name: str, *, size: int | None = None) -> np.ndarray:
     return arr
 
 
-def as_int(x, name: str, *, minimum: int | None = None) -> int:
+def as_int(
+    x, name: str, *, minimum: int | None = None, maximum: int | None = None
+) -> int:
     """Check an integer scalar (bools refused) and return it as ``int``."""
     if isinstance(x, bool) or not isinstance(x, numbers.Integral):
         raise TypeError(f"{name} must be an integer, got {x!r}")
     x = int(x)
     if minimum is not None and x < minimum:
         raise ValueError(f"{name} must be at least {minimum}, got {x}")
+    if maximum is not None and x > maximum:
+        raise ValueError(f"{name} must be at most {maximum}, got {x}")
     return x
 
 

@@ -364,3 +364,33 @@ def test_the_declustered_means_follow_gslib_over_the_same_sweep(gslib):
     _, cell = declustering_weights(coords, values)
     best_gs = sizes[np.argmax(np.abs(means_gs - values.mean()))]
     assert cell == pytest.approx(best_gs, rel=1e-12)
+
+
+# --- hostile arguments (issue 16) ----------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["origins", "n_sizes"])
+@pytest.mark.parametrize("value", [1001, 10**5, 10**12])
+def test_lattice_counts_beyond_the_work_budget_are_refused(name, value):
+    coords, values = clustered(50)
+    with pytest.raises(ValueError, match=rf"{name} must be at most 1000, got {value}"):
+        declustering_weights(coords, values, **{name: value})
+
+
+def test_a_given_cell_still_checks_the_values_it_ignores():
+    coords, values = clustered(50)
+    with pytest.raises(ValueError, match=r"values must be a \(50,\) array"):
+        declustering_weights(coords, values[:5], cell=1.0)
+    with pytest.raises(TypeError, match="values must be array-like"):
+        declustering_weights(coords, "abc", cell=1.0)
+    nan_values = np.full(50, np.nan)
+    w, cell = declustering_weights(coords, nan_values, cell=1.0)
+    np.testing.assert_array_equal(w, declustering_weights(coords, cell=1.0)[0])
+
+
+def test_coordinates_too_spread_for_a_cell_are_a_value_error():
+    coords = np.array([[1e308, 0.0], [0.0, 1e308], [1.0, 1.0]])
+    with pytest.raises(ValueError, match="too small for coordinates spread"):
+        declustering_weights(coords, cell=1.0)
+    with pytest.raises(ValueError, match="span more than float64 holds"):
+        declustering_weights(np.array([[-1e308, 0.0], [1e308, 0.0]]), cell=1.0)

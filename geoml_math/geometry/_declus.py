@@ -45,6 +45,9 @@ _DASK_DENSE_CELLS = 1 << 20
 _PACKABLE = 2.0**62
 # Departures within this fraction of the values' magnitude are ties.
 _TIE = 1e-12
+#: Most shifted lattices and most candidate cell sizes declustering takes.
+MAX_ORIGINS = 1000
+MAX_SIZES = 1000
 
 
 def check_values(values, n: int) -> np.ndarray:
@@ -270,13 +273,15 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
         infinite) values are ignored for that choice.
     cell : float, optional
         Cell side, positive.  Chosen automatically when absent, which needs
-        ``values``.  When given, ``values`` is ignored.
+        ``values``.  When given, ``values`` plays no part (it is still
+        checked: one real number per location, NaN allowed).
     origins : int
-        How many shifted lattices to average the weights over (at least 1).
+        How many shifted lattices to average the weights over (1 to
+        ``MAX_ORIGINS``, 1000: each is another pass over the samples).
         Where the lattice starts is arbitrary and on a small sample it moves
         the answer.
     n_sizes : int
-        Cell sides tried when choosing one (at least 1).
+        Cell sides tried when choosing one (1 to ``MAX_SIZES``, 1000).
 
     Returns
     -------
@@ -290,8 +295,9 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
     Raises
     ------
     ValueError
-        If neither ``cell`` nor ``values`` is given, or an argument has the
-        wrong shape or value.
+        If neither ``cell`` nor ``values`` is given, an argument has the
+        wrong shape or value, or the coordinates span more than float64
+        holds (1e308 apart).
 
     See Also
     --------
@@ -347,8 +353,8 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
     else:
         coords = as_points(coordinates, "coordinates", dims=(1, 2, 3))
     n = int(coords.shape[0])
-    origins = as_int(origins, "origins", minimum=1)
-    n_sizes = as_int(n_sizes, "n_sizes", minimum=1)
+    origins = as_int(origins, "origins", minimum=1, maximum=MAX_ORIGINS)
+    n_sizes = as_int(n_sizes, "n_sizes", minimum=1, maximum=MAX_SIZES)
     if cell is not None:
         cell = as_float(cell, "cell", positive=True)
     elif values is None:
@@ -358,17 +364,28 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
         )
     if lazy:
         return _dask_weights(coords, values, cell, origins, n_sizes)
-    vals = None if cell is not None else check_values(values, n)
+    vals = None if values is None else check_values(values, n)
 
     ones = np.ones(n, dtype=FLOAT)
     given = 0.0 if cell is None else cell
     if n < 2:
         return ones, given
     lo = coords.min(axis=0)
-    span = coords.max(axis=0) - lo
+    with np.errstate(over="ignore"):  # an overflowing spread is refused next
+        span = coords.max(axis=0) - lo
+    if not np.isfinite(span).all():
+        raise ValueError(
+            "coordinates span more than float64 holds (the largest spread "
+            f"overflows: min {lo.tolist()}, max {coords.max(axis=0).tolist()})"
+        )
     length = float(span.max())
     if not length > 0:
         return ones, given
+    if cell is not None and length / cell >= 2.0**62:
+        raise ValueError(
+            f"cell {cell} is too small for coordinates spread over {length}: "
+            "more than 2**62 cells along an axis cannot be numbered"
+        )
 
     raw = None
     if cell is None:
