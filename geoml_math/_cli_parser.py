@@ -114,6 +114,31 @@ def _tolerance(text: str) -> float:
     return value
 
 
+#: Most points ``compare --samples`` draws on each surface (about 40 bytes
+#: each, twice: a few hundred MB at this bound).
+MAX_SAMPLES = 10_000_000
+
+
+def _whole(name: str, lo: int, hi: int | None = None):
+    """An integer option within ``lo``..``hi`` (else a usage error)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be a whole number, got {text!r}"
+            ) from None
+        if value < lo or (hi is not None and value > hi):
+            top = "" if hi is None else f" and at most {hi:,}"
+            raise argparse.ArgumentTypeError(
+                f"{name} must be at least {lo}{top}, got {text!r}"
+            )
+        return value
+
+    return parse
+
+
 #: The DXF versions ``clean`` writes: write_dxf's (MESH needs R2000+).
 DXF_VERSIONS = tuple(VERSIONS)
 
@@ -263,7 +288,7 @@ def _add_clean(sub) -> None:
     )
     clean.add_argument(
         "--min-triangles",
-        type=int,
+        type=_whole("--min-triangles", 0),
         metavar="N",
         help="drop components of fewer triangles",
     )
@@ -308,11 +333,13 @@ def _add_compare(sub) -> None:
     )
     compare.add_argument(
         "--samples",
-        type=int,
+        type=_whole("--samples", 0, MAX_SAMPLES),
         default=20000,
         help="random points sampled on each surface besides its vertices "
         "(default 20000)",
     )
-    compare.add_argument("--seed", type=int, default=0, help="sampling seed")
+    compare.add_argument(
+        "--seed", type=_whole("--seed", 0), default=0, help="sampling seed"
+    )
     compare.add_argument("--json", action="store_true", help="print JSON for scripts")
     _add_common(compare)

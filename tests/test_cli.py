@@ -854,3 +854,28 @@ def test_clean_writes_another_dxf_version_when_asked(tmp_path):
     source = REAL / "shafts_small.dxf"
     main(["clean", str(source), "-o", str(out), "-q", "--dxf-version", "R2018"])
     assert read_dxf(out).dxf_version == "AC1032"
+
+
+@pytest.mark.parametrize(
+    "option, value",
+    [
+        ("--samples", "1e9"),
+        ("--samples", "20000000"),
+        ("--samples", "-3"),
+        ("--seed", "-1"),
+        ("--seed", "x"),
+    ],
+)
+def test_compare_refuses_counts_out_of_range_at_parse_time(capsys, option, value):
+    path = REAL / "104.dxf"
+    status, out, err = run(
+        capsys, "compare", path, path, "--tolerance=1", f"{option}={value}"
+    )
+    assert status == 2 and out == ""
+    assert f"argument {option}" in err and "Traceback" not in err
+
+
+def test_clean_refuses_a_negative_triangle_count(capsys, tmp_path):
+    args = ("clean", REAL / "104.dxf", "-o", tmp_path / "o.dxf", "--min-triangles=-1")
+    status, _, err = run(capsys, *args)
+    assert status == 2 and "argument --min-triangles" in err
