@@ -295,3 +295,45 @@ def print_compare(args, result) -> None:
         print("  BEYOND TOLERANCE: " + "; ".join(result["beyond"]))
     else:
         print(f"  within tolerance {args.tolerance:g}")
+
+
+#: C0 controls but tab, line feed and carriage return; DEL; the C1 controls:
+#: what a terminal reads as commands (ESC starts colour, title and cursor
+#: sequences).  Each becomes its escape, e.g. ``\x1b``.
+_CONTROLS = {
+    code: f"\\x{code:02x}"
+    for code in [*range(0x00, 0x20), 0x7F, *range(0x80, 0xA0)]
+    if code not in (0x09, 0x0A, 0x0D)
+}
+
+
+def printable(text: str) -> str:
+    r"""``text`` with every terminal control character written as its escape.
+
+    Examples
+    --------
+    >>> printable("ore\x1b]0;owned\x07 zone")
+    'ore\\x1b]0;owned\\x07 zone'
+    """
+    return text.translate(_CONTROLS)
+
+
+class EscapedStream:
+    """A text stream that writes what it is given through :func:`printable`,
+    and what the stream's encoding cannot hold as backslash escapes (a
+    non-ASCII file name on an ASCII terminal); anything else it delegates."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text):
+        text = printable(text)
+        try:
+            return self._stream.write(text)
+        except UnicodeEncodeError:
+            encoding = getattr(self._stream, "encoding", None) or "ascii"
+            safe = text.encode(encoding, "backslashreplace").decode(encoding)
+            return self._stream.write(safe)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)

@@ -23,6 +23,7 @@ in :mod:`geoml_math._cli_parser`, the text the commands print in
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
@@ -36,7 +37,12 @@ from geoml_math._cli_parser import (  # noqa: F401 (PRECISION_RANGE: cli's name)
     build_parser,
     sliver_thresholds,
 )
-from geoml_math._cli_table import check_table, print_clean, print_compare
+from geoml_math._cli_table import (
+    EscapedStream,
+    check_table,
+    print_clean,
+    print_compare,
+)
 
 __all__ = ["main"]
 
@@ -468,8 +474,17 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # --help, or a usage error (status 2)
         return int(exc.code or 0)
     handler = {"check": _cmd_check, "clean": _cmd_clean, "compare": _cmd_compare}
+    streams = sys.stdout, sys.stderr
+    sys.stdout, sys.stderr = EscapedStream(sys.stdout), EscapedStream(sys.stderr)
     try:
-        return handler[args.command](args)
+        with _terminated_as_exit():
+            return handler[args.command](args)
+    except (KeyboardInterrupt, _Terminated) as exc:
+        # Ctrl-C or SIGTERM: outputs being written are removed on the way out
+        # (atomic_output's cleanup runs), and one line says so.
+        signal_name = "SIGTERM" if isinstance(exc, _Terminated) else "Ctrl-C"
+        print(f"geoml-math {args.command}: stopped by {signal_name}", file=sys.stderr)
+        return 143 if isinstance(exc, _Terminated) else 130
     except BrokenPipeError:  # e.g. ``geoml-math check big.dxf | head``
         # Python's advice: point stdout at devnull so the exit flush is quiet.
         devnull = os.open(os.devnull, os.O_WRONLY)
@@ -489,6 +504,33 @@ def main(argv=None) -> int:
             file=sys.stderr,
         )
         return EXIT_ERROR
+    finally:
+        sys.stdout, sys.stderr = streams
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that cleanups run."""
+
+
+@contextlib.contextmanager
+def _terminated_as_exit():
+    """While the command runs, SIGTERM raises :class:`_Terminated` (in the
+    main thread only; elsewhere the signal keeps its handler)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminate(signum, frame):
+        raise _Terminated()
+
+    before = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, before)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import subprocess
 import sys
 
@@ -879,3 +880,91 @@ def test_clean_refuses_a_negative_triangle_count(capsys, tmp_path):
     args = ("clean", REAL / "104.dxf", "-o", tmp_path / "o.dxf", "--min-triangles=-1")
     status, _, err = run(capsys, *args)
     assert status == 2 and "argument --min-triangles" in err
+
+
+# --- hostile text and signals (issue 16) ---------------------------------------
+
+
+def _dxf_with_layers(path, names):
+    from geoml_math.adapters import write_dxf
+
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], dtype=float)
+    tri = np.array([[0, 1, 2], [1, 3, 2]])
+    write_dxf(path, pts, tri, entity="3dface", layers=np.array(names))
+    return path
+
+
+def test_control_characters_from_a_file_never_reach_the_terminal(capsys, tmp_path):
+    # write_dxf refuses control characters, so the hostile name is put in
+    # the file's text by hand, as another program might have written it
+    path = _dxf_with_layers(tmp_path / "evil.dxf", ["ZONEA", "ZONEB"])
+    text = path.read_text(encoding="utf-8").replace("ZONEA", "Z\x1b]0;owned\x07A")
+    path.write_text(text, encoding="utf-8")
+    status, out, err = run(capsys, "check", path)
+    assert status in (0, 1)
+    assert "\x1b" not in out + err and "\x07" not in out + err
+    assert "Z\\x1b]0;owned\\x07A" in out
+
+
+def test_a_non_ascii_name_on_an_ascii_terminal_is_written_escaped(tmp_path):
+    import subprocess
+    import sys
+
+    path = tmp_path / "gruvområde.stl"
+    path.write_bytes((REAL / "7_8ths_cube.stl").read_bytes())
+    done = subprocess.run(
+        [sys.executable, "-m", "geoml_math", "check", str(path)],
+        capture_output=True,
+        env={**os.environ, "PYTHONIOENCODING": "ascii"},
+        check=False,
+    )
+    assert done.returncode in (0, 1), done.stderr.decode("ascii", "replace")
+    assert b"gruvomr\\xe5de.stl" in done.stdout
+    assert b"INTERNAL ERROR" not in done.stderr
+
+
+def test_ctrl_c_is_one_line_and_leaves_no_partial_output(capsys, tmp_path, monkeypatch):
+    from geoml_math.adapters._files import atomic_output
+
+    from geoml_math import cli
+
+    out = tmp_path / "o.stl"
+
+    def interrupted(args):
+        with atomic_output(out) as tmp:
+            tmp.write_text("half")
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_cmd_clean", interrupted)
+    status, _, err = run(capsys, "clean", REAL / "7_8ths_cube.stl", "-o", out)
+    assert status == 130
+    assert err.strip() == "geoml-math clean: stopped by Ctrl-C"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sigterm_stops_the_command_and_removes_its_temporary(
+    capsys, tmp_path, monkeypatch
+):
+    import signal
+    import time
+
+    from geoml_math.adapters._files import atomic_output
+
+    from geoml_math import cli
+
+    out = tmp_path / "o.stl"
+    before = signal.getsignal(signal.SIGTERM)
+
+    def terminated(args):
+        with atomic_output(out) as tmp:
+            tmp.write_text("half")
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(5)  # the handler raises before this ends
+        return 0
+
+    monkeypatch.setattr(cli, "_cmd_clean", terminated)
+    status, _, err = run(capsys, "clean", REAL / "7_8ths_cube.stl", "-o", out)
+    assert status == 143
+    assert "stopped by SIGTERM" in err
+    assert list(tmp_path.iterdir()) == []
+    assert signal.getsignal(signal.SIGTERM) is before
