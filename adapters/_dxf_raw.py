@@ -70,7 +70,9 @@ def parse_dxf(path: Path, content: bytes, binary: bool, progress):
     ezdxf's plain loader first (a third faster), its recovering loader when
     the plain one finds the structure broken.
     """
-    import ezdxf
+    from ._ezdxf import ezdxf_module
+
+    ezdxf = ezdxf_module()
     from ezdxf import recover
     from ezdxf.filemanagement import dxf_file_info
     from ezdxf.lldxf.const import DXFError

@@ -52,6 +52,9 @@ def check_version(dxfversion, kinds) -> str:
 def check_layer_names(names) -> None:
     """ValueError for a layer name that is not a non-empty string of
     printable characters ezdxf takes (a line break would inject tags)."""
+    from ._ezdxf import ezdxf_module
+
+    ezdxf_module()
     from ezdxf.lldxf.validator import is_valid_layer_name
 
     for name in names:
@@ -74,7 +77,9 @@ def skeleton(dxfversion: str, layers, handles: int):
     seed is ``handles`` past its own; returns ``(head, tail, first handle,
     modelspace owner handle, encoding)``, the entities going between head
     and tail."""
-    import ezdxf
+    from ._ezdxf import ezdxf_module
+
+    ezdxf = ezdxf_module()
 
     doc = ezdxf.new(dxfversion)
     for layer in layers:

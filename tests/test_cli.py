@@ -968,3 +968,29 @@ def test_sigterm_stops_the_command_and_removes_its_temporary(
     assert "stopped by SIGTERM" in err
     assert list(tmp_path.iterdir()) == []
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+@pytest.mark.parametrize(
+    "ini",
+    [
+        b"[core]\nthis is not = an ini [file\n\x00",
+        "[core]\ntest_files = x\n".encode("utf-16"),
+    ],
+    ids=["malformed", "utf-16"],
+)
+def test_an_ezdxf_ini_in_the_working_directory_changes_nothing(tmp_path, ini):
+    import subprocess
+    import sys
+
+    (tmp_path / "ezdxf.ini").write_bytes(ini)
+    out = tmp_path / "clean.dxf"
+    source = REAL / "Fault.dxf"
+    done = subprocess.run(
+        [sys.executable, "-m", "geoml_math", "clean", str(source), "-o", str(out)],
+        capture_output=True,
+        cwd=tmp_path,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr.decode("utf-8", "replace")
+    assert b"Traceback" not in done.stderr
+    assert read_dxf(out).triangles.shape == read_dxf(source).triangles.shape
