@@ -191,30 +191,8 @@ def _draw_defects(ax, drawn: dict, linewidth: float) -> None:
         )
         lines.set_gid(key)
         ax.add_collection3d(lines, autolim=False)
-    centroids = drawn["degenerate_faces"].reshape(-1, 3, 3).mean(axis=1)
-    markers = ax.scatter(
-        centroids[:, 0],
-        centroids[:, 1],
-        centroids[:, 2],
-        s=40.0,
-        c=DEFECT_COLOURS["degenerate_faces"],
-        marker="o",
-        depthshade=False,
-        zorder=7,
-    )
-    markers.set_gid("degenerate_faces")
-    centroids = drawn["sliver_faces"].reshape(-1, 3, 3).mean(axis=1)
-    markers = ax.scatter(
-        centroids[:, 0],
-        centroids[:, 1],
-        centroids[:, 2],
-        s=50.0,
-        c=DEFECT_COLOURS["sliver_faces"],
-        marker="^",
-        depthshade=False,
-        zorder=7,
-    )
-    markers.set_gid("sliver_faces")
+    _mark_centroids(ax, drawn, "degenerate_faces", size=40.0, marker="o")
+    _mark_centroids(ax, drawn, "sliver_faces", size=50.0, marker="^")
 
 
 def _legend(fig, counts: dict, found, linewidth: float) -> None:
@@ -480,3 +458,19 @@ def _hex_rgba(colour: str) -> tuple[float, float, float, float]:
     from matplotlib.colors import to_rgba
 
     return to_rgba(colour)
+
+
+def _mark_centroids(ax, drawn, key, *, size, marker):
+    """One marker at the centroid of each face of ``drawn[key]``, in its colour."""
+    centroids = drawn[key].reshape(-1, 3, 3).mean(axis=1)
+    markers = ax.scatter(
+        centroids[:, 0],
+        centroids[:, 1],
+        centroids[:, 2],
+        s=size,
+        c=DEFECT_COLOURS[key],
+        marker=marker,
+        depthshade=False,
+        zorder=7,
+    )
+    markers.set_gid(key)
