@@ -27,7 +27,6 @@ import contextlib
 import json
 import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +36,7 @@ from geoml_math._cli_parser import (  # noqa: F401 (PRECISION_RANGE: cli's name)
     build_parser,
     sliver_thresholds,
 )
+from geoml_math._cli_progress import Progress
 from geoml_math._cli_table import (
     EscapedStream,
     check_table,
@@ -47,59 +47,6 @@ from geoml_math._cli_table import (
 __all__ = ["main"]
 
 EXIT_OK, EXIT_DEFECTS, EXIT_ERROR = 0, 1, 2
-
-# --------------------------------------------------------------------------
-# Progress
-# --------------------------------------------------------------------------
-
-
-class _Progress:
-    """A progress bar on stderr, shown only once a file takes over a second."""
-
-    #: Files smaller than this are read in well under a second: no bar.
-    MIN_BYTES = 1 << 20
-
-    def __init__(
-        self, label: str, quiet: bool, stream=None, delay: float = 1.0, size=None
-    ):
-        self.label = label
-        self.quiet = quiet or (size is not None and size < self.MIN_BYTES)
-        self.stream = stream if stream is not None else sys.stderr
-        self.start = None  # the first report: imports are not the file's time
-        self.delay = delay
-        self.shown = False
-        self.last = 0.0
-
-    @classmethod
-    def for_file(cls, path, quiet: bool) -> _Progress:
-        try:
-            size = Path(path).stat().st_size
-        except OSError:
-            size = 0
-        return cls(str(path), quiet, size=size)
-
-    def __call__(self, stage: str, done: int = 0, total: int = 0) -> None:
-        if self.quiet:
-            return
-        now = time.perf_counter()
-        if self.start is None:
-            self.start = now
-        if now - self.start < self.delay or (self.shown and now - self.last < 0.2):
-            return
-        self.last, self.shown = now, True
-        frac = min(max(done / total, 0.0), 1.0) if total else 0.0
-        bar = "#" * int(30 * frac)
-        self.stream.write(
-            f"\r{self.label}: {stage:<10} [{bar:<30}] {100 * frac:5.1f}% "
-            f"{now - self.start:6.1f} s"
-        )
-        self.stream.flush()
-
-    def done(self) -> None:
-        if self.shown and not self.quiet:
-            self.stream.write("\r" + " " * 78 + "\r")
-            self.stream.flush()
-
 
 # --------------------------------------------------------------------------
 # Reading
@@ -207,7 +154,9 @@ def _check_one(path, args, progress) -> dict:
     }
     if loaded.layers is not None:
         entry["layers"] = {}
-        for name, pts, tri in _layer_meshes(loaded):
+        n_layers = len(np.unique(loaded.layers))
+        for i, (name, pts, tri) in enumerate(_layer_meshes(loaded)):
+            progress("layers", i, n_layers)
             r = validate(pts, tri, **options)
             entry["layers"][name] = {
                 "report": r.to_json(),
@@ -222,7 +171,6 @@ def _check_one(path, args, progress) -> dict:
         )
         save_figure(figure, args.plot, source=path)
         entry["plot"] = str(args.plot)
-    progress("checking", 1, 1)
     return entry
 
 
@@ -263,15 +211,13 @@ def _cmd_check(args) -> int:
         print("geoml-math check: --plot takes one FILE only", file=sys.stderr)
         return EXIT_ERROR
     for path in args.files:
-        progress = _Progress.for_file(path, args.quiet)
         try:
-            entry = _check_one(path, args, progress)
+            with Progress(path, quiet=args.quiet) as progress:
+                entry = _check_one(path, args, progress)
         except (OSError, ValueError) as exc:
-            progress.done()
             entries.append({"file": str(path), "error": str(exc)})
             print(f"{path}: ERROR: {exc}", file=sys.stderr)
             continue
-        progress.done()
         entries.append(entry)
         if not (args.json or args.quiet):
             print(check_table(entry))
@@ -357,42 +303,48 @@ def _write(out, out_fmt, args, loaded, pts, tri, kept, src) -> None:
     )
 
 
-def _cmd_clean(args) -> int:
+def _clean(args, src: Path, out: Path, progress):
+    """Read, check, repair, check again and write: the reports before and
+    after and the steps' tallies."""
     from geoml_math._report import clean_surface
     from geoml_math.adapters._files import check_not_source, mesh_format
     from geoml_math.validate import validate
 
-    src, out = Path(args.input), Path(args.output)
-    progress = _Progress.for_file(src, args.quiet)
-    try:
-        check_not_source(out, src)
-        out_fmt = mesh_format(out, args.format)
-        loaded = _load(src, layers=args.layer, progress=progress)
-        progress("cleaning", 0, 1)
-        options = {"precision": args.precision, **sliver_thresholds(args)}
-        before = validate(loaded.points, loaded.triangles, **options)
-        pts, tri, kept, steps = clean_surface(
-            loaded.points,
-            loaded.triangles,
-            precision=args.precision,
-            orient=not args.no_orient,
-            min_area=args.min_area,
-            min_triangles=args.min_triangles,
-            **sliver_thresholds(args),
+    check_not_source(out, src)
+    out_fmt = mesh_format(out, args.format)
+    loaded = _load(src, layers=args.layer, progress=progress)
+    options = {"precision": args.precision, **sliver_thresholds(args)}
+    progress("checking", 0, 1)
+    before = validate(loaded.points, loaded.triangles, **options)
+    progress("repairing", 0, 1)
+    pts, tri, kept, steps = clean_surface(
+        loaded.points,
+        loaded.triangles,
+        precision=args.precision,
+        orient=not args.no_orient,
+        min_area=args.min_area,
+        min_triangles=args.min_triangles,
+        **sliver_thresholds(args),
+    )
+    if tri.shape[0] == 0:
+        raise ValueError(
+            f"{src}: nothing would be left after cleaning ({steps}); nothing written"
         )
-        if tri.shape[0] == 0:
-            raise ValueError(
-                f"{src}: nothing would be left after cleaning "
-                f"({steps}); nothing written"
-            )
-        after = validate(pts, tri, **options)
-        progress("writing", 0, 1)
-        _write(out, out_fmt, args, loaded, pts, tri, kept, src)
+    progress("rechecking", 0, 1)
+    after = validate(pts, tri, **options)
+    progress("writing", 0, 1)
+    _write(out, out_fmt, args, loaded, pts, tri, kept, src)
+    return before, after, steps
+
+
+def _cmd_clean(args) -> int:
+    src, out = Path(args.input), Path(args.output)
+    try:
+        with Progress(src, quiet=args.quiet) as progress:
+            before, after, steps = _clean(args, src, out, progress)
     except (OSError, ValueError) as exc:
-        progress.done()
         print(f"geoml-math clean: ERROR: {exc}", file=sys.stderr)
         return EXIT_ERROR
-    progress.done()
     left = remaining(after, orient=not args.no_orient)
     if not args.quiet:
         print_clean(src, out, before.to_json(), after.to_json(), steps, left)
@@ -408,10 +360,10 @@ def _cmd_compare(args) -> int:
     from geoml_math._report import compare_surfaces
 
     try:
-        new = _load(args.new, progress=_Progress.for_file(args.new, args.quiet))
-        ref = _load(
-            args.reference, progress=_Progress.for_file(args.reference, args.quiet)
-        )
+        with Progress(args.new, quiet=args.quiet) as progress:
+            new = _load(args.new, progress=progress)
+        with Progress(args.reference, quiet=args.quiet) as progress:
+            ref = _load(args.reference, progress=progress)
         result = compare_surfaces(
             (new.points, new.triangles),
             (ref.points, ref.triangles),

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import subprocess
@@ -13,7 +12,7 @@ import pytest
 from geoml_math.adapters._dxf import read_dxf, write_dxf
 from geoml_math.adapters._files import read_mesh, write_mesh
 
-from geoml_math.cli import _Progress, main
+from geoml_math.cli import main
 from tests._meshes import box, icosphere
 from tests.conftest import FIXTURES
 
@@ -462,24 +461,6 @@ def test_compare_exits_2_when_a_file_cannot_be_read(capsys, tmp_path):
 
 
 # --- progress ----------------------------------------------------------------
-
-
-def test_the_progress_bar_draws_once_past_its_delay():
-    stream = io.StringIO()
-    bar = _Progress("big.dxf", quiet=False, stream=stream, delay=0.0)
-    bar("parsing", 50, 100)
-    assert "big.dxf: parsing" in stream.getvalue() and "50.0%" in stream.getvalue()
-    bar.done()
-    assert stream.getvalue().endswith("\r")
-
-
-@pytest.mark.parametrize(("quiet", "size"), [(True, None), (False, 1000)])
-def test_no_progress_bar_when_quiet_or_for_a_small_file(quiet, size):
-    stream = io.StringIO()
-    bar = _Progress("f.dxf", quiet=quiet, stream=stream, delay=0.0, size=size)
-    bar("parsing", 50, 100)
-    bar.done()
-    assert stream.getvalue() == ""
 
 
 def test_no_progress_bar_on_a_small_file_check(capsys):
