@@ -1,4 +1,4 @@
-"""Mesh files other than DXF (OBJ, PLY, STL, OFF), and safe output.
+"""Mesh files other than DXF (OBJ, PLY, STL, OFF): reading and writing.
 
 Reading keeps the file's own vertices and faces, so nothing is merged or
 reordered behind the caller's back.  OBJ, PLY and OFF are parsed here (in
@@ -20,31 +20,37 @@ whitespace) goes through a plain line-by-line reader, which gives the same
 result, errors included.
 
 Writing keeps every coordinate to the last bit of its float64: OBJ and OFF
-are written here with the shortest decimal that reads back as the same
-float64 (Python's ``repr``), PLY binary with float64 coordinates, and STL
-(in :mod:`._stl`) binary when float32 holds the coordinates exactly, else
-ASCII with every digit.  The file goes to a temporary file in the
-destination's directory which is then renamed over the destination
-(:func:`os.replace`), so an interrupted or failed write leaves either the
-old file or nothing, never half a file, and the file a mesh was read from
-is never overwritten.
+(written in :mod:`._obj` and :mod:`._off`) with the shortest decimal that
+reads back as the same float64 (Python's ``repr``), PLY (:mod:`._ply`)
+binary with float64 coordinates, and STL (:mod:`._stl`) binary when float32
+holds the coordinates exactly, else ASCII with every digit.  Paths are
+checked and files written through :mod:`._paths`: the file goes to a
+temporary file in the destination's directory which is then renamed over
+the destination (:func:`os.replace`), so an interrupted or failed write
+leaves either the old file or nothing, never half a file; a symbolic link
+is written through, special files are refused, and the file a mesh was read
+from is never overwritten.
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
 from geoml_math._validation import as_mesh, check_choice
 
-from ._obj import read_obj
-from ._off import read_off
-from ._ply import read_ply
+from ._obj import read_obj, write_obj
+from ._off import read_off, write_off
+from ._paths import (
+    atomic_output,
+    check_not_source,
+    checked_input,
+    checked_path,
+    named_os_error,
+    os_reason,
+)
+from ._ply import read_ply, write_ply
 from ._stl import read_stl, write_stl
 
 __all__ = [
@@ -52,6 +58,7 @@ __all__ = [
     "mesh_format",
     "read_mesh",
     "write_mesh",
+    # at home in ._paths, named here for the writers that import them from here
     "atomic_output",
     "check_not_source",
 ]
@@ -66,8 +73,8 @@ def mesh_format(path, format=None) -> str:
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The file.
+    path : str, bytes or os.PathLike
+        The file (see :func:`._paths.checked_path`).
     format : str, optional
         One of ``"obj"``, ``"ply"``, ``"stl"``, ``"off"`` or ``"dxf"``,
         overriding the suffix.
@@ -84,14 +91,15 @@ def mesh_format(path, format=None) -> str:
     'obj'
     """
     choices = (*MESH_FORMATS, "dxf")
+    path = checked_path(path, "path")
     if format is not None:
         return check_choice(str(format).lower(), "format", choices)
-    suffix = Path(path).suffix.lower().lstrip(".")
+    suffix = path.suffix.lower().lstrip(".")
     if suffix not in choices:
         listed = ", ".join(f".{c}" for c in choices)
         raise ValueError(
-            f"{os.fspath(path)}: cannot tell the mesh format from the suffix "
-            f"{Path(path).suffix!r}; expected one of {listed} (or pass format=)"
+            f"{path}: cannot tell the mesh format from the suffix "
+            f"{path.suffix!r}; expected one of {listed} (or pass format=)"
         )
     return suffix
 
@@ -101,8 +109,10 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The file.
+    path : str, bytes or os.PathLike
+        The file: a regular file (or a symbolic link to one).  Bytes are
+        decoded as the operating system decodes names (:func:`os.fsdecode`),
+        so a name that is not UTF-8 is read as itself.
     format : str, optional
         ``"obj"``, ``"ply"``, ``"stl"`` or ``"off"``; by default the suffix.
 
@@ -127,10 +137,14 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     FileNotFoundError
         If there is no such file.
     ValueError
-        If the file is empty, cannot be parsed, holds no triangle, a face
-        with fewer than three corners, non-finite coordinates or a face
-        index with no vertex; the message names the file (and the line for
-        OBJ and OFF, the face for PLY).
+        If ``path`` holds a NUL byte (the message names the argument) or is
+        a directory, FIFO, device or other special file; if the file is
+        empty, cannot be parsed, holds no triangle, a face with fewer than
+        three corners, non-finite coordinates or a face index with no
+        vertex; the message names the file (and the line for OBJ and OFF,
+        the face for PLY).
+    OSError
+        If the file cannot be read (e.g. PermissionError), naming it.
 
     See Also
     --------
@@ -199,22 +213,19 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     >>> read_mesh(d / "q.off")[1].tolist()
     [[0, 1, 2], [0, 1, 2], [0, 2, 3], [1, 4, 2]]
     """
-    path = Path(path)
+    path = checked_path(path, "path")
     fmt = mesh_format(path, format)
     if fmt == "dxf":
         raise ValueError(f"{path}: read DXF files with read_dxf, not read_mesh")
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such file")
-    if path.stat().st_size == 0:
+    if checked_input(path).stat().st_size == 0:
         raise ValueError(f"{path}: the file is empty (0 bytes)")
-    if fmt == "obj":
-        points, triangles = read_obj(path)
-    elif fmt == "ply":
-        points, triangles = read_ply(path)
-    elif fmt == "off":
-        points, triangles = read_off(path)
-    else:
-        points, triangles = read_stl(path)
+    reader = {"obj": read_obj, "ply": read_ply, "off": read_off}.get(fmt, read_stl)
+    try:
+        points, triangles = reader(path)
+    except OSError as exc:
+        if exc.errno is None:
+            raise
+        raise named_os_error(exc, f"{path}: cannot be read ({os_reason(exc)})") from exc
     if len(triangles) == 0:
         raise ValueError(f"{path}: holds no triangles (read as {fmt.upper()})")
     try:
@@ -224,71 +235,19 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     return points, triangles
 
 
-def check_not_source(path, source) -> None:
-    """Refuse to write ``path`` when it is the file ``source`` was read from."""
-    if source is None:
-        return
-    out, src = Path(path), Path(source)
-    same = out.resolve() == src.resolve()
-    if not same and out.exists() and src.exists():
-        same = os.path.samefile(out, src)
-    if same:
-        raise ValueError(
-            f"{out}: refusing to overwrite the input file; write to another path"
-        )
-
-
-@contextlib.contextmanager
-def atomic_output(path, *, source=None) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; rename it over ``path`` on success.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The destination.
-    source : str or os.PathLike, optional
-        The file the data was read from, which must not be overwritten.
-
-    Yields
-    ------
-    tmp : pathlib.Path
-        Write here.  It is removed if the block raises, and renamed to
-        ``path`` (atomically, :func:`os.replace`) if it does not.
-    """
-    path = Path(path)
-    check_not_source(path, source)
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise FileNotFoundError(f"{path}: the directory {directory} does not exist")
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{path.name}.", suffix=".part" + path.suffix, dir=directory
-    )
-    os.close(fd)
-    tmp = Path(tmp)
-    # mkstemp makes the file private (0600); give the output the permissions
-    # a plain open() would: those of the file it replaces, else the umask's.
-    try:
-        mode = path.stat().st_mode & 0o7777
-    except FileNotFoundError:
-        umask = os.umask(0)
-        os.umask(umask)
-        mode = 0o666 & ~umask
-    os.chmod(tmp, mode)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def write_mesh(path, points, triangles, *, format=None, source=None) -> Path:
     """Write ``(points, triangles)`` as OBJ, PLY, STL or OFF, atomically.
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The destination; replaced only once the whole file is written.
+    path : str, bytes or os.PathLike
+        The destination; replaced only once the whole file is written (to a
+        temporary file with a short unique name beside it, then renamed, so
+        any name the file system allows works, 255 bytes included).  A
+        symbolic link is written through: the file it points to is replaced
+        and the link kept (a dangling link's target is created, as
+        :func:`open` would).  A directory, FIFO, device (``/dev/null``) or
+        socket is refused.
     points : (n, 3) array_like
         Vertex coordinates, written in order (STL stores corners per triangle)
         so that reading the file back gives the same float64 values, bit for
@@ -301,12 +260,26 @@ def write_mesh(path, points, triangles, *, format=None, source=None) -> Path:
         Vertex indices.
     format : str, optional
         ``"obj"``, ``"ply"``, ``"stl"`` or ``"off"``; by default the suffix.
-    source : str or os.PathLike, optional
-        The file the mesh was read from: writing over it raises ValueError.
+    source : str, bytes or os.PathLike, optional
+        The file the mesh was read from: writing over it, by any name (a
+        symbolic or hard link to it included), raises ValueError.
 
     Returns
     -------
     path : pathlib.Path
+
+    Raises
+    ------
+    ValueError
+        If ``path`` is ``source``, not a regular file, holds a NUL byte
+        (as may ``source``; the message names the argument), or the mesh is
+        not valid.
+    FileNotFoundError
+        If the destination's directory does not exist.
+    OSError
+        If the write fails (permission denied, disk full, ...): the message
+        names ``path`` and the reason; the temporary file is removed and the
+        destination left as it was.  See :func:`._paths.atomic_output`.
 
     See Also
     --------
@@ -321,62 +294,18 @@ def write_mesh(path, points, triangles, *, format=None, source=None) -> Path:
     [[0, 1, 2]]
     """
     points, triangles = as_mesh(points, triangles)
+    path = checked_path(path, "path")
     fmt = mesh_format(path, format)
     if fmt == "dxf":
-        raise ValueError(f"{os.fspath(path)}: write DXF files with write_dxf")
+        raise ValueError(f"{path}: write DXF files with write_dxf")
     with atomic_output(path, source=source) as tmp:
         with open(tmp, "wb") as stream:
             if fmt == "ply":
-                _write_ply(stream, points, triangles)
+                write_ply(stream, points, triangles)
             elif fmt == "obj":
-                _write_obj(stream, points, triangles)
+                write_obj(stream, points, triangles)
             elif fmt == "off":
-                _write_off(stream, points, triangles)
+                write_off(stream, points, triangles)
             else:
                 write_stl(stream, points, triangles)
-    return Path(path)
-
-
-def _write_ply(stream, points: np.ndarray, triangles: np.ndarray) -> None:
-    """Binary little-endian PLY with float64 vertices (trimesh writes float32)."""
-    header = (
-        "ply\nformat binary_little_endian 1.0\ncomment written by geoml-math\n"
-        f"element vertex {points.shape[0]}\n"
-        "property double x\nproperty double y\nproperty double z\n"
-        f"element face {triangles.shape[0]}\n"
-        "property list uchar int vertex_indices\nend_header\n"
-    )
-    stream.write(header.encode("ascii"))
-    stream.write(np.ascontiguousarray(points, dtype="<f8").tobytes())
-    face = np.zeros(triangles.shape[0], dtype=[("n", "u1"), ("i", "<i4", (3,))])
-    face["n"] = 3
-    face["i"] = triangles
-    stream.write(face.tobytes())
-
-
-def _encoded_lines(
-    prefix: str, rows: np.ndarray, chunk: int = 1 << 16
-) -> Iterator[bytes]:
-    """``prefix`` and the row's values, one row a line, in encoded chunks.
-
-    Floats are written as ``repr`` writes them: the shortest decimal that
-    reads back as the same float64.
-    """
-    for start in range(0, len(rows), chunk):
-        block = rows[start : start + chunk].tolist()
-        text = "".join(prefix + " ".join(map(repr, row)) + "\n" for row in block)
-        yield text.encode("ascii")
-
-
-def _write_obj(stream, points: np.ndarray, triangles: np.ndarray) -> None:
-    """OBJ ``v`` lines with every digit and ``f`` lines counting from 1."""
-    stream.write(b"# written by geoml-math\n")
-    stream.writelines(_encoded_lines("v ", points))
-    stream.writelines(_encoded_lines("f ", triangles + 1))
-
-
-def _write_off(stream, points: np.ndarray, triangles: np.ndarray) -> None:
-    """OFF with every digit (trimesh writes ten decimals)."""
-    stream.write(f"OFF\n{points.shape[0]} {triangles.shape[0]} 0\n".encode("ascii"))
-    stream.writelines(_encoded_lines("", points))
-    stream.writelines(_encoded_lines("3 ", triangles))
+    return path

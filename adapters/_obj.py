@@ -28,6 +28,7 @@ from ._text import (
     Tokens,
     blank_comments,
     byte_set,
+    encoded_lines,
     parse_numbers,
     range_mask,
 )
@@ -420,3 +421,10 @@ def _fan(path, corners, counts, above, f_lines, n_points) -> np.ndarray:
             f"vertex ({int(seen[k])} v lines above it, {n_points} in the file)"
         )
     return index[fan_rows(counts)]
+
+
+def write_obj(stream, points: np.ndarray, triangles: np.ndarray) -> None:
+    """OBJ ``v`` lines with every digit and ``f`` lines counting from 1."""
+    stream.write(b"# written by geoml-math\n")
+    stream.writelines(encoded_lines("v ", points))
+    stream.writelines(encoded_lines("f ", triangles + 1))

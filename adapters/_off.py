@@ -22,6 +22,7 @@ from ._text import (
     as_written,
     bad_token,
     blank_comments,
+    encoded_lines,
     fan_polygons,
     first_not_count,
     line_number,
@@ -180,3 +181,10 @@ class _OffLines:
         return fan_polygons(
             path, corners_per_face, corners, n_v, lambda i: line(int(f_rows[i]))
         )
+
+
+def write_off(stream, points: np.ndarray, triangles: np.ndarray) -> None:
+    """OFF with every digit (trimesh writes ten decimals)."""
+    stream.write(f"OFF\n{points.shape[0]} {triangles.shape[0]} 0\n".encode("ascii"))
+    stream.writelines(encoded_lines("", points))
+    stream.writelines(encoded_lines("3 ", triangles))

@@ -545,3 +545,20 @@ class _PlyAscii(_PlyData):
         if not np.array_equal(cursor, end):
             return None
         return values, pos, lengths
+
+
+def write_ply(stream, points: np.ndarray, triangles: np.ndarray) -> None:
+    """Binary little-endian PLY with float64 vertices (trimesh writes float32)."""
+    header = (
+        "ply\nformat binary_little_endian 1.0\ncomment written by geoml-math\n"
+        f"element vertex {points.shape[0]}\n"
+        "property double x\nproperty double y\nproperty double z\n"
+        f"element face {triangles.shape[0]}\n"
+        "property list uchar int vertex_indices\nend_header\n"
+    )
+    stream.write(header.encode("ascii"))
+    stream.write(np.ascontiguousarray(points, dtype="<f8").tobytes())
+    face = np.zeros(triangles.shape[0], dtype=[("n", "u1"), ("i", "<i4", (3,))])
+    face["n"] = 3
+    face["i"] = triangles
+    stream.write(face.tobytes())

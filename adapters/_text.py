@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import re
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -182,3 +182,17 @@ def as_written(x) -> str:
 
 def line_number(data: bytes, offset: int) -> int:
     return data.count(b"\n", 0, offset) + 1
+
+
+def encoded_lines(
+    prefix: str, rows: np.ndarray, chunk: int = 1 << 16
+) -> Iterator[bytes]:
+    """``prefix`` and the row's values, one row a line, in encoded chunks.
+
+    Floats are written as ``repr`` writes them: the shortest decimal that
+    reads back as the same float64.
+    """
+    for start in range(0, len(rows), chunk):
+        block = rows[start : start + chunk].tolist()
+        text = "".join(prefix + " ".join(map(repr, row)) + "\n" for row in block)
+        yield text.encode("ascii")
