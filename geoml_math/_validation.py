@@ -6,6 +6,11 @@ float64 / int64 arrays.  ``TypeError`` is raised for the wrong kind of thing
 for the wrong value (a bad shape, NaN, an index out of range).  Every message
 names the argument and the shape or value that was seen.
 
+Every finite coordinate is accepted at the door; a measure whose answer
+float64 cannot hold (the area of points spread over 1e200) is refused by
+:func:`check_spread` before the work and :func:`check_representable` after
+it, naming the argument, the spread seen and the limit.
+
 Nothing here copies unless NumPy has to: callers must treat the returned
 arrays as read-only, which the tests enforce by passing read-only inputs.
 """
@@ -17,7 +22,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from geoml_math._numeric import FLOAT, INDEX
+from geoml_math._numeric import FLOAT, FLOAT_MAX, INDEX, box_spread
 
 __all__ = [
     "as_points",
@@ -28,7 +33,15 @@ __all__ = [
     "as_float",
     "as_bool_mask",
     "check_choice",
+    "check_spread",
+    "check_representable",
+    "SPREAD_LIMITS",
 ]
+
+#: The largest spread (:func:`geoml_math._numeric.box_spread`) whose square
+#: and cube float64 holds: the limits of areas and volumes.
+SPREAD_LIMITS = {1: FLOAT_MAX, 2: FLOAT_MAX**0.5, 3: FLOAT_MAX ** (1.0 / 3.0)}
+_POWER_WORDS = {1: "length", 2: "square", 3: "cube"}
 
 
 def _describe(x) -> str:
@@ -251,3 +264,72 @@ def check_choice(value, name: str, choices: Iterable[str]) -> str:
         listed = ", ".join(repr(c) for c in choices)
         raise ValueError(f"{name} must be one of {listed}, got {value!r}")
     return value
+
+
+def _spread_of(points: np.ndarray) -> float:
+    return box_spread(points)[1] if points.size else 0.0
+
+
+def check_spread(points: np.ndarray, name: str, *, power: int, what: str) -> float:
+    """Refuse coordinates spread so far that a measure of them overflows.
+
+    Parameters
+    ----------
+    points : (n, d) ndarray of float64
+        Checked coordinates (finite).
+    name : str
+        The argument's name, for messages.
+    power : {1, 2, 3}
+        What the measure grows with: 1 a length, 2 an area, 3 a volume.
+    what : str
+        The measure, for messages ("area", "signed volume").
+
+    Returns
+    -------
+    spread : float
+        The largest half-side of the points' box (0.0 with no points).
+
+    Raises
+    ------
+    ValueError
+        When ``spread ** power`` exceeds the largest float64 (1.8e308): a
+        spread beyond 1.34e154 for an area, 5.64e102 for a volume.
+    """
+    spread = _spread_of(points)
+    limit = SPREAD_LIMITS[power]
+    if spread > limit:
+        raise ValueError(
+            f"{name} spread too far for their {what}: the farthest coordinate "
+            f"lies {spread:.3g} from the centre of their box, and the {what} "
+            f"grows with its {_POWER_WORDS[power]}, which float64 holds only "
+            f"up to a spread of {limit:.3g}"
+        )
+    return spread
+
+
+def check_representable(value, points: np.ndarray, name: str, *, what: str):
+    """Refuse a computed measure that overflowed float64; return it otherwise.
+
+    Parameters
+    ----------
+    value : float or ndarray
+        The measure, computed without warnings (``np.errstate``).
+    points : (n, d) ndarray of float64
+        The coordinates it was computed from, for the message.
+    name : str
+        Their argument's name.
+    what : str
+        The measure, for messages.
+
+    Raises
+    ------
+    ValueError
+        When ``value`` holds anything but finite numbers.
+    """
+    if np.isfinite(value).all():
+        return value
+    raise ValueError(
+        f"the {what} of {name} overflows float64 (beyond {FLOAT_MAX:.3g}): "
+        f"the farthest coordinate lies {_spread_of(points):.3g} from the centre "
+        "of their box"
+    )

@@ -11,14 +11,20 @@ from itertools import chain
 
 import numpy as np
 
-from geoml_math._numeric import FLOAT, INDEX, SINGLE_VALUED_TOLERANCE
+from geoml_math._numeric import FLOAT, INDEX, SINGLE_VALUED_TOLERANCE, unit_frame
 from geoml_math._triangles import (
     fan_rows,
     triangle_areas,
     triangle_cross,
     volume_determinants,
 )
-from geoml_math._validation import as_float, as_mesh, as_points
+from geoml_math._validation import (
+    as_float,
+    as_mesh,
+    as_points,
+    check_representable,
+    check_spread,
+)
 
 __all__ = [
     "fan_triangulation",
@@ -254,6 +260,15 @@ def vertex_normals(points, triangles):
         faces (counter-clockwise seen from the front). A vertex no triangle
         uses, or whose triangles' normals cancel, gets the zero vector.
 
+    Raises
+    ------
+    ValueError
+        A bad shape, NaN or infinite coordinates, or an index out of range.
+        Every finite coordinate is supported, 1e308 and subnormals included:
+        the cross products are taken in units scaled by a power of two
+        (``_numeric.unit_frame``), so none over- or underflows unless a
+        triangle is some 1e-150 times smaller than the points' spread.
+
     See Also
     --------
     weld, point_normals
@@ -279,7 +294,7 @@ def vertex_normals(points, triangles):
 
     pts, tri = as_mesh(points, triangles)
     n, m = pts.shape[0], tri.shape[0]
-    cross = triangle_cross(pts, tri)
+    cross = triangle_cross(unit_frame(pts)[0], tri)
     # Vertex-by-triangle incidence (column t holds t's three corners) times
     # the cross products: the per-vertex sums in one compiled pass.
     # 32-bit indices when they fit, as SciPy would store them anyway: built
@@ -327,6 +342,14 @@ def area(points, triangles):
     area : float
         The sum of the triangles' areas; 0.0 with no triangles.
 
+    Raises
+    ------
+    ValueError
+        A bad shape, NaN or infinite coordinates, an index out of range, or
+        points spread so far that the area overflows float64: the farthest
+        coordinate at most 1.34e154 from the centre of the points' box (its
+        square must fit), and the sum itself at most 1.8e308.
+
     See Also
     --------
     signed_volume
@@ -346,7 +369,10 @@ def area(points, triangles):
     pts, tri = as_mesh(points, triangles)
     if tri.shape[0] == 0:
         return 0.0
-    return float(triangle_areas(pts, tri).sum())
+    check_spread(pts, "points", power=2, what="area")
+    frame, scale = unit_frame(pts)
+    total = float(triangle_areas(frame, tri).sum()) / scale / scale
+    return check_representable(total, pts, "points", what="area")
 
 
 def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
@@ -373,6 +399,14 @@ def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
         False only when some triangles project counter-clockwise and others
         clockwise, both by more than ``tolerance`` times the largest
         projected area. True for a mesh with no triangles.
+
+    Raises
+    ------
+    ValueError
+        A bad shape, NaN or infinite coordinates, an index out of range, or
+        a negative or non-finite ``tolerance``. Every finite coordinate is
+        supported: the projected areas are compared in units scaled by a
+        power of two.
 
     See Also
     --------
@@ -407,7 +441,7 @@ def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
     pts, tri = as_mesh(points, triangles)
     if tri.shape[0] == 0:
         return True
-    p0, p1, p2 = _corners(pts[:, :2], tri)
+    p0, p1, p2 = _corners(unit_frame(pts[:, :2])[0], tri)
     u = p1 - p0
     v = p2 - p0
     signed = u[:, 0] * v[:, 1] - v[:, 0] * u[:, 1]
@@ -440,6 +474,14 @@ def signed_volume(points, triangles):
         in; 0.0 with no triangles. Meaningless for a surface that is not
         closed.
 
+    Raises
+    ------
+    ValueError
+        A bad shape, NaN or infinite coordinates, an index out of range, or
+        points spread so far that the volume overflows float64: the farthest
+        coordinate at most 5.64e102 from the centre of the points' box (its
+        cube must fit), and the sum itself at most 1.8e308.
+
     See Also
     --------
     open_edges, reversed_edges
@@ -468,8 +510,11 @@ def signed_volume(points, triangles):
     pts, tri = as_mesh(points, triangles)
     if tri.shape[0] == 0:
         return 0.0
-    det = volume_determinants(pts, tri, pts.mean(axis=0))
-    return float(det.sum() / 6.0)
+    check_spread(pts, "points", power=3, what="signed volume")
+    frame, scale = unit_frame(pts)
+    det = volume_determinants(frame, tri, frame.mean(axis=0))
+    volume = float(det.sum() / 6.0) / scale / scale / scale
+    return check_representable(volume, pts, "points", what="signed volume")
 
 
 def bounding_box(points):
@@ -490,7 +535,10 @@ def bounding_box(points):
     Raises
     ------
     ValueError
-        No points (an empty set has no box), or NaN or infinite coordinates.
+        No points (an empty set has no box), NaN or infinite coordinates, or
+        a diagonal beyond the largest float64 (1.8e308; e.g. coordinates
+        from -1e308 to 1e308). The box itself is exact for every finite
+        input.
 
     Examples
     --------
@@ -501,4 +549,6 @@ def bounding_box(points):
     """
     pts = as_points(points, "points", dims=(1, 2, 3), min_rows=1)
     box = np.stack([pts.min(axis=0), pts.max(axis=0)])
-    return box, float(np.linalg.norm(box[1] - box[0]))
+    frame, scale = unit_frame(box)  # the box itself unless it over/underflows
+    d = float(np.linalg.norm(frame[1] - frame[0])) / scale
+    return box, check_representable(d, pts, "points", what="bounding-box diagonal")

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from geoml_math._numeric import FLOAT
+from geoml_math._numeric import FLOAT, FLOAT_MAX, unit_frame
 from geoml_math._validation import as_points
 
 __all__ = [
@@ -178,7 +178,9 @@ def angles_from_rotation_matrix(rotmat):
     ------
     ValueError
         If the array is not (..., 3, 3) or (..., 2, 2), is not finite, or a
-        3 x 3 matrix is not a proper rotation.
+        3 x 3 matrix is not a proper rotation (an entry beyond 1 in
+        magnitude is refused before any product is taken, so no size of
+        entry overflows).
 
     See Also
     --------
@@ -233,6 +235,7 @@ def angles_from_rotation_matrix(rotmat):
         return azimuth_from_xy(m[..., 1, 0], m[..., 1, 1])
     # one contiguous (3, 3, ...) copy: every entry below is a flat array
     c = np.ascontiguousarray(np.moveaxis(m, (-2, -1), (0, 1)))
+    _check_entries(c)
     (x0, y0, z0), (x1, y1, z1), (x2, y2, z2) = c
     err = np.zeros(x0.shape)
     for gram_minus_identity in (
@@ -248,13 +251,8 @@ def angles_from_rotation_matrix(rotmat):
     det = x2 * (y0 * z1 - z0 * y1) + y2 * (z0 * x1 - x0 * z1) + z2 * (x0 * y1 - y0 * x1)
     bad = (err > _ORTHONORMAL_TOLERANCE) | (det <= 0)
     if np.any(bad):
-        first = np.unravel_index(int(np.flatnonzero(bad)[0]), bad.shape)
-        where = f" (matrix {tuple(int(i) for i in first)})" if bad.ndim else ""
-        raise ValueError(
-            "rotmat must be a proper rotation (orthonormal within "
-            f"{_ORTHONORMAL_TOLERANCE:g}, determinant +1){where}: "
-            f"|R R^T - I| = {np.max(err[bad]):.3g}, "
-            f"det = {det[bad].flat[0]:.6g}"
+        raise _not_a_rotation(
+            bad, f"|R R^T - I| = {np.max(err[bad]):.3g}, det = {det[bad].flat[0]:.6g}"
         )
     # cos(dip) >= 0 from rows 0 and 2 (their z are -cos d sin r, cos d cos r)
     cd = np.hypot(z0, z2)
@@ -278,6 +276,29 @@ def angles_from_rotation_matrix(rotmat):
     dip = np.clip(dip, 0.0, 90.0) + 0.0
     rake = rake + 0.0
     return _scalar_or_array(az), _scalar_or_array(dip), _scalar_or_array(rake)
+
+
+def _check_entries(c: np.ndarray) -> None:
+    """Refuse (3, 3, ...) matrices with an entry beyond 1: no rotation has
+    one, and their squares could overflow the orthonormality test."""
+    size = np.abs(c).max(axis=(0, 1))
+    bad = size > 1.0 + _ORTHONORMAL_TOLERANCE
+    if np.any(bad):
+        raise _not_a_rotation(
+            bad,
+            f"it holds an entry of magnitude {float(size[bad].flat[0]):.6g}, "
+            "and a rotation's entries lie within [-1, 1]",
+        )
+
+
+def _not_a_rotation(bad: np.ndarray, why: str) -> ValueError:
+    """The error for the matrices flagged in ``bad``, naming the first."""
+    first = np.unravel_index(int(np.flatnonzero(bad)[0]), bad.shape)
+    where = f" (matrix {tuple(int(i) for i in first)})" if bad.ndim else ""
+    return ValueError(
+        "rotmat must be a proper rotation (orthonormal within "
+        f"{_ORTHONORMAL_TOLERANCE:g}, determinant +1){where}: {why}"
+    )
 
 
 def azimuth_from_xy(x, y):
@@ -364,7 +385,10 @@ def rotation_matrix_from_points(points):
     Raises
     ------
     ValueError
-        If points is not (n, 3) with n >= 3, or not finite.
+        If points is not (n, 3) with n >= 3, or not finite. Every finite
+        coordinate is supported (1e308 and subnormals included): the axes
+        are taken in units scaled by a power of two, which they do not
+        depend on.
 
     See Also
     --------
@@ -390,8 +414,12 @@ def rotation_matrix_from_points(points):
            [0., 0., 1.]])
     """
     pts = as_points(points, "points", min_rows=3)
-    centred = pts - pts.mean(axis=0)
-    _, _, vt = np.linalg.svd(centred, full_matrices=True)
+    frame = unit_frame(pts)[0]
+    centred = frame - frame.mean(axis=0)
+    try:
+        _, _, vt = np.linalg.svd(centred, full_matrices=True)
+    except np.linalg.LinAlgError as exc:  # pragma: no cover - finite input
+        raise ValueError(f"points have no principal axes: {exc}") from None
     axes = vt[[1, 0, 2]].copy()
     biggest = np.argmax(np.abs(axes), axis=1)
     signs = np.sign(axes[np.arange(3), biggest])
@@ -417,7 +445,11 @@ def vector_product(vec1, vec2):
     Raises
     ------
     ValueError
-        If either is not (3,) or (n, 3), or the row counts differ.
+        If either is not (3,) or (n, 3), the row counts differ, or a product
+        would overflow float64: the largest component of a row of ``vec1``
+        times that of the paired row of ``vec2`` must stay within 9e307 (half
+        the largest float64, as each component is a difference of two such
+        products).
 
     Examples
     --------
@@ -439,8 +471,26 @@ def vector_product(vec1, vec2):
             f"vec1 and vec2 must have the same number of rows, got shapes "
             f"{a.shape} and {b.shape}"
         )
+    _check_products(a, b)
     out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=FLOAT)
     out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
     out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
     out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     return out
+
+
+def _check_products(a: np.ndarray, b: np.ndarray) -> None:
+    """Refuse rows whose cross product could overflow float64."""
+    with np.errstate(over="ignore"):
+        bound = np.abs(a).max(axis=-1) * np.abs(b).max(axis=-1)
+    bad = np.atleast_1d(bound > 0.5 * FLOAT_MAX)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        ra = float(np.abs(a if a.ndim == 1 else a[row]).max())
+        rb = float(np.abs(b if b.ndim == 1 else b[row]).max())
+        raise ValueError(
+            f"vec1 and vec2 are too large to multiply: in row {row} their "
+            f"largest components are {ra:.3g} and {rb:.3g}, whose product "
+            f"must stay within {0.5 * FLOAT_MAX:.3g} for the cross product to "
+            "fit float64"
+        )
