@@ -239,9 +239,10 @@ def check_not_source(path, source) -> None:
         except OSError:  # either missing: not the same file
             same = False
     if same:
+        other = "" if out == src else f" {src} by another name"
         raise ValueError(
-            f"{out}: is the input file {src}; refusing to overwrite the input "
-            "file, write to another path"
+            f"{out}: is the input file{other}; refusing to overwrite the input, "
+            "write to another path"
         )
 
 
@@ -315,6 +316,12 @@ def atomic_output(path, *, source=None) -> Iterator[Path]:
     it into an exception.  A process killed outright (SIGKILL, power loss)
     may leave its temporary behind; it is never reused or opened again, so a
     later write is not disturbed, and it may be deleted.
+
+    The destination is replaced, not written into: a hard link to the old
+    file elsewhere keeps the old data, and the new file has the old one's
+    permission bits but the writer's owner and group.  The destination's
+    directory must let the writer create files in it.  The checks (link,
+    kind of file, input) are made when the block starts.
     """
     path = checked_path(path, "path")
     check_not_source(path, source)
