@@ -12,6 +12,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import textwrap
 
 import geoml_math.adapters as adapters
@@ -20,6 +21,8 @@ import pytest
 from geoml_math.adapters import _files, _paths
 from geoml_math.adapters._files import atomic_output, read_mesh, write_mesh
 from geoml_math.adapters._paths import check_not_source
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tests._meshes import box
 from tests.conftest import FIXTURES
@@ -511,3 +514,25 @@ def test_disk_full_check_an_error_that_is_not_the_systems_passes_unchanged(
             with open(tmp, "rb") as stream:
                 stream.write(b"x")
     assert list(tmp_path.iterdir()) == []
+
+
+_NAME_BYTES = st.binary(min_size=1, max_size=255).filter(
+    lambda b: b"\0" not in b and b"/" not in b
+)
+
+
+@settings(max_examples=25, deadline=None)
+@given(name=_NAME_BYTES)
+def test_long_output_name_any_valid_name_round_trips_and_leaves_nothing(name):
+    pts, tri = box()
+    with tempfile.TemporaryDirectory() as directory:
+        out = os.path.join(os.fsencode(directory), name)
+        if name in (b".", b".."):
+            with pytest.raises(ValueError, match="is a directory"):
+                write_mesh(out, pts, tri, format="stl")
+            assert os.listdir(directory) == []
+            return
+        written = write_mesh(out, pts, tri, format="stl")
+        assert os.listdir(os.fsencode(directory)) == [name]
+        back_pts, back_tri = read_mesh(written, format="stl")
+        np.testing.assert_array_equal(back_pts[back_tri], pts[tri])
