@@ -46,7 +46,7 @@ ALLOWED = {
     "top": {"floor", "adapters", "geometry", "tf", "interpolate", "rbf", "top"},
 }
 #: Top-level private modules that sit on top rather than on the floor.
-TOP_PRIVATE = re.compile(r"^(_report|_cli_\w+|_plot_\w+|__main__)$")
+TOP_PRIVATE = re.compile(r"^(_report|_loading|_cli_\w+|_plot_\w+|__main__)$")
 TOP_PUBLIC = {"plot", "testing", "cli", "validate"}
 
 #: Foreign library -> the layers (or top-level modules) that may import it.
