@@ -29,6 +29,7 @@ import numpy as np
 from geoml_math._numeric import FLOAT, INDEX
 
 from ._dxf_entities import polymesh_quads
+from ._dxf_raw import parse_dxf
 from ._dxf_tags import WINDOW, Tags, check_values, parse_ints, scan_tags
 
 __all__ = ["read_fast", "read_tags", "file_handles"]
@@ -46,7 +47,8 @@ _SECTIONS += (b"THUMBNAILIMAGE", b"ACDSDATA")
 
 
 def _section(tags: Tags, zeros: np.ndarray, names: np.ndarray, name: bytes):
-    """The tag range ``[a, b)`` of the one section named ``name``, or None.
+    """The tag range ``[a, b)`` of the one section named ``name``, and
+    whether the file has sections other than it and HEADER; or None.
 
     None too unless the file is sections and nothing else (``0 SECTION``,
     ``2`` a known name, ..., ``0 ENDSEC``; then ``0 EOF``), each name once,
@@ -77,7 +79,8 @@ def _section(tags: Tags, zeros: np.ndarray, names: np.ndarray, name: bytes):
     hit = np.flatnonzero(keys == name)
     if hit.size != 1:
         return None
-    return int(sec[hit[0]]) + 2, int(ends[hit[0]])
+    others = bool(np.isin(keys, (b"HEADER", name), invert=True).any())
+    return int(sec[hit[0]]) + 2, int(ends[hit[0]]), others
 
 
 def _header_ok(tags: Tags, a: int, b: int) -> bool:
@@ -137,7 +140,7 @@ def read_tags(path, tags: Tags, *, wanted=None, inserts=True, progress=None):
     rows, values, nonfinite = check_values(path, tags)
     if nonfinite:
         return None
-    out = _read_entities(tags, rows, values, wanted, inserts)
+    out = _read_entities(path, tags, rows, values, wanted, inserts)
     if progress is not None and out is not None:
         progress("parsing", total, total)
         progress("entities", len(out[3]), len(out[3]))
@@ -150,7 +153,7 @@ def file_handles(tags: Tags) -> set[str]:
     return {tags.text(int(i)).decode("latin-1").strip().upper() for i in rows}
 
 
-def _read_entities(tags, frows, fvals, wanted, inserts):
+def _read_entities(path, tags, frows, fvals, wanted, inserts):
     code = tags.code
     zeros = np.flatnonzero(code == 0)
     names = tags.keys(zeros, 9)
@@ -162,7 +165,7 @@ def _read_entities(tags, frows, fvals, wanted, inserts):
     bounds = _section(tags, zeros, names, b"ENTITIES")
     if bounds is None:
         return None
-    a, b = bounds
+    a, b, others = bounds
     inside = (zeros >= a) & (zeros < b)
     ent, kind = zeros[inside], names[inside]
     if ent.size == 0 or ent[0] != a:
@@ -214,7 +217,32 @@ def _read_entities(tags, frows, fvals, wanted, inserts):
     take = mine[keep[mine]]
     if take.size == 0:
         return None
+    if others and not _rest_loads(path, tags, a, b):
+        return None
     return _assemble(take, is_face, corners, n_corner, parts, lay_keys, han_keys)
+
+
+def _rest_loads(path, tags: Tags, a: int, b: int) -> bool:
+    """Whether ezdxf loads the file with its ENTITIES section emptied.
+
+    What ezdxf refuses outside the entities (a table record without its
+    subclass marker, a layout pointing at the wrong object, a broken
+    BLOCKS structure) is ezdxf's own judgement, so ezdxf is asked, on the
+    rest of the file only: a few thousand tags, some 10 ms for what ezdxf
+    writes around the entities.  A refusal declines; ezdxf then reads the
+    whole file and says what is wrong.
+    """
+    buf = tags.buf
+    lo = int(tags.start[a - 1] + tags.width[a - 1])  # the end of "ENTITIES"
+    lo += 2 if buf[lo] == 13 else 1
+    hi = int(tags.start[b - 1] + tags.width[b - 1])  # the last value inside
+    hi += 2 if buf[hi] == 13 else 1
+    rest = buf[:lo].tobytes() + buf[hi:].tobytes()
+    try:
+        parse_dxf(path, rest, False, None)
+    except ValueError:
+        return False
+    return True
 
 
 def _one_per_entity(tags, sub, eid, a, c, n):

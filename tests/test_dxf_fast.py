@@ -324,35 +324,37 @@ def _bases(tmp_path):
     return [p.read_bytes() for p in out]
 
 
-def _entities_section(data: bytes) -> bytes | None:
-    at = data.find(b"\nENTITIES")
-    end = data.find(b"\nENDSEC", at)
-    return data[at:end] if at >= 0 and end >= 0 else None
-
-
 def test_mutated_files_never_read_differently(tmp_path):
-    """Identical arrays, or the fast path declined; where the fast path read
-    a file ezdxf refuses, the damage is outside the ENTITIES section (a
-    broken table) and the fast path read what the undamaged file holds."""
+    """Identical arrays, or the fast path declined: never a file read fast
+    that ezdxf refuses, wherever the damage lies (a broken table, a layout
+    pointing at the wrong object, the section structure)."""
     n = int(os.environ.get("GEOML_DXF_FUZZ", "30"))
     rng = random.Random(20261220)
     bases = _bases(tmp_path)
-    seen = {"fast": 0, "declined": 0, "error": 0, "elsewhere": 0}
+    seen = {"fast": 0, "declined": 0, "error": 0}
     for t in range(n):
-        base = rng.choice(bases)
-        data = _mutate(base, rng)
+        data = _mutate(rng.choice(bases), rng)
         path = tmp_path / f"m{t % 4}.dxf"
         path.write_bytes(data)
         try:
             seen[compare(path)] += 1
         except AssertionError as exc:
-            (tmp_path / "base.dxf").write_bytes(base)
-            same = _entities_section(data) == _entities_section(base)
-            if same and "fast path read it, ezdxf said" in str(exc):
-                got = _dxf.read_dxf(path)
-                assert _same(got, _dxf.read_dxf(tmp_path / "base.dxf"))
-                seen["elsewhere"] += 1
-                continue
             raise AssertionError(f"mutation {t}: {exc}") from None
     assert seen["fast"] > 0
     print(seen)
+
+
+@pytest.mark.parametrize(
+    "old,new",
+    [
+        (b"100\nAcDbLinetypeTableRecord\n", b""),  # a record's subclass gone
+        (b"  2\n*Model_Space\n", b""),  # the modelspace block unnamed
+    ],
+)
+def test_damage_outside_the_entities_declines(tmp_path, old, new):
+    data = _write(tmp_path / "a.dxf", "3dface", "R2000", seed=5).read_bytes()
+    assert old in data
+    path = tmp_path / "b.dxf"
+    path.write_bytes(data.replace(old, new, 1))
+    assert read_fast(path, path.read_bytes()) is None
+    assert compare(path) == "declined"
