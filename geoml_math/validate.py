@@ -24,25 +24,24 @@ from typing import NamedTuple
 
 import numpy as np
 
+from geoml_math._loading import layer_meshes, load_surface
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
-from geoml_math._triangles import (
-    degenerate_triangles,
-    pieces,
-    triangle_areas,
-    volume_determinants,
-)
 from geoml_math._validation import as_mesh
+from geoml_math.adapters._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED
 from geoml_math.geometry import bounding_box, single_valued
-from geoml_math.geometry._edges import (
-    EdgeTable,
-    EdgeValence,
-    edge_table,
-    edge_valence_counts,
+from geoml_math.geometry._defects import (
+    PieceMeasures,
+    defect_locations,
+    piece_measures,
 )
 from geoml_math.geometry._intersect import crossing_pairs
-from geoml_math.geometry._repair import twin_groups
-from geoml_math.geometry._slivers import AREA_RATIO, MIN_ANGLE, sliver_faces
-from geoml_math.geometry._weld import check_precision, weld_groups
+from geoml_math.geometry._slivers import (
+    AREA_RATIO,
+    MIN_ANGLE,
+    check_sliver_thresholds,
+    sliver_faces,
+)
+from geoml_math.geometry._weld import check_precision
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -51,7 +50,9 @@ __all__ = [
     "Defect",
     "ComponentReport",
     "SurfaceReport",
+    "FileReport",
     "validate",
+    "validate_file",
 ]
 
 #: The version of the JSON written by :meth:`SurfaceReport.to_json` and
@@ -115,90 +116,6 @@ class Defect(NamedTuple):
     code: str
     count: int
     message: str
-
-
-class DefectLocations(NamedTuple):
-    """Where a mesh's defects are, on one welding: :func:`defect_locations`.
-
-    With ``m`` triangles and ``g`` welded vertices; edge ids are those of
-    ``edges`` (:func:`~geoml_math.geometry._edges.edge_table`).
-    """
-
-    #: (g, 3) float64: each welded vertex (the first point of its group).
-    vertices: np.ndarray
-    #: (m, 3) int64: the triangles on the welded vertices.
-    welded: np.ndarray
-    #: The edge table of ``welded``.
-    edges: EdgeTable
-    #: (k,) int64: ids of the undirected edges on one triangle.
-    open_edges: np.ndarray
-    #: The edges on three, four and five or more triangles
-    #: (:func:`~geoml_math.geometry._edges.edge_valence_counts`), as pairs of
-    #: welded vertices (rows of ``vertices``).
-    valence: EdgeValence
-    #: (k,) int64: one half-edge per directed edge walked more than once
-    #: the same way (its first in input order), ascending.
-    reversed_half_edges: np.ndarray
-    #: (m,) bool: two corners on one welded vertex.
-    degenerate: np.ndarray
-    #: (m,) bool: non-degenerate, on the same three welded vertices as
-    #: another triangle, either orientation.
-    twinned: np.ndarray
-    #: The number of groups of twinned triangles.
-    twin_groups: int
-    #: The number of pieces (connected through shared welded vertices).
-    pieces: int
-    #: (m,) int64: the piece of each triangle, in order of first triangle.
-    labels: np.ndarray
-
-
-def _valence_counts(found: DefectLocations) -> dict[str, int]:
-    """Non-manifold edges by valence: ``{"3": ..., "4": ..., "5+": ...}``."""
-    v = found.valence
-    return {"3": int(v.on_3), "4": int(v.on_4), "5+": int(v.on_5_or_more)}
-
-
-def defect_locations(
-    points: np.ndarray, triangles: np.ndarray, precision: int
-) -> DefectLocations:
-    """Every defect of a validated mesh, located on one welding.
-
-    The one home of what ``geoml-math check`` counts and what
-    :func:`geoml_math.plot.plot_defects` draws: pass ``as_mesh`` output and
-    a checked ``precision``.
-
-    Examples
-    --------
-    >>> pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
-    >>> found = defect_locations(pts, np.array([[0, 1, 2], [0, 1, 2]]), 6)
-    >>> found.reversed_half_edges.tolist(), int(found.twinned.sum())
-    ([0, 1, 2], 2)
-    """
-    group, first = weld_groups(points, precision)
-    welded = group[triangles]
-    n = first.size
-    table = edge_table(welded, n)
-    # A directed edge walked more than once the same way: its first half-edge
-    # in input order (one per directed edge, as edge_defects counts).
-    repeated = np.flatnonzero(table.directed_count > 1)
-    dkey = table.edge[repeated] * 2 + ~table.forward[repeated]
-    _, first_half = np.unique(dkey, return_index=True)
-    degenerate = degenerate_triangles(welded)
-    twinned, twin_first = twin_groups(welded, degenerate, n)
-    count, labels = pieces(welded, n)
-    return DefectLocations(
-        vertices=points[first],
-        welded=welded,
-        edges=table,
-        open_edges=np.flatnonzero(table.edge_count == 1),
-        valence=edge_valence_counts(points[first], welded, precision=None),
-        reversed_half_edges=repeated[np.sort(first_half)],
-        degenerate=degenerate,
-        twinned=twinned,
-        twin_groups=int(twin_first.size),
-        pieces=int(count),
-        labels=np.asarray(labels, dtype=INDEX),
-    )
 
 
 @dataclass(frozen=True)
@@ -391,59 +308,25 @@ class SurfaceReport:
         }
 
 
-def _per_triangle_any(flags_half: np.ndarray, m: int) -> np.ndarray:
-    """(m,) bool: any of a triangle's three half-edges flagged."""
-    return flags_half.reshape(m, 3).any(axis=1)
-
-
-def _component_reports(
-    vertices: np.ndarray,
-    triangles: np.ndarray,
-    labels: np.ndarray,
-    count: int,
-    crossing: np.ndarray | None = None,
-    table: EdgeTable | None = None,
+def component_reports(
+    found: PieceMeasures, looked: bool
 ) -> tuple[ComponentReport, ...]:
-    """One :class:`ComponentReport` per piece of a triangulation.
-
-    ``triangles`` index ``vertices`` (welded, where coincident vertices
-    should count as one); ``labels`` and ``count`` are its
-    :func:`~geoml_math._triangles.pieces`; ``crossing`` the (k, 2) pairs of
-    crossing triangles, None when not looked for; ``table`` the
-    :func:`~geoml_math.geometry._edges.edge_table` of ``triangles`` when
-    the caller has it.
-    """
-    m = triangles.shape[0]
-    if m == 0:
-        return ()
-    if table is None:
-        table = edge_table(triangles, vertices.shape[0])
-    valence = table.edge_count[table.edge].reshape(m, 3)
-
-    def per_piece(flags):
-        return np.bincount(labels, weights=flags.any(axis=1), minlength=count) > 0
-
-    is_open, crowded = per_piece(valence == 1), per_piece(valence > 2)
-    unwound = per_piece((table.directed_count > 1).reshape(m, 3))
-    crossed = np.zeros(count, dtype=bool)
-    if crossing is not None:
-        crossed[labels[crossing.reshape(-1)]] = True
-    signed, areas = _centred_measures(vertices, triangles, labels, count)
-    sizes = np.bincount(labels, minlength=count)
+    """The :class:`ComponentReport` of each piece measured; ``looked``: whether
+    crossings were looked for."""
     out = []
-    for i in range(count):
-        flags = (is_open[i], crowded[i], unwound[i], crossed[i])
-        reasons = tuple(r for r, bad in zip(NO_VOLUME_REASONS, flags) if bad)
-        vol = None if reasons else float(signed[i])
+    flags = np.column_stack([found.open, found.crowded, found.unwound, found.crossed])
+    for i in range(found.sizes.size):
+        reasons = tuple(r for r, bad in zip(NO_VOLUME_REASONS, flags[i]) if bad)
+        vol = None if reasons else float(found.signed_volume[i])
         out.append(
             ComponentReport(
                 index=i,
-                triangles=int(sizes[i]),
-                closed=not is_open[i],
-                manifold=not crowded[i],
-                consistently_wound=not unwound[i],
-                self_intersecting=None if crossing is None else bool(crossed[i]),
-                area=float(areas[i]),
+                triangles=int(found.sizes[i]),
+                closed=not flags[i, 0],
+                manifold=not flags[i, 1],
+                consistently_wound=not flags[i, 2],
+                self_intersecting=bool(flags[i, 3]) if looked else None,
+                area=float(found.area[i]),
                 volume=None if vol is None else abs(vol),
                 signed_volume=vol,
                 no_volume=reasons,
@@ -452,31 +335,17 @@ def _component_reports(
     return tuple(out)
 
 
-def _centred_measures(vertices, triangles, labels, count):
-    """(signed volume, area) per piece, the volume centred on the mean of
-    the vertices the piece's triangles use (so unused vertices shift
-    nothing; an area needs no centre, its edge vectors are differences)."""
-    used = np.unique(triangles)
-    vertex_piece = np.empty(vertices.shape[0], dtype=INDEX)
-    for k in range(3):
-        vertex_piece[triangles[:, k]] = labels
-    piece_of = vertex_piece[used]
-    n_used = np.bincount(piece_of, minlength=count)
-    centre = (
-        np.column_stack(
-            [
-                np.bincount(piece_of, weights=vertices[used, k], minlength=count)
-                for k in range(3)
-            ]
-        )
-        / np.maximum(n_used, 1)[:, None]
-    )
-    det = volume_determinants(vertices, triangles, centre[labels])
-    area = triangle_areas(vertices, triangles)
-    return (
-        np.bincount(labels, weights=det, minlength=count) / 6.0,
-        np.bincount(labels, weights=area, minlength=count),
-    )
+#: The phases of :func:`validate`, in order, as its ``progress`` names them.
+PHASES = ("weld", "edges", "slivers", "intersections", "components")
+
+
+def _phases(progress):
+    """``step(phase)`` calling ``progress(phase, done, total)`` over
+    :data:`PHASES` (``step(None)``: all done); a no-op without progress."""
+    n = len(PHASES)
+    if progress is None:
+        return lambda phase: None
+    return lambda p: progress(p or PHASES[-1], n if p is None else PHASES.index(p), n)
 
 
 def validate(
@@ -488,6 +357,7 @@ def validate(
     min_angle=MIN_ANGLE,
     min_edge=None,
     intersections=True,
+    progress=None,
 ) -> SurfaceReport:
     """Validate a triangulated surface: its defects, components and volume.
 
@@ -510,6 +380,10 @@ def validate(
         exact predicates on centred coordinates; about a second per million
         triangles).  Without, ``crossing_pairs`` is None and a volume is
         given without that check.
+    progress : callable, optional
+        Called as ``progress(phase, done, total)`` as each phase of
+        :data:`PHASES` begins (``done`` phases finished of ``total``), and
+        once more with ``done == total`` at the end.
 
     Returns
     -------
@@ -545,13 +419,15 @@ def validate(
     """
     pts, tri = as_mesh(points, triangles)
     precision = check_precision(precision)
-    found = defect_locations(pts, tri, precision)
+    step = _phases(progress)
+    found = defect_locations(pts, tri, precision, progress=step)
     m = tri.shape[0]
     box, diagonal = None, 0.0
     if m:
         used = found.vertices[np.unique(found.welded)]
         box, diagonal = bounding_box(used)
         box = np.asarray(box, dtype=FLOAT)
+    step("slivers")
     slivers = sliver_faces(
         pts,
         tri,
@@ -560,11 +436,19 @@ def validate(
         min_edge=min_edge,
         precision=precision,
     )
+    step("intersections")
     pairs = crossing_pairs(pts, tri, precision=precision) if intersections else None
-    comps = _component_reports(
-        found.vertices, found.welded, found.labels, found.pieces, pairs, found.edges
-    )
-    return SurfaceReport(
+    step("components")
+    comps = ()
+    if m:
+        comps = component_reports(
+            piece_measures(
+                found.vertices, found.welded, found.labels, found.pieces, pairs,
+                found.edges,
+            ),
+            pairs is not None,
+        )  # fmt: skip
+    report = SurfaceReport(
         vertices=int(pts.shape[0]),
         welded_vertices=int(np.unique(found.welded).size) if m else 0,
         triangles=int(m),
@@ -575,10 +459,137 @@ def validate(
         twinned_faces=int(found.twinned.sum()),
         sliver_faces=np.flatnonzero(slivers.sliver).astype(INDEX, copy=False),
         crossing_pairs=pairs,
-        edge_valence=_valence_counts(found),
+        edge_valence=found.valence.counts(),
         components=comps,
         single_valued=bool(single_valued(pts, tri)),
         area=float(sum(c.area for c in comps)),
         box=box,
         diagonal=float(diagonal),
     )
+    step(None)
+    return report
+
+
+@dataclass(frozen=True, eq=False)
+class FileReport:
+    """What :func:`validate_file` found in one file; plain values, picklable."""
+
+    #: The file, as given.
+    file: str
+    #: ``"dxf"``, ``"obj"``, ``"ply"``, ``"stl"`` or ``"off"``.
+    format: str
+    #: DXF: ``{type: {"entities": e, "faces": f}}`` per entity type read, in
+    #: file order; None for other formats.
+    entities: dict | None
+    #: The whole file's surface.
+    report: SurfaceReport
+    #: DXF: layer name -> the report of that layer alone (its triangles and
+    #: the vertices they use), layers in order of their first triangle; None
+    #: for other formats.
+    layers: dict[str, SurfaceReport] | None
+
+
+def validate_file(
+    path,
+    *,
+    layers=None,
+    precision=DEFAULT_PRECISION,
+    intersections=True,
+    area_ratio=AREA_RATIO,
+    min_angle=MIN_ANGLE,
+    min_edge=None,
+    max_insert_depth=MAX_INSERT_DEPTH,
+    max_inserted=MAX_INSERTED,
+    progress=None,
+) -> FileReport:
+    """Read a surface file and validate it, and each of its layers.
+
+    What ``geoml-math check`` does for one file, as a module-level function
+    of plain arguments returning a picklable value: it can be mapped over
+    many paths in processes or on a Dask cluster.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A DXF, OBJ, PLY, STL or OFF file (by its suffix).
+    layers : str or sequence of str, optional
+        DXF only: validate only these layers (matched ignoring case).
+    precision, intersections, area_ratio, min_angle, min_edge
+        As for :func:`validate`.
+    max_insert_depth, max_inserted : int
+        DXF only: the bounds on INSERTs of
+        :func:`geoml_math.adapters.read_dxf` (a deeper chain, or more
+        entities brought in, is a ValueError).
+    progress : callable, optional
+        Called as ``progress(stage, done, total)``: the reader's stages, then
+        :func:`validate`'s phases for the whole file, then ``"layers"``
+        (layers done of the file's layers).
+
+    Returns
+    -------
+    FileReport
+        ``file``, ``format``, ``entities``, ``report`` (the whole file) and
+        ``layers`` (a :class:`SurfaceReport` per layer, or None).
+
+    Raises
+    ------
+    ValueError
+        If an option is invalid (before the file is read), or the file cannot
+        be read (the reader's message names the file).
+    FileNotFoundError
+        If there is no such file.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from geoml_math.adapters import write_dxf
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "tri.dxf"
+    >>> _ = write_dxf(out, [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])
+    >>> found = validate_file(out)
+    >>> found.format, found.report.triangles, found.report.open_edges
+    ('dxf', 1, 3)
+    >>> list(found.layers)
+    ['0']
+    """
+    # The options checked before a large file is read, not after.
+    area_ratio, min_angle, min_edge, precision = check_sliver_thresholds(
+        area_ratio, min_angle, min_edge, check_precision(precision)
+    )
+    options = {
+        "precision": precision,
+        "intersections": bool(intersections),
+        "area_ratio": area_ratio,
+        "min_angle": min_angle,
+        "min_edge": min_edge,
+    }
+    loaded = load_surface(
+        path,
+        layers=layers,
+        progress=progress,
+        max_insert_depth=max_insert_depth,
+        max_inserted=max_inserted,
+    )
+    report = validate(loaded.points, loaded.triangles, progress=progress, **options)
+    per_layer = None
+    if loaded.layers is not None:
+        per_layer = _layer_reports(loaded, options, progress)
+    return FileReport(
+        file=str(path),
+        format=loaded.format,
+        entities=loaded.entity_counts,
+        report=report,
+        layers=per_layer,
+    )
+
+
+def _layer_reports(loaded, options, progress) -> dict[str, SurfaceReport]:
+    """A :class:`SurfaceReport` per layer of a loaded DXF surface."""
+    out = {}
+    meshes = list(layer_meshes(loaded))
+    for k, (name, pts, tri) in enumerate(meshes):
+        if progress is not None:
+            progress("layers", k, len(meshes))
+        out[name] = validate(pts, tri, **options)
+    if progress is not None:
+        progress("layers", len(meshes), len(meshes))
+    return out

@@ -208,3 +208,111 @@ def test_the_schema_check_refuses_what_the_schema_does_not_allow():
     ):
         with pytest.raises(AssertionError):
             check_schema(bad, schema["$defs"]["report"], schema)
+
+
+# --------------------------------------------------------------------------
+# validate_file and progress
+# --------------------------------------------------------------------------
+
+
+def _same_report(a, b):
+    """Two reports equal field by field (floats bit for bit)."""
+    assert a.to_json() == b.to_json()
+    np.testing.assert_array_equal(a.sliver_faces, b.sliver_faces)
+
+
+@pytest.mark.parametrize(
+    "name", ["constructed/sheet_two_layers.dxf", "real/3dface.dxf", "real/104.dxf"]
+)
+def test_validate_file_is_validate_on_the_file_and_on_each_layer(name):
+    from geoml_math._loading import layer_meshes, load_surface
+    from geoml_math.validate import validate_file
+
+    path = FIXTURES / name
+    found = validate_file(path, intersections=True)
+    loaded = load_surface(path)
+    assert (found.file, found.format) == (str(path), "dxf")
+    assert found.entities == loaded.entity_counts
+    _same_report(found.report, validate(loaded.points, loaded.triangles))
+    expected = {n: validate(p, t) for n, p, t in layer_meshes(loaded)}
+    assert list(found.layers) == list(expected)
+    for n in expected:
+        _same_report(found.layers[n], expected[n])
+
+
+def test_validate_file_of_a_file_without_layers():
+    from geoml_math.validate import validate_file
+
+    found = validate_file(FIXTURES / "constructed" / "cube_hole.obj", precision=5)
+    assert found.format == "obj" and found.layers is None and found.entities is None
+    assert found.report.open_edges > 0
+
+
+def test_a_file_report_survives_pickling():
+    import pickle
+
+    from geoml_math.validate import FileReport, validate_file
+
+    found = validate_file(FIXTURES / "constructed" / "sheet_two_layers.dxf")
+    back = pickle.loads(pickle.dumps(found))
+    assert isinstance(back, FileReport)
+    assert (back.file, back.format, back.entities) == (
+        found.file,
+        found.format,
+        found.entities,
+    )
+    _same_report(back.report, found.report)
+    assert list(back.layers) == list(found.layers)
+    for n in found.layers:
+        _same_report(back.layers[n], found.layers[n])
+    # The function itself pickles by reference (for process pools, Dask).
+    assert pickle.loads(pickle.dumps(validate_file)) is validate_file
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        found.file = "other"
+
+
+def test_validate_file_checks_its_options_before_reading():
+    from geoml_math.validate import validate_file
+
+    missing = FIXTURES / "no_such_file.dxf"
+    with pytest.raises(ValueError, match="precision"):
+        validate_file(missing, precision=101)
+    with pytest.raises(ValueError, match="min_angle"):
+        validate_file(missing, min_angle=90)
+    with pytest.raises(FileNotFoundError):
+        validate_file(missing)
+
+
+def test_validate_file_passes_the_insert_bounds(tmp_path):
+    from test_loading import _nested_inserts
+
+    from geoml_math.validate import validate_file
+
+    path = tmp_path / "deep.dxf"
+    _nested_inserts(path, 4)
+    assert validate_file(path).report.triangles == 1
+    with pytest.raises(ValueError, match="INSERT"):
+        validate_file(path, max_insert_depth=2)
+
+
+def test_validate_reports_its_phases_in_order():
+    from geoml_math.validate import PHASES
+
+    calls = []
+    validate(*box(), progress=lambda *a: calls.append(a))
+    n = len(PHASES)
+    assert calls == [(p, i, n) for i, p in enumerate(PHASES)] + [(PHASES[-1], n, n)]
+
+
+def test_validate_file_reports_reading_checking_and_layers():
+    from geoml_math.validate import PHASES, validate_file
+
+    calls = []
+    validate_file(
+        FIXTURES / "constructed" / "sheet_two_layers.dxf",
+        progress=lambda *a: calls.append(a),
+    )
+    stages = list(dict.fromkeys(c[0] for c in calls))
+    assert set(PHASES) <= set(stages)
+    assert stages.index("weld") < stages.index("layers")
+    assert calls[-1][0] == "layers" and calls[-1][1] == calls[-1][2]

@@ -462,6 +462,10 @@ class EdgeValence(NamedTuple):
     #: (on_5_or_more,) int64: how many triangles each of those is on.
     valence_5_or_more: np.ndarray
 
+    def counts(self) -> dict[str, int]:
+        """The three counts as ``{"3": ..., "4": ..., "5+": ...}``."""
+        return {"3": int(self.on_3), "4": int(self.on_4), "5+": int(self.on_5_or_more)}
+
 
 def edge_valence_counts(points, triangles, *, precision=DEFAULT_PRECISION):
     """The edges shared by more than two triangles, by how many share them.
@@ -512,7 +516,12 @@ def edge_valence_counts(points, triangles, *, precision=DEFAULT_PRECISION):
     (1, 1, 0, [[0, 1]], [[2, 6]])
     """
     tri, n = _welded_for_counting(points, triangles, precision)
-    table = edge_table(tri, n)
+    return valence_of_table(edge_table(tri, n))
+
+
+def valence_of_table(table: EdgeTable) -> EdgeValence:
+    """:func:`edge_valence_counts` of an :func:`edge_table` (the edges as
+    its vertex pairs)."""
     count = table.edge_count
     count = np.where(table.vertices[:, 0] == table.vertices[:, 1], 0, count)
     kinds = [table.vertices[count == 3], table.vertices[count == 4]]

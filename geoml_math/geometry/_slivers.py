@@ -81,7 +81,10 @@ class Slivers(NamedTuple):
     cap: np.ndarray
 
 
-def _thresholds(area_ratio, min_angle, min_edge, precision):
+def check_sliver_thresholds(area_ratio, min_angle, min_edge, precision):
+    """(area_ratio, min_angle, min_edge, precision) checked, ``min_edge``
+    defaulted to ten units of the weld's last place; ValueError naming the
+    argument otherwise."""
     if precision is not None:
         precision = check_precision(precision)
     area_ratio = as_float(area_ratio, "area_ratio", nonnegative=True)
@@ -160,7 +163,7 @@ def sliver_faces(
     >>> s.sliver.tolist(), s.collinear.tolist(), s.cap.tolist()
     ([False, True, True], [False, False, True], [False, True, True])
     """
-    area_ratio, min_angle, min_edge, precision = _thresholds(
+    area_ratio, min_angle, min_edge, precision = check_sliver_thresholds(
         area_ratio, min_angle, min_edge, precision
     )
     pts, tri = as_mesh(points, triangles)
@@ -320,7 +323,7 @@ def drop_slivers(
     >>> out.split, open_edges(pts, tri), open_edges(pts, out.triangles)
     (1, 4, 4)
     """
-    area_ratio, min_angle, min_edge, precision = _thresholds(
+    area_ratio, min_angle, min_edge, precision = check_sliver_thresholds(
         area_ratio, min_angle, min_edge, precision
     )
     pts, tri = as_mesh(points, triangles)
