@@ -45,6 +45,8 @@ def pytest_configure(config):
 SLOW_MODULES = {"test_project.py", "test_imports.py", "test_dask.py"}
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_stale_temporary_is_removed_when_the_cli_is_terminated_mid_write",
+    "test_stale_temporary_from_a_sigkilled_write_does_not_trip_a_later_write",
     "test_a_reversed_triangle_is_another_surface",
     "test_renumbered_reordered_rotated_is_the_same_surface",
     "test_the_xla_kernels_for_large_batches_match_the_plain_ones",
