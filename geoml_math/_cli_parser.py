@@ -12,9 +12,19 @@ import argparse
 import math
 
 from geoml_math._numeric import MAX_PRECISION
+from geoml_math.adapters._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED
 from geoml_math.adapters._dxf_write import VERSIONS
 
-__all__ = ["PRECISION_RANGE", "DXF_VERSIONS", "build_parser", "sliver_thresholds"]
+__all__ = [
+    "PRECISION_RANGE",
+    "DXF_VERSIONS",
+    "MAX_JOBS",
+    "MAX_INSERT_DEPTH_LIMIT",
+    "MAX_INSERTED_LIMIT",
+    "build_parser",
+    "insert_limits",
+    "sliver_thresholds",
+]
 
 #: The --precision values accepted: the library's (``weld`` refuses others).
 PRECISION_RANGE = (-MAX_PRECISION, MAX_PRECISION)
@@ -114,6 +124,65 @@ def _tolerance(text: str) -> float:
     return value
 
 
+def _at_most(top: float, why: str):
+    """A finite number from 0 to ``top`` (``why``: what more would mean)."""
+
+    def parse(text: str) -> float:
+        value = _tolerance(text)
+        if value > top:
+            raise argparse.ArgumentTypeError(
+                f"must be at most {top:g} ({why}), got {text!r}"
+            )
+        return value
+
+    return parse
+
+
+#: ``--sliver-area-ratio``: a triangle's area is at most 0.433 times its
+#: longest edge squared, so 1 already makes every face a sliver.
+_area_ratio = _at_most(
+    1, "no triangle's area reaches 0.433 times its longest edge squared"
+)
+
+#: ``--sliver-min-angle``: every triangle has an angle of 60 degrees or less.
+_angle = _at_most(60, "degrees; every triangle has an angle of 60 or less")
+
+
+def _path(text: str) -> str:
+    """A file name: any text but one holding a NUL byte, which no file
+    system takes (else a usage error naming the argument)."""
+    if "\0" in text:
+        raise argparse.ArgumentTypeError(
+            f"a file name cannot hold a NUL byte, got {text!r}"
+        )
+    return text
+
+
+#: Most processes ``check --jobs`` starts (each holds its own copy of the
+#: library and of the file it reads: about 100 MB and more).
+MAX_JOBS = 64
+
+
+def _jobs(text: str) -> int:
+    """``--jobs``: 1 to :data:`MAX_JOBS` processes; 0 or ``auto``: the
+    cores this process may use."""
+    from geoml_math._cores import usable_cores
+
+    if text.strip().lower() == "auto":
+        return usable_cores()
+    value = _whole("--jobs", 0, MAX_JOBS)(text)
+    return value or usable_cores()
+
+
+#: The largest ``--max-insert-depth``: each level of nesting is a level of
+#: recursion in the reader, far below Python's limit at this depth.
+MAX_INSERT_DEPTH_LIMIT = 100
+
+#: The largest ``--max-inserted``: each mesh entity brought in is at least a
+#: triangle (some 100 bytes with its layer and entity type): a few tens of GB.
+MAX_INSERTED_LIMIT = 100_000_000
+
+
 #: Most points ``compare --samples`` draws on each surface (about 40 bytes
 #: each, twice: a few hundred MB at this bound).
 MAX_SAMPLES = 10_000_000
@@ -179,23 +248,45 @@ def _add_common(p) -> None:
     )
 
 
+def _add_reading(p) -> None:
+    """The limits on what a DXF's INSERTs may expand to (read_dxf's)."""
+    p.add_argument(
+        "--max-insert-depth",
+        type=_whole("--max-insert-depth", 0, MAX_INSERT_DEPTH_LIMIT),
+        default=MAX_INSERT_DEPTH,
+        metavar="N",
+        help=f"follow DXF INSERTs nested at most N deep (default "
+        f"{MAX_INSERT_DEPTH}; a deeper chain is an error; at most "
+        f"{MAX_INSERT_DEPTH_LIMIT})",
+    )
+    p.add_argument(
+        "--max-inserted",
+        type=_whole("--max-inserted", 0, MAX_INSERTED_LIMIT),
+        default=MAX_INSERTED,
+        metavar="N",
+        help=f"let DXF INSERTs bring in at most N mesh entities (default "
+        f"{MAX_INSERTED}; more is an error, so that a small file cannot "
+        f"expand without bound; at most {MAX_INSERTED_LIMIT})",
+    )
+
+
 def _add_slivers(p) -> None:
     """What a sliver face is: the thresholds of geometry.sliver_faces."""
     p.add_argument(
         "--sliver-area-ratio",
-        type=_tolerance,
+        type=_area_ratio,
         default=1e-5,
         metavar="R",
         help="a face of area under R times its longest edge squared is a "
-        "sliver (default 1e-5; 0: off)",
+        "sliver (default 1e-5; 0: off; at most 1)",
     )
     p.add_argument(
         "--sliver-min-angle",
-        type=_tolerance,
+        type=_angle,
         default=1e-3,
         metavar="DEG",
         help="a face whose smallest angle is under DEG degrees is a sliver "
-        "(default 1e-3; 0: off)",
+        "(default 1e-3; 0: off; at most 60)",
     )
     p.add_argument(
         "--sliver-min-edge",
@@ -204,6 +295,14 @@ def _add_slivers(p) -> None:
         help="a face with an edge under L is a sliver (default: ten units of "
         "the last decimal welded to; 0: off)",
     )
+
+
+def insert_limits(args) -> dict:
+    """The keyword arguments of read_dxf's INSERT limits from ``args``."""
+    return {
+        "max_insert_depth": args.max_insert_depth,
+        "max_inserted": args.max_inserted,
+    }
 
 
 def sliver_thresholds(args) -> dict:
@@ -228,7 +327,7 @@ def _add_check(sub) -> None:
         "report the defects of each file (and each DXF layer)",
         _EPILOG_CHECK,
     )
-    check.add_argument("files", nargs="+", metavar="FILE")
+    check.add_argument("files", nargs="+", metavar="FILE", type=_path)
     check.add_argument("--json", action="store_true", help="print JSON for scripts")
     check.add_argument(
         "--layer",
@@ -242,7 +341,18 @@ def _add_check(sub) -> None:
         help="count open edges as defects (for bodies, not sheets)",
     )
     check.add_argument(
+        "-j",
+        "--jobs",
+        type=_jobs,
+        default=1,
+        metavar="N",
+        help=f"check N files at a time, in separate processes (1 to {MAX_JOBS}; "
+        "0 or auto: one per usable core; default 1); the output is the same, "
+        "in the order the files were given",
+    )
+    check.add_argument(
         "--plot",
+        type=_path,
         metavar="OUT.png",
         help="draw the mesh with its defects marked (format by suffix); one FILE only",
     )
@@ -253,6 +363,7 @@ def _add_check(sub) -> None:
         "volume is then given without that check)",
     )
     _add_slivers(check)
+    _add_reading(check)
     _add_common(check)
 
 
@@ -260,8 +371,8 @@ def _add_clean(sub) -> None:
     clean = _command(
         sub, "clean", "repair a file and write the result to another", _EPILOG_CLEAN
     )
-    clean.add_argument("input", metavar="IN")
-    clean.add_argument("-o", "--output", required=True, metavar="OUT")
+    clean.add_argument("input", metavar="IN", type=_path)
+    clean.add_argument("-o", "--output", required=True, metavar="OUT", type=_path)
     clean.add_argument(
         "--format",
         choices=("dxf", "obj", "ply", "stl", "off"),
@@ -305,6 +416,7 @@ def _add_clean(sub) -> None:
         "layers are not written)",
     )
     _add_slivers(clean)
+    _add_reading(clean)
     _add_common(clean)
 
 
@@ -312,8 +424,8 @@ def _add_compare(sub) -> None:
     compare = _command(
         sub, "compare", "how far a surface is from a reference", _EPILOG_COMPARE
     )
-    compare.add_argument("new", metavar="NEW")
-    compare.add_argument("reference", metavar="REFERENCE")
+    compare.add_argument("new", metavar="NEW", type=_path)
+    compare.add_argument("reference", metavar="REFERENCE", type=_path)
     compare.add_argument(
         "--tolerance",
         type=_tolerance,
@@ -342,4 +454,5 @@ def _add_compare(sub) -> None:
         "--seed", type=_whole("--seed", 0), default=0, help="sampling seed"
     )
     compare.add_argument("--json", action="store_true", help="print JSON for scripts")
+    _add_reading(compare)
     _add_common(compare)

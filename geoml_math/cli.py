@@ -26,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -34,6 +35,7 @@ import numpy as np
 from geoml_math._cli_parser import (  # noqa: F401 (PRECISION_RANGE: cli's name)
     PRECISION_RANGE,
     build_parser,
+    insert_limits,
     sliver_thresholds,
 )
 from geoml_math._cli_progress import Progress
@@ -47,6 +49,24 @@ from geoml_math._cli_table import (
 __all__ = ["main"]
 
 EXIT_OK, EXIT_DEFECTS, EXIT_ERROR = 0, 1, 2
+
+# --------------------------------------------------------------------------
+# Errors
+# --------------------------------------------------------------------------
+
+#: read_dxf's advice on its INSERT limits, and the flag that raises each here.
+_LIMIT_ADVICE = re.compile(
+    r"read with (max_insert_depth|max_inserted) raised, or inserts=False"
+)
+
+
+def error_text(exc: BaseException) -> str:
+    """An error's message in the command's words: read_dxf's advice to raise
+    ``max_insert_depth`` or ``max_inserted`` names the flag that does."""
+    return _LIMIT_ADVICE.sub(
+        lambda m: f"run with --{m.group(1).replace('_', '-')} raised", str(exc)
+    )
+
 
 # --------------------------------------------------------------------------
 # Reading
@@ -69,7 +89,7 @@ class _Loaded:
         self.entity_counts = counts  # {type: {entities, faces}}, or None
 
 
-def _load(path, *, layers=None, progress=None) -> _Loaded:
+def _load(path, *, layers=None, progress=None, limits=None) -> _Loaded:
     from geoml_math.adapters._files import mesh_format
 
     path = Path(path)
@@ -77,7 +97,7 @@ def _load(path, *, layers=None, progress=None) -> _Loaded:
     if fmt == "dxf":
         from geoml_math.adapters._dxf import read_dxf
 
-        mesh = read_dxf(path, layers=layers, progress=progress)
+        mesh = read_dxf(path, layers=layers, progress=progress, **(limits or {}))
         counts = {}
         for kind in dict.fromkeys(mesh.entity_types.tolist()):  # file order
             mine = mesh.entity_types == kind
@@ -137,7 +157,9 @@ def _check_one(path, args, progress) -> dict:
     from geoml_math._report import defects
     from geoml_math.validate import validate
 
-    loaded = _load(path, layers=args.layer, progress=progress)
+    loaded = _load(
+        path, layers=args.layer, progress=progress, limits=insert_limits(args)
+    )
     progress("checking", 0, 1)
     options = {
         "precision": args.precision,
@@ -204,24 +226,39 @@ def expand_files(names: list[str]) -> list[str]:
     return out
 
 
+def check_entry(path, args, show_progress: bool = False) -> dict:
+    """The JSON entry of one file, or ``{"file", "error"}`` when it cannot
+    be read; ``show_progress`` draws its bar (unless ``args.quiet``).
+    Picklable (``check --jobs`` runs it in other processes)."""
+    try:
+        with Progress(path, quiet=args.quiet or not show_progress) as progress:
+            return _check_one(path, args, progress)
+    except (OSError, ValueError) as exc:
+        return {"file": str(path), "error": error_text(exc)}
+
+
 def _cmd_check(args) -> int:
+    from functools import partial
+
+    from geoml_math._cli_jobs import in_order
+
     entries = []
     args.files = expand_files(args.files)
     if args.plot and len(args.files) != 1:
         print("geoml-math check: --plot takes one FILE only", file=sys.stderr)
         return EXIT_ERROR
-    for path in args.files:
-        try:
-            with Progress(path, quiet=args.quiet) as progress:
-                entry = _check_one(path, args, progress)
-        except (OSError, ValueError) as exc:
-            entries.append({"file": str(path), "error": str(exc)})
-            print(f"{path}: ERROR: {exc}", file=sys.stderr)
-            continue
-        entries.append(entry)
-        if not (args.json or args.quiet):
-            print(check_table(entry))
-            print()
+    parallel = args.jobs > 1 and len(args.files) > 1
+    work = partial(check_entry, args=args, show_progress=not parallel)
+    with Progress("check", quiet=args.quiet or not parallel) as files:
+        for entry in in_order(work, args.files, jobs=args.jobs, progress=files):
+            entries.append(entry)
+            files.clear()  # a terminal's stdout and stderr share its lines
+            if "error" in entry:
+                print(f"{entry['file']}: ERROR: {entry['error']}", file=sys.stderr)
+            elif not (args.json or args.quiet):
+                print(check_table(entry))
+                print()
+            files.redraw()
     summary = check_summary(entries)
     if args.json:
         data = envelope(
@@ -312,7 +349,9 @@ def _clean(args, src: Path, out: Path, progress):
 
     check_not_source(out, src)
     out_fmt = mesh_format(out, args.format)
-    loaded = _load(src, layers=args.layer, progress=progress)
+    loaded = _load(
+        src, layers=args.layer, progress=progress, limits=insert_limits(args)
+    )
     options = {"precision": args.precision, **sliver_thresholds(args)}
     progress("checking", 0, 1)
     before = validate(loaded.points, loaded.triangles, **options)
@@ -343,7 +382,7 @@ def _cmd_clean(args) -> int:
         with Progress(src, quiet=args.quiet) as progress:
             before, after, steps = _clean(args, src, out, progress)
     except (OSError, ValueError) as exc:
-        print(f"geoml-math clean: ERROR: {exc}", file=sys.stderr)
+        print(f"geoml-math clean: ERROR: {error_text(exc)}", file=sys.stderr)
         return EXIT_ERROR
     left = remaining(after, orient=not args.no_orient)
     if not args.quiet:
@@ -361,9 +400,9 @@ def _cmd_compare(args) -> int:
 
     try:
         with Progress(args.new, quiet=args.quiet) as progress:
-            new = _load(args.new, progress=progress)
+            new = _load(args.new, progress=progress, limits=insert_limits(args))
         with Progress(args.reference, quiet=args.quiet) as progress:
-            ref = _load(args.reference, progress=progress)
+            ref = _load(args.reference, progress=progress, limits=insert_limits(args))
         result = compare_surfaces(
             (new.points, new.triangles),
             (ref.points, ref.triangles),
@@ -378,7 +417,7 @@ def _cmd_compare(args) -> int:
                 "manifold, consistently wound body)"
             )
     except (OSError, ValueError) as exc:
-        print(f"geoml-math compare: ERROR: {exc}", file=sys.stderr)
+        print(f"geoml-math compare: ERROR: {error_text(exc)}", file=sys.stderr)
         return EXIT_ERROR
     beyond = []
     if result["hausdorff"] > args.tolerance:

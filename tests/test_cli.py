@@ -975,3 +975,166 @@ def test_an_ezdxf_ini_in_the_working_directory_changes_nothing(tmp_path, ini):
     assert done.returncode == 0, done.stderr.decode("utf-8", "replace")
     assert b"Traceback" not in done.stderr
     assert read_dxf(out).triangles.shape == read_dxf(source).triangles.shape
+
+
+# --- every option checked at parse time (issue 16) -----------------------------
+
+from geoml_math._cli_parser import build_parser  # noqa: E402
+
+#: A usage line for each command, its files never read: a refused option is
+#: reported before anything is opened (a missing file would say so instead).
+_BASE = {
+    "check": ["check", "missing.dxf"],
+    "clean": ["clean", "missing.dxf", "-o", "out.dxf"],
+    "compare": ["compare", "missing.dxf", "missing.dxf", "--tolerance", "1"],
+}
+
+
+def _options_taking_values():
+    """(command, option) for every option that takes a value of a type."""
+    parser = build_parser()
+    commands = next(a for a in parser._actions if a.dest == "command").choices
+    for name, sub in commands.items():
+        for action in sub._actions:
+            if action.option_strings and action.type is not None:
+                yield name, action
+
+
+def _numeric_options():
+    return [
+        (name, a.option_strings[-1])
+        for name, a in _options_taking_values()
+        if a.type.__name__ != "_path"
+    ]
+
+
+def _refused(capsys, argv) -> str:
+    status, out, err = run(capsys, *argv)
+    assert status == 2 and out == "", argv
+    assert "Traceback" not in err and "usage:" in err, err
+    return err
+
+
+def test_every_option_with_a_value_is_checked_by_a_parser_of_ours():
+    # a bare ``type=float`` or ``type=int`` takes nan, inf or -5: refused
+    kinds = {a.type.__name__ for _, a in _options_taking_values()}
+    assert kinds <= {
+        "_path",
+        "_precision",
+        "_tolerance",
+        "_jobs",
+        "parse",
+    }, kinds
+
+
+@pytest.mark.parametrize(("command", "option"), _numeric_options())
+@pytest.mark.parametrize("value", ["nan", "1e999", "ten"])
+def test_a_number_not_finite_or_not_a_number_is_a_usage_error(
+    capsys, command, option, value
+):
+    err = _refused(capsys, [*_BASE[command], f"{option}={value}"])
+    assert option in err
+
+
+@pytest.mark.parametrize(
+    ("command", "option"),
+    [(c, o) for c, o in _numeric_options() if o != "--precision"],  # -100..100
+)
+def test_a_negative_number_is_a_usage_error(capsys, command, option):
+    err = _refused(capsys, [*_BASE[command], f"{option}=-1"])
+    assert option in err
+
+
+@pytest.mark.parametrize(
+    ("command", "option", "value"),
+    [
+        ("check", "--precision", "101"),
+        ("check", "--sliver-min-angle", "60.5"),
+        ("clean", "--sliver-area-ratio", "2"),
+        ("check", "--jobs", "65"),
+        ("check", "--max-insert-depth", "101"),
+        ("clean", "--max-inserted", "100000001"),
+        ("compare", "--samples", "10000001"),
+    ],
+)
+def test_a_number_past_its_bound_is_a_usage_error(capsys, command, option, value):
+    err = _refused(capsys, [*_BASE[command], f"{option}={value}"])
+    assert option in err and ("at most" in err or "between" in err)
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("--jobs", "1e9"), ("--max-inserted", "10000000000"), ("--samples", "1e9")],
+)
+def test_a_number_past_its_memory_bound_is_refused_before_any_work(
+    capsys, option, value
+):
+    command = "compare" if option == "--samples" else "check"
+    err = _refused(capsys, [*_BASE[command], option, value])
+    assert option in err
+
+
+@pytest.mark.parametrize("value", ["0", "auto", "AUTO"])
+def test_jobs_0_or_auto_is_one_per_usable_core(value):
+    from geoml_math._cores import usable_cores
+
+    args = build_parser().parse_args(["check", "--jobs", value, "f.dxf"])
+    assert args.jobs == usable_cores()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["check", "pit\0.dxf"],
+        ["check", "ok.dxf", "--plot", "p\0.png"],
+        ["clean", "pit\0.dxf", "-o", "out.dxf"],
+        ["clean", "pit.dxf", "-o", "out\0.dxf"],
+        ["compare", "a\0.dxf", "b.dxf", "--tolerance", "1"],
+        ["compare", "a.dxf", "b\0.dxf", "--tolerance", "1"],
+    ],
+)
+def test_a_path_holding_a_nul_byte_is_a_usage_error_naming_the_argument(capsys, argv):
+    err = _refused(capsys, argv)
+    assert "cannot hold a NUL byte" in err
+    named = {
+        "pit\0.dxf": "FILE",
+        "p\0.png": "--plot",
+        "out\0.dxf": "-o/--output",
+        "a\0.dxf": "NEW",
+        "b\0.dxf": "REFERENCE",
+    }
+    bad = next(a for a in argv if "\0" in a)
+    expected = "IN" if argv[0] == "clean" and bad == "pit\0.dxf" else named[bad]
+    assert f"argument {expected}:" in err
+
+
+def _insert_chain(path, deep):
+    """A DXF whose modelspace INSERTs a chain of ``deep`` nested blocks,
+    each holding one triangle."""
+    import ezdxf
+
+    doc = ezdxf.new("R2010")
+    for i in reversed(range(deep)):
+        block = doc.blocks.new(f"B{i}")
+        block.add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+        if i + 1 < deep:
+            block.add_blockref(f"B{i + 1}", (1, 1))
+    doc.modelspace().add_blockref("B0", (0, 0))
+    doc.saveas(path)
+    return path
+
+
+def test_the_insert_limits_are_flags_and_their_error_names_them(capsys, tmp_path):
+    path = _insert_chain(tmp_path / "deep.dxf", 5)
+    status, _, err = run(capsys, "check", "-q", path, "--max-insert-depth", "4")
+    assert status == 2 and len(err.strip().splitlines()) == 1
+    assert "past the limit of 4; run with --max-insert-depth raised" in err
+    assert run(capsys, "check", "-q", path, "--max-insert-depth", "5")[0] != 2
+    status, _, err = run(capsys, "check", "-q", path, "--max-inserted", "3")
+    assert status == 2 and "run with --max-inserted raised" in err
+    out = tmp_path / "out.dxf"
+    status, _, err = run(capsys, "clean", path, "-o", out, "--max-inserted", "3")
+    assert status == 2 and "--max-inserted" in err and not out.exists()
+    argv = ("compare", path, path, "--tolerance", "1", "--max-insert-depth", "2")
+    status, _, err = run(capsys, *argv)
+    assert status == 2 and "--max-insert-depth" in err
