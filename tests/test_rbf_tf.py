@@ -55,6 +55,9 @@ def duplicated_centre(same_value=True):
     p = rng.normal(size=(15, 3))
     v = rng.normal(size=15)
     copy = v[0] if same_value else v[0] + 1.0
+    # of extent 1, where solve_hermite's equilibration is the identity: LU
+    # then returns the huge finite weights the residual check must catch
+    p = p / np.ptp(p, axis=0).max()
     return np.vstack([p, p[:1]]), np.append(v, copy)
 
 

@@ -107,6 +107,22 @@ def _gradients(normals, pts, tpts, transform, k):
     return owner, pts[owner], vectors, tpts[owner]
 
 
+def _norms(v):
+    """Row lengths of v, (m,), without overflow or underflow of the squares."""
+    big = np.abs(v).max(axis=1)
+    safe = np.where(big > 0, big, 1.0)
+    return np.linalg.norm(v / safe[:, None], axis=1) * big
+
+
+def _mean(x):
+    """The column means, without the overflow of a sum of huge coordinates."""
+    with np.errstate(over="ignore"):
+        mean = x.mean(axis=0)
+    if np.isfinite(mean).all():
+        return mean
+    return (x * 0.5**64).mean(axis=0) * 2.0**64
+
+
 class Constraints:
     """The points, values and gradient constraints of a fit, in the working frame.
 
@@ -123,10 +139,16 @@ class Constraints:
     def __init__(self, pts, values, normals, transform, k):
         tpts = transform.forward(pts)
         owner, gloc, gvec_t, tloc = _gradients(normals, pts, tpts, transform, k)
-        mean = tpts.mean(axis=0)
-        scale = float(np.ptp(tpts, axis=0).max())
-        if scale == 0.0 and len(tloc):
-            scale = float(np.ptp(np.vstack([tpts, tloc]), axis=0).max())
+        mean = _mean(tpts)
+        with np.errstate(over="ignore"):
+            scale = float(np.ptp(tpts, axis=0).max())
+            if scale == 0.0 and len(tloc):
+                scale = float(np.ptp(np.vstack([tpts, tloc]), axis=0).max())
+        if not np.isfinite(scale):
+            raise ValueError(
+                "points span more than float64 holds (a coordinate range "
+                "overflows): give them in smaller units, or nearer the origin"
+            )
         if scale == 0.0:
             scale = 1.0
         self.mean = mean
@@ -163,7 +185,7 @@ class Constraints:
         """Value centres and values, each normal as two displaced points."""
         if not len(wl):
             return wc, vc
-        mag = np.linalg.norm(wg, axis=1)
+        mag = _norms(wg)
         ok = mag > 0
         unit = np.zeros_like(wg)
         unit[ok] = wg[ok] / mag[ok, None]

@@ -247,6 +247,10 @@ class HermiteRBF:
                 np.zeros(d + 1),
             ]
         )
+        # data of size ~1, exactly (a power of two): weights of tiny or huge
+        # values stay normal numbers, which TensorFlow does not flush to zero
+        self._vscale = _power_of_two_near(np.abs(b).max())
+        b = b / self._vscale
         if drift_basis is None:
             x = solve_dense(
                 lambda: assemble(centres, gcentres, self._basis),
@@ -278,7 +282,10 @@ class HermiteRBF:
             tf.constant(self._drift, _DT),
         )
         if not np.isfinite(x).all():
-            raise ValueError("the HermiteRBF system gave non-finite weights")
+            raise ValueError(
+                "the HermiteRBF system gave non-finite weights (its matrix is "
+                "singular beyond what least squares repairs)"
+            )
         self._residuals = None
 
     def _point_residuals(self):
@@ -314,6 +321,18 @@ class HermiteRBF:
             value[s : s + rows] = v.numpy()
             if need_gradient:
                 grad[s : s + rows] = g.numpy()
+        value *= self._vscale
+        if need_gradient:
+            grad *= self._vscale
+        bad = ~np.isfinite(value)
+        if need_gradient:
+            bad |= ~np.isfinite(grad).all(axis=1)
+        if bad.any():
+            row = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"x row {row} is {np.abs(w[row]).max():.3g} data extents from "
+                "the data: the field overflows float64 that far out"
+            )
         return value, grad
 
     def _working(self, x):
@@ -480,6 +499,13 @@ class HermiteRBF:
             f"HermiteRBF(n={len(self._data.points)}, d={self._d}, "
             f"basis={self._basis!r}, n_centres={self.n_centres})"
         )
+
+
+def _power_of_two_near(size):
+    """A power of two within a factor sqrt(2) of ``size`` (> 0), else 1."""
+    if not size > 0.0:
+        return 1.0
+    return float(np.ldexp(1.0, int(np.round(np.log2(size)))))
 
 
 def _block(payload, block):

@@ -30,7 +30,13 @@ import tensorflow as tf
 
 from geoml_math._warnings import GeomlWarning
 from geoml_math.rbf._basis import check_basis
-from geoml_math.tf._tensors import as_float64
+from geoml_math.rbf._tf_frame import (
+    equilibration,
+    frame_checked,
+    result_checked,
+    rhs_scale,
+)
+from geoml_math.tf._tensors import as_float64, finite_checked, no_autograph
 
 __all__ = ["solve_hermite", "field", "compiled_field"]
 
@@ -188,6 +194,7 @@ def _field(u, centres, alpha, gradient_centres, beta, drift, basis, need_gradien
     return value, grad
 
 
+@no_autograph
 def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
     """Value and gradient of an interpolant at u, given its weights.
 
@@ -259,7 +266,22 @@ def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
         gradient_centres, beta = _vectors_checked(
             centres, n, d, None if same else gradient_centres, beta, "beta"
         )
-    return _field(u, centres, alpha, gradient_centres, beta, drift, basis, True)
+    u, centres, alpha, drift = (
+        finite_checked(t, k)
+        for t, k in ((u, "u"), (centres, "centres"), (alpha, "alpha"), (drift, "drift"))
+    )
+    if gradient_centres is not None:
+        beta = finite_checked(beta, "beta")
+        gradient_centres = (
+            centres if same else finite_checked(gradient_centres, "gradient_centres")
+        )
+    frame_checked(centres, None if same else gradient_centres, "field")
+    value, grad = _field(u, centres, alpha, gradient_centres, beta, drift, basis, True)
+    why = "u too far from the centres for float64, or weights too large"
+    return (
+        result_checked(value, "the value", "field", why),
+        result_checked(grad, "the gradient", "field", why),
+    )
 
 
 def _tf_matrix(centres, gradient_centres, basis):
@@ -300,6 +322,7 @@ def _tf_matrix(centres, gradient_centres, basis):
     return tf.concat([top, mid, bottom], axis=0)
 
 
+@no_autograph
 def solve_hermite(
     centres, values, gradient_centres=None, gradients=None, basis="cubic"
 ):
@@ -395,7 +418,9 @@ def solve_hermite(
         f"({'n' if n_static is None else n_static},), one value per centre",
     )
     n = tf.shape(centres)[0]
-    rhs = [values]
+    centres = finite_checked(centres, "centres")
+    rhs = [finite_checked(values, "values")]
+    m = None
     if gradients is not None:
         gradient_centres, gradients = _vectors_checked(
             centres,
@@ -405,15 +430,27 @@ def solve_hermite(
             gradients,
             "gradients",
         )
-        rhs.append(tf.reshape(gradients, [-1]))
+        if not same:
+            gradient_centres = finite_checked(gradient_centres, "gradient_centres")
+        rhs.append(tf.reshape(finite_checked(gradients, "gradients"), [-1]))
+        m = tf.shape(gradient_centres)[0]
+    extent = frame_checked(centres, gradient_centres, "solve_hermite")
     rhs.append(tf.zeros([d + 1], _DT))
-    b = tf.concat(rhs, axis=0)[:, None]
-    a = _tf_matrix(centres, gradient_centres, basis)
-    x = _tf_solve(a, b)[:, 0]
+    # the system of a frame of extent ~1 and data of size ~1, exactly
+    scale = equilibration(extent, basis, n, m, d)[:, None]
+    b = scale * tf.concat(rhs, axis=0)[:, None]
+    b_size = rhs_scale(b)
+    a = scale * _tf_matrix(centres, gradient_centres, basis) * tf.transpose(scale)
+    x = (scale * _tf_solve(a, b / b_size) * b_size)[:, 0]
+    x = result_checked(
+        x,
+        "the weights",
+        "solve_hermite",
+        "the values or gradients are too large or too small for the centres' extent",
+    )
     alpha = x[:n]
     beta = None
     if gradients is not None:
-        m = tf.shape(gradient_centres)[0]
         beta = tf.reshape(x[n : n + m * d], [m, d])
     return alpha, beta, x[-(d + 1) :]
 

@@ -60,6 +60,13 @@ class Transform:
             raise ValueError(
                 f"transform must map (n, d) to (n, d), mapped {x.shape} to {y.shape}"
             )
+        bad = ~np.isfinite(y).all(axis=1)
+        if bad.any():
+            row = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"transform must give finite coordinates, but maps row {row} "
+                f"{x[row].tolist()} to {y[row].tolist()}"
+            )
         return y
 
     def covector_in(self, x, vectors):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import tensorflow as tf
 
-__all__ = ["as_float64", "safe_div", "is_eager", "no_autograph"]
+__all__ = ["as_float64", "finite_checked", "safe_div", "is_eager", "no_autograph"]
 
 _F64 = tf.float64
 
@@ -98,6 +98,35 @@ def _converted_by_tensorflow(x, name: str) -> tf.Tensor:
             f"{name} must be a float64 tensor or array, got "
             f"{type(x).__name__}: {str(exc).splitlines()[0]}"
         ) from None
+
+
+def finite_checked(t: tf.Tensor, name: str) -> tf.Tensor:
+    """``t`` itself when every entry is finite; else an error naming ``name``.
+
+    Eagerly (values at hand) a NaN or inf is a ValueError naming the argument
+    and its first bad row (entry, for a vector). While tracing, ``t`` comes
+    back through :func:`tf.debugging.assert_all_finite`, so a non-finite
+    entry is an ``InvalidArgumentError`` carrying the same name when the graph
+    runs (XLA, ``jit_compile=True``, drops the check: there NaN propagates).
+
+    Examples
+    --------
+    >>> finite_checked(tf.constant([[1.0, float("nan")]], tf.float64), "u")
+    Traceback (most recent call last):
+    ...
+    ValueError: u must be finite, but row 0 is [1.0, nan]
+    """
+    if not is_eager(t):
+        return tf.debugging.assert_all_finite(t, f"{name} must be finite")
+    arr = t.numpy()
+    ok = np.isfinite(arr)
+    if ok.all():
+        return t
+    if arr.ndim == 0:
+        raise ValueError(f"{name} must be finite, got {float(arr)!r}")
+    bad = int(np.argwhere(~ok)[0][0])
+    what = "entry" if arr.ndim == 1 else "row"
+    raise ValueError(f"{name} must be finite, but {what} {bad} is {arr[bad].tolist()}")
 
 
 def safe_div(num: tf.Tensor, den: tf.Tensor) -> tf.Tensor:
