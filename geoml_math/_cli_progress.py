@@ -29,6 +29,7 @@ PHASES = {
     "parsing": ("reading", "B"),
     "entities": ("entities", " entities"),
     "files": ("files", " files"),
+    "layers": ("layers", " layers"),
 }
 
 
@@ -126,6 +127,11 @@ class Progress:
 
     def _desc(self, phase: str) -> str:
         return f"{self.label}: {printable(PHASES.get(phase, (phase,))[0])}"
+
+    def within(self, step: str):
+        """A ``progress`` callable for the phases of one step of a command:
+        each shown as ``step: phase`` (clean's ``checking: weld``)."""
+        return lambda phase, done=0, total=0: self(f"{step}: {phase}", done, total)
 
     @property
     def shown(self) -> bool:

@@ -69,72 +69,6 @@ def error_text(exc: BaseException) -> str:
 
 
 # --------------------------------------------------------------------------
-# Reading
-# --------------------------------------------------------------------------
-
-
-class _Loaded:
-    """A mesh read from a file, whatever its format."""
-
-    def __init__(
-        self, path, fmt, points, triangles, layers, entities, counts, version=None
-    ):
-        self.path = path
-        self.dxf_version = version  # the DXF version read, or None
-        self.format = fmt
-        self.points = points
-        self.triangles = triangles
-        self.layers = layers  # (m,) str per triangle, or None
-        self.entities = entities  # (m,) str per triangle, or None
-        self.entity_counts = counts  # {type: {entities, faces}}, or None
-
-
-def _load(path, *, layers=None, progress=None, limits=None) -> _Loaded:
-    from geoml_math.adapters._files import mesh_format
-
-    path = Path(path)
-    fmt = mesh_format(path)
-    if fmt == "dxf":
-        from geoml_math.adapters._dxf import read_dxf
-
-        mesh = read_dxf(path, layers=layers, progress=progress, **(limits or {}))
-        counts = {}
-        for kind in dict.fromkeys(mesh.entity_types.tolist()):  # file order
-            mine = mesh.entity_types == kind
-            handles = mesh.handles[mine]
-            named = np.unique(handles[handles != ""]).size
-            counts[kind] = {
-                "entities": int(named + (handles == "").sum()),
-                "faces": int(mine.sum()),
-            }
-        return _Loaded(
-            path,
-            fmt,
-            mesh.points,
-            mesh.triangles,
-            mesh.triangle_layers,
-            mesh.triangle_entity_types,
-            counts,
-            version=mesh.dxf_version,
-        )
-    if layers:
-        raise ValueError(f"{path}: --layer applies to DXF files only")
-    from geoml_math.adapters._files import read_mesh
-
-    points, triangles = read_mesh(path)
-    return _Loaded(path, fmt, points, triangles, None, None, None)
-
-
-def _layer_meshes(loaded: _Loaded):
-    """(layer, points, triangles) per layer, vertices compacted, file order."""
-    names, first = np.unique(loaded.layers, return_index=True)
-    for name in names[np.argsort(first)]:
-        tri = loaded.triangles[loaded.layers == name]
-        used, local = np.unique(tri, return_inverse=True)
-        yield str(name), loaded.points[used], local.reshape(-1, 3)
-
-
-# --------------------------------------------------------------------------
 # check
 # --------------------------------------------------------------------------
 
@@ -154,40 +88,42 @@ def envelope(command: str, **fields) -> dict:
 
 
 def _check_one(path, args, progress) -> dict:
+    """One file's JSON entry: :func:`geoml_math.validate.validate_file`'s
+    report, its defects and, with ``--plot``, the picture drawn."""
     from geoml_math._report import defects
-    from geoml_math.validate import validate
+    from geoml_math.validate import validate_file
 
-    loaded = _load(
-        path, layers=args.layer, progress=progress, limits=insert_limits(args)
-    )
-    progress("checking", 0, 1)
     options = {
         "precision": args.precision,
         "intersections": not args.no_intersections,
         **sliver_thresholds(args),
     }
-    report = validate(loaded.points, loaded.triangles, **options)
+    found = validate_file(
+        path, layers=args.layer, progress=progress, **options, **insert_limits(args)
+    )
     entry = {
-        "file": str(path),
-        "format": loaded.format,
-        "entities": loaded.entity_counts,
-        "report": report.to_json(),
-        "defects": defects(report, require_closed=args.require_closed),
+        "file": found.file,
+        "format": found.format,
+        "entities": found.entities,
+        "report": found.report.to_json(),
+        "defects": defects(found.report, require_closed=args.require_closed),
     }
-    if loaded.layers is not None:
-        entry["layers"] = {}
-        n_layers = len(np.unique(loaded.layers))
-        for i, (name, pts, tri) in enumerate(_layer_meshes(loaded)):
-            progress("layers", i, n_layers)
-            r = validate(pts, tri, **options)
-            entry["layers"][name] = {
+    if found.layers is not None:
+        entry["layers"] = {
+            name: {
                 "report": r.to_json(),
                 "defects": defects(r, require_closed=args.require_closed),
             }
+            for name, r in found.layers.items()
+        }
     if getattr(args, "plot", None):
+        from geoml_math._loading import load_surface
         from geoml_math.plot import plot_defects, save_figure
 
+        # The picture needs the points, which the report does not keep:
+        # --plot (one file only) reads the file a second time.
         progress("drawing", 0, 1)
+        loaded = load_surface(path, layers=args.layer, **insert_limits(args))
         figure = plot_defects(
             loaded.points, loaded.triangles, title=Path(path).name, **options
         )
@@ -343,18 +279,20 @@ def _write(out, out_fmt, args, loaded, pts, tri, kept, src) -> None:
 def _clean(args, src: Path, out: Path, progress):
     """Read, check, repair, check again and write: the reports before and
     after and the steps' tallies."""
+    from geoml_math._loading import load_surface
     from geoml_math._report import clean_surface
     from geoml_math.adapters._files import check_not_source, mesh_format
     from geoml_math.validate import validate
 
     check_not_source(out, src)
     out_fmt = mesh_format(out, args.format)
-    loaded = _load(
-        src, layers=args.layer, progress=progress, limits=insert_limits(args)
+    loaded = load_surface(
+        src, layers=args.layer, progress=progress, **insert_limits(args)
     )
     options = {"precision": args.precision, **sliver_thresholds(args)}
-    progress("checking", 0, 1)
-    before = validate(loaded.points, loaded.triangles, **options)
+    before = validate(
+        loaded.points, loaded.triangles, progress=progress.within("checking"), **options
+    )
     progress("repairing", 0, 1)
     pts, tri, kept, steps = clean_surface(
         loaded.points,
@@ -369,8 +307,7 @@ def _clean(args, src: Path, out: Path, progress):
         raise ValueError(
             f"{src}: nothing would be left after cleaning ({steps}); nothing written"
         )
-    progress("rechecking", 0, 1)
-    after = validate(pts, tri, **options)
+    after = validate(pts, tri, progress=progress.within("rechecking"), **options)
     progress("writing", 0, 1)
     _write(out, out_fmt, args, loaded, pts, tri, kept, src)
     return before, after, steps
@@ -396,13 +333,14 @@ def _cmd_clean(args) -> int:
 
 
 def _cmd_compare(args) -> int:
+    from geoml_math._loading import load_surface
     from geoml_math._report import compare_surfaces
 
     try:
         with Progress(args.new, quiet=args.quiet) as progress:
-            new = _load(args.new, progress=progress, limits=insert_limits(args))
+            new = load_surface(args.new, progress=progress, **insert_limits(args))
         with Progress(args.reference, quiet=args.quiet) as progress:
-            ref = _load(args.reference, progress=progress, limits=insert_limits(args))
+            ref = load_surface(args.reference, progress=progress, **insert_limits(args))
         result = compare_surfaces(
             (new.points, new.triangles),
             (ref.points, ref.triangles),

@@ -157,12 +157,15 @@ def test_a_value_error_from_the_library_exits_2_in_one_line(
 def test_an_internal_error_exits_2_not_1_and_shows_its_traceback(
     capsys, tmp_path, monkeypatch, command
 ):
-    import geoml_math.cli
+    import geoml_math._loading
+    import geoml_math.validate
 
     def broken(*args, **kwargs):
         raise OverflowError("a reader bug")
 
-    monkeypatch.setattr(geoml_math.cli, "_load", broken)
+    # the one reader of every command (validate_file's for check)
+    monkeypatch.setattr(geoml_math._loading, "load_surface", broken)
+    monkeypatch.setattr(geoml_math.validate, "load_surface", broken)
     status, _, err = run(capsys, *_argv(command, REAL / "Fault.dxf", tmp_path))
     assert status == 2  # 1 would read as "defects found"
     assert "Traceback" in err and "OverflowError: a reader bug" in err

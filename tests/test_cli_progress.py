@@ -45,7 +45,7 @@ def test_check_on_a_terminal_shows_a_tqdm_bar_naming_the_file_and_phases(tty_std
     terminal = tty_stderr()
     assert main(["check", str(SHAFT)]) == 1
     drawn = terminal.getvalue()
-    for phase in ("reading", "entities", "checking", "layers"):
+    for phase in ("reading", "entities", "weld", "intersections", "layers"):
         assert f"shafts_small.dxf: {phase}" in drawn, phase
     assert "|" in drawn and "it/s" not in drawn  # tqdm's bar, in our units
     assert drawn.endswith("\r")  # the line cleared: the table stands alone
@@ -55,7 +55,14 @@ def test_clean_on_a_terminal_moves_through_its_phases_in_order(tty_stderr, tmp_p
     terminal = tty_stderr()
     main(["clean", str(SHAFT), "-o", str(tmp_path / "out.dxf")])
     drawn = terminal.getvalue()
-    phases = ["reading", "checking", "repairing", "rechecking", "writing"]
+    phases = [
+        "reading",
+        "checking: weld",
+        "checking: components",
+        "repairing",
+        "rechecking: weld",
+        "writing",
+    ]
     at = [drawn.index(f"shafts_small.dxf: {p}") for p in phases]
     assert at == sorted(at)
 
