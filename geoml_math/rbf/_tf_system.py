@@ -29,98 +29,21 @@ import warnings
 import tensorflow as tf
 
 from geoml_math._warnings import GeomlWarning
-from geoml_math.rbf._basis import check_basis
-from geoml_math.rbf._tf_frame import (
+from geoml_math.rbf._tf_door import (
+    centres_checked,
+    check_pairing,
+    check_shape,
     equilibration,
     frame_checked,
     result_checked,
     rhs_scale,
+    vectors_checked,
 )
 from geoml_math.tf._tensors import as_float64, finite_checked, no_autograph
 
 __all__ = ["solve_hermite", "field", "compiled_field"]
 
 _DT = tf.float64
-
-
-def _check_pairing(basis, gradient_centres, weights, name, what, note=""):
-    """The basis known, gradient centres and ``name`` together, and then cubic."""
-    check_basis(basis)
-    if (gradient_centres is None) != (weights is None):
-        raise ValueError(
-            f"gradient_centres and {name} must be given together, or both None"
-        )
-    if weights is not None and basis != "cubic":
-        raise ValueError(
-            f"{what} need basis 'cubic' (r**3), got {basis!r}: the thin-plate "
-            f"and linear bases are not twice differentiable at 0{note}"
-        )
-
-
-def _shape_str(shape):
-    dims = ["None" if s is None else str(s) for s in shape.as_list()]
-    return "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
-
-
-def _check_shape(t, name, want, what):
-    """Refuse a static shape that cannot be ``want`` (ints, None = any).
-
-    Only what is known statically is checked: eagerly every dimension, inside
-    ``tf.function`` those the trace knows; a rank unknown at trace time passes.
-    """
-    shape = t.shape
-    if shape.rank is None:
-        return
-    ok = shape.rank == len(want) and all(
-        w is None or s is None or s == w for s, w in zip(shape.as_list(), want)
-    )
-    if not ok:
-        raise ValueError(f"{name} must be {what}, got shape {_shape_str(shape)}")
-
-
-def _centres_checked(centres, name="centres"):
-    """centres as an (n, d) float64 tensor with d known statically; (t, n, d)."""
-    centres = as_float64(centres, name, cast=True)
-    if centres.shape.rank != 2 or centres.shape[-1] is None:
-        seen = "unknown" if centres.shape.rank is None else _shape_str(centres.shape)
-        raise ValueError(
-            f"{name} must be an (n, d) tensor with d known, got shape {seen}"
-        )
-    return centres, centres.shape[0], int(centres.shape[-1])
-
-
-def _pair_checked(locations, weights, d, loc_name, w_name):
-    """(m, d) locations and (m, d) vectors on them, shapes checked."""
-    locations = as_float64(locations, loc_name, cast=True)
-    _check_shape(
-        locations, loc_name, (None, d), f"(m, {d}), with d = {d} as the centres"
-    )
-    m = locations.shape[0] if locations.shape.rank == 2 else None
-    weights = as_float64(weights, w_name, cast=True)
-    _check_shape(
-        weights,
-        w_name,
-        (m, d),
-        f"(m, d) = ({'m' if m is None else m}, {d}), one row per row of {loc_name}",
-    )
-    return locations, weights
-
-
-def _vectors_checked(centres, n, d, locations, vectors, name):
-    """``(gradient_centres, vectors)`` checked: ``vectors`` (m, d), one row per
-    gradient centre; ``locations`` None when the gradient centres are the
-    centres themselves (``n`` rows, maybe unknown)."""
-    if locations is not None:
-        return _pair_checked(locations, vectors, d, "gradient_centres", name)
-    vectors = as_float64(vectors, name, cast=True)
-    rows = "n" if n is None else n
-    _check_shape(
-        vectors,
-        name,
-        (n, d),
-        f"(n, d) = ({rows}, {d}), one row per centre (gradient_centres is centres)",
-    )
-    return centres, vectors
 
 
 # --------------------------------------------------------------------------
@@ -231,7 +154,16 @@ def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
         alpha not (n,), gradient_centres and beta not (m, d) alike, drift not
         (d + 1,); the message names the argument and the shape seen. Only
         static shapes are checked, so inside ``tf.function`` dimensions the
-        trace does not know pass here.
+        trace does not know pass here. Eagerly also: a NaN or inf in any
+        argument (the message names it and its first bad row); centres
+        outside the frame solve_hermite accepts (see there); a value or
+        gradient that is not finite, as at a u so far from the centres that
+        ``r**3`` overflows (about 5e102 frame units), naming u's first bad row.
+    tf.errors.InvalidArgumentError
+        Inside ``tf.function``, the same checks at run time, through
+        ``tf.debugging.assert_all_finite`` and ``tf.debugging.Assert``; under
+        XLA (``jit_compile=True``) TensorFlow drops them, and a NaN propagates
+        to the value and gradient of every query (a NaN in u: its row only).
     TypeError
         For an argument that is not real numbers. Float64 is the dtype of the
         module; float32 and integer inputs are cast to it.
@@ -249,21 +181,21 @@ def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
     >>> round(float(value[0]), 12), round(float(grad[0, 0]), 12)
     (0.5, 1.0)
     """
-    _check_pairing(basis, gradient_centres, beta, "beta", "gradient centres")
+    check_pairing(basis, gradient_centres, beta, "beta", "gradient centres")
     same = gradient_centres is centres
-    centres, n, d = _centres_checked(centres)
+    centres, n, d = centres_checked(centres)
     u = as_float64(u, "u", cast=True)
-    _check_shape(u, "u", (None, d), f"(q, {d}), with d = {d} as the centres")
+    check_shape(u, "u", (None, d), f"(q, {d}), with d = {d} as the centres")
     alpha = as_float64(alpha, "alpha", cast=True)
-    _check_shape(
+    check_shape(
         alpha, "alpha", (n,), f"({'n' if n is None else n},), one weight per centre"
     )
     drift = as_float64(drift, "drift", cast=True)
-    _check_shape(
+    check_shape(
         drift, "drift", (d + 1,), f"({d + 1},), the coefficients of [1, x, ...]"
     )
     if gradient_centres is not None:
-        gradient_centres, beta = _vectors_checked(
+        gradient_centres, beta = vectors_checked(
             centres, n, d, None if same else gradient_centres, beta, "beta"
         )
     u, centres, alpha, drift = (
@@ -360,7 +292,16 @@ def solve_hermite(
         not (m, d) alike. The message names the argument and the shape seen.
         Shapes are checked before anything is assembled, as far as they are
         known statically (all of them eagerly; inside ``tf.function``, what
-        the trace knows).
+        the trace knows). Eagerly also: a NaN or inf in centres, values,
+        gradient_centres or gradients, naming the argument and its first bad
+        row; a frame float64 cannot carry, i.e. centres (with the gradient
+        centres) whose extent, their largest coordinate range, is outside
+        1e-50 to 1e50 (0, a single centre, passes), or a
+        coordinate beyond 1e50 in magnitude (a 1e-310 fit gave NaN: TensorFlow
+        flushes subnormal numbers to zero); and weights that overflow.
+    tf.errors.InvalidArgumentError
+        Inside ``tf.function``, the same checks at run time (assertions that
+        XLA, ``jit_compile=True``, drops: there a NaN input gives NaN weights).
     TypeError
         For an argument that is not real numbers. Float64 is the dtype of the
         module; float32 and integer inputs are cast to it.
@@ -383,6 +324,13 @@ def solve_hermite(
     singular system (duplicates with equal values) that is least squares,
     which still passes through every centre.
 
+    The system is solved equilibrated: its rows and columns are scaled by
+    powers of two (exactly, rounding nothing) so that it is the system of a
+    frame of extent about 1 with data of size about 1, whatever the frame;
+    the polyharmonic interpolant does not depend on the frame's scale, and
+    measured over extents 1e-40 to 1e40 the field is the unit frame's to
+    1e-13 (LU on the raw system failed from an extent of 1e-10 down).
+
     Run eagerly, the fallback issues a :class:`~geoml_math.GeomlWarning`
     saying why. Inside
     ``tf.function`` the same check chooses the branch with ``tf.cond`` at run
@@ -400,7 +348,7 @@ def solve_hermite(
     >>> [round(float(v), 12) + 0.0 for v in drift]
     [0.0, 1.0, 2.0]
     """
-    _check_pairing(
+    check_pairing(
         basis,
         gradient_centres,
         gradients,
@@ -409,9 +357,9 @@ def solve_hermite(
         "; HermiteRBF turns normals into off-surface points for them",
     )
     same = gradient_centres is centres
-    centres, n_static, d = _centres_checked(centres)
+    centres, n_static, d = centres_checked(centres)
     values = as_float64(values, "values", cast=True)
-    _check_shape(
+    check_shape(
         values,
         "values",
         (n_static,),
@@ -422,7 +370,7 @@ def solve_hermite(
     rhs = [finite_checked(values, "values")]
     m = None
     if gradients is not None:
-        gradient_centres, gradients = _vectors_checked(
+        gradient_centres, gradients = vectors_checked(
             centres,
             n_static,
             d,

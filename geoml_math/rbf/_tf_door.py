@@ -1,6 +1,9 @@
-"""The coordinate frame solve_hermite and field can work in, and its scaling.
+"""What solve_hermite and field take: shapes, finite numbers, a frame float64 holds.
 
-Both take coordinates in the caller's frame. The kernels are powers of the
+The shape checks name the argument and the shape seen (statically known
+dimensions only, so that a trace passes what it does not know); the
+finiteness checks are :func:`geoml_math.tf._tensors.finite_checked`. Both
+functions take coordinates in the caller's frame. The kernels are powers of the
 distance (``r**3``, ``r**2 log r``, ``r``), so a frame whose extent is far
 from 1 makes the blocks of the system differ by ``extent**3`` and more: LU
 fails on it below about 1e-5 and its weights over- or underflow further out.
@@ -16,9 +19,14 @@ from __future__ import annotations
 import numpy as np
 import tensorflow as tf
 
-from geoml_math.tf._tensors import is_eager
+from geoml_math.rbf._basis import check_basis
+from geoml_math.tf._tensors import as_float64, is_eager
 
 __all__ = [
+    "check_pairing",
+    "check_shape",
+    "centres_checked",
+    "vectors_checked",
     "EXTENT_LIMITS",
     "frame_checked",
     "equilibration",
@@ -36,10 +44,90 @@ _DT = tf.float64
 #: ``HermiteRBF.to_working``'s ``(x - mean) / extent``.
 EXTENT_LIMITS = (1e-50, 1e50)
 
-# the power of the distance each basis scales with
 _LN2 = 0.6931471805599453
 
+# the power of the distance each basis scales with
 _DEGREE = {"cubic": 3.0, "thin_plate": 2.0, "linear": 1.0}
+
+
+def check_pairing(basis, gradient_centres, weights, name, what, note=""):
+    """The basis known, gradient centres and ``name`` together, and then cubic."""
+    check_basis(basis)
+    if (gradient_centres is None) != (weights is None):
+        raise ValueError(
+            f"gradient_centres and {name} must be given together, or both None"
+        )
+    if weights is not None and basis != "cubic":
+        raise ValueError(
+            f"{what} need basis 'cubic' (r**3), got {basis!r}: the thin-plate "
+            f"and linear bases are not twice differentiable at 0{note}"
+        )
+
+
+def shape_str(shape):
+    dims = ["None" if s is None else str(s) for s in shape.as_list()]
+    return "(" + ", ".join(dims) + ("," if len(dims) == 1 else "") + ")"
+
+
+def check_shape(t, name, want, what):
+    """Refuse a static shape that cannot be ``want`` (ints, None = any).
+
+    Only what is known statically is checked: eagerly every dimension, inside
+    ``tf.function`` those the trace knows; a rank unknown at trace time passes.
+    """
+    shape = t.shape
+    if shape.rank is None:
+        return
+    ok = shape.rank == len(want) and all(
+        w is None or s is None or s == w for s, w in zip(shape.as_list(), want)
+    )
+    if not ok:
+        raise ValueError(f"{name} must be {what}, got shape {shape_str(shape)}")
+
+
+def centres_checked(centres, name="centres"):
+    """centres as an (n, d) float64 tensor with d known statically; (t, n, d)."""
+    centres = as_float64(centres, name, cast=True)
+    if centres.shape.rank != 2 or centres.shape[-1] is None:
+        seen = "unknown" if centres.shape.rank is None else shape_str(centres.shape)
+        raise ValueError(
+            f"{name} must be an (n, d) tensor with d known, got shape {seen}"
+        )
+    return centres, centres.shape[0], int(centres.shape[-1])
+
+
+def pair_checked(locations, weights, d, loc_name, w_name):
+    """(m, d) locations and (m, d) vectors on them, shapes checked."""
+    locations = as_float64(locations, loc_name, cast=True)
+    check_shape(
+        locations, loc_name, (None, d), f"(m, {d}), with d = {d} as the centres"
+    )
+    m = locations.shape[0] if locations.shape.rank == 2 else None
+    weights = as_float64(weights, w_name, cast=True)
+    check_shape(
+        weights,
+        w_name,
+        (m, d),
+        f"(m, d) = ({'m' if m is None else m}, {d}), one row per row of {loc_name}",
+    )
+    return locations, weights
+
+
+def vectors_checked(centres, n, d, locations, vectors, name):
+    """``(gradient_centres, vectors)`` checked: ``vectors`` (m, d), one row per
+    gradient centre; ``locations`` None when the gradient centres are the
+    centres themselves (``n`` rows, maybe unknown)."""
+    if locations is not None:
+        return pair_checked(locations, vectors, d, "gradient_centres", name)
+    vectors = as_float64(vectors, name, cast=True)
+    rows = "n" if n is None else n
+    check_shape(
+        vectors,
+        name,
+        (n, d),
+        f"(n, d) = ({rows}, {d}), one row per centre (gradient_centres is centres)",
+    )
+    return centres, vectors
 
 
 def _extent_and_size(centres, gradient_centres):
