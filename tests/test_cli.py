@@ -1141,3 +1141,34 @@ def test_the_insert_limits_are_flags_and_their_error_names_them(capsys, tmp_path
     argv = ("compare", path, path, "--tolerance", "1", "--max-insert-depth", "2")
     status, _, err = run(capsys, *argv)
     assert status == 2 and "--max-insert-depth" in err
+
+
+def _special_output(tmp_path, kind):
+    if kind == "fifo":
+        os.mkfifo(tmp_path / "out.obj")
+        return tmp_path / "out.obj"
+    if kind == "directory":
+        (tmp_path / "out.obj").mkdir()
+        return tmp_path / "out.obj"
+    if kind == "name too long":
+        return tmp_path / ("a" * 260 + ".obj")
+    return tmp_path / "missing" / "out.obj"
+
+
+@pytest.mark.parametrize("kind", ["fifo", "directory", "name too long", "no folder"])
+def test_an_output_no_file_can_be_written_to_is_one_line_exit_2(capsys, tmp_path, kind):
+    out = _special_output(tmp_path, kind)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    status, stdout, err = run(capsys, "clean", REAL / "104.dxf", "-o", out)
+    assert status == 2 and stdout == ""
+    assert err.startswith("geoml-math clean: ERROR: ") and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # no temporary
+
+
+def test_an_output_through_a_symlink_is_written_to_its_target(capsys, tmp_path):
+    (tmp_path / "link.obj").symlink_to(tmp_path / "target.obj")
+    status, _, _ = run(
+        capsys, "clean", "-q", REAL / "104.dxf", "-o", tmp_path / "link.obj"
+    )
+    assert status == 0 and (tmp_path / "link.obj").is_symlink()
+    assert read_mesh(tmp_path / "target.obj")[1].shape == (44, 3)

@@ -53,7 +53,7 @@ def page_output(tmp_path_factory):
 
 
 def test_the_page_has_its_examples(page_output):
-    assert len(page_output) == 7
+    assert len(page_output) == 8
 
 
 def test_the_check_example_is_the_cli_table(page_output, capsys):
@@ -116,3 +116,47 @@ def test_the_python_example_validates_the_document_as_a_script_would(page_output
     check_schema(
         doc["summary"], schema["$defs"]["check"]["properties"]["summary"], schema
     )
+
+
+def test_the_jobs_example_is_refused_at_parse_time(page_output):
+    assert page_output[7].splitlines()[-2:] == [
+        "geoml-math check: error: argument -j/--jobs: --jobs must be at least 0 "
+        "and at most 64, got '100'",
+        "(exit status 2)",
+    ]
+
+
+def _code_block(marker: str) -> str:
+    """The one ``code-block:: python`` of the page holding ``marker``."""
+    page = PAGE.read_text(encoding="utf-8")
+    blocks = re.findall(
+        r"^\.\. code-block:: python\n\n((?:[ \t]*\n|   .*\n)+)", page, re.M
+    )
+    found = [b for b in blocks if marker in b]
+    assert len(found) == 1, f"{len(found)} code blocks hold {marker!r}"
+    return "\n".join(line[3:] for line in found[0].splitlines()) + "\n"
+
+
+def test_the_dask_example_checks_a_bag_of_paths_on_a_local_cluster(tmp_path):
+    pytest.importorskip("dask.bag")
+    pytest.importorskip("distributed")
+    from geoml_math.validate import validate_file
+
+    (tmp_path / "fixtures").symlink_to(FIXTURES, target_is_directory=True)
+    code = _code_block("LocalCluster")
+    out = io.StringIO()
+    old = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        with contextlib.redirect_stdout(out):
+            exec(compile(code, str(PAGE), "exec"), {"__name__": "__main__"})
+    finally:
+        os.chdir(old)
+    lines = out.getvalue().splitlines()
+    paths = sorted((FIXTURES / "real").glob("*.dxf"))
+    assert len(lines) == len(paths)
+    for line, path in zip(lines, paths):
+        here = validate_file(path)  # the same, in this process
+        codes = [d.code for d in here.report.defects()]
+        rel = f"fixtures/real/{path.name}"
+        assert line == f"{rel} {here.report.triangles} {codes}"
