@@ -32,8 +32,11 @@ __all__ = [
     "MAX_PRECISION",
     "FLOAT_MAX",
     "SAFE_EXPONENT",
+    "reach",
     "box_spread",
     "unit_frame",
+    "frame_scale",
+    "rounding_singular_values",
 ]
 
 #: dtype of every coordinate array the core hands back.
@@ -61,6 +64,15 @@ FLOAT_MAX = float(np.finfo(FLOAT).max)
 #: least ``2**-SAFE_EXPONENT`` (or nil) are used as given: their products of
 #: up to four factors neither overflow nor reach the subnormals.
 SAFE_EXPONENT = 200
+
+
+def reach(points: np.ndarray) -> float:
+    """The largest coordinate magnitude (0.0 with none): a bound on the
+    spread, from two flat reductions (many times cheaper than per-column
+    ones on an ``(n, 3)`` array)."""
+    if points.size == 0:
+        return 0.0
+    return max(float(-points.min()), float(points.max()), 0.0)
 
 
 def box_spread(points: np.ndarray) -> tuple[np.ndarray, float]:
@@ -93,7 +105,7 @@ def box_spread(points: np.ndarray) -> tuple[np.ndarray, float]:
     return lo * 0.5 + hi * 0.5, float((hi * 0.5 - lo * 0.5).max())
 
 
-def unit_frame(points: np.ndarray) -> tuple[np.ndarray, float]:
+def unit_frame(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
     """Points in a frame where products of their coordinates stay in range.
 
     Parameters
@@ -115,25 +127,94 @@ def unit_frame(points: np.ndarray) -> tuple[np.ndarray, float]:
         are ``scale`` times the true ones, areas ``scale**2`` and volumes
         ``scale**3`` times, exactly, save for coordinates that were already
         below the frame's resolution.
+    origin : (d,) ndarray of float64
+        What was subtracted (zeros when the input came back): other
+        coordinates ``q`` go into the same frame as ``(q - origin) * scale``.
 
     Examples
     --------
-    >>> pts, s = unit_frame(np.array([[1e300, 0.0], [-1e300, 4e299]]))
-    >>> float(np.abs(pts).max()) < 1.0, s == 2.0**-997
-    (True, True)
+    >>> pts, s, origin = unit_frame(np.array([[1e300, 0.0], [-1e300, 4e299]]))
+    >>> float(np.abs(pts).max()) < 1.0, s == 2.0**-997, origin.tolist()
+    (True, True, [0.0, 2e+299])
     >>> unit_frame(np.array([[6e6, 1.0]]))[1]
     1.0
     """
     if points.size == 0:
-        return points, 1.0
-    reach = float(np.abs(points).max())
-    centre, spread = box_spread(points)
+        return points, 1.0, np.zeros(points.shape[1:], dtype=FLOAT)
     big = 2.0**SAFE_EXPONENT
-    if reach <= big and (spread == 0.0 or spread >= 1.0 / big):
-        return points, 1.0
-    # A power of two bringing the spread into [0.5, 1), within 2**+-1000 so
-    # that the scale and its inverse are both normal floats (a subnormal
-    # spread then lands near 2**-31, far inside the safe range).
-    k = 0 if spread == 0.0 else min(max(-math.frexp(spread)[1], -1000), 1000)
-    scale = math.ldexp(1.0, k)
-    return (points - centre) * scale, scale
+    r = reach(points)
+    if 1.0 / big <= r <= big:
+        # No spread lies outside the safe range here, but for a body within
+        # 2**-200 of a plane x = c (c != 0) yet smaller than 2**-200 across:
+        # degenerate to float64's resolution anyway, and left as it is.
+        return points, 1.0, np.zeros(points.shape[1], dtype=FLOAT)
+    centre, spread = box_spread(points)
+    scale = frame_scale(spread)
+    if r <= big and scale == 1.0:
+        return points, 1.0, np.zeros_like(centre)
+    return (points - centre) * scale, scale, centre
+
+
+def frame_scale(spread: float, safe_exponent: int = SAFE_EXPONENT) -> float:
+    """The power of two :func:`unit_frame` scales a spread by.
+
+    Parameters
+    ----------
+    spread : float
+        Finite, not negative (:func:`box_spread`).
+    safe_exponent : int
+        Spreads within ``2**-safe_exponent`` to ``2**safe_exponent`` (and
+        nil ones) keep their units; a single-precision engine asks for less
+        than the default (float32 holds products only to about 2**127).
+
+    Returns
+    -------
+    scale : float
+        1.0, or the power of two bringing the spread into [0.5, 1): within
+        ``2**+-1000``, so that the scale and its inverse are normal floats (a
+        subnormal spread then lands near 2**-31, one beyond 2**1000 near
+        2**24, both far inside the safe range).
+
+    Examples
+    --------
+    >>> frame_scale(6e6), frame_scale(1e300) == 2.0**-997, frame_scale(0.0)
+    (1.0, True, 1.0)
+    """
+    if spread == 0.0 or 2.0**-safe_exponent <= spread <= 2.0**safe_exponent:
+        return 1.0
+    k = min(max(-math.frexp(spread)[1], -1000), 1000)
+    return math.ldexp(1.0, k)
+
+
+def rounding_singular_values(
+    centred: np.ndarray, scale: float
+) -> tuple[np.ndarray, float]:
+    """Singular values of centred coordinates, and the rounding among them.
+
+    Parameters
+    ----------
+    centred : (n, d) ndarray of float64
+        Coordinates less their mean.
+    scale : float
+        The largest coordinate magnitude before centring (in the same
+        units): the coordinates are only known to ``eps * scale`` each.
+
+    Returns
+    -------
+    s : (min(n, d),) ndarray of float64
+        The singular values, largest first.
+    tol : float
+        ``max(n, d) * eps * (s[0] + sqrt(n) * scale)``: singular values below
+        it are rounding, not spread (inf, never a warning, where it
+        overflows).
+
+    Examples
+    --------
+    >>> s, tol = rounding_singular_values(np.array([[-1.0, 0.0], [1.0, 0.0]]), 1.0)
+    >>> s.tolist(), bool(s[1] > tol)
+    ([1.4142135623730951, 0.0], False)
+    """
+    n, d = centred.shape
+    s = np.linalg.svd(centred, compute_uv=False)
+    eps = float(np.finfo(FLOAT).eps)
+    return s, max(n, d) * eps * (float(s[0]) + math.sqrt(n) * float(scale))

@@ -22,7 +22,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from geoml_math._numeric import FLOAT, FLOAT_MAX, INDEX, box_spread
+from geoml_math._numeric import FLOAT, FLOAT_MAX, INDEX, box_spread, reach
 
 __all__ = [
     "as_points",
@@ -270,7 +270,7 @@ def _spread_of(points: np.ndarray) -> float:
     return box_spread(points)[1] if points.size else 0.0
 
 
-def check_spread(points: np.ndarray, name: str, *, power: int, what: str) -> float:
+def check_spread(points: np.ndarray, name: str, *, power: int, what: str) -> None:
     """Refuse coordinates spread so far that a measure of them overflows.
 
     Parameters
@@ -284,19 +284,16 @@ def check_spread(points: np.ndarray, name: str, *, power: int, what: str) -> flo
     what : str
         The measure, for messages ("area", "signed volume").
 
-    Returns
-    -------
-    spread : float
-        The largest half-side of the points' box (0.0 with no points).
-
     Raises
     ------
     ValueError
         When ``spread ** power`` exceeds the largest float64 (1.8e308): a
         spread beyond 1.34e154 for an area, 5.64e102 for a volume.
     """
-    spread = _spread_of(points)
     limit = SPREAD_LIMITS[power]
+    if reach(points) <= limit:  # the spread is at most the reach
+        return
+    spread = _spread_of(points)
     if spread > limit:
         raise ValueError(
             f"{name} spread too far for their {what}: the farthest coordinate "
@@ -304,7 +301,6 @@ def check_spread(points: np.ndarray, name: str, *, power: int, what: str) -> flo
             f"grows with its {_POWER_WORDS[power]}, which float64 holds only "
             f"up to a spread of {limit:.3g}"
         )
-    return spread
 
 
 def check_representable(value, points: np.ndarray, name: str, *, what: str):

@@ -13,13 +13,23 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from _meshes import box
+from hypothesis import assume, given
+from hypothesis import strategies as st
 
 from geoml_math.geometry import (
+    ConcaveHull,
     angles_from_rotation_matrix,
     area,
+    azimuth_from_xy,
     bounding_box,
+    declustering_weights,
+    dip_from_vec,
+    inside_solid,
+    point_normals,
     rotation_matrix,
     rotation_matrix_from_points,
+    sheet_elevation,
+    sheet_interpolator,
     signed_volume,
     single_valued,
     vector_product,
@@ -210,3 +220,195 @@ def test_rotations_of_huge_angles_are_finite():
     np.testing.assert_allclose(
         rot @ rot.transpose(0, 2, 1), np.broadcast_to(np.eye(3), (2, 3, 3)), atol=1e-12
     )
+
+
+# ------------------------------------------------- point normals, hulls
+
+
+@pytest.mark.parametrize("side", [1e308, 1e200, 1e155, 1e-200, 1e-310])
+def test_point_normals_are_the_same_at_every_scale(side):
+    rng = np.random.default_rng(5)
+    xy = rng.uniform(-1, 1, (60, 2))
+    pts = np.column_stack([xy, 0.3 * (xy**2).sum(axis=1)]) / 2.0  # a bowl
+    want = point_normals(pts, k=8)
+    np.testing.assert_allclose(point_normals(pts * side, k=8), want, atol=1e-9)
+
+
+def test_point_normals_of_points_that_coincide_in_float64():
+    # 1e308 + 1 is 1e308: the points coincide, and say so.
+    with pytest.raises(ValueError, match="coincide"):
+        point_normals(box()[0] + 1e308)
+
+
+@pytest.mark.parametrize("side", [1e308, 1e200, 1e-310])
+def test_a_hull_is_the_same_at_every_scale(side):
+    rng = np.random.default_rng(6)
+    pts = rng.uniform(0, 1, (40, 2))
+    pts[:4] = [[0, 0], [1, 0], [1, 1], [0, 1]]
+    want = ConcaveHull(pts, 0.3)
+    got = ConcaveHull(pts * side, 0.3 * side)
+    np.testing.assert_array_equal(got.kept, want.kept)
+    np.testing.assert_array_equal(got.boundary, want.boundary)
+    probe = rng.uniform(-0.5, 1.5, (200, 2))
+    np.testing.assert_array_equal(got.contains(probe * side), want.contains(probe))
+
+
+def test_a_hull_far_out_answers_queries_at_the_other_end():
+    pts = np.array([[0, 0], [1, 0], [0, 1]], float) * 1e300 + 1.7e308 - 1e300
+    hull = ConcaveHull(pts, np.inf)
+    got = hull.contains([[-1.7e308, -1.7e308], [1.7e308 - 9e299, 1.7e308 - 9e299]])
+    assert got.tolist() == [False, True]
+
+
+# ------------------------------------------------- inside_solid
+
+
+@pytest.mark.parametrize("side", [1e308, 1e200, 1e40, 1e-200, 1e-310])
+@pytest.mark.parametrize("method", ["embree", "fast_winding_number", "winding_number"])
+def test_inside_at_every_scale(side, method):
+    pts, tri = box(lo=(-0.5,) * 3, hi=(0.5,) * 3)
+    q = np.array([[0, 0, 0], [0.4, -0.3, 0.2], [0.6, 0, 0], [0, 0, -0.9]])
+    got = inside_solid((pts * side, tri), q * side, method=method)
+    assert got.tolist() == [True, True, False, False]
+
+
+def test_inside_with_an_unused_vertex_at_the_other_end():
+    pts, tri = box(lo=(1e308 - 1e300,) * 3, hi=(1e308,) * 3)
+    pts = np.vstack([pts, [-1e308, -1e308, -1e308]])  # used by no triangle
+    q = [[1e308 - 5e299] * 3, [-1e308] * 3, [0.0] * 3]
+    for method in ("embree", "winding_number"):
+        got = inside_solid((pts, tri), q, method=method)
+        assert got.tolist() == [True, False, False]
+
+
+def test_inside_cross_checked_at_1e308():
+    pts, tri = box(lo=(-0.5,) * 3, hi=(0.5,) * 3)
+    got = inside_solid((pts * 1e308, tri), [[0, 0, 0], [1e308, 0, 0]], cross_check=True)
+    assert got.tolist() == [True, False]
+
+
+# ------------------------------------------------- sheets
+
+
+def test_a_sheet_of_heights_1e200_over_a_unit_square():
+    pts = [[0, 0, 0], [1, 0, 1e200], [0, 1, 0]]
+    f = sheet_interpolator(pts, [[0, 1, 2]])
+    got = sheet_elevation(f, [[0.25, 0.25], [2.0, 2.0]])
+    assert got[0] == pytest.approx(2.5e199) and np.isnan(got[1])
+
+
+@pytest.mark.parametrize(
+    ("pts", "precision"),
+    [
+        ([[0, 0, 0], [1e100, 0, 1e200], [0, 1e100, 0]], -90),
+        ([[0, 0, 0], [1, 0, 1e308], [0, 1, 0]], 6),
+    ],
+)
+def test_a_sheet_whose_planes_overflow_is_refused(pts, precision):
+    with pytest.raises(ValueError, match=r"points spread too far.*2\.25e\+307"):
+        sheet_interpolator(pts, [[0, 1, 2]], precision=precision)
+
+
+# ------------------------------------------------- declustering
+
+
+@pytest.mark.parametrize("k", [1000, -1000, 1023, -1060])
+def test_declustering_is_the_same_at_every_scale(k):
+    # A power of two scales the coordinates and the cell exactly: the same
+    # cells, the same weights, up to 1e308 and down to the subnormals.
+    rng = np.random.default_rng(7)
+    pts = np.vstack([rng.uniform(0, 1, (30, 2)), rng.uniform(0, 0.1, (30, 2))])
+    pts /= 2.0
+    want, _ = declustering_weights(pts, cell=0.125)
+    got, cell = declustering_weights(np.ldexp(pts, k), cell=np.ldexp(0.125, k))
+    np.testing.assert_array_equal(got, want)
+    vals = rng.standard_normal(60)
+    want, want_cell = declustering_weights(pts, vals)
+    got, got_cell = declustering_weights(np.ldexp(pts, k), vals)
+    if k > -1000:  # subnormal coordinates round, and choose another size
+        np.testing.assert_allclose(got, want, rtol=1e-12)
+        assert got_cell == pytest.approx(np.ldexp(want_cell, k), rel=1e-12)
+
+
+# ------------------------------------------------- the property
+
+_CUBE_TRI = box()[1]
+
+
+@st.composite
+def _wide_points(draw):
+    """Eight points of a cube's topology, on a small integer lattice scaled
+    by any power of ten float64 holds, shifted by another, some rows at a
+    third magnitude (mixed with ordinary values), all finite."""
+    grid = np.array(
+        draw(st.lists(st.integers(-3, 3), min_size=24, max_size=24)), float
+    ).reshape(8, 3)
+    mantissa = draw(st.floats(0.5, 1.7))
+    scale = mantissa * 10.0 ** draw(st.integers(-323, 307))
+    offset = draw(st.sampled_from([0.0, 1.0, -1.0])) * 10.0 ** draw(
+        st.integers(-320, 308)
+    )
+    mixed = draw(st.lists(st.booleans(), min_size=8, max_size=8))
+    other = 10.0 ** draw(st.integers(-310, 308))
+    with np.errstate(over="ignore", invalid="ignore"):
+        pts = grid * scale + offset
+        pts[mixed] = grid[mixed] * other
+    assume(np.isfinite(pts).all())
+    return pts
+
+
+def _hull(p, t):
+    hull = ConcaveHull(p, np.inf)
+    return hull.contains(np.vstack([p, -p, p * 0.5]))
+
+
+#: Every public geometry function taking coordinates, called on the points
+#: (and the cube's triangles).  Those of the weld family are below.
+_CALLS = {
+    "rotation_matrix": lambda p, t: rotation_matrix(p[:, 0], p[:, 1], p[:, 2]),
+    "rotation_matrix_from_points": lambda p, t: rotation_matrix_from_points(p),
+    "azimuth_from_xy": lambda p, t: azimuth_from_xy(p[:, 0], p[:, 1]),
+    "dip_from_vec": lambda p, t: dip_from_vec(p),
+    "angles_from_rotation_matrix": lambda p, t: angles_from_rotation_matrix(p[:3]),
+    "vector_product": lambda p, t: vector_product(p[:4], p[4:]),
+    "vertex_normals": vertex_normals,
+    "area": area,
+    "single_valued": single_valued,
+    "signed_volume": signed_volume,
+    "bounding_box": bounding_box,
+    "sheet": lambda p, t: np.nan_to_num(
+        sheet_elevation(sheet_interpolator(p, t[:2]), p[:, :2]), nan=0.0
+    ),
+    "inside_solid": lambda p, t: inside_solid((p, t), p, method="winding_number"),
+    "inside_solid_embree": lambda p, t: inside_solid((p, t), p, method="embree"),
+    "concave_hull": _hull,
+    "declustering_weights": lambda p, t: declustering_weights(p, p[:, 0]),
+    "declustering_weights_cell": lambda p, t: declustering_weights(
+        p, cell=max(float(np.abs(p).max()), 1e-300)
+    ),
+    "point_normals": lambda p, t: point_normals(p, k=4),
+}
+
+
+def _leaves(result):
+    if isinstance(result, tuple):
+        for r in result:
+            yield from _leaves(r)
+    else:
+        yield np.asarray(result)
+
+
+@pytest.mark.filterwarnings("ignore::geoml_math.GeomlWarning")
+@pytest.mark.parametrize("name", sorted(_CALLS))
+@given(pts=_wide_points())
+def test_finite_in_finite_out_or_a_clean_refusal(name, pts):
+    """Finite coordinates of any magnitude give finite answers, or a
+    ValueError / TypeError: never NaN or inf, never another exception type
+    (RuntimeWarning is an error here)."""
+    try:
+        result = _CALLS[name](pts, _CUBE_TRI)
+    except (ValueError, TypeError):
+        return
+    for leaf in _leaves(result):
+        if leaf.dtype.kind == "f":
+            assert np.isfinite(leaf).all(), (name, pts, result)

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from geoml_math._blockwise import check_coordinates, dask_modules, is_dask_array
-from geoml_math._numeric import FLOAT, INDEX
+from geoml_math._numeric import FLOAT, FLOAT_MAX, INDEX
 from geoml_math._validation import as_float, as_int, as_points
 
 __all__ = ["declustering_weights", "cell_size_sweep", "sweep_sizes", "check_values"]
@@ -132,7 +132,13 @@ class _Lattices:
         dense = total <= max(_DENSE_CELLS_PER_SAMPLE * n, _DENSE_CELLS_FLOOR)
         packable = total < _PACKABLE
         acc = np.zeros(n, dtype=FLOAT)
-        for idx in _indices(self.shifted, cell, self.origins, self._buf):
+        shifted, buf = self.shifted, self._buf
+        if float(self.span.max()) + cell > FLOAT_MAX / 4.0:
+            # Coordinates spread near the largest float64 would overflow when
+            # shifted by a fraction of a cell: an eighth of both gives the
+            # same indices (a power of two scales exactly).
+            shifted, cell = shifted * 0.125, cell * 0.125
+        for idx in _indices(shifted, cell, self.origins, buf):
             if packable:
                 key = _pack(idx, strides)
                 if dense:

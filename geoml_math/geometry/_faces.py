@@ -370,7 +370,7 @@ def area(points, triangles):
     if tri.shape[0] == 0:
         return 0.0
     check_spread(pts, "points", power=2, what="area")
-    frame, scale = unit_frame(pts)
+    frame, scale, _ = unit_frame(pts)
     total = float(triangle_areas(frame, tri).sum()) / scale / scale
     return check_representable(total, pts, "points", what="area")
 
@@ -511,7 +511,7 @@ def signed_volume(points, triangles):
     if tri.shape[0] == 0:
         return 0.0
     check_spread(pts, "points", power=3, what="signed volume")
-    frame, scale = unit_frame(pts)
+    frame, scale, _ = unit_frame(pts)
     det = volume_determinants(frame, tri, frame.mean(axis=0))
     volume = float(det.sum() / 6.0) / scale / scale / scale
     return check_representable(volume, pts, "points", what="signed volume")
@@ -549,6 +549,6 @@ def bounding_box(points):
     """
     pts = as_points(points, "points", dims=(1, 2, 3), min_rows=1)
     box = np.stack([pts.min(axis=0), pts.max(axis=0)])
-    frame, scale = unit_frame(box)  # the box itself unless it over/underflows
+    frame, scale, _ = unit_frame(box)  # the box itself unless it over/underflows
     d = float(np.linalg.norm(frame[1] - frame[0])) / scale
     return box, check_representable(d, pts, "points", what="bounding-box diagonal")

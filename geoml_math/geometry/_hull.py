@@ -22,7 +22,7 @@ import numbers
 
 import numpy as np
 
-from geoml_math._numeric import FLOAT, INDEX
+from geoml_math._numeric import FLOAT, INDEX, rounding_singular_values, unit_frame
 from geoml_math._validation import as_float, as_points
 
 __all__ = ["ConcaveHull", "concave_hull"]
@@ -81,8 +81,7 @@ def _check_spans(centred: np.ndarray, scale: float) -> None:
     """
     n, d = centred.shape
     what = {2: "a line", 3: "a plane"}[d]
-    s = np.linalg.svd(centred, compute_uv=False)
-    tol = max(n, d) * np.finfo(FLOAT).eps * (s[0] + np.sqrt(n) * scale)
+    s, tol = rounding_singular_values(centred, scale)
     if not s[-1] > tol:
         raise ValueError(
             f"points do not span their space: all {n} lie on {what} (singular "
@@ -403,9 +402,14 @@ class ConcaveHull:
         self.length = _check_length(length)
         self.points = np.array(pts, dtype=FLOAT, copy=True)
         self.points.flags.writeable = False
-        self._centre = self.points.mean(axis=0)
-        centred = self.points - self._centre
-        magnitude = float(np.abs(self.points).max())
+        # Qhull and the circumradii work in units scaled by a power of two
+        # (exact), so that coordinates of 1e308 or 1e-310 neither overflow
+        # nor vanish: ``_local`` maps coordinates there.
+        _, self._scale, self._origin = unit_frame(self.points)
+        centred = self._local(self.points, centre=False)
+        self._centre = centred.mean(axis=0)
+        centred -= self._centre
+        magnitude = float(np.abs(self.points).max()) * self._scale
         _check_spans(centred, magnitude)
         try:
             tri = Delaunay(centred)
@@ -415,13 +419,21 @@ class ConcaveHull:
             ) from None
         self._delaunay = tri
         raw = tri.simplices.astype(INDEX, copy=False)
+        if raw.size and int(raw.max()) >= len(centred):
+            # Qhull's point at infinity (option Qz) left in a simplex: it
+            # happens on points within rounding of a plane (a line in 2-D).
+            raise ValueError(
+                f"Qhull could not triangulate the {len(centred)} points: they "
+                "lie within rounding of a plane (a line in 2-D), and its "
+                "triangulation holds a point that is not one of them"
+            )
         # Centred coordinates carry the rounding of the originals, and of
         # the subtraction: heights within a few units of it are no heights.
         unit = np.finfo(FLOAT).eps * (magnitude + float(np.abs(centred).max()))
         oriented, radius, neg, flat = _orient_and_circumradius(
             centred, raw, _FLAT_ULPS * unit
         )
-        self.kept = radius < self.length
+        self.kept = radius < self.length * self._scale
         self.simplices = oriented[self.kept]
         # Neighbour j of a simplex lies opposite its vertex j.  Swapping
         # vertices 0 and 1 of a simplex swaps those neighbours too.
@@ -453,12 +465,24 @@ class ConcaveHull:
             # Fill SciPy's lazily computed barycentric transforms, which it
             # would otherwise build one LAPACK call per simplex.
             tri._transform = _barycentric_transforms(
-                self.points - self._centre, tri.simplices
+                self._local(self.points), tri.simplices
             )
-        found = tri.find_simplex(xyz - self._centre)
+        local = self._local(xyz)
+        finite = np.isfinite(local).all(axis=1)  # beyond float64 is outside
+        local[~finite] = 0.0
+        found = np.where(finite, tri.find_simplex(local), -1)
         inside = found >= 0
         inside[inside] = self.kept[found[inside]]
         return inside
+
+    def _local(self, xyz: np.ndarray, *, centre: bool = True) -> np.ndarray:
+        """Coordinates in the hull's own frame (a new array): those of
+        ``unit_frame``, less the points' mean there when ``centre``."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            local = (xyz - self._origin) * self._scale
+        if centre:
+            local -= self._centre
+        return local
 
     def __repr__(self) -> str:
         n, d = self.points.shape

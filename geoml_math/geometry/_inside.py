@@ -13,7 +13,7 @@ from geoml_math._blockwise import (
     map_points,
 )
 from geoml_math._cores import usable_cores
-from geoml_math._numeric import DEFAULT_PRECISION
+from geoml_math._numeric import DEFAULT_PRECISION, box_spread, frame_scale
 from geoml_math._validation import as_int, as_points, check_choice
 
 __all__ = ["inside_solid"]
@@ -28,6 +28,12 @@ DEFAULT_CHUNK = 2**18
 #: mesh's bounding-box diagonal, the two engines may disagree (rounding, and
 #: Embree's single precision on the centred coordinates) without an error.
 CROSS_CHECK_TOLERANCE = 1e-6
+
+#: The engines see the mesh centred, and scaled by a power of two (exact)
+#: when its spread lies outside 2**-40 to 2**40 (1e-12 to 1e12): Embree and
+#: libigl's fast winding number work in single precision, whose products
+#: overflow beyond about 2**127.
+_ENGINE_EXPONENT = 40
 
 
 def _engine(method, points, triangles):
@@ -124,7 +130,12 @@ def inside_solid(
         On a mesh with no triangles, wrong shapes, NaN or infinite values,
         out-of-range indices, an unknown ``method``, (with ``check=True``) a
         body that is not a closed manifold, or (with ``cross_check=True``)
-        engines that disagree away from the surface.
+        engines that disagree away from the surface.  Every finite
+        coordinate is supported, 1e308 and subnormals included: the engines
+        see the body centred on its box and, when its spread lies outside
+        1e-12 to 1e12, scaled by a power of two (exact), so their single
+        precision neither overflows nor underflows; ``check=True`` welds,
+        which refuses spreads too wide for ``precision`` 6.
 
     See Also
     --------
@@ -229,17 +240,27 @@ class _Body(PerProcess):
         self.triangles = triangles
         self.method = "embree" if method == "auto" else method
         self.chunk_size = chunk_size
-        self.lo, self.hi, self.centre = _extent(points, triangles)
+        self.lo, self.hi, self.centre, spread = _extent(points, triangles)
+        self.scale = frame_scale(spread, _ENGINE_EXPONENT)
+
+    def local(self, xyz):
+        """Coordinates as the engine sees them: less the centre, scaled."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            local = (xyz - self.centre) * self.scale
+        # Only vertices no triangle uses lie outside the box and can
+        # overflow: they are moved to the centre, where they are harmless.
+        bad = ~np.isfinite(local).all(axis=1)
+        if bad.any():
+            local[bad] = 0.0
+        return local
 
     def make(self):
         """``(queries -> inside, threads)``: the engine on the centred mesh."""
-        return _engine(self.method, self.points - self.centre, self.triangles)
+        return _engine(self.method, self.local(self.points), self.triangles)
 
     def inside(self, query):
         """Inside flags of a checked ``(k, 3)`` float64 query."""
-        return _classify(
-            query, self.lo, self.hi, self.centre, self.built, self.chunk_size
-        )
+        return _classify(query, self, self.built, self.chunk_size)
 
 
 class _CrossCheckedBody:
@@ -254,8 +275,10 @@ class _CrossCheckedBody:
     def __init__(self, points, triangles, chunk_size):
         self.rays = _Body(points, triangles, "embree", chunk_size)
         self.winding = _Body(points, triangles, "fast_winding_number", chunk_size)
-        diagonal = float(np.linalg.norm(self.rays.hi - self.rays.lo))
-        self.tolerance = CROSS_CHECK_TOLERANCE * diagonal
+        # In the engines' units (the diagonal of the centred, scaled box).
+        rays = self.rays
+        half = (rays.hi * 0.5 - rays.lo * 0.5) * rays.scale
+        self.tolerance = CROSS_CHECK_TOLERANCE * 2.0 * float(np.linalg.norm(half))
 
     def inside(self, query):
         """Inside flags of a checked ``(k, 3)`` float64 query, cross-checked."""
@@ -268,8 +291,8 @@ class _CrossCheckedBody:
         if not disputed.size:
             return rays
         body = self.rays
-        mesh = body.points - body.centre, body.triangles
-        centred = query[disputed] - body.centre
+        mesh = body.local(body.points), body.triangles
+        centred = body.local(query[disputed])
         answer[disputed] = inside_by_winding(*mesh, centred, exact=True)
         differ = answer[disputed] != rays[disputed]
         disputed, centred = disputed[differ], centred[differ]
@@ -281,7 +304,8 @@ class _CrossCheckedBody:
                     "inside_solid(cross_check=True): embree's ray parity and "
                     "libigl's winding number disagree on "
                     f"{far.size} of {query.shape[0]} queries farther than "
-                    f"{self.tolerance:.3g} from the surface; the first is row "
+                    f"{self.tolerance / body.scale:.3g} from the surface; the "
+                    "first is row "
                     f"{first} at {query[first].tolist()} (embree says "
                     f"{'inside' if rays[first] else 'outside'}). The body is "
                     "probably not closed, or its shells cross: check=True, "
@@ -319,17 +343,17 @@ def _check_closed(points, triangles):
 
 
 def _extent(points, triangles):
-    """The box of the vertices the triangles use, and its centre."""
+    """The box of the vertices the triangles use, its centre and spread."""
     used = np.zeros(points.shape[0], dtype=bool)
     used[triangles.reshape(-1)] = True
-    lo = points[used].min(axis=0)
-    hi = points[used].max(axis=0)
-    return lo, hi, (lo + hi) / 2.0
+    corners = points[used]
+    centre, spread = box_spread(corners)
+    return corners.min(axis=0), corners.max(axis=0), centre, spread
 
 
-def _classify(query, lo, hi, centre, get_engine, chunk_size):
-    """Inside flags of ``query``: False outside the box ``lo``..``hi``, the
-    engine's answer (on coordinates less ``centre``) for the rest.
+def _classify(query, body, get_engine, chunk_size):
+    """Inside flags of ``query``: False outside the body's box, the engine's
+    answer (on the body's ``local`` coordinates) for the rest.
 
     ``get_engine()`` gives ``(engine, threads)`` and is called only when some
     row is in the box, so a query that misses the body builds no engine.
@@ -337,7 +361,8 @@ def _classify(query, lo, hi, centre, get_engine, chunk_size):
     thread.
     """
     inside = np.zeros(query.shape[0], dtype=bool)
-    candidates = np.flatnonzero(((query >= lo) & (query <= hi)).all(axis=1))
+    box = (query >= body.lo) & (query <= body.hi)
+    candidates = np.flatnonzero(box.all(axis=1))
     if not candidates.size:
         return inside
     engine, threads = get_engine()
@@ -345,7 +370,7 @@ def _classify(query, lo, hi, centre, get_engine, chunk_size):
     pieces = [candidates[i : i + size] for i in range(0, candidates.size, size)]
 
     def run(rows):
-        inside[rows] = engine(query[rows] - centre)
+        inside[rows] = engine(body.local(query[rows]))
 
     if threads > 1 and len(pieces) > 1:
         with ThreadPoolExecutor(min(threads, len(pieces))) as pool:

@@ -26,7 +26,7 @@ import warnings
 
 import numpy as np
 
-from geoml_math._numeric import FLOAT, INDEX
+from geoml_math._numeric import INDEX, rounding_singular_values, unit_frame
 from geoml_math._validation import as_int, as_points, as_vector
 from geoml_math._warnings import GeomlWarning
 
@@ -46,8 +46,7 @@ def _check_spread(centred: np.ndarray, scale: float) -> None:
     below about ``sqrt(n) * eps * scale`` are rounding, not spread.
     """
     n, d = centred.shape
-    s = np.linalg.svd(centred, compute_uv=False)
-    tol = max(n, d) * np.finfo(FLOAT).eps * (s[0] + np.sqrt(n) * scale)
+    s, tol = rounding_singular_values(centred, scale)
     if not s[0] > tol:
         raise ValueError(
             f"points all coincide ({n} points): there is no surface to take a normal of"
@@ -232,7 +231,9 @@ def point_normals(points, k=12, orient="concave"):
         In three dimensions, when the points read as a single line, which
         cannot fix a normal: give the normals, or points off the line.  Also
         when all the points coincide, or ``orient`` is neither "concave" nor
-        a non-zero ``(d,)`` vector.
+        a non-zero ``(d,)`` vector.  Every finite coordinate is supported
+        (1e308 and subnormals included): the normals are found in units
+        scaled by a power of two, which they do not depend on.
 
     Warns
     -----
@@ -299,8 +300,12 @@ def point_normals(points, k=12, orient="concave"):
         if not np.any(direction):
             raise ValueError(f"orient must be a non-zero vector, got {orient!r}")
 
-    centred = pts - pts.mean(axis=0)
-    _check_spread(centred, float(np.abs(pts).max()))
+    # In units scaled by a power of two (exact; the normals do not depend on
+    # them), so that coordinates of 1e308 or 1e-310 neither overflow nor
+    # vanish in the covariances.
+    frame, scale, _ = unit_frame(pts)
+    centred = frame - frame.mean(axis=0)
+    _check_spread(centred, float(np.abs(pts).max()) * scale)
     k = min(k, n - 1)
     tree = cKDTree(centred)
     # Work in the tree's leaf order: neighbours are then near each other in

@@ -13,7 +13,14 @@ from __future__ import annotations
 import numpy as np
 
 from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
-from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, SINGLE_VALUED_TOLERANCE
+from geoml_math._numeric import (
+    DEFAULT_PRECISION,
+    FLOAT,
+    FLOAT_MAX,
+    SINGLE_VALUED_TOLERANCE,
+    box_spread,
+    reach,
+)
 from geoml_math._validation import as_mesh, as_points
 from geoml_math.adapters._mpl_tri import SheetRecipe, is_tri_interpolator
 from geoml_math.geometry._weld import check_precision, weld_groups
@@ -54,9 +61,14 @@ def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
     Raises
     ------
     ValueError
-        No triangles, no triangle with a projected area, or a projection
+        No triangles, no triangle with a projected area, a projection
         matplotlib cannot search (triangles overlapping in plan: the sheet
-        is folded; see :func:`single_valued`).
+        is folded; see :func:`single_valued`), or coordinates whose
+        interpolation planes overflow float64: with ``s`` the largest
+        half-side of the points' (x, y) box and ``z`` the largest height in
+        magnitude, ``s**2 * max(z, 1)`` at most 2.2e307 (an eighth of the
+        largest float64). Welding at ``precision`` bounds ``s`` first, near
+        ``1e18 / 10**precision``.
 
     See Also
     --------
@@ -81,7 +93,11 @@ def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
     """
     precision = check_precision(precision)
     pts, tri = as_mesh(points, triangles, allow_empty=False)
-    origin = pts[:, :2].mean(axis=0)
+    _check_plane_products(pts)
+    with np.errstate(over="ignore"):
+        origin = pts[:, :2].mean(axis=0)
+    if not np.isfinite(origin).all():  # coordinates near 1e308: the box's
+        origin = box_spread(pts[:, :2])[0]
     xy = pts[:, :2] - origin
 
     # The search: (x, y) welded, so a cliff's top and bottom edges coincide.
@@ -108,6 +124,30 @@ def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
         ) from None
     setattr(interpolator, _RECIPE, recipe)
     return interpolator
+
+
+def _check_plane_products(pts: np.ndarray) -> None:
+    """Refuse coordinates whose plane coefficients overflow float64.
+
+    matplotlib takes each plane's normal (products of the corners' (x, y)
+    and height differences) and its dot product with a corner: terms of
+    about ``s * s * |z|``, with ``s`` the (x, y) spread and ``z`` the heights
+    as given (not centred).
+    """
+    limit = FLOAT_MAX / 8.0
+    z = reach(pts[:, 2])
+    r = reach(pts[:, :2])  # the spread is at most the reach
+    if r * r * max(z, 1.0) <= limit:  # (float products: inf, never an error)
+        return
+    _, s = box_spread(pts[:, :2])
+    if s * s * max(z, 1.0) > limit:
+        raise ValueError(
+            "points spread too far for a sheet's interpolation planes: their "
+            f"(x, y) lie up to {s:.3g} from the centre of their box and their "
+            f"heights reach {z:.3g}, and the planes take products of the "
+            f"(x, y) spread squared and the heights, which must stay within "
+            f"{limit:.3g}"
+        )
 
 
 def sheet_elevation(interpolator, coordinates):
@@ -165,6 +205,8 @@ def _elevation(interpolator, origin, coordinates):
     """Heights at the locations (checked here), less ``origin`` if there is one."""
     xy = as_points(coordinates, "coordinates", dims=(2, 3))[:, :2]
     if origin is not None:
+        # No finite location overflows here: a sheet spread little enough
+        # to be accepted has its origin within about 1e154 of zero.
         xy = xy - origin
     z = interpolator(xy[:, 0], xy[:, 1])
     return np.ma.filled(np.ma.asarray(z, dtype=FLOAT), np.nan)
