@@ -10,12 +10,20 @@ DXF surface into its layers.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from geoml_math.adapters._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED
 
-__all__ = ["Loaded", "load_surface", "layer_meshes", "layer_names"]
+__all__ = [
+    "Loaded",
+    "load_surface",
+    "LayerArrays",
+    "layer_arrays",
+    "layer_meshes",
+    "layer_names",
+]
 
 
 class Loaded:
@@ -150,6 +158,68 @@ def layer_names(layers: np.ndarray):
     return names[order], rank[inverse.reshape(-1)]
 
 
+class LayerArrays(NamedTuple):
+    """Every layer of a surface, each compacted, one after another."""
+
+    #: (L,) str: the layers, in order of their first triangle.
+    names: np.ndarray
+    #: (p, 3) float64: each layer's points (those its triangles use, in the
+    #: file's order), layer after layer.
+    points: np.ndarray
+    #: (m, 3) int64: each layer's triangles (in file order), layer after
+    #: layer, indexing ``points`` (each its own layer's).
+    triangles: np.ndarray
+    #: (L + 1,) int64: layer ``k``'s points start at ``point_starts[k]``.
+    point_starts: np.ndarray
+    #: (L + 1,) int64: its triangles at ``tri_starts[k]``.
+    tri_starts: np.ndarray
+
+
+def layer_arrays(points, triangles, layers) -> LayerArrays:
+    """The layers of a surface, each compacted, in two arrays.
+
+    Parameters
+    ----------
+    points : (n, 3) ndarray of float64
+    triangles : (m, 3) ndarray of int64
+        Indices into ``points``.
+    layers : (m,) ndarray
+        The layer of each triangle (names, or any sortable labels).
+
+    Returns
+    -------
+    LayerArrays
+        Each layer's points (those its triangles use, in the given order)
+        and triangles (in the given order, indexing them), layer after
+        layer in order of their first triangle.
+
+    Examples
+    --------
+    >>> pts = np.arange(12.0).reshape(4, 3)
+    >>> out = layer_arrays(pts, np.array([[1, 2, 3], [0, 1, 2]]), np.array(["b", "a"]))
+    >>> out.triangles.tolist(), out.point_starts.tolist()
+    ([[0, 1, 2], [3, 4, 5]], [0, 3, 6])
+    """
+    names, of = layer_names(np.asarray(layers))
+    order = np.argsort(of, kind="stable")
+    tri = np.asarray(triangles, dtype=np.int64)[order]
+    layer = of[order]
+    n = max(int(points.shape[0]), 1)
+    # One key per (layer, vertex) corner: each layer's vertices compacted in
+    # file order, the layers one after another.
+    key = layer[:, None] * n + tri
+    used, local = np.unique(key, return_inverse=True)
+    tri_starts = np.searchsorted(layer, np.arange(names.size + 1))
+    point_starts = np.searchsorted(used // n, np.arange(names.size + 1))
+    return LayerArrays(
+        names,
+        points[used % n],
+        local.reshape(-1, 3).astype(np.int64, copy=False),
+        point_starts.astype(np.int64),
+        tri_starts.astype(np.int64),
+    )
+
+
 def layer_meshes(loaded: Loaded):
     """(layer, points, triangles) per layer, vertices compacted, file order.
 
@@ -164,10 +234,8 @@ def layer_meshes(loaded: Loaded):
     >>> [(n, p[:, 0].tolist(), t.tolist()) for n, p, t in layer_meshes(m)]
     [('b', [3.0, 6.0, 9.0], [[0, 1, 2]]), ('a', [0.0, 3.0, 6.0], [[0, 1, 2]])]
     """
-    names, of = layer_names(loaded.layers)
-    order = np.argsort(of, kind="stable")
-    bounds = np.searchsorted(of[order], np.arange(names.size + 1))
-    for k, name in enumerate(names):
-        tri = loaded.triangles[order[bounds[k] : bounds[k + 1]]]
-        used, local = np.unique(tri, return_inverse=True)
-        yield str(name), loaded.points[used], local.reshape(-1, 3)
+    found = layer_arrays(loaded.points, loaded.triangles, loaded.layers)
+    ps, ts = found.point_starts, found.tri_starts
+    for k, name in enumerate(found.names):
+        pts = found.points[ps[k] : ps[k + 1]]
+        yield str(name), pts, found.triangles[ts[k] : ts[k + 1]] - ps[k]

@@ -15,6 +15,12 @@ and :attr:`ComponentReport.no_volume` says why, with the codes of
 :data:`NO_VOLUME_REASONS`.  Areas and volumes are taken on coordinates
 centred on the welded vertices each component uses, so vertices that no
 triangle uses shift nothing, and mine-grid offsets cost no digits.
+
+:func:`validate_file` reads a file and validates it whole and layer by
+layer (:func:`layer_reports`, every layer in one batch).  (The module is
+long because it is one public page: the report values and the functions that
+fill them; the arrays behind them live in ``geometry/_defects.py`` and
+``geometry/_layered.py``.)
 """
 
 from __future__ import annotations
@@ -24,7 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from geoml_math._loading import layer_meshes, load_surface
+from geoml_math._loading import layer_arrays, load_surface
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
 from geoml_math._validation import as_mesh
 from geoml_math.adapters._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED
@@ -35,11 +41,17 @@ from geoml_math.geometry._defects import (
     piece_measures,
 )
 from geoml_math.geometry._intersect import crossing_pairs
+from geoml_math.geometry._layered import (
+    LayerDefects,
+    layer_defects,
+    layers_fit_blocks,
+    select_layers,
+)
 from geoml_math.geometry._slivers import (
     AREA_RATIO,
     MIN_ANGLE,
     check_sliver_thresholds,
-    sliver_faces,
+    measure_slivers,
 )
 from geoml_math.geometry._weld import check_precision
 
@@ -308,25 +320,28 @@ class SurfaceReport:
         }
 
 
-def component_reports(
-    found: PieceMeasures, looked: bool
-) -> tuple[ComponentReport, ...]:
-    """The :class:`ComponentReport` of each piece measured; ``looked``: whether
-    crossings were looked for."""
+def component_reports(found: PieceMeasures, looked: bool, start=0, stop=None):
+    """The :class:`ComponentReport` of each piece measured (of pieces
+    ``start`` to ``stop``, numbered from 0); ``looked``: whether crossings
+    were looked for."""
+    part = slice(start, found.sizes.size if stop is None else stop)
+    flags = zip(*(f[part].tolist() for f in found[:4]))
     out = []
-    flags = np.column_stack([found.open, found.crowded, found.unwound, found.crossed])
-    for i in range(found.sizes.size):
-        reasons = tuple(r for r, bad in zip(NO_VOLUME_REASONS, flags[i]) if bad)
-        vol = None if reasons else float(found.signed_volume[i])
+    for i, (flag, size, area, signed) in enumerate(
+        zip(flags, found.sizes[part].tolist(), found.area[part].tolist(),
+            found.signed_volume[part].tolist())
+    ):  # fmt: skip
+        reasons = tuple(r for r, bad in zip(NO_VOLUME_REASONS, flag) if bad)
+        vol = None if reasons else signed
         out.append(
             ComponentReport(
                 index=i,
-                triangles=int(found.sizes[i]),
-                closed=not flags[i, 0],
-                manifold=not flags[i, 1],
-                consistently_wound=not flags[i, 2],
-                self_intersecting=bool(flags[i, 3]) if looked else None,
-                area=float(found.area[i]),
+                triangles=size,
+                closed=not flag[0],
+                manifold=not flag[1],
+                consistently_wound=not flag[2],
+                self_intersecting=flag[3] if looked else None,
+                area=area,
                 volume=None if vol is None else abs(vol),
                 signed_volume=vol,
                 no_volume=reasons,
@@ -419,6 +434,7 @@ def validate(
     """
     pts, tri = as_mesh(points, triangles)
     precision = check_precision(precision)
+    thresholds = check_sliver_thresholds(area_ratio, min_angle, min_edge, precision)
     step = _phases(progress)
     found = defect_locations(pts, tri, precision, progress=step)
     m = tri.shape[0]
@@ -428,14 +444,7 @@ def validate(
         box, diagonal = bounding_box(used)
         box = np.asarray(box, dtype=FLOAT)
     step("slivers")
-    slivers = sliver_faces(
-        pts,
-        tri,
-        area_ratio=area_ratio,
-        min_angle=min_angle,
-        min_edge=min_edge,
-        precision=precision,
-    )
+    slivers = measure_slivers(pts, tri, found.representatives, *thresholds[:3])
     step("intersections")
     pairs = crossing_pairs(pts, tri, precision=precision) if intersections else None
     step("components")
@@ -572,7 +581,9 @@ def validate_file(
     report = validate(loaded.points, loaded.triangles, progress=progress, **options)
     per_layer = None
     if loaded.layers is not None:
-        per_layer = _layer_reports(loaded, options, progress)
+        per_layer = layer_reports(
+            loaded.points, loaded.triangles, loaded.layers, progress=progress, **options
+        )
     return FileReport(
         file=str(path),
         format=loaded.format,
@@ -582,14 +593,57 @@ def validate_file(
     )
 
 
-def _layer_reports(loaded, options, progress) -> dict[str, SurfaceReport]:
-    """A :class:`SurfaceReport` per layer of a loaded DXF surface."""
-    out = {}
-    meshes = list(layer_meshes(loaded))
-    for k, (name, pts, tri) in enumerate(meshes):
-        if progress is not None:
-            progress("layers", k, len(meshes))
-        out[name] = validate(pts, tri, **options)
+def layer_reports(
+    points, triangles, layers, *, progress=None, **options
+) -> dict[str, SurfaceReport]:
+    """A :class:`SurfaceReport` per layer of a surface, each :func:`validate`
+    of the layer alone (its triangles and the points they use).
+
+    ``layers`` (m,) names the layer of each triangle; ``options`` are
+    :func:`validate`'s, checked.  The layers go in one batch
+    (:mod:`geoml_math.geometry._layered`) where their extent allows, alone
+    otherwise; the dict is in order of each layer's first triangle.
+    """
+    names, pts, tri, ps, ts = layer_arrays(points, triangles, layers)
     if progress is not None:
-        progress("layers", len(meshes), len(meshes))
-    return out
+        progress("layers", 0, names.size)
+    fit = layers_fit_blocks(pts, ps, options["precision"])
+    reports = [None] * names.size
+    for k in np.flatnonzero(~fit):  # beyond the batch's lattice: alone
+        reports[k] = validate(pts[ps[k] : ps[k + 1]], tri[ts[k] : ts[k + 1]] - ps[k],
+                              **options)  # fmt: skip
+    if fit.any():
+        found = layer_defects(*select_layers(pts, tri, ps, ts, fit), **options)
+        for j, k in enumerate(np.flatnonzero(fit).tolist()):
+            reports[k] = _layer_report(found, j, options["intersections"])
+    if progress is not None:
+        progress("layers", names.size, names.size)
+    return dict(zip(map(str, names.tolist()), reports))
+
+
+def _layer_report(found: LayerDefects, j: int, looked: bool) -> SurfaceReport:
+    """Layer ``j``'s :class:`SurfaceReport`, as :func:`validate` builds it."""
+    c = found.counts[j].tolist()
+    comps = component_reports(
+        found.pieces, looked, found.piece_starts[j], found.piece_starts[j + 1]
+    )
+    lo, hi = np.searchsorted(found.slivers, found.tri_starts[j : j + 2])
+    box = found.box[j].copy()
+    return SurfaceReport(
+        vertices=c[0],
+        welded_vertices=c[1],
+        triangles=c[2],
+        open_edges=c[3],
+        reversed_edges=c[4],
+        degenerate_faces=c[5],
+        twinned_face_groups=c[6],
+        twinned_faces=c[7],
+        sliver_faces=found.slivers[lo:hi] - found.tri_starts[j],
+        crossing_pairs=found.crossing[j] if looked else None,
+        edge_valence={"3": c[8], "4": c[9], "5+": c[10]},
+        components=comps,
+        single_valued=bool(found.single_valued[j]),
+        area=float(sum(x.area for x in comps)),
+        box=box,
+        diagonal=float(np.linalg.norm(box[1] - box[0])),
+    )

@@ -69,6 +69,9 @@ class DefectLocations(NamedTuple):
     pieces: int
     #: (m,) int64: the piece of each triangle, in order of first triangle.
     labels: np.ndarray
+    #: (n,) int64: the first point of each point's welded vertex (as
+    #: :func:`~geoml_math.geometry._weld.weld_representatives`).
+    representatives: np.ndarray
 
 
 def defect_locations(
@@ -111,6 +114,7 @@ def defect_locations(
         twin_groups=int(twin_first.size),
         pieces=int(count),
         labels=np.asarray(labels, dtype=INDEX),
+        representatives=np.take(first, group),
     )
 
 

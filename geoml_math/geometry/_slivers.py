@@ -167,12 +167,12 @@ def sliver_faces(
         area_ratio, min_angle, min_edge, precision
     )
     pts, tri = as_mesh(points, triangles)
-    return _measure(
+    return measure_slivers(
         pts, tri, _representatives(pts, precision), area_ratio, min_angle, min_edge
     )
 
 
-_BLOCK = 1 << 14  # triangles per block of _measure
+_BLOCK = 1 << 14  # triangles per block of measure_slivers
 
 
 def _representatives(pts, precision):
@@ -182,7 +182,7 @@ def _representatives(pts, precision):
     return weld_representatives(pts, precision)
 
 
-def _measure(pts, tri, rep, area_ratio, min_angle, min_edge) -> Slivers:
+def measure_slivers(pts, tri, rep, area_ratio, min_angle, min_edge) -> Slivers:
     """sliver_faces on checked arguments; ``rep`` from weld_representatives.
 
     In cache-sized blocks of triangles. The smallest angle is the one
@@ -331,7 +331,7 @@ def drop_slivers(
     cur, source = tri.copy(), np.arange(tri.shape[0], dtype=INDEX)
     n_split = n_collapsed = 0
     for _ in range(int(passes)):
-        s = _measure(pts, cur, rep, area_ratio, min_angle, min_edge)
+        s = measure_slivers(pts, cur, rep, area_ratio, min_angle, min_edge)
         if not s.sliver.any():
             break
         done, gone, cur, source = _split_caps(

@@ -30,21 +30,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from geoml_math._numeric import DEFAULT_PRECISION, INDEX, MAX_PRECISION
+from geoml_math._numeric import DEFAULT_PRECISION, INDEX, MAX_PRECISION, weld_radius
 from geoml_math._validation import as_int, as_mesh
 from geoml_math.geometry._sorting import inverse_permutation
 from geoml_math.geometry._weld_bins import (
     check_span,
     crowded_points,
     exact_copies,
+    first_of_bins,
     first_of_rest,
     group_heads,
+    lattice_anchor,
     looks_like_a_soup,
 )
 from geoml_math.geometry._weld_order import (
     break_ties,
     rounded_order,
     rounding_fits,
+    scaled_rint,
     x_keys,
 )
 from geoml_math.geometry._weld_reference import weld_groups_reference
@@ -310,3 +313,106 @@ def weld(points, triangles, precision=DEFAULT_PRECISION):
     pts, tri = as_mesh(points, triangles)
     group, first = weld_groups(pts, precision)
     return np.take(pts, first, axis=0), np.take(group, tri)
+
+
+def layers_fit(lo, hi, sizes, precision) -> np.ndarray:
+    """(L,) bool: the blocks of points (corners ``lo``, ``hi``, ``sizes``
+    points) :func:`weld_groups_by_block` welds as :func:`weld_groups` would.
+
+    Those whose lattice does not overflow (:func:`check_span` would raise) and
+    whose rounded coordinates pack into the keys that number the groups
+    (``rounding_fits``), conservatively; the rest the caller welds alone.
+    """
+    h = weld_radius(precision)
+    span_ok = ((hi - lattice_anchor(lo, h)) / h < 2.0**62).all(axis=1)
+    qlo, qhi = scaled_rint(lo, precision), scaled_rint(hi, precision)
+    small = (np.abs(qlo) < 2.0**52).all(axis=1) & (np.abs(qhi) < 2.0**52).all(axis=1)
+    with np.errstate(invalid="ignore", over="ignore"):
+        keys = (qhi[:, 0] - qlo[:, 0] + 1.0) * np.maximum(sizes, 2) < 2.0**61
+    return span_ok & small & keys
+
+
+def weld_groups_by_block(points: np.ndarray, starts: np.ndarray, precision: int):
+    """:func:`weld_groups` of each block of points on its own, in one pass.
+
+    Parameters
+    ----------
+    points : (n, d) ndarray of float64
+        Validated points, block after block.
+    starts : (L + 1,) ndarray of int64
+        Block ``k`` is ``points[starts[k]:starts[k + 1]]`` (none empty), each
+        one for which :func:`layers_fit` holds.
+    precision : int
+        Decimal places.
+
+    Returns
+    -------
+    group : (n,) ndarray of int64
+        The welded vertex of each point: block ``k``'s vertices are numbered
+        ``vertex_starts[k]`` onwards, in :func:`weld_groups` order for that
+        block alone.
+    first : (g,) ndarray of int64
+        The (global) index of each welded vertex's first point.
+    vertex_starts : (L + 1,) ndarray of int64
+        Where each block's vertices start.
+
+    Notes
+    -----
+    No point welds to a point of another block, and each block's answer is
+    bit for bit its own :func:`weld_groups`: its points are binned on its
+    own lattice anchor (the same float64 arithmetic), the lattices are then
+    moved apart along x, in whole lattice blocks and two bins or more from
+    each other, so that no two blocks' bins are neighbours, and the groups
+    are numbered by block, then by rounded first point, then by index.
+    """
+    n, d = points.shape
+    n_blocks = starts.size - 1
+    h = weld_radius(precision)
+    block = np.repeat(np.arange(n_blocks, dtype=INDEX), np.diff(starts))
+    lo = np.minimum.reduceat(points, starts[:-1], axis=0)
+    bins = points - lattice_anchor(lo, h)[block]
+    bins /= h
+    bins = bins.astype(INDEX)  # non-negative, so truncation is floor
+    bmin = np.minimum.reduceat(bins[:, 0], starts[:-1])
+    bmax = np.maximum.reduceat(bins[:, 0], starts[:-1])
+    base = (bmin >> 10) << 10
+    width = (((bmax - base + 2) >> 10) + 1) << 10
+    if float(width.astype(float).sum()) >= 2.0**61:  # split: each half fits
+        return _halves(points, starts, precision)
+    shift = np.cumsum(width) - width - base
+    bins[:, 0] += shift[block]
+    rep = first_of_bins(points, bins, np.arange(n, dtype=INDEX), h)
+    if rep is None:  # pragma: no cover - a 64-bit hash collision
+        return _one_by_one(points, starts, precision)
+    _, first, compact = group_heads(rep)
+    keys = [scaled_rint(np.take(points[:, a], first), precision) for a in range(d)]
+    order = np.lexsort((first, *keys[::-1], block[first]))
+    group, first = _numbered(rep, first, compact, order)
+    vertex_starts = np.searchsorted(block[first], np.arange(n_blocks + 1))
+    return group, first, vertex_starts.astype(INDEX)
+
+
+def _halves(points, starts, precision):
+    """weld_groups_by_block of the first and second halves of the blocks."""
+    k = (starts.size - 1) // 2
+    if k == 0:  # pragma: no cover - one block always fits
+        return _one_by_one(points, starts, precision)
+    a, b = starts[: k + 1], starts[k:] - starts[k]
+    ga, fa, va = weld_groups_by_block(points[: starts[k]], a, precision)
+    gb, fb, vb = weld_groups_by_block(points[starts[k] :], b, precision)
+    return (
+        np.concatenate([ga, gb + fa.size]),
+        np.concatenate([fa, fb + starts[k]]),
+        np.concatenate([va, vb[1:] + fa.size]),
+    )
+
+
+def _one_by_one(points, starts, precision):  # pragma: no cover - see callers
+    """weld_groups_by_block, block by block."""
+    out_g, out_f, vs = [], [], [0]
+    for s, e in zip(starts[:-1], starts[1:]):
+        g, f = weld_groups(points[s:e], precision)
+        out_g.append(g + vs[-1])
+        out_f.append(f + s)
+        vs.append(vs[-1] + f.size)
+    return np.concatenate(out_g), np.concatenate(out_f), np.asarray(vs, dtype=INDEX)

@@ -48,7 +48,7 @@ _FORWARD = np.array(
 )
 
 
-def _anchor(lo: np.ndarray, h: float) -> np.ndarray:
+def lattice_anchor(lo: np.ndarray, h: float) -> np.ndarray:
     """Where the lattice starts: a multiple of ``2**30 h`` below the minimum.
 
     Not the minimum itself: welding can remove the minimum point (it joins a
@@ -285,7 +285,7 @@ def check_span(points: np.ndarray, precision: int):
     """
     h = weld_radius(precision)
     lo, hi = _column_range(points)
-    anchor = _anchor(lo, h)
+    anchor = lattice_anchor(lo, h)
     if ((hi - anchor) / h >= 2.0**62).any():
         raise ValueError(
             f"precision={precision} is too fine for coordinates spanning "
@@ -367,6 +367,12 @@ def first_of_rest(points, rest, lo, h) -> np.ndarray:
     bins = sel - lo
     bins /= h
     bins = bins.astype(INDEX)  # non-negative, so truncation is floor
+    return first_of_bins(sel, bins, rest, h)
+
+
+def first_of_bins(sel, bins, rest, h) -> np.ndarray | None:
+    """:func:`first_of_rest` of the points ``sel`` (rows ``rest`` of the
+    input) in their ``bins`` ((k, d) int64); None on a hash collision."""
     cell, g, head = _cells(bins)
     cell_bins = np.take(bins, head, axis=0)
     comp = np.arange(g, dtype=INDEX)

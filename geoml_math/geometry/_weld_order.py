@@ -21,7 +21,7 @@ from geoml_math.geometry._sorting import (
 from geoml_math.geometry._weld_bins import POINT_CHUNK
 
 
-def _scaled(x: np.ndarray, precision: int) -> np.ndarray:
+def scaled_rint(x: np.ndarray, precision: int) -> np.ndarray:
     """``rint`` of the coordinates in units of the last place (as np.round)."""
     if precision >= 0:
         return np.rint(x * 10.0**precision)
@@ -68,7 +68,7 @@ def x_keys(points, first, qlo0, ib, precision):
     for s in range(0, ng, POINT_CHUNK):
         e = min(ng, s + POINT_CHUNK)
         x = points[s:e, 0] if first is None else np.take(points[:, 0], first[s:e])
-        k = _scaled(x, precision)
+        k = scaled_rint(x, precision)
         k -= qlo0
         k = k.astype(INDEX)
         k <<= ib
@@ -91,9 +91,9 @@ def break_ties(order, key, points, first, qlo, precision):
 
         def values(items, a=a):
             rows = items if first is None else np.take(first, items)
-            return (_scaled(np.take(points[:, a], rows), precision) - qlo[a]).astype(
-                INDEX
-            )
+            return (
+                scaled_rint(np.take(points[:, a], rows), precision) - qlo[a]
+            ).astype(INDEX)
 
         refined = _refine(cur_order, cur_key, values)
         if refined is None:
@@ -108,8 +108,8 @@ def break_ties(order, key, points, first, qlo, precision):
 
 def rounding_fits(lo, hi, ng, precision):
     """(qlo, ib) when rounded keys pack with ``ng`` item numbers, else None."""
-    qlo = _scaled(lo, precision)
-    qhi = _scaled(hi, precision)
+    qlo = scaled_rint(lo, precision)
+    qhi = scaled_rint(hi, precision)
     if np.abs(np.concatenate([qlo, qhi])).max() >= 2.0**52:
         return None
     ib = bits_for(ng)
