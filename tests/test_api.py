@@ -253,6 +253,9 @@ CLI_OPTIONS = {
         "--sliver-min-angle DEG",
         "--sliver-min-edge L",
         "--precision PRECISION",
+        "--max-insert-depth N",
+        "--max-inserted N",
+        "-j N, --jobs N",
         "-q, --quiet",
     },
     "clean": {
@@ -269,6 +272,8 @@ CLI_OPTIONS = {
         "--sliver-min-angle DEG",
         "--sliver-min-edge L",
         "--precision PRECISION",
+        "--max-insert-depth N",
+        "--max-inserted N",
         "-q, --quiet",
     },
     "compare": {
@@ -280,6 +285,8 @@ CLI_OPTIONS = {
         "--seed SEED",
         "--json",
         "--precision PRECISION",
+        "--max-insert-depth N",
+        "--max-inserted N",
         "-q, --quiet",
     },
 }
