@@ -27,6 +27,7 @@ from geoml_math.geometry import (
     bounding_box,
     declustering_weights,
     dip_from_vec,
+    dyadic_complement,
     inside_solid,
     point_normals,
     rotation_matrix,
@@ -469,3 +470,18 @@ def test_the_weld_family_gives_finite_answers_or_refuses(name, pts):
     for leaf in _leaves(result):
         if leaf.dtype.kind == "f":
             assert np.isfinite(leaf).all(), (name, pts, result)
+
+
+# ------------------------------------------------- integer lattices
+
+
+def test_a_cell_past_the_box_whose_far_corner_wraps_int64_is_refused():
+    # origin + size = 2**63 wraps to -2**63 in int64: the cell starts at the
+    # box's far side, outside it.
+    with pytest.raises(ValueError, match="every cell must lie inside the box"):
+        dyadic_complement([[2**62, 0, 0]], [2**62], [2**62] * 3, 2**62)
+
+
+def test_a_cell_filling_a_box_of_2_62():
+    org, size = dyadic_complement([[0, 0, 0]], [2**62], [2**62] * 3, 2**62)
+    assert org.shape == (0, 3) and size.shape == (0,)

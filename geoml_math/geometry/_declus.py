@@ -303,7 +303,9 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
     ValueError
         If neither ``cell`` nor ``values`` is given, an argument has the
         wrong shape or value, or the coordinates span more than float64
-        holds (1e308 apart).
+        holds (1e308 apart).  Every other finite coordinate is supported:
+        spread near 1e308, the cells are found on an eighth of the
+        coordinates and the cell (the same cells, exactly).
 
     See Also
     --------

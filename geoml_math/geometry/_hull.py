@@ -321,8 +321,12 @@ class ConcaveHull:
     ------
     ValueError
         If the points do not span their space (fewer than ``n_dim + 1`` of
-        them, or all on a line or plane), or Qhull fails on them; if
-        ``length`` is NaN, zero or negative.
+        them, or all on a line or plane, within rounding), or Qhull fails on
+        them; if ``length`` is NaN, zero or negative.  Every finite
+        coordinate is supported, 1e308 and subnormals included: Qhull and the
+        circumradii work in units scaled by a power of two (exact), and
+        ``contains`` reads a location beyond float64's reach from the points
+        (its difference from them overflows) as outside.
     TypeError
         If ``length`` is not a real number.
 

@@ -260,7 +260,9 @@ def _check_box(shape, coarsest, org, siz) -> tuple[np.ndarray, int]:
             f"got {box.tolist()}"
         )
     if org.shape[0]:
-        outside = (org < 0).any(axis=1) | (org + siz[:, None] > box).any(axis=1)
+        # org > box - size, not org + size > box: the sum of an origin and a
+        # size near 2**62 each wraps round int64.
+        outside = (org < 0).any(axis=1) | (org > box - siz[:, None]).any(axis=1)
         if outside.any():
             row = int(np.flatnonzero(outside)[0])
             raise ValueError(
