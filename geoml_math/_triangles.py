@@ -299,25 +299,28 @@ def pieces(triangles: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
     >>> count, labels.tolist()
     (2, [0, 1, 1])
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     m = triangles.shape[0]
     if m == 0:
         return 0, np.zeros(0, dtype=INDEX)
-    # Vertex graph with edges (t0, t1) and (t0, t2): a triangle's corners
-    # share a component, and so do triangles sharing a vertex.
-    rows = np.concatenate([triangles[:, 0], triangles[:, 0]])
-    cols = np.concatenate([triangles[:, 1], triangles[:, 2]])
-    if n_vertices < 2**31:
-        rows = rows.astype(np.int32)
-        cols = cols.astype(np.int32)
-    graph = coo_matrix(
-        (np.ones(rows.size, dtype=np.int8), (rows, cols)),
-        shape=(n_vertices, n_vertices),
-    ).tocsr()
-    _, vertex_label = connected_components(graph, directed=False)
-    label = vertex_label[triangles[:, 0]].astype(INDEX, copy=False)
+    if m <= _FEW_TRIANGLES:
+        label = _few_pieces(triangles)
+    else:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        # Vertex graph with edges (t0, t1) and (t0, t2): a triangle's corners
+        # share a component, and so do triangles sharing a vertex.
+        rows = np.concatenate([triangles[:, 0], triangles[:, 0]])
+        cols = np.concatenate([triangles[:, 1], triangles[:, 2]])
+        if n_vertices < 2**31:
+            rows = rows.astype(np.int32)
+            cols = cols.astype(np.int32)
+        graph = coo_matrix(
+            (np.ones(rows.size, dtype=np.int8), (rows, cols)),
+            shape=(n_vertices, n_vertices),
+        ).tocsr()
+        _, vertex_label = connected_components(graph, directed=False)
+        label = vertex_label[triangles[:, 0]].astype(INDEX, copy=False)
     # Number the pieces in order of their first triangle.
     count = int(label.max()) + 1
     first = np.empty(count, dtype=INDEX)
@@ -329,6 +332,32 @@ def pieces(triangles: np.ndarray, n_vertices: int) -> tuple[int, np.ndarray]:
     rank = np.full(count, -1, dtype=INDEX)
     rank[ids[np.argsort(firsts, kind="stable")]] = np.arange(ids.size, dtype=INDEX)
     return int(ids.size), rank[label]
+
+
+#: Up to this many triangles, :func:`pieces` joins them without SciPy's
+#: graph (whose set-up costs more than the work).
+_FEW_TRIANGLES = 256
+
+
+def _few_pieces(triangles: np.ndarray) -> np.ndarray:
+    """(m,) int64: a component id per triangle (any numbering), by hooking
+    each triangle's corners onto their least root and jumping pointers until
+    nothing moves (labels every component with its least vertex)."""
+    used, local = np.unique(triangles, return_inverse=True)
+    local = local.reshape(-1, 3)
+    parent = np.arange(used.size, dtype=INDEX)
+    while True:
+        root = parent[local]
+        low = root.min(axis=1)
+        before = parent.copy()
+        np.minimum.at(parent, root.reshape(-1), np.repeat(low, 3))
+        while True:  # pointer jumping: every vertex onto its root
+            up = parent[parent]
+            if (up == parent).all():
+                break
+            parent = up
+        if (parent == before).all():
+            return parent[local[:, 0]]
 
 
 def linked_components(a: np.ndarray, b: np.ndarray, n: int) -> tuple[int, np.ndarray]:

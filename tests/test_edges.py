@@ -374,3 +374,29 @@ def test_real_fixtures_match_a_count_by_hand(name, offset):
     assert sorted(v.valence_5_or_more.tolist()) == sorted(
         k for k, c in by_hand.items() if k >= 5 for _ in range(c)
     )
+
+
+@given(
+    st.integers(1, 40),
+    st.lists(st.lists(st.integers(0, 39), min_size=3, max_size=3), min_size=1,
+             max_size=300),
+)  # fmt: skip
+def test_few_triangles_join_into_the_same_pieces_as_scipys_graph(n, rows):
+    import geoml_math._triangles as tri_mod
+
+    tri = np.asarray(rows, dtype=np.int64) % n
+    few = tri_mod.pieces(tri, n)
+    saved = tri_mod._FEW_TRIANGLES
+    tri_mod._FEW_TRIANGLES = 0  # SciPy's connected_components
+    try:
+        graph = tri_mod.pieces(tri, n)
+    finally:
+        tri_mod._FEW_TRIANGLES = saved
+    assert few[0] == graph[0]
+    np.testing.assert_array_equal(few[1], graph[1])
+
+
+def test_a_long_chain_of_few_triangles_is_one_piece():
+    tri = (np.arange(250)[:, None] + np.array([0, 1, 2]))[::-1]
+    count, labels = components(np.random.default_rng(0).random((252, 3)), tri, None)
+    assert count == 1 and not labels.any()

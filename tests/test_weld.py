@@ -292,3 +292,21 @@ def test_precision_out_of_range_is_refused_naming_it(precision):
 def test_too_fine_a_precision_for_the_span_is_refused():
     with pytest.raises(ValueError, match="precision=15 is too fine"):
         weld(np.array([[0.0, 0, 0], [1e6, 0, 0], [0, 1, 0]]), [[0, 1, 2]], 15)
+
+
+@given(
+    arrays(np.int64, st.tuples(st.integers(1, 60), st.just(3)),
+           elements=st.integers(0, 4)),
+)  # fmt: skip
+def test_few_cells_pair_up_as_the_offset_lookups_do(bins):
+    cells = np.unique(bins, axis=0)
+    few = weld_bins._neighbour_pairs(cells)
+    saved = weld_bins._FEW_CELLS
+    weld_bins._FEW_CELLS = 0
+    try:
+        looked_up = weld_bins._neighbour_pairs(cells)
+    finally:
+        weld_bins._FEW_CELLS = saved
+    pairs = {frozenset(p) for p in zip(*(a.tolist() for a in few))}
+    assert len(pairs) == few[0].size  # each pair once
+    assert pairs == {frozenset(p) for p in zip(*(a.tolist() for a in looked_up))}

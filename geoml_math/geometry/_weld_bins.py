@@ -147,6 +147,11 @@ def _candidates(cell_bins: np.ndarray) -> np.ndarray:
     return np.flatnonzero(rim | crowded)
 
 
+#: Up to this many candidate cells, their neighbour pairs are found by
+#: comparing every pair (the same pairs, each once, as the offset lookups).
+_FEW_CELLS = 48
+
+
 def _neighbour_pairs(cand_bins: np.ndarray):
     """Pairs (i, j) of candidate rows whose bins are neighbours, or None.
 
@@ -154,6 +159,10 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     then falls back to the reference).
     """
     k, d = cand_bins.shape
+    if k <= _FEW_CELLS:  # every pair compared: cheaper than 13 lookups
+        gap = np.abs(cand_bins[:, None, :] - cand_bins[None, :, :]).max(axis=2)
+        rows, cols = np.nonzero(np.triu(gap <= 1, 1))
+        return rows.astype(INDEX, copy=False), cols.astype(INDEX, copy=False)
     h = _hash(np.ascontiguousarray(cand_bins)).view(INDEX)
     order = np.argsort(h)
     sh = h[order]
