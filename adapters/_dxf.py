@@ -390,16 +390,41 @@ def _no_mesh(path, msp, seen: Counter, layers) -> ValueError:
 # --------------------------------------------------------------------------
 
 
-def _per_triangle(value, m: int, name: str) -> np.ndarray:
+def _labels(value, m: int, name: str, lower: bool = False):
+    """One string or one per triangle, as ``(names, codes)``: the distinct
+    names in order of first appearance and each triangle's index among them
+    (None for one string: every triangle its first).  NumPy string arrays
+    are read without a Python object per triangle."""
     if isinstance(value, str):
-        return np.full(m, value, dtype=object)
-    arr = np.asarray(value, dtype=object)
+        return [value.lower() if lower else value], None
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "US":
+        arr = np.asarray(value, dtype=object)
     if arr.shape != (m,):
         raise ValueError(
             f"{name} must be one string or one per triangle ({m},), got shape "
             f"{arr.shape}"
         )
-    return arr
+    if arr.dtype.kind in "US" and m and (arr == arr[0]).all():  # one name
+        names, codes = [str(arr[0])], None
+    elif arr.dtype.kind in "US":
+        uniq, first, codes = np.unique(arr, return_index=True, return_inverse=True)
+        order = np.argsort(first, kind="stable")
+        rank = np.empty(len(order), dtype=INDEX)
+        rank[order] = np.arange(len(order))
+        names, codes = [str(u) for u in uniq[order].tolist()], rank[codes.ravel()]
+    else:
+        seen = {}
+        codes = np.array([seen.setdefault(v, len(seen)) for v in arr.tolist()])
+        names = list(seen)
+    if lower and codes is None:
+        names = [names[0].lower()]
+    elif lower:
+        names = [str(k).lower() for k in names]
+        merged = list(dict.fromkeys(names))
+        codes = np.array([merged.index(k) for k in names], dtype=INDEX)[codes]
+        names = merged
+    return names, codes
 
 
 def write_dxf(
@@ -472,32 +497,32 @@ def write_dxf(
     m = triangles.shape[0]
     if isinstance(entity, str):
         check_choice(entity.lower(), "entity", WRITE_ENTITIES)
-    if isinstance(entity, str):
-        kinds = np.full(m, entity.lower(), dtype=object)
-    else:
-        kinds = np.array(
-            [str(k).lower() for k in _per_triangle(entity, m, "entity")], dtype=object
-        )
-    for k in set(kinds.tolist()):
+    kind_names, kind_codes = _labels(entity, m, "entity", lower=True)
+    for k in kind_names:
         check_choice(k, "entity", WRITE_ENTITIES)
-    lays = _per_triangle(layers, m, "layers")
-    names = list(dict.fromkeys(lays.tolist()))
+    names, lay_codes = _labels(layers, m, "layers")
     check_layer_names(names)
-    version = check_version(dxfversion, set(kinds.tolist()))
+    version = check_version(dxfversion, set(kind_names))
     if m == 0:
         raise ValueError("triangles is empty: a DXF file needs at least one face")
 
-    if len(names) == 1 and len(set(kinds.tolist())) == 1:  # one group
-        first, inverse = np.zeros(1, dtype=INDEX), np.zeros(m, dtype=INDEX)
+    if len(names) == 1 and len(kind_names) == 1:  # one group
+        first, inverse = np.zeros(1, dtype=INDEX), None
+        group_of = [(names[0], kind_names[0])]
     else:
-        keys = np.array([f"{a}\x00{b}" for a, b in zip(lays, kinds)], dtype=object)
+        lay_codes = np.zeros(m, dtype=INDEX) if lay_codes is None else lay_codes
+        kind_codes = np.zeros(m, dtype=INDEX) if kind_codes is None else kind_codes
+        keys = lay_codes * len(kind_names) + kind_codes
         _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        inverse = inverse.ravel()
+        group_of = [
+            (names[lay_codes[i]], kind_names[kind_codes[i]]) for i in first.tolist()
+        ]
     single = len(first) == 1
     groups = []
     for g in np.argsort(first, kind="stable"):
-        sel = np.flatnonzero(inverse == g) if not single else np.arange(m)
-        layer, kind = str(lays[sel[0]]), str(kinds[sel[0]])
-        tris = triangles[sel]
+        layer, kind = group_of[g]
+        tris = triangles if single else triangles[np.flatnonzero(inverse == g)]
         if kind == "3dface" or single:
             verts, local = points, tris
         else:
@@ -514,10 +539,13 @@ def write_dxf(
     head, tail, handle, owner, encoding = skeleton(version, names, total)
     r12 = version == "R12"
     with atomic_output(path, source=source) as tmp:
-        with open(tmp, "w", encoding=encoding, errors="dxfreplace") as out:
-            out.write(head)
+        with open(tmp, "wb") as out:
+            out.write(head.encode(encoding, errors="dxfreplace"))
             for kind, verts, local, layer in groups:
-                out.write(entities(kind, verts, local, layer, r12, owner, handle))
+                for chunk in entities(
+                    kind, verts, local, layer, r12, owner, handle, encoding
+                ):
+                    out.write(chunk)
                 handle += handles_needed(kind, len(verts), len(local))
-            out.write(tail)
+            out.write(tail.encode(encoding, errors="dxfreplace"))
     return Path(path)

@@ -765,3 +765,55 @@ def test_a_truncated_binary_dxf_is_a_value_error_naming_it(tmp_path):
         (tmp_path / "cut.dxf").write_bytes(data[:cut])
         with pytest.raises(ValueError, match=r"cut\.dxf"):
             read_dxf(tmp_path / "cut.dxf")
+
+
+# --- numbers as text, with NumPy ---------------------------------------------
+
+
+def _text_of(values):
+    from geoml_math.adapters._dxf_write import float_column, records
+
+    return records(len(values), [float_column(values), b"\n"]).decode().split("\n")[:-1]
+
+
+def test_every_float_written_reads_back_as_itself():
+    rng = np.random.default_rng(11)
+    values = np.concatenate(
+        [
+            rng.uniform(-1e7, 1e7, 20000),
+            rng.uniform(-1, 1, 20000) * 10.0 ** rng.integers(-30, 30, 20000),
+            np.round(rng.uniform(-1e6, 1e6, 5000), 3),
+            [0.0, -0.0, 1e-300, 5e-324, 1 / 3, 0.1, -5.0, 1e14, 2.0**53, 1e300],
+            [9.999999999999999e13, 1e-4, 9.99e-5, 6600000.0, 0.5, -1e-8],
+        ]
+    )
+    texts = _text_of(values)
+    back = np.array([float(t) for t in texts])
+    assert np.array_equal(back, values)
+    assert np.array_equal(np.signbit(back), np.signbit(values))
+    short = dict(zip(values[-15:].tolist(), texts[-15:]))
+    assert (
+        short[0.1] == "0.1"
+        and short[-5.0] == "-5.0"
+        and short[6600000.0] == ("6600000.0")
+    )
+    assert short[-1e-8] == repr(-1e-8)  # outside 1e-4..1e14: repr
+
+
+@given(st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=1))
+def test_floats_written_read_back_exactly_hypothesis(values):
+    values = np.array(values, dtype=float)
+    back = np.array([float(t) for t in _text_of(values)])
+    assert np.array_equal(back, values)
+    assert np.array_equal(np.signbit(back), np.signbit(values))
+
+
+def test_integers_and_handles_as_text():
+    from geoml_math.adapters._dxf_write import int_column, records
+
+    v = np.array([0, 9, 10, 255, 12345678, 10**17 + 5])
+    assert records(6, [int_column(v), b"\n"]) == b"0\n9\n10\n255\n12345678\n%d\n" % (
+        10**17 + 5
+    )
+    want = "".join(f"{i:X}\n" for i in v.tolist()).encode()
+    assert records(6, [int_column(v, 16), b"\n"]) == want

@@ -358,3 +358,23 @@ def test_damage_outside_the_entities_declines(tmp_path, old, new):
     path.write_bytes(data.replace(old, new, 1))
     assert read_fast(path, path.read_bytes()) is None
     assert compare(path) == "declined"
+
+
+@pytest.mark.parametrize("version", ["R12", "R2013"])
+@pytest.mark.parametrize("kind", ["3dface", "mesh", "polyface"])
+def test_what_write_dxf_writes_reads_fast_and_exactly(tmp_path, kind, version):
+    if kind == "mesh" and version == "R12":
+        return
+    rng = np.random.default_rng(4)
+    pts = _coords(rng, 300) + rng.uniform(0, 1e-3, (300, 3))  # 17 digits
+    pts[:5] = [[0.0, -0.0, 1e-300], [0.1, 5.0, -5.0], [1e14, 2.0**53, 1 / 3]] + [
+        [1e-4, -9.99e-5, 123.0]
+    ] * 2
+    tri = np.array([rng.choice(300, 3, replace=False) for _ in range(500)])
+    path = _dxf.write_dxf(tmp_path / "w.dxf", pts, tri, entity=kind, dxfversion=version)
+    assert compare(path) == "fast"
+    got = _dxf.read_dxf(path).points
+    want = pts[tri].reshape(-1, 3) if kind == "3dface" else pts
+    assert np.array_equal(got, want) and np.array_equal(
+        np.signbit(got), np.signbit(want)
+    )
