@@ -485,3 +485,28 @@ def test_a_cell_past_the_box_whose_far_corner_wraps_int64_is_refused():
 def test_a_cell_filling_a_box_of_2_62():
     org, size = dyadic_complement([[0, 0, 0]], [2**62], [2**62] * 3, 2**62)
     assert org.shape == (0, 3) and size.shape == (0,)
+
+
+@pytest.mark.parametrize("orient", [[1.7e308, 1.7e308, 1.7e308], [0, 0, 5e-324]])
+def test_point_normals_oriented_by_a_huge_or_tiny_vector(orient):
+    rng = np.random.default_rng(8)
+    pts = rng.uniform(-1, 1, (30, 3)) * [1, 1, 0.1]
+    want = point_normals(pts, k=5, orient=np.sign(orient))
+    np.testing.assert_array_equal(point_normals(pts, k=5, orient=orient), want)
+
+
+@pytest.mark.parametrize("far", [1e308, -1.7e308, 1e-320])
+def test_a_vertex_no_triangle_uses_does_not_count(far):
+    # An unused vertex far out (or a subnormal one beside a tiny body) sets
+    # neither the frame nor the limit: the cube is measured as it is.
+    side = 1e-100 if 0 < far < 1e-300 else 1.0
+    pts, tri = box(hi=(side,) * 3)
+    pts = np.vstack([pts, [far, far, far]])
+    assert area(pts, tri) == pytest.approx(6.0 * side**2, rel=1e-15, abs=0)
+    np.testing.assert_allclose(
+        vertex_normals(pts, tri)[:8], vertex_normals(*box()), atol=1e-15
+    )
+    assert vertex_normals(pts, tri)[8].tolist() == [0.0, 0.0, 0.0]
+    assert single_valued(pts, tri[:2])
+    if side == 1.0:
+        assert signed_volume(pts, tri) == pytest.approx(1.0, rel=1e-15)

@@ -230,6 +230,29 @@ def fan_triangulation(faces):
     return flat[fan_rows(lengths)]
 
 
+def _in_frame(points: np.ndarray, triangles: np.ndarray):
+    """The points in ``unit_frame``'s units, set by the vertices used.
+
+    Returns ``(frame, scale, corners)``: ``frame`` (the points themselves
+    when ordinary) holds every point, ``corners`` the points the spread is
+    to be checked on.  When a frame is needed only the vertices the
+    triangles use set it (and are checked), so a vertex no triangle uses,
+    at 1e308, neither refuses the measure nor shrinks the mesh to nothing;
+    such vertices are set to the frame's origin.
+    """
+    frame, scale, _ = unit_frame(points)
+    if frame is points:
+        return points, 1.0, points
+    used = np.zeros(points.shape[0], dtype=bool)
+    used[triangles.reshape(-1)] = True
+    corners = points[used]
+    _, scale, origin = unit_frame(corners)
+    with np.errstate(over="ignore", invalid="ignore"):
+        frame = (points - origin) * scale
+    frame[~used] = 0.0
+    return frame, scale, corners
+
+
 def _corners(points: np.ndarray, triangles: np.ndarray):
     return tuple(np.take(points, triangles[:, k], axis=0) for k in range(3))
 
@@ -294,7 +317,7 @@ def vertex_normals(points, triangles):
 
     pts, tri = as_mesh(points, triangles)
     n, m = pts.shape[0], tri.shape[0]
-    cross = triangle_cross(unit_frame(pts)[0], tri)
+    cross = triangle_cross(_in_frame(pts, tri)[0], tri)
     # Vertex-by-triangle incidence (column t holds t's three corners) times
     # the cross products: the per-vertex sums in one compiled pass.
     # 32-bit indices when they fit, as SciPy would store them anyway: built
@@ -348,7 +371,8 @@ def area(points, triangles):
         A bad shape, NaN or infinite coordinates, an index out of range, or
         points spread so far that the area overflows float64: the farthest
         coordinate at most 1.34e154 from the centre of the points' box (its
-        square must fit), and the sum itself at most 1.8e308.
+        square must fit; only the vertices the triangles use count once the
+        points reach beyond 1.6e60), and the sum itself at most 1.8e308.
 
     See Also
     --------
@@ -369,10 +393,10 @@ def area(points, triangles):
     pts, tri = as_mesh(points, triangles)
     if tri.shape[0] == 0:
         return 0.0
-    check_spread(pts, "points", power=2, what="area")
-    frame, scale, _ = unit_frame(pts)
+    frame, scale, corners = _in_frame(pts, tri)
+    check_spread(corners, "points", power=2, what="area")
     total = float(triangle_areas(frame, tri).sum()) / scale / scale
-    return check_representable(total, pts, "points", what="area")
+    return check_representable(total, corners, "points", what="area")
 
 
 def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
@@ -441,7 +465,7 @@ def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
     pts, tri = as_mesh(points, triangles)
     if tri.shape[0] == 0:
         return True
-    p0, p1, p2 = _corners(unit_frame(pts[:, :2])[0], tri)
+    p0, p1, p2 = _corners(_in_frame(pts[:, :2], tri)[0], tri)
     u = p1 - p0
     v = p2 - p0
     signed = u[:, 0] * v[:, 1] - v[:, 0] * u[:, 1]
@@ -480,7 +504,8 @@ def signed_volume(points, triangles):
         A bad shape, NaN or infinite coordinates, an index out of range, or
         points spread so far that the volume overflows float64: the farthest
         coordinate at most 5.64e102 from the centre of the points' box (its
-        cube must fit), and the sum itself at most 1.8e308.
+        cube must fit; only the vertices the triangles use count once the
+        points reach beyond 1.6e60), and the sum itself at most 1.8e308.
 
     See Also
     --------
@@ -488,8 +513,9 @@ def signed_volume(points, triangles):
 
     Notes
     -----
-    The centre is the mean of all the points given, used or not. Does not
-    weld.
+    The centre is the mean of all the points given, used or not (for
+    coordinates rescaled to fit float64, a point within the box of those
+    used). Does not weld.
 
     Examples
     --------
@@ -510,11 +536,11 @@ def signed_volume(points, triangles):
     pts, tri = as_mesh(points, triangles)
     if tri.shape[0] == 0:
         return 0.0
-    check_spread(pts, "points", power=3, what="signed volume")
-    frame, scale, _ = unit_frame(pts)
+    frame, scale, corners = _in_frame(pts, tri)
+    check_spread(corners, "points", power=3, what="signed volume")
     det = volume_determinants(frame, tri, frame.mean(axis=0))
     volume = float(det.sum() / 6.0) / scale / scale / scale
-    return check_representable(volume, pts, "points", what="signed volume")
+    return check_representable(volume, corners, "points", what="signed volume")
 
 
 def bounding_box(points):

@@ -299,6 +299,9 @@ def point_normals(points, k=12, orient="concave"):
         direction = as_vector(orient, "orient", size=d)
         if not np.any(direction):
             raise ValueError(f"orient must be a non-zero vector, got {orient!r}")
+        # Only its direction counts: scaled to a largest component of 1, so
+        # that no dot product with it overflows (orient=[1e308, 1e308, 0]).
+        direction = direction / np.abs(direction).max()
 
     # In units scaled by a power of two (exact; the normals do not depend on
     # them), so that coordinates of 1e308 or 1e-310 neither overflow nor
