@@ -168,3 +168,33 @@ def test_ctrl_c_during_jobs_is_one_line_and_leaves_no_worker():
     assert proc.returncode == 130, err
     assert err.decode().strip() == "geoml-math check: stopped by Ctrl-C"
     assert all(_gone(pid) for pid in workers)
+
+
+class _FakeTerminal:
+    """A text stream that says it is a terminal."""
+
+    def __init__(self):
+        self.text = []
+
+    def write(self, s):
+        self.text.append(s)
+        return len(s)
+
+    def flush(self):
+        pass
+
+    def isatty(self):
+        return True
+
+
+def test_on_a_terminal_one_bar_counts_the_files(capsys, monkeypatch):
+    from geoml_math import _cli_progress
+
+    terminal = _FakeTerminal()
+    monkeypatch.setattr(_cli_progress, "DELAY", 0.0)
+    monkeypatch.setattr(sys, "stderr", terminal)
+    files = [str(REAL / "Fault.dxf"), str(REAL / "104.dxf")]
+    assert main(["check", "--jobs", "2", "--json", *files]) == 1
+    drawn = "".join(terminal.text)
+    assert "check: files" in drawn and "2/2" in drawn
+    assert len(json.loads(capsys.readouterr().out)["files"]) == 2
