@@ -133,11 +133,6 @@ class Progress:
         each shown as ``step: phase`` (clean's ``checking: weld``)."""
         return lambda phase, done=0, total=0: self(f"{step}: {phase}", done, total)
 
-    @property
-    def shown(self) -> bool:
-        """Whether a bar has been drawn (and not yet closed)."""
-        return self.bar is not None
-
     def clear(self) -> None:
         """Wipe the bar's line, to print something in its place."""
         with self.lock:

@@ -3,6 +3,7 @@
 ::
 
     geoml-math check FILE... [--json] [--layer NAME] [--require-closed] [--plot OUT]
+                             [--jobs N]
     geoml-math clean IN -o OUT [--min-area A] [--min-triangles N] [--format F]
     geoml-math compare NEW REFERENCE --tolerance T [--json]
 
@@ -18,7 +19,10 @@ every step.
 :func:`main` takes the argument list and returns the exit status, so it can
 be called from Python as well as from the shell.  The argument parser lives
 in :mod:`geoml_math._cli_parser`, the text the commands print in
-:mod:`geoml_math._cli_table`.
+:mod:`geoml_math._cli_table`, the progress bar in
+:mod:`geoml_math._cli_progress` and the parallel runner of ``--jobs`` in
+:mod:`geoml_math._cli_jobs`; ``check`` of one file is
+:func:`geoml_math.validate.validate_file`.
 """
 
 from __future__ import annotations
