@@ -36,7 +36,6 @@ __all__ = [
     "orient3d",
     "triangle_frames",
     "pairs_cross",
-    "pair_table",
     "may_cross",
 ]
 
@@ -161,41 +160,59 @@ def _keep(k):
     return (k + 1) % 3, (k + 2) % 3
 
 
-def triangle_frames(corners: np.ndarray, cross: np.ndarray):
+_FRAME_CHUNK = 1 << 14  # triangles per block of triangle_frames (in cache)
+
+
+def triangle_frames(corners: np.ndarray):
     """What every pair test needs of each triangle, and which have no area.
 
     Parameters
     ----------
     corners : (m, 3, 3) ndarray of float64
         Each triangle's corners, centred.
-    cross : (m, 3) ndarray of float64
-        ``(p1 - p0) x (p2 - p0)`` as ``_triangles.triangle_cross`` computes it.
 
     Returns
     -------
     frames : (m, 7) ndarray of float64
-        The cross product, the permanents bounding its components' rounding
-        (``|u_y v_z| + |u_z v_y|``, ...) and the dropped axis of the
-        projection the triangle is tested in: one where its orientation is
-        certainly not zero (the largest such component).
+        The cross product ``(p1 - p0) x (p2 - p0)`` (the products of
+        ``np.cross`` term for term, as ``_triangles.triangle_cross``), the
+        permanents bounding its components' rounding (``|u_y v_z| +
+        |u_z v_y|``, ...) and the dropped axis of the projection the
+        triangle is tested in: one where its orientation is certainly not
+        zero (the largest such component).
     flat : (m,) ndarray of bool
         The triangle's three projected orientations are all exactly zero: its
         corners are collinear or coincide (no area).
+
+    Examples
+    --------
+    >>> c = np.array([[[0.0, 0, 0], [2, 0, 0], [0, 3, 0]],
+    ...               [[0.0, 0, 0], [1, 1, 1], [2, 2, 2]]])
+    >>> frames, flat = triangle_frames(c)
+    >>> frames[0].tolist(), flat.tolist()
+    ([0.0, 0.0, 6.0, 0.0, 0.0, 6.0, 2.0], [False, True])
     """
     m = corners.shape[0]
-    u = corners[:, 1] - corners[:, 0]
-    v = corners[:, 2] - corners[:, 0]
     frames = np.empty((m, 7))
-    frames[:, :3] = cross
-    size = np.abs(cross)
-    for k in range(3):
-        i, j = _keep(k)
-        perm = np.abs(u[:, i] * v[:, j]) + np.abs(u[:, j] * v[:, i])
-        frames[:, 3 + k] = perm
+    for s in range(0, m, _FRAME_CHUNK):
+        e = min(m, s + _FRAME_CHUNK)
+        c = corners[s:e]
+        u = c[:, 1] - c[:, 0]
+        v = c[:, 2] - c[:, 0]
+        f = frames[s:e]
+        for k in range(3):
+            i, j = _keep(k)
+            left, right = u[:, i] * v[:, j], u[:, j] * v[:, i]
+            np.subtract(left, right, out=f[:, k])
+            np.abs(left, out=left)
+            np.abs(right, out=right)
+            np.add(left, right, out=f[:, 3 + k])
         # A component within its bound is not known to be nonzero.
-        size[:, k][size[:, k] <= _O2_BOUND * perm] = 0.0
-    axis = np.argmax(size, axis=1)
-    unsure = np.flatnonzero(np.take_along_axis(size, axis[:, None], 1)[:, 0] == 0)
+        size = np.abs(f[:, :3])
+        size[size <= _O2_BOUND * f[:, 3:6]] = 0.0
+        f[:, 6] = np.argmax(size, axis=1)
+        f[:, 6][size.max(axis=1) == 0] = -1.0
+    unsure = np.flatnonzero(frames[:, 6] < 0)
     flat = np.zeros(m, dtype=bool)
     if unsure.size:  # no component certified: decide them exactly
         c = corners[unsure]
@@ -207,8 +224,7 @@ def triangle_frames(corners: np.ndarray, cross: np.ndarray):
             axis=1,
         )
         flat[unsure] = (exact == 0).all(axis=1)
-        axis[unsure] = np.argmax(exact != 0, axis=1)
-    frames[:, 6] = axis
+        frames[unsure, 6] = np.argmax(exact != 0, axis=1)
     return frames, flat
 
 
@@ -316,42 +332,41 @@ def _folded(a, b, axis_a, on_a, on_b, sb) -> np.ndarray:
     return out
 
 
-def pair_table(corners: np.ndarray, frames: np.ndarray):
-    """(m, 8) float64 rows for :func:`may_cross`: the first corner, the cross
-    product, the largest of its rounding permanents times the error bound,
-    and the box's extents summed (``|dx| + |dy| + |dz|``)."""
-    table = np.empty((corners.shape[0], 8))
-    table[:, 0:3] = corners[:, 0]
-    table[:, 3:6] = frames[:, :3]
-    np.maximum(frames[:, 3], frames[:, 4], out=table[:, 6])
-    np.maximum(table[:, 6], frames[:, 5], out=table[:, 6])
+def _plane_table(corners, frames, lo, hi, i):
+    """(k, 8) rows of :func:`_separated` for triangles ``i``: the first
+    corner, the cross product, the largest of its rounding permanents times
+    the error bound, and the box's extents summed (``|dx| + |dy| + |dz|``)."""
+    f = np.take(frames, i, axis=0)
+    table = np.empty((i.shape[0], 8))
+    table[:, 0:3] = np.take(corners, i, axis=0)[:, 0]
+    table[:, 3:6] = f[:, :3]
+    np.maximum(f[:, 3], f[:, 4], out=table[:, 6])
+    np.maximum(table[:, 6], f[:, 5], out=table[:, 6])
     table[:, 6] *= _O3_BOUND
-    lo = np.minimum(np.minimum(corners[:, 0], corners[:, 1]), corners[:, 2])
-    hi = np.maximum(np.maximum(corners[:, 0], corners[:, 1]), corners[:, 2])
-    hi -= lo
-    table[:, 7] = hi[:, 0] + hi[:, 1] + hi[:, 2]
+    table[:, 7] = 0.0
+    for a in range(3):
+        table[:, 7] += np.take(hi[a], i) - np.take(lo[a], i)
     table[:, 7] *= 1.0 + 2.0**-48  # covers the rounding of the extents
     return table
 
 
-def _separated(corners, table, i, j, free):
+def _separated(corners, gi, gj, j, free):
     """The ``free`` corners of ``j`` it does not share with ``i`` lie all
-    certainly on one side of the plane of ``i``.
+    certainly on one side of the plane of ``i`` (``gi``, ``gj``: the two
+    triangles' :func:`_plane_table` rows).
 
     The bound is looser than :func:`_sides`' (the largest permanent for
     all three components, and the corner's offset bounded by the two boxes'
     extents, which overlap), so it costs one comparison per corner; a corner
     on the plane, a shared one too, counts on neither side.
     """
-    gi = np.take(table, i, axis=0)
-    bound = np.take(table[:, 7], j)
-    bound += gi[:, 7]
+    bound = gj[:, 7] + gi[:, 7]
     bound *= gi[:, 6]
-    above = np.zeros(i.shape[0], dtype=np.int8)
-    below = np.zeros(i.shape[0], dtype=np.int8)
-    gj = np.take(corners, j, axis=0)
+    above = np.zeros(j.shape[0], dtype=np.int8)
+    below = np.zeros(j.shape[0], dtype=np.int8)
+    cj = np.take(corners, j, axis=0)
     for c in range(3):
-        w = gj[:, c] - gi[:, 0:3]
+        w = cj[:, c] - gi[:, 0:3]
         det = w[:, 0] * gi[:, 3]
         det += w[:, 1] * gi[:, 4]
         det += w[:, 2] * gi[:, 5]
@@ -361,13 +376,14 @@ def _separated(corners, table, i, j, free):
     return (above == free) | (below == free)
 
 
-def may_cross(corners, table, triangles, i, j) -> np.ndarray:
+def may_cross(corners, frames, lo, hi, triangles, i, j) -> np.ndarray:
     """(k,) bool: a cheap certified rejection fails, so the pair needs
     :func:`pairs_cross`.
 
     A pair cannot cross when the corners of one that it does not share lie
     all strictly on one side of the other's plane: the first then meets that
-    plane only in the shared vertices, or not at all.
+    plane only in the shared vertices, or not at all.  ``lo, hi`` (3, m) are
+    the triangles' boxes.
     """
     ti, tj = np.take(triangles, i, axis=0), np.take(triangles, j, axis=0)
     shared = np.zeros(i.shape[0], dtype=np.int8)
@@ -376,66 +392,15 @@ def may_cross(corners, table, triangles, i, j) -> np.ndarray:
             (ti[:, a] == tj[:, 0]) | (ti[:, a] == tj[:, 1]) | (ti[:, a] == tj[:, 2])
         )
     free = 3 - shared
-    keep = ~_separated(corners, table, i, j, free)
+    gi = _plane_table(corners, frames, lo, hi, i)
+    gj = _plane_table(corners, frames, lo, hi, j)
+    keep = ~_separated(corners, gi, gj, j, free)
     keep &= free > 0
     rest = np.flatnonzero(keep)
     if rest.size:
-        keep[rest] = ~_separated(corners, table, j[rest], i[rest], free[rest])
-    rest = np.flatnonzero(keep & (free > 1))
-    if rest.size:
-        keep[rest] = ~_touch_apart(corners, ti[rest], tj[rest], i[rest], j[rest])
+        keep[rest] = ~_separated(corners, gj[rest], gi[rest], i[rest], free[rest])
     keep |= free == 0
     return keep
-
-
-def _touch_apart(corners, ti, tj, i, j) -> np.ndarray:
-    """(k,) bool: the boxes only touch, in a plane ``x = c`` of some axis,
-    where the two triangles cannot meet other than in a shared vertex.
-
-    Each triangle meets that plane in the hull of its corners on it; when
-    one of those is a single corner, shared, or both are single corners
-    (distinct, being welded apart), nothing else is common.  Coordinates are
-    only compared, so this is exact.  It settles the neighbours of a regular
-    grid (terrain models, marching cubes), whose boxes touch along the grid
-    planes and whose corners straddle each other's planes.
-    """
-    a, b = np.take(corners, i, axis=0), np.take(corners, j, axis=0)
-    # Short-axis reductions are slow in NumPy: columns are combined instead.
-    on_a = [
-        (ti[:, c] == tj[:, 0]) | (ti[:, c] == tj[:, 1]) | (ti[:, c] == tj[:, 2])
-        for c in range(3)
-    ]
-    on_b = [
-        (tj[:, c] == ti[:, 0]) | (tj[:, c] == ti[:, 1]) | (tj[:, c] == ti[:, 2])
-        for c in range(3)
-    ]
-    out = np.zeros(ti.shape[0], dtype=bool)
-    for x in range(3):
-        ax = [a[:, c, x] for c in range(3)]
-        bx = [b[:, c, x] for c in range(3)]
-        top_a = np.maximum(np.maximum(ax[0], ax[1]), ax[2])
-        low_a = np.minimum(np.minimum(ax[0], ax[1]), ax[2])
-        top_b = np.maximum(np.maximum(bx[0], bx[1]), bx[2])
-        low_b = np.minimum(np.minimum(bx[0], bx[1]), bx[2])
-        for ca, cb in ((top_a, low_b), (low_a, top_b)):
-            touch = np.flatnonzero(ca == cb)
-            if not touch.size:
-                continue
-            fa = [np.take(ax[c], touch) == np.take(ca, touch) for c in range(3)]
-            fb = [np.take(bx[c], touch) == np.take(cb, touch) for c in range(3)]
-            one_a = (
-                fa[0].view(np.int8) + fa[1].view(np.int8) + fa[2].view(np.int8)
-            ) == 1
-            one_b = (
-                fb[0].view(np.int8) + fb[1].view(np.int8) + fb[2].view(np.int8)
-            ) == 1
-            shared_a = np.zeros(touch.size, dtype=bool)
-            shared_b = np.zeros(touch.size, dtype=bool)
-            for c in range(3):
-                shared_a |= fa[c] & np.take(on_a[c], touch)
-                shared_b |= fb[c] & np.take(on_b[c], touch)
-            out[touch] |= (one_a & one_b) | (one_a & shared_a) | (one_b & shared_b)
-    return out
 
 
 def pairs_cross(points, triangles, frames, i, j) -> np.ndarray:

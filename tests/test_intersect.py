@@ -3,6 +3,7 @@ at known places, its invariances, and libigl's exact routine as a peer."""
 
 from __future__ import annotations
 
+import hashlib
 from fractions import Fraction
 from pathlib import Path
 
@@ -422,18 +423,27 @@ def test_real_fixtures_agree_with_libigl_but_where_the_definitions_differ(path, 
     _assert_agrees_with_libigl(points, triangles)
 
 
-# Pairs found on the fixtures (reviewed: see the two differences above).
-EXPECTED_COUNTS = {
-    "gebco7510_49cl.stl": 1,
-    "joined_tetrahedra.obj": 1,
-    "not_convex.obj": 156,
-    "shafts_small.dxf": 51,
-    "soup.stl": 1248,
-    "teapot.stl": 56,
-    "wallhole.obj": 50,
+# Pairs found on the fixtures (reviewed: see the two differences above), as
+# (count, first 16 hex digits of the SHA-256 of the int64 pair array): those
+# of the implementation before the flat-star and touching-box rejections
+# (commit 2cbe8f9), which these must leave exactly as they were; the same at
+# the origin and at mine-grid coordinates.
+EXPECTED_PAIRS = {
+    "gebco7510_49cl.stl": (1, "9f6f53004260e501"),
+    "joined_tetrahedra.obj": (1, "761b59d486d929d4"),
+    "not_convex.obj": (156, "caf27c4bff9d00ba"),
+    "shafts_small.dxf": (51, "0a9288454e6a3a06"),
+    "soup.stl": (1248, "602df5a1a63e1fc5"),
+    "teapot.stl": (56, "1688da4857a7d0df"),
+    "wallhole.obj": (50, "992ac18d3e826ecb"),
 }
+_NO_PAIRS = (0, hashlib.sha256(b"").hexdigest()[:16])
 
 
 @pytest.mark.parametrize("path", REAL, ids=[p.name for p in REAL])
 def test_real_fixture_counts(path):
-    assert len(pairs(*load_fixture(path))) == EXPECTED_COUNTS.get(path.name, 0)
+    points, triangles = load_fixture(path)
+    for shifted in (points, points + MINE_GRID - points.min(axis=0)):
+        found = crossing_pairs(shifted, triangles)
+        digest = hashlib.sha256(found.astype(np.int64).tobytes()).hexdigest()[:16]
+        assert (len(found), digest) == EXPECTED_PAIRS.get(path.name, _NO_PAIRS)

@@ -1,7 +1,9 @@
 """Self-intersections: the pairs of triangles of a mesh that cross.
 
 A broad phase on a uniform grid of cells finds the pairs whose bounding boxes
-overlap; an exact narrow phase (``_tritri``) decides each.  Both run on whole
+overlap; exact rejections settle most (``_stars``: neighbours around a flat
+vertex star; ``_touch``: boxes that only touch; one certified plane test) and
+an exact narrow phase (``_tritri``) decides the rest.  All run on whole
 arrays, chunked to bound memory; nothing loops over triangles in Python.
 """
 
@@ -15,8 +17,9 @@ import numpy as np
 
 from geoml_math._cores import usable_cores
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
-from geoml_math._triangles import triangle_cross
-from geoml_math._tritri import may_cross, pair_table, pairs_cross, triangle_frames
+from geoml_math._stars import flat_stars, share_a_flat_star, star_ids
+from geoml_math._touch import boxes_and_faces, touch_apart
+from geoml_math._tritri import may_cross, pairs_cross, triangle_frames
 from geoml_math._validation import as_mesh
 from geoml_math.geometry._weld import check_precision, weld_representatives
 
@@ -80,17 +83,31 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     the many exactly coplanar neighbours of a flat bench crossing or not by
     chance; exact signs are what libigl's and CGAL's predicates give too.
 
-    The broad phase registers each triangle's box in the cells of a uniform
-    grid (side about the median box size, made larger while the records would
-    exceed a few per triangle) and keeps each pair of boxes that overlap once,
-    in the cell holding the lowest corner of their overlap; the triangles are
-    numbered along a Morton curve first, so that a pair's gathers stay in
-    cache.  Most candidates (on a surface, nearly all are neighbours sharing
-    a vertex or an edge) are then rejected by one certified test: the corners
-    of one that it does not share lie all strictly on one side of the other's
-    plane.  The rest go to the exact narrow phase (module ``_tritri``), which
+    The triangles are numbered along a Morton curve of their first corners
+    and the vertices in the order the triangles reach them, so that the
+    gathers of neighbours stay in cache.  The broad phase registers each
+    triangle's box in the cells of a uniform grid (side about twice the
+    median box size, made larger while the records would exceed a few per
+    triangle) and takes each pair of records in a cell once, in the cell
+    holding the lowest corner of the two boxes' overlap.  Three exact
+    rejections then settle nearly every candidate before the narrow phase
+    (on a surface, nearly all are neighbours):
+
+    * the two share a vertex whose star is flat, i.e. projects one to one
+      onto a coordinate plane (module ``_stars``): then they meet only in
+      what they share.  This settles the neighbours sharing a vertex or an
+      edge everywhere but at the surface's boundary, its non-manifold
+      edges, folds and sharp corners;
+    * their boxes only touch, in a plane, line or point where the corners
+      on the touching faces show they cannot meet other than in a shared
+      vertex (module ``_touch``): the neighbours of a regular grid;
+    * one certified plane test: the corners of one that it does not share
+      lie all strictly on one side of the other's plane.
+
+    The rest go to the exact narrow phase (module ``_tritri``), which
     reduces every case to closed segment-triangle tests.  Candidates are
-    decided in chunks of about 2**18 pairs, which bounds the memory.
+    generated and decided in chunks of about 2**18 pairs of records, on a
+    thread per core, which bounds the memory.
 
     References
     ----------
@@ -114,42 +131,92 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     if tri.shape[0] < 2:
         return none
     welded = np.take(weld_representatives(pts, precision), tri)
-    used = np.take(pts, welded.reshape(-1), axis=0)
-    centred = pts - 0.5 * (used.min(axis=0) + used.max(axis=0))
-    del used
+    order = _spatial_order(pts, welded)
+    centred, welded = _local_vertices(pts, np.take(welded, order, axis=0))
     corners = np.take(centred, welded, axis=0)  # (m, 3, 3)
-    frames, flat = triangle_frames(corners, triangle_cross(centred, welded))
+    frames, flat = triangle_frames(corners)
     keep = np.flatnonzero(~flat)
     if keep.size < 2:
         return none
-    corners = corners[keep]
-    lo = np.minimum(np.minimum(corners[:, 0], corners[:, 1]), corners[:, 2]).T
-    hi = np.maximum(np.maximum(corners[:, 0], corners[:, 1]), corners[:, 2]).T
-    first, width, count = _cells(lo, hi)
-    # Number the triangles along a Morton curve of their lowest cells, so
-    # that the pairs' gathers stay in cache.
-    order = np.argsort(_morton(first))
-    keep = np.take(keep, order)
-    welded, frames = np.take(welded, keep, axis=0), np.take(frames, keep, axis=0)
-    corners = np.take(corners, order, axis=0)
-    table = pair_table(corners, frames)
-    lo, hi = np.ascontiguousarray(lo[:, order]), np.ascontiguousarray(hi[:, order])
-    first, width, count = first[:, order], width[:, order], np.take(count, order)
+    if keep.size < flat.size:
+        corners, frames = corners[keep], frames[keep]
+        welded, order = welded[keep], order[keep]
+    lo, hi, faces = boxes_and_faces(corners)
+    ids = star_ids(
+        welded,
+        flat_stars(
+            centred, welded, frames[:, :3], frames[:, 3:6], frames[:, 6].astype(INDEX)
+        ),
+    )
+    records = _records(*_cells(lo, hi))
 
-    def decide(i_j):
-        i, j = i_j
-        live = np.flatnonzero(may_cross(corners, table, welded, i, j))
-        i, j = i[live], j[live]
+    def decide(span):
+        i, j = _cell_pairs(records, *span)
+        live = np.flatnonzero(~share_a_flat_star(ids, i, j))
+        i, j = np.take(i, live), np.take(j, live)
+        live = np.flatnonzero(_boxes_overlap(lo, hi, i, j))
+        i, j = np.take(i, live), np.take(j, live)
+        live = np.flatnonzero(~touch_apart(lo, hi, faces, welded, i, j))
+        i, j = np.take(i, live), np.take(j, live)
+        live = np.flatnonzero(may_cross(corners, frames, lo, hi, welded, i, j))
+        i, j = np.take(i, live), np.take(j, live)
         hit = pairs_cross(centred, welded, frames, i, j)
         return np.stack([i[hit], j[hit]])
 
-    chunks = _box_pairs(lo, hi, _records(first, width, count))
-    found = [f for f in _in_threads(decide, chunks) if f.shape[1]]
+    found = [f for f in _in_threads(decide, _spans(records)) if f.shape[1]]
     if not found:
         return none
-    pairs = np.take(keep, np.concatenate(found, axis=1).T)
+    pairs = np.take(order, np.concatenate(found, axis=1).T)
     pairs.sort(axis=1)
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def _spatial_order(points, welded):
+    """An order of the triangles along a Morton curve of their first
+    corners (a grid of up to 2**14 cells a side), so that the gathers of
+    neighbours stay in cache."""
+    m = welded.shape[0]
+    first = np.take(points, welded[:, 0], axis=0)
+    low = first.min(axis=0)
+    span = float((first.max(axis=0) - low).max())
+    ib = max(1, (m - 1).bit_length())
+    bits = min(14, (63 - ib) // 3)
+    if span > 0:
+        cell = np.floor((first - low) * ((2**bits - 1) / span)).astype(INDEX)
+        np.clip(cell, 0, 2**bits - 1, out=cell)
+    else:
+        cell = np.zeros((m, 3), dtype=INDEX)
+    key = _morton(cell.T)
+    key <<= ib
+    key |= np.arange(m, dtype=INDEX)
+    key.sort()
+    key &= (1 << ib) - 1
+    return key
+
+
+def _local_vertices(points, welded):
+    """The vertices the triangles use, numbered as the triangles reach
+    them (neighbours get near numbers) and centred on their bounding box,
+    with the triangles renumbered."""
+    flat = welded.reshape(-1)
+    where = np.empty(points.shape[0], dtype=INDEX)
+    where[flat] = np.arange(flat.size, dtype=INDEX)
+    first = np.flatnonzero(np.take(where, flat) == np.arange(flat.size))
+    used = np.take(flat, first)  # each used vertex once, in order of reach
+    number = np.empty(points.shape[0], dtype=INDEX)
+    number[used] = np.arange(used.size, dtype=INDEX)
+    local = np.take(points, used, axis=0)
+    local -= 0.5 * (local.min(axis=0) + local.max(axis=0))
+    return local, np.take(number, welded)
+
+
+def _boxes_overlap(lo, hi, i, j):
+    """(k,) bool: the closed boxes of ``i`` and ``j`` overlap."""
+    ok = np.ones(i.shape[0], dtype=bool)
+    for x in range(3):
+        ok &= np.take(lo[x], i) <= np.take(hi[x], j)
+        ok &= np.take(lo[x], j) <= np.take(hi[x], i)
+    return ok
 
 
 def _in_threads(fn, items):
@@ -225,14 +292,21 @@ def _records(first, width, count):
         tris.append(np.take(big, tri))
         keys.append(key)
         bits.append(bit)
-    key = np.concatenate(keys)
-    order = np.argsort(key, kind="stable")
-    tri = np.take(np.concatenate(tris), order)
-    return (
-        tri,
-        np.take(key, order),
-        np.take(np.concatenate(bits).astype(np.int8), order),
-    )
+    key, tri = np.concatenate(keys), np.concatenate(tris)
+    bits = np.concatenate(bits).astype(np.int8)
+    tb = max(1, int(first.shape[1] - 1).bit_length())
+    kb = 3 * max(1, int((first + width).max()).bit_length())
+    if kb + tb + 3 <= 63:  # sort one packed key: cell, triangle, bits
+        key <<= tb + 3
+        key |= tri << 3
+        key |= bits
+        key.sort()
+        bits = (key & 7).astype(np.int8)
+        tri = (key >> 3) & ((1 << tb) - 1)
+        key >>= tb + 3
+        return tri, key, bits
+    order = np.argsort(key)
+    return np.take(tri, order), np.take(key, order), np.take(bits, order)
 
 
 def _cell_by_cell(first, width, count):
@@ -271,30 +345,32 @@ def _morton(cell):
     return _spread(cell[0]) | (_spread(cell[1]) << 1) | (_spread(cell[2]) << 2)
 
 
-def _box_pairs(lo, hi, records):
-    """Yield chunks ``(i, j)`` (int64) of the pairs of boxes that overlap
-    (closed), each pair once: in the cell holding the low corner of their
-    overlap."""
-    tri, key, bits = records
+def _spans(records):
+    """Ranges ``(a, b)`` of the sorted records whose pairs with later records
+    of their cells number about ``_PAIR_CHUNK``: the chunks decided."""
+    tri, key, _ = records
     r = tri.size
     if r < 2:
-        return
+        return []
     start = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
     group_end = np.repeat(np.r_[start[1:], r], np.diff(np.r_[start, r]))
     partners = group_end - np.arange(r) - 1  # later records in the same cell
     total = np.cumsum(partners)
     cuts = np.searchsorted(total, np.arange(_PAIR_CHUNK, int(total[-1]), _PAIR_CHUNK))
-    for a, b in zip(np.r_[0, cuts], np.r_[cuts, r], strict=True):
-        n = partners[a:b]
-        if not n.sum():
-            continue
-        left = np.repeat(np.arange(a, b, dtype=INDEX), n)
-        right = left + 1 + np.arange(left.size, dtype=INDEX)
-        right -= np.repeat(np.cumsum(n) - n, n)
-        ok = (np.take(bits, left) | np.take(bits, right)) == 7
-        i, j = np.take(tri, left[ok]), np.take(tri, right[ok])
-        ok = np.ones(i.size, dtype=bool)
-        for x in range(3):
-            ok &= np.take(lo[x], i) <= np.take(hi[x], j)
-            ok &= np.take(lo[x], j) <= np.take(hi[x], i)
-        yield i[ok], j[ok]
+    return [
+        (a, b, partners[a:b])
+        for a, b in zip(np.r_[0, cuts], np.r_[cuts, r], strict=True)
+        if partners[a:b].any()
+    ]
+
+
+def _cell_pairs(records, a, b, n):
+    """``(i, j)`` (int64) of the records ``a .. b`` and the ``n`` later
+    records of their cells, each pair of triangles once: in the cell holding
+    the low corner of their boxes' overlap (bits of both records)."""
+    tri, _, bits = records
+    left = np.repeat(np.arange(a, b, dtype=INDEX), n)
+    right = left + 1 + np.arange(left.size, dtype=INDEX)
+    right -= np.repeat(np.cumsum(n) - n, n)
+    ok = np.flatnonzero((np.take(bits, left) | np.take(bits, right)) == 7)
+    return np.take(tri, np.take(left, ok)), np.take(tri, np.take(right, ok))
