@@ -105,19 +105,25 @@ def box_spread(points: np.ndarray) -> tuple[np.ndarray, float]:
     return lo * 0.5 + hi * 0.5, float((hi * 0.5 - lo * 0.5).max())
 
 
-def unit_frame(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
+def unit_frame(
+    points: np.ndarray, safe_exponent: int = SAFE_EXPONENT
+) -> tuple[np.ndarray, float, np.ndarray]:
     """Points in a frame where products of their coordinates stay in range.
 
     Parameters
     ----------
     points : (n, d) ndarray of float64
         Finite.
+    safe_exponent : int
+        The range left alone, as in :func:`frame_scale`: the default suits
+        products of up to four coordinates; a kernel taking more (the cubes
+        of covariances, six) asks for less.
 
     Returns
     -------
     points : (n, d) ndarray of float64
-        The input itself when it lies within ``2**SAFE_EXPONENT`` of the
-        origin and spreads at least ``2**-SAFE_EXPONENT`` (or not at all), so
+        The input itself when it lies within ``2**safe_exponent`` of the
+        origin and spreads at least ``2**-safe_exponent`` (or not at all), so
         that ordinary coordinates give bit-for-bit the answers they always
         did.  Otherwise a copy centred on the box's centre and multiplied by
         ``scale``, which brings the spread into [0.5, 1) (near 2**-31 for a
@@ -141,15 +147,15 @@ def unit_frame(points: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
     """
     if points.size == 0:
         return points, 1.0, np.zeros(points.shape[1:], dtype=FLOAT)
-    big = 2.0**SAFE_EXPONENT
+    big = 2.0**safe_exponent
     r = reach(points)
     if 1.0 / big <= r <= big:
         # No spread lies outside the safe range here, but for a body within
-        # 2**-200 of a plane x = c (c != 0) yet smaller than 2**-200 across:
+        # 2**-e of a plane x = c (c != 0) yet smaller than 2**-e across:
         # degenerate to float64's resolution anyway, and left as it is.
         return points, 1.0, np.zeros(points.shape[1], dtype=FLOAT)
     centre, spread = box_spread(points)
-    scale = frame_scale(spread)
+    scale = frame_scale(spread, safe_exponent)
     if r <= big and scale == 1.0:
         return points, 1.0, np.zeros_like(centre)
     return (points - centre) * scale, scale, centre

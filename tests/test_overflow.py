@@ -510,3 +510,25 @@ def test_a_vertex_no_triangle_uses_does_not_count(far):
     assert single_valued(pts, tri[:2])
     if side == 1.0:
         assert signed_volume(pts, tri) == pytest.approx(1.0, rel=1e-15)
+
+
+def test_a_tiny_triangle_beside_a_large_one_keeps_its_normal():
+    # Cross products of 1e-100 square to 1e-400: the normal is still found.
+    pts = np.array(
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
+        + [[0, 0, 1e-99], [0, 1e-100, 1e-99], [0, 0, 1.1e-99]]
+    )
+    n = vertex_normals(pts, [[0, 1, 2], [3, 4, 5]])
+    np.testing.assert_array_equal(n[:3], [[0, 0, 1]] * 3)
+    np.testing.assert_array_equal(n[3:], [[1, 0, 0]] * 3)
+
+
+@pytest.mark.parametrize("k", [1000, 1023])
+def test_declustering_values_near_1e308_choose_the_same_cell(k):
+    rng = np.random.default_rng(9)
+    pts = np.vstack([rng.uniform(0, 1, (30, 2)), rng.uniform(0, 0.1, (30, 2))])
+    vals = rng.uniform(0.5, 1.0, 60)
+    want = declustering_weights(pts, vals)
+    got = declustering_weights(pts, np.ldexp(vals, k))
+    np.testing.assert_array_equal(got[0], want[0])
+    assert got[1] == want[1]

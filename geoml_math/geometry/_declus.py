@@ -24,6 +24,8 @@ lines, long because both paths live here beside the formula they share.)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from geoml_math._blockwise import check_coordinates, dask_modules, is_dask_array
@@ -196,12 +198,27 @@ class _Choice:
         return False
 
 
+def _value_scale(values: np.ndarray) -> float:
+    """A power of two bringing finite values so large that their sum could
+    overflow (beyond ``FLOAT_MAX / 4n``) to at most 1; 1.0 otherwise.  The
+    declustered means are taken on the scaled values and scaled back: the
+    choice of cell, which compares them relative to the largest value, is
+    the same."""
+    largest = float(np.abs(values).max()) if values.size else 0.0
+    if largest <= FLOAT_MAX / (4.0 * max(values.size, 1)):
+        return 1.0
+    return math.ldexp(1.0, -math.frexp(largest)[1])
+
+
 def _sweep(coords, values, origins, n_sizes):
     """``(size, declustered mean, raw weights)`` for each swept size.
 
     ``coords`` and ``values`` are finite-valued samples; nothing is yielded
     when they have no span.
     """
+    scale = _value_scale(values)
+    if scale != 1.0:
+        values = values * scale
     n = coords.shape[0]
     lo = coords.min(axis=0)
     span = coords.max(axis=0) - lo
@@ -211,7 +228,8 @@ def _sweep(coords, values, origins, n_sizes):
     for size in sweep_sizes(span, n, n_sizes):
         w = lattices.weights(float(size))
         # einsum, not BLAS: a threaded ddot costs more than it saves here.
-        yield float(size), float(np.einsum("i,i->", w, values)) / float(w.sum()), w
+        mean = float(np.einsum("i,i->", w, values)) / float(w.sum())
+        yield float(size), mean / scale, w
 
 
 def cell_size_sweep(coords, values, origins, n_sizes):
@@ -251,7 +269,9 @@ def _choose_cell(coords, values, origins, n_sizes):
     choice, best = None, None
     for size, mean, w in _sweep(coords, values, origins, n_sizes):
         if choice is None:
-            choice = _Choice(size, values.mean(), np.abs(values).max())
+            scale = _value_scale(values)
+            naive = float((values * scale).mean()) / scale
+            choice = _Choice(size, naive, np.abs(values).max())
         if choice.offer(size, mean):
             best = w
     if choice is None:

@@ -289,8 +289,10 @@ def vertex_normals(points, triangles):
         A bad shape, NaN or infinite coordinates, or an index out of range.
         Every finite coordinate is supported, 1e308 and subnormals included:
         the cross products are taken in units scaled by a power of two
-        (``_numeric.unit_frame``), so none over- or underflows unless a
-        triangle is some 1e-150 times smaller than the points' spread.
+        (``_numeric.unit_frame``), and a sum whose squares underflow is
+        normalized from its largest component: only a vertex whose triangles
+        are all some 1e-160 times smaller than the points' spread gets no
+        normal.
 
     See Also
     --------
@@ -341,11 +343,21 @@ def vertex_normals(points, triangles):
         ok = length > 0
         if ok.all():
             o /= length[:, None]
-        else:  # unused, or the squares underflowed: no normal
+        else:  # unused, or the squares underflowed
             length[~ok] = 1.0
             o /= length[:, None]
-            o[~ok] = 0.0
+            o[~ok] = _rescaled_units(o[~ok])
     return normals
+
+
+def _rescaled_units(v: np.ndarray) -> np.ndarray:
+    """Unit vectors of rows whose squares underflowed (zero rows stay 0)."""
+    big = np.abs(v).max(axis=1)
+    nonzero = big > 0
+    v = v[nonzero] / big[nonzero, None]  # largest component 1: squares fit
+    out = np.zeros((nonzero.size, v.shape[1]), dtype=FLOAT)
+    out[nonzero] = v / np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
+    return out
 
 
 def area(points, triangles):

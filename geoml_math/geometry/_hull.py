@@ -46,6 +46,11 @@ _FACETS = {
 _FLAT_ULPS = 16.0
 
 
+#: Circumradii take products of up to five coordinates: beyond 2**50 (or
+#: below 2**-50) they and Qhull work in scaled units.
+_SAFE_EXPONENT = 50
+
+
 def _check_length(length) -> float:
     """``length`` as a float: positive, or +inf for the convex hull."""
     if isinstance(length, numbers.Real) and not isinstance(length, bool):
@@ -409,7 +414,7 @@ class ConcaveHull:
         # Qhull and the circumradii work in units scaled by a power of two
         # (exact), so that coordinates of 1e308 or 1e-310 neither overflow
         # nor vanish: ``_local`` maps coordinates there.
-        _, self._scale, self._origin = unit_frame(self.points)
+        _, self._scale, self._origin = unit_frame(self.points, _SAFE_EXPONENT)
         centred = self._local(self.points, centre=False)
         self._centre = centred.mean(axis=0)
         centred -= self._centre

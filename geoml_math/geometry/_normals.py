@@ -34,6 +34,9 @@ __all__ = ["point_normals"]
 
 #: Below this root confidence a piece reads as flat.
 FLAT_CONFIDENCE = 0.02
+#: The closed-form eigenvectors take cubes of covariances, products of six
+#: coordinates: beyond 2**50 (or below 2**-50) they are taken in scaled units.
+_SAFE_EXPONENT = 50
 # Added to every tree weight so that parallel normals (weight 0) stay edges.
 _EDGE_EPS = 1e-9
 
@@ -306,7 +309,7 @@ def point_normals(points, k=12, orient="concave"):
     # In units scaled by a power of two (exact; the normals do not depend on
     # them), so that coordinates of 1e308 or 1e-310 neither overflow nor
     # vanish in the covariances.
-    frame, scale, _ = unit_frame(pts)
+    frame, scale, _ = unit_frame(pts, _SAFE_EXPONENT)
     centred = frame - frame.mean(axis=0)
     _check_spread(centred, float(np.abs(pts).max()) * scale)
     k = min(k, n - 1)
