@@ -532,3 +532,14 @@ def test_declustering_values_near_1e308_choose_the_same_cell(k):
     got = declustering_weights(pts, np.ldexp(vals, k))
     np.testing.assert_array_equal(got[0], want[0])
     assert got[1] == want[1]
+
+
+def test_ordinary_coordinates_are_used_as_given():
+    # Mine-grid coordinates (and anything within 2**-200..2**200) are not
+    # copied or rescaled: every answer is bit for bit what it always was.
+    from geoml_math._numeric import unit_frame
+
+    pts = box(lo=MINE, hi=MINE + 10.0)[0]
+    frame, scale, origin = unit_frame(pts)
+    assert frame is pts and scale == 1.0 and not origin.any()
+    assert unit_frame(pts * 1e-80)[1] == 2.0**263  # below 2**-200: a frame
