@@ -30,7 +30,7 @@ from geoml_math._numeric import FLOAT, INDEX
 
 from ._dxf_entities import polymesh_quads
 from ._dxf_raw import parse_dxf
-from ._dxf_tags import WINDOW, Tags, check_values, parse_ints, scan_tags
+from ._dxf_tags import WINDOW, Tags, check_values, parse_ints, scan_tags, where32
 
 __all__ = ["read_fast", "read_tags", "file_handles"]
 
@@ -137,10 +137,12 @@ def read_tags(path, tags: Tags, *, wanted=None, inserts=True, progress=None):
     total = int(tags.start[-1]) if len(tags.start) else 0
     if progress is not None:
         progress("parsing", 0, total)
-    rows, values, nonfinite = check_values(path, tags)
+    fval, nonfinite = check_values(path, tags)  # each tag's float, or nan
     if nonfinite:
         return None
-    out = _read_entities(path, tags, rows, values, wanted, inserts)
+    box = [fval]  # handed over: _read_entities frees it before assembling
+    del fval
+    out = _read_entities(path, tags, box, wanted, inserts)
     if progress is not None and out is not None:
         progress("parsing", total, total)
         progress("entities", len(out[3]), len(out[3]))
@@ -153,7 +155,7 @@ def file_handles(tags: Tags) -> set[str]:
     return {tags.text(int(i)).decode("latin-1").strip().upper() for i in rows}
 
 
-def _read_entities(path, tags, frows, fvals, wanted, inserts):
+def _read_entities(path, tags, box, wanted, inserts):
     code = tags.code
     zeros = np.flatnonzero(code == 0)
     names = tags.keys(zeros, 9)
@@ -178,9 +180,7 @@ def _read_entities(path, tags, frows, fvals, wanted, inserts):
     is_face, is_mesh = kind == b"3DFACE", kind == b"MESH"
     stop = np.append(ent[1:], b)
     eid = np.cumsum(code[a:b] == 0, dtype=np.int32) - 1  # entity of each tag
-    fval = np.full(b - a, np.nan)
-    fin = (frows >= a) & (frows < b)
-    fval[frows[fin] - a] = fvals[fin]
+    fval = box.pop()[a:b]
     polys = _polylines(tags, sub, eid, a, fval, kind)
     if polys is None:
         return None
@@ -219,6 +219,7 @@ def _read_entities(path, tags, frows, fvals, wanted, inserts):
         return None
     if others and not _rest_loads(path, tags, a, b):
         return None
+    del fval, eid  # the largest per-tag arrays, before the output is built
     return _assemble(take, is_face, corners, n_corner, parts, lay_keys, han_keys)
 
 
@@ -283,7 +284,7 @@ def _faces_3d(sub, eid, fval, is_face):
     if nf == 0:
         return np.zeros((0, 4, 3)), np.zeros(0, dtype=INDEX)
     coord = (sub >= 10) & (sub < 40)
-    at = np.flatnonzero(coord & is_face[eid])
+    at = where32(coord & is_face[eid])
     if len(at) != 12 * nf:
         return None
     at = at.reshape(nf, 12)
@@ -467,9 +468,13 @@ def _assemble(take, is_face, corners, n_corner, parts, lay_keys, han_keys):
         e = take[h:t]
         if sel_face[h]:
             f = face_no[e]
-            keep = np.ones((len(f), 4), dtype=bool)
-            keep[:, 3] = n_corner[f] == 4
-            p = corners[f][keep]
+            every = len(f) == len(corners) and f[0] == 0 and f[-1] == len(f) - 1
+            if every and (n_corner == 3).all():  # all faces, all triangles
+                p = corners[:, :3].reshape(-1, 3)
+            else:
+                keep = np.ones((len(f), 4), dtype=bool)
+                keep[:, 3] = n_corner[f] == 4
+                p = (corners if every else corners[f])[keep]
             pts.append(p)
             idx.append(np.arange(base, base + len(p), dtype=INDEX))
             sizes.append(n_corner[f])

@@ -27,6 +27,7 @@ __all__ = [
     "parse_floats",
     "parse_ints",
     "check_values",
+    "where32",
     "FLOAT_CODES",
     "INT_CODES",
 ]
@@ -170,28 +171,33 @@ def scan_tags(content: bytes) -> Tags | None:
         return None
     buf = np.frombuffer(content, dtype=np.uint8)
     win = Window(buf)
-    ends = np.flatnonzero(buf == 10)
-    if ends.size == 0 or ends[-1] != len(buf) - 1:  # no final line break
-        ends = np.append(ends, len(buf))
-    if len(buf) < 2**31 - WINDOW:  # byte offsets in half the memory
-        ends = ends.astype(np.int32)
+    ends = _line_ends(buf)
     n = len(ends) // 2
     if n == 0:
         return None
     code_end, value_end = ends[0 : 2 * n : 2], ends[1 : 2 * n : 2]
-    code_start = np.empty(n, dtype=ends.dtype)
-    code_start[0] = 0
-    np.add(value_end[:-1], 1, out=code_start[1:])
+    code = np.empty(n, dtype=np.int32)
+    step = 1 << 22  # tags at a time: the codes' scratch arrays stay small
+    for lo in range(0, n, step):
+        hi = min(lo + step, n)
+        start = np.empty(hi - lo, dtype=ends.dtype)
+        if lo == 0:
+            start[0] = 0
+            np.add(value_end[: hi - 1], 1, out=start[1:])
+        else:
+            np.add(value_end[lo - 1 : hi - 1], 1, out=start)
+        cw = code_end[lo:hi] - start
+        if crlf:  # the CR of a CRLF is no part of the line
+            cw -= buf[np.clip(code_end[lo:hi] - 1, 0, len(buf) - 1)] == 13
+        part = _parse_codes(win, start, cw)
+        if part is None:
+            return None
+        code[lo:hi] = part
     value_start = code_end + 1
-    cw = code_end - code_start
     vw = value_end - value_start
-    if crlf:  # the CR of a CRLF is no part of the line
-        cw -= buf[np.clip(code_end - 1, 0, len(buf) - 1)] == 13
+    if crlf:
         vw -= buf[np.clip(value_end - 1, 0, len(buf) - 1)] == 13
-    code = _parse_codes(win, code_start, cw)
-    del code_start, cw, code_end, ends
-    if code is None:
-        return None
+    del code_end, value_end, ends
     zero = np.flatnonzero((code == 0) & (vw >= 3))
     vals = win[value_start[zero], :8]
     # a code-0 value is stripped (ezdxf does): find "EOF" at any padding
@@ -200,6 +206,36 @@ def scan_tags(content: bytes) -> Tags | None:
         return None
     t = int(eof[0]) + 1
     return Tags(buf, win, code[:t], value_start[:t], vw[:t])
+
+
+def where32(mask: np.ndarray) -> np.ndarray:
+    """``np.flatnonzero(mask)`` as int32 where that holds the indices (a
+    4M block at a time: never an int64 index of the whole mask)."""
+    if len(mask) >= 2**31:
+        return np.flatnonzero(mask)
+    step = 1 << 22
+    parts = [
+        np.flatnonzero(mask[lo : lo + step]).astype(np.int32) + np.int32(lo)
+        for lo in range(0, len(mask), step)
+    ]
+    return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int32)
+
+
+def _line_ends(buf: np.ndarray) -> np.ndarray:
+    """The offsets of the line breaks of ``buf`` (and its end, if it does
+    not end in one): int32 below 2 GB, found 32 MB at a time so that no
+    mask or int64 index of the whole file is ever held."""
+    small = len(buf) < 2**31 - WINDOW  # byte offsets in half the memory
+    step = 1 << 25
+    parts = []
+    for lo in range(0, len(buf), step):
+        at = np.flatnonzero(buf[lo : lo + step] == 10)
+        at += lo
+        parts.append(at.astype(np.int32) if small else at)
+    ends = np.concatenate(parts) if parts else np.zeros(0, dtype=np.int32)
+    if ends.size == 0 or ends[-1] != len(buf) - 1:  # no final line break
+        ends = np.append(ends, np.array([len(buf)], dtype=ends.dtype))
+    return ends
 
 
 def _stripped_equal(m: np.ndarray, width: np.ndarray, word: bytes) -> np.ndarray:
@@ -221,33 +257,37 @@ def _stripped_equal(m: np.ndarray, width: np.ndarray, word: bytes) -> np.ndarray
 # --------------------------------------------------------------------------
 
 
-def parse_floats(tags: Tags, rows: np.ndarray):
+def parse_floats(tags: Tags, rows: np.ndarray, out: np.ndarray | None = None):
     """The values of tags ``rows`` as float64, as Python's ``float()`` reads
     them.
 
-    Returns ``(values, nonfinite, bad)``: ``nonfinite`` is True when some
-    value is spelled ``nan`` or ``inf``; ``bad`` is the first row (tag
-    number) whose value is not a number, or -1.  Plain decimals of up to 15
-    digits are parsed with NumPy (the digits as an exact integer, divided by
-    an exact power of ten: one correctly rounded operation, Clinger's fast
-    path), a million at a time; any other spelling goes through ``float()``
-    after a strict check.
+    Returns ``(values, nonfinite, bad)``: ``values`` (one per row; or
+    ``out``, one per tag, with the rows' values written in); ``nonfinite``
+    is True when some value is spelled ``nan`` or ``inf``; ``bad`` is the
+    first row (tag number) whose value is not a number, or -1.  Plain
+    decimals of up to 15 digits are parsed with NumPy (the digits as an
+    exact integer, divided by an exact power of ten: one correctly rounded
+    operation, Clinger's fast path), a million at a time; any other
+    spelling goes through ``float()`` after a strict check.
     """
-    values = np.empty(len(rows), dtype=FLOAT)
+    values = np.empty(len(rows), dtype=FLOAT) if out is None else out
+    at = np.arange(len(rows)) if out is None else rows  # where row i goes
     slow = []
     step = 1 << 20
+    chunk = np.empty(min(step, len(rows)), dtype=FLOAT)
     for lo in range(0, len(rows), step):
         hi = min(lo + step, len(rows))
-        slow.append(lo + _parse_chunk(tags, rows[lo:hi], values[lo:hi]))
+        slow.append(lo + _parse_chunk(tags, rows[lo:hi], chunk[: hi - lo]))
+        values[at[lo:hi]] = chunk[: hi - lo]
     slow = np.concatenate(slow) if slow else np.zeros(0, dtype=INDEX)
     nonfinite, bad = False, -1
     for i in slow.tolist():
         text = tags.text(int(rows[i]))
         if _NUMBER.fullmatch(text):
-            values[i] = float(text)
-            nonfinite |= not math.isfinite(values[i])  # 1e999
+            values[at[i]] = float(text)
+            nonfinite |= not math.isfinite(values[at[i]])  # 1e999
         elif _NONFINITE.fullmatch(text):
-            values[i] = float(text)
+            values[at[i]] = float(text)
             nonfinite = True
         else:
             bad = int(rows[i])
@@ -326,19 +366,24 @@ def _parse_long(mm, sub, digits, frac, signed, out) -> np.ndarray:
     return sub[bad]
 
 
-def check_values(path, tags: Tags) -> tuple[np.ndarray, np.ndarray, bool]:
+def check_values(path, tags: Tags) -> tuple[np.ndarray, bool]:
     """Parse every numeric value of ``tags``; ValueError naming the file,
     the line and the text of the first that is not a number.
 
     Integer group codes are held to the same rule (ezdxf reads a float
-    there too), and ``nan`` or ``inf`` is not an integer.  Returns the tag
-    numbers of the floating-point values, their values, and whether any of
-    them is spelled ``nan`` or ``inf``.
+    there too), and ``nan`` or ``inf`` is not an integer.  Returns each
+    tag's floating-point value (nan for a tag whose code is not a float
+    code), and whether any of them is spelled ``nan`` or ``inf``.
     """
-    code = np.minimum(tags.code, len(FLOAT_CODES) - 1)
-    rows = np.flatnonzero(FLOAT_CODES[code])
-    values, nonfinite, bad = parse_floats(tags, rows)
-    irows = np.flatnonzero(INT_CODES[code])
+    code = tags.code
+    big = code >= len(FLOAT_CODES)
+    if big.any():
+        code = np.minimum(code, len(FLOAT_CODES) - 1)
+    rows = where32(FLOAT_CODES[code])
+    fval = np.full(len(code), np.nan)
+    fval, nonfinite, bad = parse_floats(tags, rows, out=fval)
+    del rows
+    irows = where32(INT_CODES[code])
     ivalues, _, ibad = parse_floats(tags, irows)
     tags.int_rows, tags.int_values = irows, ivalues  # for parse_ints
     odd = np.flatnonzero(~np.isfinite(ivalues))
@@ -352,7 +397,7 @@ def check_values(path, tags: Tags) -> tuple[np.ndarray, np.ndarray, bool]:
             f"{path}: line {tags.line(bad)}: group code {int(tags.code[bad])} "
             f"holds {text!r}, which is not a number"
         )
-    return rows, values, nonfinite
+    return fval, nonfinite
 
 
 def parse_ints(tags: Tags, rows: np.ndarray) -> np.ndarray | None:
