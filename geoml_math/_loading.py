@@ -68,7 +68,7 @@ def entity_counts(mesh) -> dict:
     for kind in dict.fromkeys(mesh.entity_types.tolist()):  # file order
         mine = mesh.entity_types == kind
         handles = mesh.handles[mine]
-        named = np.unique(handles[handles != ""]).size
+        named = len(set(handles[handles != ""].tolist()))  # cheaper than unique
         counts[kind] = {
             "entities": int(named + (handles == "").sum()),
             "faces": int(mine.sum()),

@@ -12,7 +12,7 @@ import numpy as np
 
 from geoml_math import geometry as _g
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
-from geoml_math._triangles import pieces, triangle_areas
+from geoml_math._triangles import pieces, triangle_areas, used_vertices
 from geoml_math._validation import as_float, as_int, as_mesh
 from geoml_math.adapters._distance import point_mesh_distance
 from geoml_math.geometry._orient import orientation
@@ -27,11 +27,6 @@ __all__ = [
     "deviations",
     "compare_surfaces",
 ]
-
-
-def _used(triangles: np.ndarray, n: int) -> np.ndarray:
-    """Ascending indices of the vertices the triangles use (no hashing)."""
-    return np.flatnonzero(np.bincount(triangles.reshape(-1), minlength=n))
 
 
 def surface_report(points, triangles, *, precision=DEFAULT_PRECISION) -> dict:
@@ -221,7 +216,7 @@ def clean_surface(
 
 def _surface_samples(points, triangles, count, rng) -> np.ndarray:
     """Area-weighted random points on the triangles, plus the used vertices."""
-    used = points[_used(triangles, points.shape[0])]
+    used = points[used_vertices(triangles, points.shape[0])]
     areas = triangle_areas(points, triangles)
     total = areas.sum()
     if count <= 0 or total <= 0:
@@ -291,7 +286,7 @@ def deviations(points_a, triangles_a, points_b, triangles_b, *, samples=20000, s
     pb, tb = as_mesh(points_b, triangles_b, allow_empty=False)
     samples = as_int(samples, "samples", minimum=0)
     rng = np.random.default_rng(seed)
-    used = pa[_used(ta, pa.shape[0])]
+    used = pa[used_vertices(ta, pa.shape[0])]
     centre = 0.5 * (used.min(axis=0) + used.max(axis=0))
     pa, pb = pa - centre, pb - centre
     on_a = _surface_samples(pa, ta, samples, rng)

@@ -29,6 +29,7 @@ __all__ = [
     "volume_determinants",
     "pieces",
     "linked_components",
+    "used_vertices",
 ]
 
 # ---------------------------------------------------------------------------
@@ -173,6 +174,18 @@ def half_edge_keys(triangles: np.ndarray, n_vertices: int) -> np.ndarray | None:
             k += high
             out[s:e, j] = k
     return key
+
+
+def used_vertices(triangles: np.ndarray, n_vertices: int) -> np.ndarray:
+    """Ascending indices of the vertices the triangles use: ``np.unique`` of
+    them by counting, not sorting.
+
+    Examples
+    --------
+    >>> used_vertices(np.array([[4, 1, 2], [2, 1, 4]]), 6).tolist()
+    [1, 2, 4]
+    """
+    return np.flatnonzero(np.bincount(triangles.reshape(-1), minlength=n_vertices))
 
 
 def degenerate_triangles(triangles: np.ndarray) -> np.ndarray:

@@ -32,6 +32,7 @@ import numpy as np
 
 from geoml_math._loading import layer_arrays, load_surface
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
+from geoml_math._triangles import used_vertices
 from geoml_math._validation import as_mesh
 from geoml_math.adapters._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED
 from geoml_math.geometry import bounding_box, single_valued
@@ -438,10 +439,10 @@ def validate(
     step = _phases(progress)
     found = defect_locations(pts, tri, precision, progress=step)
     m = tri.shape[0]
-    box, diagonal = None, 0.0
+    box, diagonal, used = None, 0.0, ()
     if m:
-        used = found.vertices[np.unique(found.welded)]
-        box, diagonal = bounding_box(used)
+        used = used_vertices(found.welded, found.vertices.shape[0])
+        box, diagonal = bounding_box(found.vertices[used])
         box = np.asarray(box, dtype=FLOAT)
     step("slivers")
     slivers = measure_slivers(pts, tri, found.representatives, *thresholds[:3])
@@ -459,7 +460,7 @@ def validate(
         )  # fmt: skip
     report = SurfaceReport(
         vertices=int(pts.shape[0]),
-        welded_vertices=int(np.unique(found.welded).size) if m else 0,
+        welded_vertices=len(used),
         triangles=int(m),
         open_edges=int(found.open_edges.size),
         reversed_edges=int(found.reversed_half_edges.size),
@@ -580,7 +581,12 @@ def validate_file(
     )
     report = validate(loaded.points, loaded.triangles, progress=progress, **options)
     per_layer = None
-    if loaded.layers is not None:
+    if loaded.layers is not None and _one_layer_on_every_point(loaded):
+        # That layer alone is the file: its report is the file's.
+        per_layer = {str(loaded.layers[0]): report}
+        if progress is not None:
+            progress("layers", 1, 1)
+    elif loaded.layers is not None:
         per_layer = layer_reports(
             loaded.points, loaded.triangles, loaded.layers, progress=progress, **options
         )
@@ -590,6 +596,16 @@ def validate_file(
         entities=loaded.entity_counts,
         report=report,
         layers=per_layer,
+    )
+
+
+def _one_layer_on_every_point(loaded) -> bool:
+    """One layer, whose triangles use every point: the layer is the file."""
+    layers, tri = loaded.layers, loaded.triangles
+    return bool(
+        tri.shape[0]
+        and (layers == layers[0]).all()
+        and used_vertices(tri, loaded.points.shape[0]).size == loaded.points.shape[0]
     )
 
 

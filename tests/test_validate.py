@@ -316,3 +316,22 @@ def test_validate_file_reports_reading_checking_and_layers():
     assert set(PHASES) <= set(stages)
     assert stages.index("weld") < stages.index("layers")
     assert calls[-1][0] == "layers" and calls[-1][1] == calls[-1][2]
+
+
+def test_a_one_layer_file_on_every_point_shares_the_files_report(tmp_path):
+    from geoml_math.adapters import write_dxf
+    from geoml_math.validate import validate_file
+
+    pts, tri = box()
+    whole = tmp_path / "box.dxf"
+    write_dxf(whole, pts, tri, entity="mesh", layers="ore")
+    found = validate_file(whole)
+    assert found.layers["ore"] is found.report
+    _same_report(found.report, validate(pts, tri))
+    # An unused vertex: the layer (the points its triangles use) is not the
+    # file, and is validated on its own.
+    spare = tmp_path / "spare.dxf"
+    write_dxf(spare, np.vstack([pts, [[0.5, 0.5, 0.5]]]), tri, entity="mesh")
+    found = validate_file(spare)
+    assert found.report.vertices == 9 and found.layers["0"].vertices == 8
+    _same_report(found.layers["0"], validate(pts, tri))

@@ -16,6 +16,7 @@ from geoml_math._triangles import (
     degenerate_triangles,
     pieces,
     triangle_areas,
+    used_vertices,
     volume_determinants,
 )
 from geoml_math.geometry._edges import (
@@ -210,7 +211,7 @@ def _centred_measures(vertices, triangles, labels, count):
     """(signed volume, area) per piece, the volume centred on the mean of
     the vertices the piece's triangles use (so unused vertices shift
     nothing; an area needs no centre, its edge vectors are differences)."""
-    used = np.unique(triangles)
+    used = used_vertices(triangles, vertices.shape[0])
     vertex_piece = np.empty(vertices.shape[0], dtype=INDEX)
     for k in range(3):
         vertex_piece[triangles[:, k]] = labels

@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from geoml_math._numeric import INDEX
-from geoml_math._triangles import degenerate_triangles, pieces
+from geoml_math._triangles import degenerate_triangles, pieces, used_vertices
 from geoml_math.geometry._defects import (
     PieceMeasures,
     piece_measures,
@@ -137,7 +137,7 @@ def layer_defects(
     )
     degenerate = degenerate_triangles(welded)
     twinned, twin_first = twin_groups(welded, degenerate, g)
-    used = np.unique(welded)
+    used = used_vertices(welded, g)
     used_layer = vertex_layer[used]
     counts = np.column_stack(
         [
