@@ -141,14 +141,18 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     if keep.size < flat.size:
         corners, frames = corners[keep], frames[keep]
         welded, order = welded[keep], order[keep]
-    lo, hi, faces = boxes_and_faces(corners)
-    ids = star_ids(
-        welded,
-        flat_stars(
-            centred, welded, frames[:, :3], frames[:, 3:6], frames[:, 6].astype(INDEX)
-        ),
-    )
-    records = _records(*_cells(lo, hi))
+
+    def stars():
+        axis = frames[:, 6].astype(INDEX)
+        flat = flat_stars(centred, welded, frames[:, :3], frames[:, 3:6], axis)
+        return star_ids(welded, flat)
+
+    def grid():
+        lo, hi, faces = boxes_and_faces(corners)
+        records = _records(*_cells(lo, hi))
+        return lo, hi, faces, records, _spans(records)
+
+    ids, (lo, hi, faces, records, spans) = _side_by_side(stars, grid)
 
     def decide(span):
         i, j = _cell_pairs(records, *span)
@@ -163,7 +167,7 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
         hit = pairs_cross(centred, welded, frames, i, j)
         return np.stack([i[hit], j[hit]])
 
-    found = [f for f in _in_threads(decide, _spans(records)) if f.shape[1]]
+    found = [f for f in _in_threads(decide, spans) if f.shape[1]]
     if not found:
         return none
     pairs = np.take(order, np.concatenate(found, axis=1).T)
@@ -217,6 +221,17 @@ def _boxes_overlap(lo, hi, i, j):
         ok &= np.take(lo[x], i) <= np.take(hi[x], j)
         ok &= np.take(lo[x], j) <= np.take(hi[x], i)
     return ok
+
+
+def _side_by_side(first, second):
+    """``(first(), second())``, the first on another thread when there are
+    two cores or more (NumPy releases the GIL in its loops)."""
+    if usable_cores() < 2:
+        return first(), second()
+    with ThreadPoolExecutor(1) as pool:
+        job = pool.submit(first)
+        other = second()
+        return job.result(), other
 
 
 def _in_threads(fn, items):
