@@ -543,3 +543,14 @@ def test_ordinary_coordinates_are_used_as_given():
     frame, scale, origin = unit_frame(pts)
     assert frame is pts and scale == 1.0 and not origin.any()
     assert unit_frame(pts * 1e-80)[1] == 2.0**263  # below 2**-200: a frame
+
+
+def test_declustering_on_dask_of_values_near_1e308():
+    da = pytest.importorskip("dask.array")
+    rng = np.random.default_rng(9)
+    pts = np.vstack([rng.uniform(0, 1, (30, 2)), rng.uniform(0, 0.1, (30, 2))])
+    vals = np.ldexp(rng.uniform(0.5, 1.0, 60), 1023)
+    want, want_cell = declustering_weights(pts, vals)
+    lazy, cell = declustering_weights(da.from_array(pts, chunks=(20, 2)), vals)
+    assert cell == want_cell
+    np.testing.assert_allclose(lazy.compute(), want, rtol=1e-12)

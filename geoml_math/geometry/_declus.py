@@ -198,14 +198,15 @@ class _Choice:
         return False
 
 
-def _value_scale(values: np.ndarray) -> float:
+def _value_scale(values: np.ndarray, n: int | None = None) -> float:
     """A power of two bringing finite values so large that their sum could
     overflow (beyond ``FLOAT_MAX / 4n``) to at most 1; 1.0 otherwise.  The
     declustered means are taken on the scaled values and scaled back: the
     choice of cell, which compares them relative to the largest value, is
     the same."""
     largest = float(np.abs(values).max()) if values.size else 0.0
-    if largest <= FLOAT_MAX / (4.0 * max(values.size, 1)):
+    n = values.size if n is None else n
+    if largest <= FLOAT_MAX / (4.0 * max(n, 1)):
         return 1.0
     return math.ldexp(1.0, -math.frexp(largest)[1])
 
@@ -479,15 +480,21 @@ def _dask_weights(coords, values, cell, origins, n_sizes):
     else:
         finite = da.isfinite(vals)
         nan_rows = ~finite[:, None]
-        lo, hi, n_finite, lo_f, hi_f, vsum, vmax = dask.compute(
+        lo, hi, n_finite, lo_f, hi_f, sums, vmax = dask.compute(
             coords.min(axis=0),
             coords.max(axis=0),
             finite.sum(),
             da.where(nan_rows, np.inf, coords).min(axis=0),
             da.where(nan_rows, -np.inf, coords).max(axis=0),
-            da.where(finite, vals, 0.0).sum(),
+            _block_sums(da.where(finite, vals, 0.0)),
             abs(da.where(finite, vals, 0.0)).max(),
         )
+        scale = _value_scale(np.array([vmax]), n)
+        if scale != 1.0:  # values near 1e308: their sums again, scaled
+            vals = vals * scale
+            (sums,) = dask.compute(_block_sums(da.where(finite, vals, 0.0)))
+        with np.errstate(over="ignore"):
+            vsum = float(np.sum(sums))  # of the scaled values
     span = hi - lo
     if not float(span.max()) > 0:
         return ones, given
@@ -495,8 +502,10 @@ def _dask_weights(coords, values, cell, origins, n_sizes):
         n_finite = int(n_finite)
         if n_finite < 2:
             return ones, 0.0
-        stats = (lo_f, hi_f - lo_f, n_finite, vsum / n_finite, vmax)
-        cell = _dask_choose_cell(dask, coords, vals, finite, stats, origins, n_sizes)
+        stats = (lo_f, hi_f - lo_f, n_finite, vsum / n_finite / scale, vmax)
+        cell = _dask_choose_cell(
+            dask, coords, vals, finite, stats, origins, n_sizes, scale
+        )
         if cell == 0.0:
             return ones, 0.0
     plan = _plan(lo, span, cell, origins, n)
@@ -512,10 +521,11 @@ def _dask_weights(coords, values, cell, origins, n_sizes):
     return weights, float(cell)
 
 
-def _dask_choose_cell(dask, coords, vals, finite, stats, origins, n_sizes):
+def _dask_choose_cell(dask, coords, vals, finite, stats, origins, n_sizes, scale):
     """The NumPy sweep and choice over the finite-valued samples, as reductions.
 
-    ``stats`` is their ``(corner, span, count, naive mean, largest |value|)``.
+    ``stats`` is their ``(corner, span, count, naive mean, largest |value|)``;
+    ``vals`` are the values times ``scale`` (:func:`_value_scale`).
     """
     lo, span, n, naive, vmax = stats
     if not float(span.max()) > 0:
@@ -536,7 +546,7 @@ def _dask_choose_cell(dask, coords, vals, finite, stats, origins, n_sizes):
     (sums,) = dask.compute(sums)
     choice = _Choice(sizes[0], naive, vmax)
     for size, (wv, w) in zip(sizes, sums):
-        choice.offer(size, wv / w)
+        choice.offer(size, wv / w / scale)
     return choice.cell
 
 
@@ -625,6 +635,17 @@ class _Tables:
 
 def _weights_block(block, tables):
     return tables.raw(block) * tables.scale
+
+
+def _block_sums(x):
+    """The (nblocks,) sums of a 1-D dask array's blocks (summed by the caller:
+    a sum overflowing float64 comes back inf, without NumPy's warning)."""
+    return x.map_blocks(_quiet_sum, chunks=((1,) * x.numblocks[0],), dtype=FLOAT)
+
+
+def _quiet_sum(block):
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.array([np.sum(block)], dtype=FLOAT)
 
 
 def _sums_block(block, vals, mask, tables):
