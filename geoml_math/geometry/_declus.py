@@ -18,7 +18,7 @@ A dask array of coordinates takes the same formula (:func:`_indices`,
 :func:`_pack`), the same sizes (:func:`sweep_sizes`) and the same choice
 among them (:class:`_Choice`), with the counting spread over the blocks:
 per-block count tables merged in a tree, then a block-wise pass for the
-weights, the tables in the graph once.  (The module is a little over 600
+weights, the tables in the graph once.  (The module is some 680
 lines, long because both paths live here beside the formula they share.)
 """
 
