@@ -402,13 +402,9 @@ def area(points, triangles):
     >>> area([[0, 0, 0], [2, 0, 0], [0, 3, 0]], [[0, 1, 2]])
     3.0
     """
-    pts, tri = as_mesh(points, triangles)
-    if tri.shape[0] == 0:
-        return 0.0
-    frame, scale, corners = _in_frame(pts, tri)
-    check_spread(corners, "points", power=2, what="area")
-    total = float(triangle_areas(frame, tri).sum()) / scale / scale
-    return check_representable(total, corners, "points", what="area")
+    return _measure(
+        points, triangles, 2, "area", lambda p, t: float(triangle_areas(p, t).sum())
+    )
 
 
 def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
@@ -545,14 +541,27 @@ def signed_volume(points, triangles):
     >>> signed_volume(pts, tri[:, ::-1])
     -1.0
     """
+    return _measure(points, triangles, 3, "signed volume", _volume)
+
+
+def _volume(points: np.ndarray, triangles: np.ndarray) -> float:
+    det = volume_determinants(points, triangles, points.mean(axis=0))
+    return float(det.sum() / 6.0)
+
+
+def _measure(points, triangles, power: int, what: str, kernel) -> float:
+    """``kernel(points, triangles)``, a sum over the triangles growing with
+    the points' spread to ``power``, in ``_in_frame``'s units and checked:
+    0.0 with no triangles."""
     pts, tri = as_mesh(points, triangles)
     if tri.shape[0] == 0:
         return 0.0
     frame, scale, corners = _in_frame(pts, tri)
-    check_spread(corners, "points", power=3, what="signed volume")
-    det = volume_determinants(frame, tri, frame.mean(axis=0))
-    volume = float(det.sum() / 6.0) / scale / scale / scale
-    return check_representable(volume, corners, "points", what="signed volume")
+    check_spread(corners, "points", power=power, what=what)
+    value = kernel(frame, tri)
+    for _ in range(power):  # (scale**power could underflow)
+        value /= scale
+    return check_representable(value, corners, "points", what=what)
 
 
 def bounding_box(points):
