@@ -198,13 +198,16 @@ class _Star:
 
 
 def star_ids(triangles, flat) -> np.ndarray:
-    """(3, m) int64: each corner's vertex where its star is flat, else a
-    number of its own below zero (so two corners match only on a shared
-    vertex with a flat star); see :func:`share_a_flat_star`."""
+    """(3, m) int32 (int64 past 2**31 corners): each corner's vertex where
+    its star is flat, else a number of its own below zero (so two corners
+    match only on a shared vertex with a flat star); see
+    :func:`share_a_flat_star`."""
+    small = triangles.size < 2**31 and flat.shape[0] < 2**31
+    dtype = np.int32 if small else np.int64  # half the bytes to gather
     ids = np.where(
         np.take(flat, triangles),
-        triangles,
-        -1 - np.arange(triangles.size, dtype=np.int64).reshape(triangles.shape),
+        triangles.astype(dtype),
+        -1 - np.arange(triangles.size, dtype=dtype).reshape(triangles.shape),
     )
     return np.ascontiguousarray(ids.T)
 

@@ -384,8 +384,10 @@ def _cell_pairs(records, a, b, n):
     records of their cells, each pair of triangles once: in the cell holding
     the low corner of their boxes' overlap (bits of both records)."""
     tri, _, bits = records
-    left = np.repeat(np.arange(a, b, dtype=INDEX), n)
-    right = left + 1 + np.arange(left.size, dtype=INDEX)
-    right -= np.repeat(np.cumsum(n) - n, n)
+    small = np.int32 if tri.size + int(n.sum()) < 2**31 else INDEX  # fewer bytes
+    left = np.repeat(np.arange(a, b, dtype=small), n)
+    right = left + 1
+    right += np.arange(left.size, dtype=small)
+    right -= np.repeat((np.cumsum(n) - n).astype(small), n)
     ok = np.flatnonzero((np.take(bits, left) | np.take(bits, right)) == 7)
     return np.take(tri, np.take(left, ok)), np.take(tri, np.take(right, ok))
