@@ -231,15 +231,11 @@ def fan_triangulation(faces):
 
 
 def _in_frame(points: np.ndarray, triangles: np.ndarray):
-    """The points in ``unit_frame``'s units, set by the vertices used.
-
-    Returns ``(frame, scale, corners)``: ``frame`` (the points themselves
-    when ordinary) holds every point, ``corners`` the points the spread is
-    to be checked on.  When a frame is needed only the vertices the
-    triangles use set it (and are checked), so a vertex no triangle uses,
-    at 1e308, neither refuses the measure nor shrinks the mesh to nothing;
-    such vertices are set to the frame's origin.
-    """
+    """``(frame, scale, corners)``: the points in ``unit_frame``'s units (the
+    points themselves when ordinary) and those to check the spread on.  Only
+    the vertices used set a frame (and are checked): one no triangle uses,
+    at 1e308, neither refuses a measure nor shrinks the mesh to nothing (it
+    is set to the frame's origin)."""
     frame, scale, _ = unit_frame(points)
     if frame is points:
         return points, 1.0, points
