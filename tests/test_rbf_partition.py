@@ -1,0 +1,293 @@
+"""The partition-of-unity Hermite fit (geoml_math.rbf._partition) against the dense one.
+
+The dense reference is the very system the patches solve, assembled over all
+the points at once (geoml_math.rbf._dense) and evaluated with the patch
+kernel; that kernel is checked against the TensorFlow field HermiteRBF
+evaluates with.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from geoml_math import GeomlWarning
+from geoml_math.rbf._dense import assemble, solve_dense
+from geoml_math.rbf._partition import fit_partition, plan_patches
+from geoml_math.rbf._partition_eval import patch_field, wendland_weight
+
+MINE = np.array([5.5e5, 6.0e6, 1.2e3])
+
+
+def torus(n, seed=0, big=1.0, small=0.4):
+    rng = np.random.default_rng(seed)
+    u, v = rng.uniform(0, 2 * np.pi, (2, n))
+    ring = big + small * np.cos(v)
+    pts = np.column_stack([ring * np.cos(u), ring * np.sin(u), small * np.sin(v)])
+    nrm = np.column_stack([np.cos(v) * np.cos(u), np.cos(v) * np.sin(u), np.sin(v)])
+    return pts, nrm
+
+
+def sphere(n):
+    i = np.arange(n) + 0.5
+    polar = np.arccos(1.0 - 2.0 * i / n)
+    azim = np.pi * (1.0 + 5.0**0.5) * i
+    p = np.column_stack(
+        [np.cos(azim) * np.sin(polar), np.sin(azim) * np.sin(polar), np.cos(polar)]
+    )
+    return p, p.copy()
+
+
+def working(pts, nrm):
+    """The class's working frame: centred, divided by the largest extent."""
+    mean = pts.mean(axis=0)
+    scale = float(np.ptp(pts, axis=0).max())
+    return (pts - mean) / scale, nrm * scale
+
+
+def dense_fit(w, g):
+    """The dense Hermite fit of zero values with gradients g at w, as one patch."""
+    n, d = w.shape
+    b = np.concatenate([np.zeros(n), g.reshape(-1), np.zeros(d + 1)])
+    x = solve_dense(lambda: assemble(w, w, "cubic"), b)
+    return (w, x[:n], w, x[n : n + n * d].reshape(n, d), x[-(d + 1) :], True)
+
+
+@pytest.fixture(scope="module", params=["torus", "sphere"])
+def body(request):
+    from threadpoolctl import threadpool_limits
+
+    pts, nrm = torus(1000) if request.param == "torus" else sphere(1000)
+    w, g = working(pts, nrm)
+    with threadpool_limits(1):
+        dense = dense_fit(w, g)
+        part = fit_partition(w, np.zeros(len(w)), w, g, patch_size=500, n_jobs=1)
+    return w, g, dense, part
+
+
+def near_and_far(w, g, seed=1):
+    """Points off the data along the normals, and scattered over the box."""
+    rng = np.random.default_rng(seed)
+    unit = g / np.linalg.norm(g, axis=1, keepdims=True)
+    off = w + rng.uniform(-0.1, 0.1, (len(w), 1)) * unit
+    return np.vstack([off, rng.uniform(-0.6, 0.6, (5000, w.shape[1]))])
+
+
+def test_partition_matches_dense_near_the_data(body):
+    w, g, dense, part = body
+    assert part.n_patches >= 8  # the seams are really there
+    q = near_and_far(w, g)
+    vd, gd = patch_field(q, dense, "cubic")
+    vp, gp = part.evaluate_with_gradient(q)
+    dist = cKDTree(w).query(q)[0]
+    near = dist < 0.02  # half the data spacing (1e3 points on a unit body)
+    assert near.sum() > 200
+    assert np.abs(vp - vd)[near].max() < 1e-3  # the domain's scale is 1
+    band = dist < 0.1
+    assert np.array_equal(np.sign(vp[band]), np.sign(vd[band]))
+    # the gradient follows: at the data it is the normal given
+    vp0, gp0 = part.evaluate_with_gradient(w)
+    assert np.abs(vp0).max() < 1e-8
+    assert np.abs(gp0 - g).max() < 1e-6 * np.abs(g).max()
+    assert np.abs(gp - gd)[near].max() < 0.1 * np.abs(g).max()
+
+
+def test_patch_kernel_is_the_tf_field():
+    import tensorflow as tf
+
+    from geoml_math.rbf._tf_system import field
+
+    rng = np.random.default_rng(3)
+    x, y = rng.random((40, 3)), rng.random((30, 3))
+    alpha, beta, drift = rng.random(40), rng.random((30, 3)), rng.random(4)
+    u = np.vstack([x[:3], y[:3], rng.random((50, 3))])  # on centres too
+
+    def tf_field(gc, b, basis):
+        t = lambda a: None if a is None else tf.constant(a)  # noqa: E731
+        v, gr = field(t(u), t(x), t(alpha), t(gc), t(b), t(drift), basis=basis)
+        return v.numpy(), gr.numpy()
+
+    same_beta = rng.random((40, 3))
+    cases = [
+        ((x, alpha, y, beta, drift, False), (y, beta, "cubic")),
+        ((x, alpha, x, same_beta, drift, True), (x, same_beta, "cubic")),
+        ((x, alpha, None, None, drift, False), (None, None, "thin_plate")),
+        ((x, alpha, None, None, drift, False), (None, None, "linear")),
+    ]
+    for patch, (gc, b, basis) in cases:
+        v, gr = patch_field(u, patch, basis)
+        vt, gt = tf_field(gc, b, basis)
+        assert np.allclose(v, vt, rtol=0, atol=1e-12 * np.abs(vt).max())
+        assert np.allclose(gr, gt, rtol=0, atol=1e-12 * np.abs(gt).max())
+
+
+def test_wendland_weight_is_c2_with_its_gradient():
+    rng = np.random.default_rng(0)
+    u = rng.uniform(-1.2, 1.2, (500, 3))
+    w, dw = wendland_weight(u)
+    assert (w[np.abs(u).max(axis=1) >= 1] == 0).all()
+    assert (w[np.abs(u).max(axis=1) < 1] > 0).all()
+    e = 1e-6
+    num = np.column_stack(
+        [
+            (wendland_weight(u + e * k)[0] - wendland_weight(u - e * k)[0]) / (2 * e)
+            for k in np.eye(3)
+        ]
+    )
+    assert np.abs(num - dw).max() < 1e-8
+    # value, slope and curvature vanish at the support's face: C2 across it
+    t = np.array([[1.0 - 1e-4, 0.2, -0.3]])
+    assert wendland_weight(t)[0][0] < 1e-14
+    assert np.abs(wendland_weight(t)[1]).max() < 1e-9
+
+
+def test_value_and_gradient_are_continuous_across_the_seams(body):
+    w, g, _, part = body
+    rng = np.random.default_rng(5)
+    h = 5e-8
+    jumps_v, jumps_g, own = [], [], []
+    for i in rng.choice(part.n_patches, size=min(12, part.n_patches), replace=False):
+        c, s = part.leaf_centres[i], part.supports[i]
+        axis = int(rng.integers(3))
+        # points on the face of patch i's support, near the data
+        face = w[np.abs(w - c).max(axis=1) < s][:20].copy()
+        if not len(face):
+            continue
+        face[:, axis] = c[axis] + s
+        face = face[np.abs(face).max(axis=1) < 0.55]  # inside the root cube
+        if not len(face):
+            continue
+        step = np.zeros(3)
+        step[axis] = h
+        v1, g1 = part.evaluate_with_gradient(face - step)
+        v2, g2 = part.evaluate_with_gradient(face + step)
+        jumps_v.append(np.abs(v2 - v1).max())
+        jumps_g.append(np.abs(g2 - g1).max())
+        # what a cut would leave: patch i's own field against the blend
+        own.append(
+            np.abs(patch_field((face - c) / s, part.patches[i], "cubic")[0] - v1).max()
+        )
+    assert len(jumps_v) >= 6
+    scale = np.abs(g).max()
+    assert max(jumps_v) < 10 * h * scale
+    assert max(jumps_g) < 1e-3 * scale
+    assert max(own) > 1e3 * max(jumps_v)  # the blend, not luck, joins them
+
+
+def test_every_point_of_the_box_is_covered_and_beyond_it_answered():
+    w, g = working(*torus(600, seed=2))
+    part = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300, n_jobs=1)
+    leaf_c, leaf_h, support = plan_patches(w, w, patch_size=300, min_values=12)
+    assert (support >= 1.3 * leaf_h).all()
+    # the leaves tile the root cube: their volumes add up to it
+    root = 0.5 * np.ptp(w, axis=0).max() * 1.2
+    assert np.isclose(((2 * leaf_h) ** 3).sum(), (2 * root) ** 3)
+    far = np.array([[3.0, 0.0, 0.0], [0.0, -2.0, 1.0]])
+    v, gr = part.evaluate_with_gradient(far)
+    assert np.isfinite(v).all() and np.isfinite(gr).all()
+    assert (v > 0).all()  # outside the torus, its normals point outward
+
+
+def _closed_contour(part, lo, hi, n=48):
+    from geoml_math.adapters._marching import marching_cubes
+
+    from geoml_math.geometry import edge_defects
+
+    ax = np.linspace(lo, hi, n)
+    nodes = np.stack(np.meshgrid(ax, ax, ax, indexing="ij"), axis=-1).reshape(-1, 3)
+    vol = part.evaluate(nodes).reshape(n, n, n)
+    step = float(ax[1] - ax[0])
+    verts, faces = marching_cubes(vol, spacing=(step,) * 3)
+    return len(faces), edge_defects(verts + lo, faces)
+
+
+def test_contour_of_a_torus_is_closed_across_the_seams():
+    w, g = working(*torus(1500, seed=4))
+    part = fit_partition(w, np.zeros(len(w)), w, g, patch_size=400, n_jobs=1)
+    assert part.n_patches >= 16
+    faces, (open_count, reversed_count) = _closed_contour(part, -0.6, 0.6)
+    assert faces > 1000
+    assert (open_count, reversed_count) == (0, 0)
+
+
+def test_contour_of_a_lens_at_mine_grid_coordinates_is_closed():
+    # a lens: the intersection of two balls, sampled on its two caps
+    p, _ = sphere(1600)
+    top = p[p[:, 2] > 0.6] * [1, 1, 1] - [0, 0, 0.6]
+    lens = np.vstack([top, top * [1, 1, -1]]) * [300.0, 200.0, 60.0]
+    nrm = np.vstack([p[p[:, 2] > 0.6], p[p[:, 2] > 0.6] * [1, 1, -1]])
+    nrm = nrm / [300.0, 200.0, 60.0]  # the normals of the stretched caps
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    w, g = working(lens + MINE, nrm)
+    assert np.abs(w).max() < 0.6  # centred in the working frame
+    part = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300, n_jobs=1)
+    assert part.n_patches >= 8
+    faces, defects = _closed_contour(part, -0.6, 0.6)
+    assert faces > 500
+    assert defects == (0, 0)
+
+
+def test_process_pool_gives_the_serial_fit():
+    w, g = working(*torus(800, seed=6))
+    one = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300, n_jobs=1)
+    two = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300, n_jobs=2)
+    assert one.n_patches == two.n_patches > 4
+    for a, b in zip(one.patches, two.patches):
+        assert np.array_equal(a[1], b[1]) and np.array_equal(a[3], b[3])
+
+
+def test_dask_client_gives_the_local_fit():
+    distributed = pytest.importorskip("distributed")
+    w, g = working(*torus(500, seed=7))
+    local = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300, n_jobs=1)
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2):
+        on_dask = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300)
+    q = near_and_far(w, g)
+    assert np.array_equal(local.evaluate(q), on_dask.evaluate(q))
+    with pytest.raises(ValueError, match="use_dask=True"):
+        fit_partition(w, np.zeros(len(w)), w, g, use_dask=True)
+
+
+def test_values_only_with_off_surface_points():
+    # thin-plate: values only (the class's off-surface points), 2-D circle
+    t = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    ring = np.column_stack([np.cos(t), np.sin(t)]) * 0.4
+    c = np.vstack([ring, ring * 1.05, ring * 0.95])
+    v = np.concatenate([np.zeros(400), np.full(400, 0.02), np.full(400, -0.02)])
+    part = fit_partition(c, v, basis="thin_plate", patch_size=200, n_jobs=1)
+    assert part.n_patches >= 4
+    assert np.abs(part.evaluate(c) - v).max() < 1e-8
+    inside = part.evaluate(np.array([[0.0, 0.0], [0.1, 0.1]]))
+    assert (inside < 0).all()
+
+
+def test_bad_arguments_are_named():
+    w, g = working(*sphere(50))
+    z = np.zeros(len(w))
+    with pytest.raises(ValueError, match="overlap"):
+        fit_partition(w, z, w, g, overlap=1.0)
+    with pytest.raises(ValueError, match="basis 'cubic'"):
+        fit_partition(w, z, w, g, basis="linear")
+    with pytest.raises(ValueError, match="values"):
+        fit_partition(w, z[:-1], w, g)
+    with pytest.raises(ValueError, match="together"):
+        fit_partition(w, z, w, None)
+    with pytest.raises(ValueError, match="finite"):
+        fit_partition(w, z, w, g * np.nan)
+    with pytest.raises(ValueError, match="patch_size"):
+        fit_partition(w, z, w, g, patch_size=3)
+
+
+def test_a_patch_that_warns_is_counted_once():
+    # two copies of a point with one value: each patch holding both is singular
+    w, g = working(*sphere(300))
+    c = np.vstack([w, w[:1]])
+    z = np.zeros(len(c))
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        fit_partition(c, z, w, g, patch_size=300, n_jobs=1)
+    ours = [x for x in seen if issubclass(x.category, GeomlWarning)]
+    assert len(ours) == 1 and "partition patches" in str(ours[0].message)
