@@ -10,14 +10,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from geoml_math import geometry as _g
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
 from geoml_math._triangles import pieces, triangle_areas, used_vertices
 from geoml_math._validation import as_float, as_int, as_mesh
 from geoml_math.adapters._distance import point_mesh_distance
-from geoml_math.geometry._orient import orientation
-from geoml_math.geometry._slivers import drop_slivers
-from geoml_math.geometry._weld import weld_groups
+from geoml_math.geometry._orient import orientation, orientation_of
+from geoml_math.geometry._repair import kept_faces, touching_split
+from geoml_math.geometry._slivers import (
+    AREA_RATIO,
+    MIN_ANGLE,
+    check_sliver_thresholds,
+    drop_slivers,
+    sliver_repair,
+)
+from geoml_math.geometry._weld import check_precision, weld_groups
 from geoml_math.validate import SurfaceReport, validate
 
 __all__ = [
@@ -48,30 +54,6 @@ def defects(report: SurfaceReport, *, require_closed: bool = False) -> list[dict
     return [d._asdict() for d in report.defects(require_closed=require_closed)]
 
 
-def _kept_rows(original: np.ndarray, survivors: np.ndarray) -> np.ndarray:
-    """Row of ``original`` each of ``survivors`` (a subsequence of it) is.
-
-    Identical rows are matched in order; they index the same vertices and so
-    came from one entity, so which copy is which matters to nobody.
-    """
-    if survivors.shape[0] == original.shape[0]:
-        return np.arange(original.shape[0], dtype=INDEX)
-    both = np.concatenate([original, survivors])
-    _, key = np.unique(both, axis=0, return_inverse=True)
-    key = key.reshape(-1)
-    okey, skey = key[: original.shape[0]], key[original.shape[0] :]
-    order = np.argsort(okey, kind="stable")
-    start = np.searchsorted(okey[order], skey, side="left")
-    # rank of each survivor among survivors with the same key
-    sorder = np.argsort(skey, kind="stable")
-    sk = skey[sorder]
-    first = np.searchsorted(sk, sk, side="left")
-    rank = np.empty_like(skey)
-    rank[sorder] = np.arange(sk.size) - first
-    count = np.searchsorted(okey[order], skey, side="right") - start
-    return order[start + np.minimum(rank, count - 1)]
-
-
 def _keep_vertex_order(pts, split_pts, split_tri, precision):
     """Re-express split output on the caller's vertices, copies appended."""
     group, first = weld_groups(pts, precision)
@@ -82,6 +64,17 @@ def _keep_vertex_order(pts, split_pts, split_tri, precision):
         [first, pts.shape[0] + np.arange(split_pts.shape[0] - g, dtype=INDEX)]
     )
     return np.concatenate([pts, split_pts[g:]]), remap[split_tri]
+
+
+def _sliver_options(thresholds: dict, precision: int) -> tuple:
+    """(area_ratio, min_angle, min_edge) of ``clean_surface``'s keywords,
+    checked as :func:`~geoml_math.geometry.drop_slivers` checks them."""
+    given = {"area_ratio": AREA_RATIO, "min_angle": MIN_ANGLE, "min_edge": None}
+    unknown = set(thresholds) - set(given)
+    if unknown:
+        raise TypeError(f"unexpected keyword argument {sorted(unknown)[0]!r}")
+    given.update(thresholds)
+    return check_sliver_thresholds(*given.values(), precision)[:3]
 
 
 def clean_surface(
@@ -167,16 +160,22 @@ def clean_surface(
         "collapsed_sliver_edges": 0,
         "dropped_slivers": 0,
     }
-    p1, t1 = _g.drop_degenerate_faces(pts, tri, precision)
-    kept = _kept_rows(tri, t1)
+    # One weld of the points serves every step until a split copies some.
+    welding = weld_groups(pts, check_precision(precision))
+    alive = kept_faces(tri, welding) if tri.shape[0] else np.zeros(0, bool)
+    p1, t1 = pts, tri[alive]
+    kept = np.flatnonzero(alive)
     steps["dropped_degenerate_or_twinned"] = int(tri.shape[0] - t1.shape[0])
 
-    p2, t2 = _g.split_touching_edges(p1, t1, precision)
-    if p2 is p1 and t2 is t1:
-        group, first = weld_groups(p1, precision)
+    split = touching_split(p1, t1, welding) if t1.shape[0] else None
+    rep = None  # the welding's first points, while the points are p1
+    if split is None:
+        group, first = welding
         welded, n = group[t1], first.size
         out_pts, out_tri = p1, t1
+        rep = np.take(first, group)
     else:
+        p2, t2 = split
         welded, n = t2, p2.shape[0]  # welded vertices plus copies
         out_pts, out_tri = _keep_vertex_order(p1, p2, t2, precision)
         steps["split_vertices"] = int(out_pts.shape[0] - p1.shape[0])
@@ -188,7 +187,10 @@ def clean_surface(
         # piece outward; split copies weld back, and an edge on three or
         # more triangles separates pieces there, so touching bodies are
         # turned each on its own.
-        turned = orientation(out_pts, out_tri, precision=precision)
+        if rep is None:
+            turned = orientation(out_pts, out_tri, precision=precision)
+        else:
+            turned = orientation_of(out_pts, out_tri, np.take(rep, out_tri), True)
         out_tri = turned.triangles
         steps["flipped_triangles"] = int(turned.flipped.sum())
         steps["flipped_components"] = int(np.unique(labels[turned.flipped]).size)
@@ -206,7 +208,11 @@ def clean_surface(
         steps["dropped_small_triangles"] = int((~keep).sum())
         out_tri, kept = out_tri[keep], kept[keep]
     if slivers and out_tri.shape[0]:
-        fixed = drop_slivers(out_pts, out_tri, precision=precision, **thresholds)
+        if rep is None:
+            fixed = drop_slivers(out_pts, out_tri, precision=precision, **thresholds)
+        else:
+            fixed = sliver_repair(out_pts, out_tri, rep, _sliver_options(thresholds,
+                                  precision), passes=8)  # fmt: skip
         out_tri, kept = fixed.triangles, kept[fixed.source]
         steps["split_sliver_caps"] = int(fixed.split)
         steps["collapsed_sliver_edges"] = int(fixed.collapsed)

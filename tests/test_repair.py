@@ -762,3 +762,48 @@ def test_wallhole_obj_reads_closed_and_consistent_after_dropping():
     out_p, out_t = drop_degenerate_faces(p, t)
     assert out_p is p and len(out_t) == len(t) - 2
     assert welded_counts(out_p, out_t) == (0, 0)
+
+
+def _clean_step_by_step(pts, tri, precision=6):
+    """clean_surface's repairs as the public functions make them, each
+    welding for itself (what clean_surface did before it welded once)."""
+    from geoml_math.geometry._orient import orientation
+    from geoml_math.geometry._slivers import drop_slivers
+
+    _, t1 = drop_degenerate_faces(pts, tri, precision)
+    p2, t2 = split_touching_edges(pts, t1, precision)
+    if p2 is not pts:  # the split path welds anew in clean_surface too
+        return None
+    t3 = orientation(pts, t1, precision=precision).triangles
+    return drop_slivers(pts, t3, precision=precision).triangles
+
+
+@pytest.mark.parametrize(
+    "name", ["cube_one_flipped.obj", "cube_inward.obj", "cube_hole.obj"]
+)
+def test_clean_on_one_weld_repairs_as_the_steps_do(name):
+    from geoml_math.adapters._files import read_mesh
+
+    from geoml_math._report import clean_surface
+
+    pts, tri = read_mesh(Path(__file__).parents[1] / "fixtures/constructed" / name)
+    for p, t in ((pts, tri), soup(pts, tri)):
+        expected = _clean_step_by_step(p, t)
+        _, out, kept, _ = clean_surface(p, t)
+        np.testing.assert_array_equal(out, expected)
+        assert kept.shape == (out.shape[0],)
+
+
+@given(st.integers(0, 2**32 - 1))
+@settings(max_examples=20, deadline=None)
+def test_clean_on_one_weld_repairs_random_sheets_as_the_steps_do(seed):
+    from geoml_math._report import clean_surface
+
+    rng = np.random.default_rng(seed)
+    pts, tri = grid_sheet(5, 4)
+    tri = tri[rng.permutation(len(tri))]
+    flip = rng.random(len(tri)) < 0.3
+    tri[flip] = tri[flip][:, ::-1]
+    tri = np.vstack([tri, tri[:2], [[0, 0, 1]]])  # twins and a degenerate face
+    _, out, _, _ = clean_surface(pts, tri)
+    np.testing.assert_array_equal(out, _clean_step_by_step(pts, tri))

@@ -174,10 +174,17 @@ def orientation(points, triangles, *, precision=DEFAULT_PRECISION, outward=True)
         precision = check_precision(precision)
     outward = bool(outward)
     pts, tri = as_mesh(points, triangles)
-    m, n = tri.shape[0], pts.shape[0]
+    n = pts.shape[0]
     welded = tri
     if n and precision is not None:
         welded = np.take(weld_representatives(pts, precision), tri)
+    return orientation_of(pts, tri, welded, outward)
+
+
+def orientation_of(pts, tri, welded, outward) -> Orientation:
+    """:func:`orientation` of checked arguments, ``welded`` the triangles on
+    the first point of each welded vertex (``weld_representatives``)."""
+    m, n = tri.shape[0], pts.shape[0]
     live = np.flatnonzero(~degenerate_triangles(welded))
     table = edge_table(welded[live], n)
     h1, h2 = _manifold_pairs(table)

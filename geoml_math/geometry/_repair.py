@@ -181,10 +181,15 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
     """
     precision = check_precision(precision)
     pts, tri = as_mesh(points, triangles)
-    m = tri.shape[0]
-    if m == 0:
+    if tri.shape[0] == 0:
         return pts, tri.copy()
-    group, first = weld_groups(pts, precision)
+    return pts, tri[kept_faces(tri, weld_groups(pts, precision))]
+
+
+def kept_faces(tri: np.ndarray, welding) -> np.ndarray:
+    """(m,) bool: the faces :func:`drop_degenerate_faces` keeps, on the
+    ``welding`` ``(group, first)`` of :func:`weld_groups` of the points."""
+    group, first = welding
     n_welded = first.shape[0]
     welded = group[tri]
 
@@ -192,7 +197,7 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
     twin, waiting = twin_groups(welded, degenerate, n_welded)
     alive = ~(degenerate | twin)
     if waiting.size == 0:
-        return pts, tri[alive]
+        return alive
 
     # Count, on the surface as it stands, only the edges of waiting faces:
     # only half-edges joining two corners of waiting faces can be among them.
@@ -217,7 +222,7 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
         alive[waiting[back]] = True
         np.add.at(count, edge_of[back].reshape(-1), 1)
         waiting, edge_of = waiting[~back], edge_of[~back]
-    return pts, tri[alive]
+    return alive
 
 
 def _edge_pairs(points, welded, hs, lo, hi, forward):
@@ -391,10 +396,16 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
         points if isinstance(points, np.ndarray) else pts,
         triangles if isinstance(triangles, np.ndarray) else tri,
     )
-    m = tri.shape[0]
-    if m == 0:
+    if tri.shape[0] == 0:
         return given
-    group, first = weld_groups(pts, precision)
+    out = touching_split(pts, tri, weld_groups(pts, precision))
+    return given if out is None else out
+
+
+def touching_split(pts, tri, welding):
+    """:func:`split_touching_edges` of checked arguments on the ``welding``
+    ``(group, first)`` of their points; None when nothing is split."""
+    group, first = welding
     n_welded = first.shape[0]
     wpts = pts[first]
     welded = group[tri]
@@ -402,18 +413,18 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     key = edge_keys(src, dst, n_welded)
     candidates, hs = _edges_on_four(src, dst, key, n_welded)
     if candidates.size == 0:
-        return given
+        return None
     lo, hi = candidates // n_welded, candidates % n_welded
     forward = src <= dst
     rows, pairs = _edge_pairs(wpts, welded, hs, lo, hi, forward)
     if rows.size == 0:
-        return given
+        return None
     at = np.zeros(n_welded, dtype=bool)  # the ends of split edges
     at[lo[rows]] = True
     at[hi[rows]] = True
     link_a, link_b = _corner_links(src, dst, key, forward, candidates[rows], pairs, at)
     out = _copy_pieces(welded, wpts, src, at, link_a, link_b)
-    return given if out is None else out
+    return out
 
 
 def _edges_on_four(src, dst, key, n_welded):

@@ -327,7 +327,15 @@ def drop_slivers(
         area_ratio, min_angle, min_edge, precision
     )
     pts, tri = as_mesh(points, triangles)
-    rep = _representatives(pts, precision)
+    thresholds = (area_ratio, min_angle, min_edge)
+    return sliver_repair(pts, tri, _representatives(pts, precision), thresholds, passes)
+
+
+def sliver_repair(pts, tri, rep, thresholds, passes) -> SliverRepair:
+    """:func:`drop_slivers` of checked arguments: ``rep`` as
+    :func:`~geoml_math.geometry._weld.weld_representatives` gives it,
+    ``thresholds`` the checked ``(area_ratio, min_angle, min_edge)``."""
+    area_ratio, min_angle, min_edge = thresholds
     cur, source = tri.copy(), np.arange(tri.shape[0], dtype=INDEX)
     n_split = n_collapsed = 0
     for _ in range(int(passes)):
