@@ -331,3 +331,66 @@ def test_the_xla_kernels_for_large_batches_match_the_plain_ones():
     np.testing.assert_allclose(
         f.interpolate(v, p[:100]).numpy(), plain[:100], atol=1e-13
     )
+
+
+# ------------------------------------------- hostile input (issue 16)
+@pytest.mark.parametrize(
+    "power, error, message",
+    [
+        (np.nan, ValueError, "whole number from 1"),
+        (0.5, ValueError, "fractional power is NaN"),
+        (0, ValueError, "whole number from 1"),
+        (-1, ValueError, "whole number from 1"),
+        (-1e308, ValueError, "whole number from 1"),
+        ([], TypeError, "power must be a number, got list"),
+        ("2", TypeError, "power must be a number, got str"),
+        (True, TypeError, "power must be a number, got bool"),
+    ],
+)
+@pytest.mark.parametrize("cls", [CubicConv2DSeparable, CubicConv2DFull, CubicConvND])
+def test_matmul_refuses_a_power_that_is_not_a_whole_number_from_one(
+    cls, power, error, message
+):
+    # NaN and negative powers gave NaN or inf; a list, TensorFlow's own
+    # InvalidArgumentError from Pow
+    axes = [np.linspace(0.0, 4.0, 5)] * 2
+    mat = cls(axes).make_interpolation_matrix([[1.5, 2.5]])
+    with pytest.raises(error, match=message):
+        mat.matmul(np.zeros(25), power=power)
+
+
+def test_matmul_takes_integral_powers_of_any_numeric_type():
+    axes = [np.linspace(0.0, 4.0, 5)] * 2
+    mat = CubicConv2DSeparable(axes).make_interpolation_matrix([[1.5, 2.5]])
+    v = np.arange(25.0)
+    ref = mat.matmul(v, power=2.0).numpy()
+    for p in (2, np.int64(2), np.float32(2.0)):
+        np.testing.assert_array_equal(mat.matmul(v, power=p).numpy(), ref)
+
+
+def test_interpolate_gradient_refuses_non_finite_directions():
+    axes = [np.linspace(0.0, 4.0, 5)] * 2
+    f = CubicConv2DSeparable(axes)
+    with pytest.raises(ValueError, match=r"directions must be finite, but row 1"):
+        f.interpolate_gradient(
+            np.zeros(25), [[1.0, 1.0]] * 2, [[1.0, 0.0], [np.nan, 0.0]]
+        )
+
+
+def test_a_nan_node_value_reaches_only_the_queries_whose_stencil_holds_it():
+    axis = np.linspace(0.0, 9.0, 10)
+    f = CubicConv1D([axis])
+    v = np.zeros(10)
+    v[7] = np.nan
+    out = f.interpolate(v, [0.5, 4.5, 5.5, 8.5]).numpy()
+    # stencils: nodes 0-3, 3-6, 4-7, 6-9
+    assert np.isfinite(out[:2]).all() and np.isnan(out[2:]).all()
+
+
+def test_non_finite_coordinates_fail_inside_tf_function_too():
+    f = CubicConv1D([np.linspace(0.0, 4.0, 5)])
+    traced = tf.function(lambda q: f.interpolate(np.arange(5.0), q), autograph=False)
+    with pytest.raises(
+        tf.errors.InvalidArgumentError, match="coordinates must be finite"
+    ):
+        traced(tf.constant([[1.0], [np.nan]], tf.float64))

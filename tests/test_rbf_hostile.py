@@ -199,7 +199,10 @@ def test_hermite_rbf_at_tiny_and_huge_coordinates_is_the_unit_fit_scaled(
 
 
 def test_hermite_rbf_refuses_points_whose_span_overflows(sphere):
-    with pytest.raises(ValueError, match="points span more than float64 holds"):
+    with pytest.raises(
+        ValueError,
+        match=r"points \(transformed, if a transform is given\) span more than float64",
+    ):
         HermiteRBF(sphere * 1e308, normals=sphere)
 
 
@@ -267,3 +270,101 @@ def test_hermite_rbf_refuses_non_finite_query_points(sphere):
     for method in (rbf, rbf.evaluate, rbf.gradient, rbf.to_working):
         with pytest.raises(ValueError, match="x must be finite, but row 1"):
             method([[0.0, 0.0, 0.0], [np.nan, 0.0, 0.0]])
+
+
+def test_hermite_rbf_refuses_an_absurd_offset(sphere):
+    # 1e308 put the off-surface points beyond float64: LinAlgError from lstsq
+    with pytest.raises(ValueError, match="offset must be at most 1e\\+06 times"):
+        HermiteRBF(sphere, normals=sphere, basis="linear", offset=1e308)
+
+
+def test_hermite_rbf_refuses_normals_that_overflow_with_the_extent(sphere):
+    # an OverflowError from the scaling of the data, before
+    with pytest.raises(ValueError, match="normals times the points' extent overflow"):
+        HermiteRBF(sphere, normals=sphere * 1e308)
+
+
+@pytest.mark.parametrize("factor", [1e-200, 1e200])
+def test_a_scaled_identity_transform_is_not_singular(sphere, factor):
+    # the determinant test was not scale-free: 1e-200 I and 1e200 I were
+    # refused as "singular"
+    plain = HermiteRBF(sphere, normals=sphere)
+    scaled = HermiteRBF(sphere, normals=sphere, transform=np.eye(3) * factor)
+    np.testing.assert_allclose(scaled(QUERY), plain(QUERY), atol=1e-9)
+
+
+def test_a_least_squares_failure_is_a_value_error_naming_the_system(monkeypatch):
+    import scipy.linalg
+
+    from geoml_math.rbf import _dense
+
+    def fails(*args, **kwargs):
+        raise np.linalg.LinAlgError("SVD did not converge in Linear Least Squares")
+
+    monkeypatch.setattr(scipy.linalg, "lstsq", fails)
+    singular = lambda: np.zeros((2, 2))  # noqa: E731
+    with pytest.warns(UserWarning, match="least squares"):
+        with pytest.raises(ValueError, match="the system could not be solved: SVD"):
+            _dense.solve_dense(singular, np.ones(2), what="the system")
+    with pytest.warns(UserWarning), pytest.raises(ValueError) as info:
+        _dense.solve_dense(singular, np.ones(2))
+    assert type(info.value) is ValueError  # not numpy's LinAlgError
+
+
+# ------------------------------------------------ the contour's work budget
+@pytest.fixture(scope="module")
+def sphere_fit(sphere):
+    return HermiteRBF(sphere, normals=sphere)
+
+
+def test_contour_refuses_a_grid_beyond_its_node_budget(sphere_fit):
+    # 1e5 nodes an axis: 1e15 evaluations, which ran until killed
+    huge = [np.linspace(-1.5, 1.5, 100_000)] * 3
+    with pytest.raises(
+        ValueError,
+        match=r"grid has 1,000,000,000,000,000 nodes .* above the budget of "
+        r"134,217,728 .* pass max_nodes=1000000000000000",
+    ):
+        sphere_fit.contour(huge)
+    flat = [np.linspace(-1.5, 1.5, 20_000)] * 2
+    with pytest.raises(ValueError, match="max_nodes="):
+        HermiteRBF(PTS[:, :2], VALS, normals=False).contour(flat)
+
+
+def test_contour_max_nodes_asks_for_more_or_for_less(sphere_fit):
+    axes = [np.linspace(-1.5, 1.5, 9)] * 3
+    mesh = sphere_fit.contour(axes, max_nodes=729)
+    assert mesh.closed
+    with pytest.raises(ValueError, match="grid has 729 nodes"):
+        sphere_fit.contour(axes, max_nodes=728)
+    with pytest.raises(ValueError, match="grid has 729 nodes"):
+        sphere_fit.contour(axes, chunk=4, max_nodes=728)
+
+
+@pytest.mark.parametrize(
+    "max_nodes, error", [(0, ValueError), (1.5e9, TypeError), (True, TypeError)]
+)
+def test_contour_refuses_a_bad_max_nodes(sphere_fit, max_nodes, error):
+    with pytest.raises(error, match="max_nodes"):
+        sphere_fit.contour([np.linspace(-1.5, 1.5, 5)] * 3, max_nodes=max_nodes)
+
+
+def test_contour_refuses_a_chunk_that_cuts_too_many_blocks(sphere_fit):
+    axes = [np.linspace(-1.5, 1.5, 301)] * 3
+    with pytest.raises(ValueError, match=r"chunk=1 cuts the grid into 27,000,000 "):
+        sphere_fit.contour(axes, chunk=1)
+
+
+@pytest.mark.parametrize(
+    "chunk, error",
+    [(0, ValueError), (-3, ValueError), (1e12, TypeError), ("8", TypeError)],
+)
+def test_contour_refuses_a_bad_chunk(sphere_fit, chunk, error):
+    with pytest.raises(error, match="chunk"):
+        sphere_fit.contour([np.linspace(-1.5, 1.5, 5)] * 3, chunk=chunk)
+
+
+def test_a_chunk_larger_than_the_grid_is_one_block(sphere_fit):
+    axes = [np.linspace(-1.5, 1.5, 9)] * 3
+    one = sphere_fit.contour(axes, chunk=10**12)
+    assert one.closed and len(one.triangles) > 0

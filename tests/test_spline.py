@@ -338,3 +338,57 @@ def test_invert_rejects_non_monotone_knots():
 def test_invert_rejects_bad_steps(steps, exc):
     with pytest.raises(exc, match="steps"):
         CubicSpline().invert([0.0, 1.0], [0.0, 1.0], [0.5], steps=steps)
+
+
+# ------------------------------------------- hostile input (issue 16)
+@pytest.mark.parametrize("cls", [CubicSpline, MonotonicCubicSpline])
+def test_invert_refuses_steps_beyond_its_work_budget(cls):
+    # steps=10**7 ran a ten-million-step loop that changes nothing after 8
+    x, y = [0.0, 1.0, 2.0], [0.0, 1.0, 4.0]
+    with pytest.raises(
+        ValueError, match=r"at most max_steps=1000 .* max_steps=10000000"
+    ):
+        cls().invert(x, y, [2.0], steps=10**7)
+    # the budget is the caller's to move, down as well as up
+    with pytest.raises(ValueError, match="at most max_steps=5"):
+        cls().invert(x, y, [2.0], steps=6, max_steps=5)
+    t = cls().invert(x, y, [2.25], steps=5, max_steps=5)
+    np.testing.assert_allclose(cls().interpolate(x, y, t).numpy(), [2.25], rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"steps": 1e7}, "steps must be an int, got float"),
+        ({"steps": True}, "steps must be an int, got bool"),
+        ({"steps": np.bool_(True)}, "steps must be an int, got bool"),
+        ({"steps": "12"}, "steps must be an int, got str"),
+        ({"max_steps": 1e3}, "max_steps must be an int, got float"),
+        ({"max_steps": False}, "max_steps must be an int, got bool"),
+    ],
+)
+def test_invert_refuses_steps_that_are_not_integers(kwargs, message):
+    with pytest.raises(TypeError, match=message):
+        CubicSpline().invert([0.0, 1.0, 2.0], [0.0, 1.0, 4.0], [2.0], **kwargs)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_queries_are_refused_naming_the_entry(bad):
+    # they came back NaN without a word; the knots were checked already
+    s = CubicSpline()
+    x, y = [0.0, 1.0, 2.0], [0.0, 1.0, 4.0]
+    with pytest.raises(
+        ValueError, match=r"xnew must be finite, but row 1 is \[(nan|-?inf)\]"
+    ):
+        s.interpolate(x, y, [0.5, bad])
+    with pytest.raises(ValueError, match="xnew must be finite"):
+        s.interpolate_d1(x, y, [bad])
+    with pytest.raises(ValueError, match=r"ynew must be finite, but row 0"):
+        s.invert(x, y, [bad, 1.0])
+
+
+def test_inside_tf_function_a_nan_query_gives_nan_in_its_own_entry_only():
+    s = MonotonicCubicSpline()
+    traced = tf.function(lambda q: s.interpolate([0.0, 1.0, 2.0], [0.0, 1.0, 4.0], q))
+    out = traced(tf.constant([0.5, np.nan, 1.5], tf.float64)).numpy()
+    assert np.isnan(out[1]) and np.isfinite(out[[0, 2]]).all()

@@ -182,3 +182,19 @@ def test_batched_dataset_shuffles_when_asked():
 def test_batched_dataset_rejects_a_zero_batch():
     with pytest.raises(ValueError, match="batch_size must be at least 1"):
         batched_dataset(np.zeros(3), 0)
+
+
+@pytest.mark.parametrize("variables", [[1.0], np.zeros(3), [[]], b"x", 3])
+def test_training_step_refuses_what_is_not_a_variable(variables):
+    # an AttributeError from TensorFlow's tape, before
+    opt = tf.keras.optimizers.SGD()
+    with pytest.raises(TypeError, match="variables"):
+        training_step(opt, lambda: tf.constant(1.0, tf.float64), variables)
+
+
+def test_training_step_takes_a_keras_variable():
+    import keras
+
+    v = keras.Variable(3.0, dtype="float64")
+    training_step(tf.keras.optimizers.SGD(learning_rate=0.25), lambda: v * v, [v])
+    assert float(v.numpy()) == 1.5

@@ -15,7 +15,7 @@ from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
 from geoml_math._grid import mean_step, uneven_step
 from geoml_math.interpolate._keys import axis_stencil
 from geoml_math.interpolate._matrix import InterpolationMatrix, SeparableMatrix
-from geoml_math.tf._tensors import as_float64, is_eager
+from geoml_math.tf._tensors import as_float64, finite_checked, is_eager
 from geoml_math.tf._tensors import no_autograph as _no_autograph
 
 __all__ = [
@@ -136,6 +136,7 @@ class _Interpolator:
                     "extrapolate"
                 )
         else:
+            u = tf.debugging.assert_all_finite(u, "coordinates must be finite")
             checks = [
                 tf.debugging.assert_greater_equal(
                     u,
@@ -227,6 +228,9 @@ class _Interpolator:
         -------
         (m,) or (m, c) tf.Tensor
             Differentiable with respect to ``values`` and ``coordinates``.
+            A NaN or inf node value is not refused (a grid may mark missing
+            nodes so): it reaches the queries within two grid steps of that
+            node along every axis, whose stencil holds it, and no others.
             For a dask array of coordinates, a lazy dask array of NumPy
             blocks (the values in the graph once; not differentiable).
         """
@@ -279,6 +283,7 @@ class _Interpolator:
             raise ValueError(
                 f"directions must be (n, {d}) or ({d},), got shape {dirs.shape}"
             )
+        dirs = finite_checked(dirs, "directions")
         total = None
         for ax in range(d):
             part = self.make_interpolation_matrix(coordinates, ax).matmul(values)

@@ -15,7 +15,28 @@ from geoml_math.interpolate._keys import use_xla
 from geoml_math.tf._tensors import as_float64
 from geoml_math.tf._tensors import no_autograph as _no_autograph
 
-__all__ = ["InterpolationMatrix", "SeparableMatrix"]
+__all__ = ["InterpolationMatrix", "SeparableMatrix", "check_power"]
+
+
+def check_power(power) -> float:
+    """``power`` as a float when it is a positive whole number, else an error.
+
+    Keys' weights are negative in the kernel's outer lobes, so a fractional
+    power would be NaN there, and the zero weights of padding slots would
+    become 1 under power 0.
+    """
+    if isinstance(power, (bool, np.bool_)) or not isinstance(
+        power, (int, float, np.integer, np.floating)
+    ):
+        raise TypeError(f"power must be a number, got {type(power).__name__}")
+    p = float(power)
+    if not (np.isfinite(p) and p >= 1 and p.is_integer()):
+        raise ValueError(
+            f"power must be a whole number from 1 (2 squares the weights), got "
+            f"{power!r}: the weights are negative in places, where a fractional "
+            "power is NaN"
+        )
+    return p
 
 
 class InterpolationMatrix:
@@ -81,16 +102,20 @@ class InterpolationMatrix:
         ----------
         x : (full_size,) or (full_size, c) array_like or tf.Tensor, float64
             Values at the grid nodes, Fortran order.
-        power : float
+        power : int or float
             Each weight is raised to this power first (2 for the squared
-            weights that propagate independent variances). Weights can be
-            negative, so a non-integer power gives NaN for those.
+            weights that propagate independent variances): a whole number
+            from 1, since weights can be negative (a fractional power would
+            give NaN) and padding slots hold weight 0.
 
         Returns
         -------
         y : (m,) or (m, c) tf.Tensor
+            A NaN or inf in ``x`` reaches the rows whose stencil holds that
+            node (with a non-zero weight or not: 0 * NaN is NaN), no others.
         """
         x = self._check_x(x)
+        power = check_power(power)
         w = self.weights if power == 1.0 else self.weights**power
         g = tf.gather(x, self.index)
         if x.shape.rank == 1:
@@ -225,6 +250,7 @@ class SeparableMatrix(InterpolationMatrix):
     @_no_autograph
     def matmul(self, x, power=1.0):
         x = self._check_x(x)
+        power = check_power(power)
         ws = [w if power == 1.0 else w**power for w, _ in self._factors]
         ids = [i for _, i in self._factors]
         return _separable_apply(x, ws, ids, self._sizes)

@@ -8,10 +8,10 @@ from __future__ import annotations
 import numpy as np
 import tensorflow as tf
 
-from geoml_math.tf._tensors import as_float64, is_eager, safe_div
+from geoml_math.tf._tensors import as_float64, finite_checked, is_eager, safe_div
 from geoml_math.tf._tensors import no_autograph as _no_autograph
 
-__all__ = ["CubicSpline", "MonotonicCubicSpline"]
+__all__ = ["CubicSpline", "MonotonicCubicSpline", "MAX_STEPS"]
 
 
 def _check_knots(x, y, new, new_name: str):
@@ -51,6 +51,7 @@ def _check_knots(x, y, new, new_name: str):
             raise ValueError("x and y must be finite")
         if (np.diff(xv, axis=0) < 0).any():
             raise ValueError("x must be sorted (non-decreasing) along axis 0")
+        finite_checked(new, new_name)
     return x, y, new, squeeze
 
 
@@ -175,11 +176,29 @@ def _safeguarded_newton(coef, target, t, a, b, iterations: int):
     return t, a, b
 
 
-def _check_steps(steps) -> int:
-    if isinstance(steps, (bool, np.bool_)) or not isinstance(steps, (int, np.integer)):
+#: The most Newton steps :meth:`CubicSpline.invert` takes unless asked for
+#: more (``max_steps=``): three reach the rounding floor on monotone knots,
+#: eight on overshooting ones, and every step beyond changes nothing.
+MAX_STEPS = 1000
+
+
+def _is_int(x) -> bool:
+    return isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
+
+
+def _check_steps(steps, max_steps) -> int:
+    if not _is_int(max_steps):
+        raise TypeError(f"max_steps must be an int, got {type(max_steps).__name__}")
+    if not _is_int(steps):
         raise TypeError(f"steps must be an int, got {type(steps).__name__}")
     if steps < 1:
         raise ValueError(f"steps must be at least 1, got {steps}")
+    if steps > max_steps:
+        raise ValueError(
+            f"steps must be at most max_steps={max_steps} (the work budget; "
+            f"12 already reach the rounding floor), got {steps}: pass "
+            f"max_steps={steps} to ask for that many"
+        )
     return int(steps)
 
 
@@ -218,6 +237,11 @@ class _CubicSpline:
         Beyond the end knots the spline continues linearly with the end
         slope. Everything is float64 and differentiable with respect to
         ``x``, ``y`` and ``xnew``, and runs inside ``tf.function``.
+
+        Eagerly, a NaN or inf in ``x``, ``y`` or ``xnew`` is a ValueError (the
+        query's names its first bad row). Inside ``tf.function`` nothing is
+        checked: a NaN query gives NaN in its own entry only, a NaN knot NaN
+        across its column (spline).
         """
         x, y, xnew, squeeze = _check_knots(x, y, xnew, "xnew")
         table = _hermite_table(x, y, self._slopes(x, y))
@@ -246,7 +270,7 @@ class _CubicSpline:
         return self.interpolate(x, y, xnew, grad=True)[1]
 
     @_no_autograph
-    def invert(self, x, y, ynew, steps=12):
+    def invert(self, x, y, ynew, steps=12, *, max_steps=MAX_STEPS):
         """Solves interpolate(x, y, t) == ynew for t.
 
         Interpolating the knots the other way round, ``interpolate(y, x,
@@ -265,9 +289,12 @@ class _CubicSpline:
         ynew : [M, B] array_like or tf.Tensor, float64
             Values to invert.
         steps : int
-            Newton iterations (at least 1). Each is a Horner pass over
-            values already gathered (no search, no gather), so the default
-            is generous on purpose.
+            Newton iterations (at least 1; a bool is refused). Each is a
+            Horner pass over values already gathered (no search, no
+            gather), so the default is generous on purpose.
+        max_steps : int
+            The work budget: more ``steps`` than this (1000 by default,
+            ``MAX_STEPS``) is a ValueError; raise it to ask for more.
 
         Returns
         -------
@@ -302,12 +329,14 @@ class _CubicSpline:
 
         Outside the range of the y-knots the linear extrapolation is
         inverted exactly; with a zero end slope the end knot is returned.
+        Non-finite knots and values are refused eagerly and propagate inside
+        ``tf.function``, as in :meth:`interpolate`.
         Accuracy is limited by the map, not by the iteration: where it
         compresses by a factor s, a residual at machine precision comes back
         magnified by 1/s.
         """
+        steps = _check_steps(steps, max_steps)
         x, y, ynew, squeeze = _check_knots(x, y, ynew, "ynew")
-        steps = _check_steps(steps)
         if is_eager(y):
             dy = np.diff(y.numpy(), axis=0)
             if ((dy < 0).any(axis=0) & (dy > 0).any(axis=0)).any():

@@ -21,16 +21,23 @@ import numpy as np
 
 from geoml_math._grid import mean_step
 from geoml_math.rbf._contour import (
+    MAX_CONTOUR_NODES,
+    check_node_budget,
     empty_contour,
     finish_contour,
     grid_axes,
     weld_exact,
 )
 
-__all__ = ["chunked_contour", "DEFAULT_BLOCK_CELLS"]
+__all__ = ["chunked_contour", "DEFAULT_BLOCK_CELLS", "MAX_BLOCKS"]
 
 #: Cells per block side by default (129**3 nodes, 17 MB of values a block).
 DEFAULT_BLOCK_CELLS = 128
+
+#: The most blocks a chunked contour is cut into: each is one evaluation
+#: call and one marching cubes run, whose fixed cost (about a millisecond)
+#: a tiny chunk on a large grid would multiply without bound.
+MAX_BLOCKS = 2**16
 
 
 def _chunks(chunk):
@@ -55,7 +62,13 @@ def _starts(n_nodes, cells):
 
 
 def chunked_contour(
-    evaluate, grid, *, chunk=DEFAULT_BLOCK_CELLS, gradient=None, name="implicit"
+    evaluate,
+    grid,
+    *,
+    chunk=DEFAULT_BLOCK_CELLS,
+    gradient=None,
+    name="implicit",
+    max_nodes=MAX_CONTOUR_NODES,
 ):
     """The zero level set of a field over a 3-D grid, evaluated block by block.
 
@@ -78,6 +91,10 @@ def chunked_contour(
         ``evaluate`` at a hundredth of the grid step.
     name : str
         The variable's name, carried on the result.
+    max_nodes : int
+        The work budget: a grid of more nodes is refused (2**27 by default,
+        ``MAX_CONTOUR_NODES``), as is a chunk that cuts it into more than
+        ``MAX_BLOCKS`` (65536) blocks.
 
     Returns
     -------
@@ -104,7 +121,17 @@ def chunked_contour(
     if not isinstance(name, str):
         raise TypeError(f"name must be a string, got {type(name).__name__}")
     ax = grid_axes(grid)
+    check_node_budget(ax, max_nodes)
     cells = _chunks(chunk)
+    blocks = 1
+    for a, c in zip(ax, cells):
+        blocks *= len(_starts(a.size, c))
+    if blocks > MAX_BLOCKS:
+        raise ValueError(
+            f"chunk={chunk!r} cuts the grid into {blocks:,} blocks, more than "
+            f"{MAX_BLOCKS:,}: use a larger chunk (the default, "
+            f"{DEFAULT_BLOCK_CELLS}, holds 17 MB of values a block)"
+        )
     if gradient is None:
         gradient = getattr(evaluate, "gradient", None)
     if gradient is None:

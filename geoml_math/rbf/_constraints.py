@@ -26,6 +26,7 @@ __all__ = [
     "greedy_selection",
     "merge_duplicates",
     "off_surface_offset",
+    "MAX_OFFSET",
 ]
 
 
@@ -146,7 +147,8 @@ class Constraints:
                 scale = float(np.ptp(np.vstack([tpts, tloc]), axis=0).max())
         if not np.isfinite(scale):
             raise ValueError(
-                "points span more than float64 holds (a coordinate range "
+                "points (transformed, if a transform is given) span more than "
+                "float64 holds (a coordinate range "
                 "overflows): give them in smaller units, or nearer the origin"
             )
         if scale == 0.0:
@@ -158,7 +160,14 @@ class Constraints:
         self.wpts = (tpts - mean) / scale
         self.gloc = gloc
         self.wloc = (tloc - mean) / scale
-        self.wgrad = gvec_t * scale  # d/dw = scale * d/dT
+        with np.errstate(over="ignore"):
+            self.wgrad = gvec_t * scale  # d/dw = scale * d/dT
+        if not np.isfinite(self.wgrad).all():
+            raise ValueError(
+                "normals times the points' extent overflow float64 (the "
+                "field would change by more than 1e308 across the data): "
+                "give shorter normals"
+            )
         self.owner = owner
         self.offset = None
         self.unique = np.arange(len(pts))
@@ -250,14 +259,26 @@ class Constraints:
         return centres, values, None, None, gsel, vt[:rank].T
 
 
+#: The largest off-surface offset, in extents of the points.
+MAX_OFFSET = 1e6
+
+
 def off_surface_offset(offset, wpts, scale):
     """The off-surface displacement in the working frame.
 
-    ``offset`` in the transformed frame's units, or None for half the median
+    ``offset`` in the transformed frame's units, positive and at most
+    :data:`MAX_OFFSET` extents, or None for half the median
     nearest-neighbour spacing of the points (0.01 when they have none).
     """
     if offset is not None:
-        return as_float(offset, "offset", positive=True) / scale
+        o = as_float(offset, "offset", positive=True) / scale
+        if not o <= MAX_OFFSET:
+            raise ValueError(
+                f"offset must be at most {MAX_OFFSET:.0e} times the points' "
+                f"extent ({scale:.3g}), got {offset!r}: off-surface points "
+                "that far out say nothing about the surface"
+            )
+        return o
     from scipy.spatial import cKDTree
 
     n = len(wpts)
@@ -308,7 +329,8 @@ def merge_duplicates(data):
             a, b = int(i[conflict][0]), int(j[conflict][0])
             raise ValueError(
                 f"points {a} and {b} are duplicates (the same place) with "
-                f"different values ({vals[a]!r} and {vals[b]!r}) or normals: "
+                f"different values ({float(vals[a])!r} and {float(vals[b])!r}) "
+                "or normals: "
                 "no field passes through both, so the system is singular; "
                 "remove or average one of them"
             )

@@ -17,6 +17,8 @@ from geoml_math._grid import mean_step, uneven_step
 from geoml_math._validation import as_vector
 
 __all__ = [
+    "MAX_CONTOUR_NODES",
+    "check_node_budget",
     "Contour",
     "contour_in_one_piece",
     "empty_contour",
@@ -37,6 +39,30 @@ normals : (v, 3) ndarray of float64, the field's unit gradient at the points.
 closed : bool, True when no edge is open (a solid), else a surface.
 name : str, the variable's name.
 """
+
+
+#: The most grid nodes a contour evaluates the field at unless asked for
+#: more (``max_nodes=``): a 512**3 grid, 134 million evaluations; in 2-D,
+#: done in one piece, about 40 bytes a node (5 GB).
+MAX_CONTOUR_NODES = 2**27
+
+
+def check_node_budget(axes, max_nodes):
+    """The number of nodes of ``axes``, refused beyond ``max_nodes``."""
+    from geoml_math._validation import as_int
+
+    max_nodes = as_int(max_nodes, "max_nodes", minimum=1)
+    nodes = 1
+    for a in axes:
+        nodes *= int(a.size)  # Python ints: no overflow
+    if nodes > max_nodes:
+        shape = " x ".join(str(a.size) for a in axes)
+        raise ValueError(
+            f"grid has {nodes:,} nodes ({shape}), above the budget of "
+            f"{max_nodes:,} field evaluations: use a coarser grid, or pass "
+            f"max_nodes={nodes} (or more) to ask for it"
+        )
+    return nodes
 
 
 def grid_axes(grid, d=3):

@@ -108,7 +108,16 @@ def solve_dense(assemble, b, *, what="the RBF system"):
         GeomlWarning,
         stacklevel=3,
     )
-    return sla.lstsq(assemble(), b, check_finite=False)[0]
+    a = assemble()
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise ValueError(
+            f"{what} is not finite: its points, offsets or gradients are too "
+            "large for float64"
+        )
+    try:
+        return sla.lstsq(a, b, check_finite=False)[0]
+    except np.linalg.LinAlgError as exc:
+        raise ValueError(f"{what} could not be solved: {exc}") from None
 
 
 def solve_min_norm_drift(assemble, b, drift_basis, *, what="the RBF system"):

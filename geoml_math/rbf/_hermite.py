@@ -15,7 +15,7 @@ import numpy as np
 import tensorflow as tf
 
 from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
-from geoml_math._numeric import FLOAT
+from geoml_math._numeric import FLOAT, frame_scale
 from geoml_math._validation import as_float, as_int, as_points, as_vector
 from geoml_math.rbf import _chunked
 from geoml_math.rbf._basis import check_basis
@@ -26,7 +26,12 @@ from geoml_math.rbf._constraints import (
     merge_duplicates,
     off_surface_offset,
 )
-from geoml_math.rbf._contour import contour_in_one_piece, grid_axes
+from geoml_math.rbf._contour import (
+    MAX_CONTOUR_NODES,
+    check_node_budget,
+    contour_in_one_piece,
+    grid_axes,
+)
 from geoml_math.rbf._dense import assemble, solve_dense, solve_min_norm_drift
 from geoml_math.rbf._tf_system import compiled_field
 from geoml_math.rbf._transform import Transform
@@ -89,6 +94,7 @@ class HermiteRBF:
         Displacement of the off-surface points (thin_plate and linear), in
         the transformed coordinates' units (the caller's without a
         transform); half the median nearest-neighbour spacing by default.
+        Positive, finite and at most 1e6 times the points' extent.
     k : int
         Neighbours used to derive normals when none are given.
     seed : int or numpy.random.Generator, optional
@@ -103,7 +109,15 @@ class HermiteRBF:
         two copies of a point with different values (or two different
         normals); values alone at coplanar (collinear in 2-D) points, where
         the linear drift is undetermined and nothing says how the field
-        leaves that plane.
+        leaves that plane. Data float64 cannot carry: a NaN or inf in points,
+        values, normals or a transform (or a callable transform's output),
+        naming the argument and the first bad row; points whose span
+        overflows (e.g. -1e308 to 1e308); normals that overflow times the
+        points' extent; an offset beyond 1e6 extents. Coordinates of any
+        size the span allows are fine otherwise (1e-310 to 1e307 measured:
+        the fit is made in a frame of extent 1 with data scaled to about 1
+        by a power of two, so TensorFlow's flushing of subnormal numbers to
+        zero never meets its weights).
 
     Warns
     -----
@@ -249,8 +263,9 @@ class HermiteRBF:
         )
         # data of size ~1, exactly (a power of two): weights of tiny or huge
         # values stay normal numbers, which TensorFlow does not flush to zero
-        self._vscale = _power_of_two_near(np.abs(b).max())
-        b = b / self._vscale
+        unit = frame_scale(float(np.abs(b).max()), 0)
+        self._vscale = 1.0 / unit
+        b = b * unit
         if drift_basis is None:
             x = solve_dense(
                 lambda: assemble(centres, gcentres, self._basis),
@@ -367,6 +382,13 @@ class HermiteRBF:
         -------
         value : (q,) ndarray
         gradient : (q, d) ndarray
+
+        Raises
+        ------
+        ValueError
+            For a NaN or inf in x, naming its first bad row; for a point so
+            far from the data (about 1e100 extents with the cubic basis) that
+            the field overflows float64 there, naming its row.
         """
         if is_dask_array(x):  # lazy dask arrays back, block by block
             return self._map_blocks(x, "evaluate", memory_budget)
@@ -449,7 +471,9 @@ class HermiteRBF:
         return self._scale
 
     # ---------------------------------------------------------------- contour
-    def contour(self, grid, name="implicit", *, chunk=None):
+    def contour(
+        self, grid, name="implicit", *, chunk=None, max_nodes=MAX_CONTOUR_NODES
+    ):
         """The zero level set of the field over a grid, as a mesh.
 
         Parameters
@@ -464,7 +488,12 @@ class HermiteRBF:
             grid never has to fit in memory; the pieces weld into the same
             surface as one piece gives. By default grids of more than
             ``2**22`` nodes are done in blocks of 128 cells, smaller ones in
-            one piece.
+            one piece. At most 65536 blocks.
+        max_nodes : int
+            The work budget, in field evaluations: a grid of more nodes is a
+            ValueError saying how many it has. ``2**27`` by default (a
+            ``512**3`` grid; a 2-D grid, done in one piece, takes about 40
+            bytes a node); pass a larger number to ask for more.
 
         Returns
         -------
@@ -486,12 +515,14 @@ class HermiteRBF:
         if not isinstance(name, str):
             raise TypeError(f"name must be a string, got {type(name).__name__}")
         ax = grid_axes(grid, self._d)
+        n_nodes = check_node_budget(ax, max_nodes)
         if self._d == 3:
-            n_nodes = int(np.prod([a.size for a in ax]))
             if chunk is None and n_nodes > _ONE_PIECE_NODES:
                 chunk = _DEFAULT_CONTOUR_CHUNK
             if chunk is not None:
-                return _chunked.chunked_contour(self, ax, chunk=chunk, name=name)
+                return _chunked.chunked_contour(
+                    self, ax, chunk=chunk, name=name, max_nodes=max_nodes
+                )
         return contour_in_one_piece(self, self.gradient, ax, name)
 
     def __repr__(self):
@@ -499,13 +530,6 @@ class HermiteRBF:
             f"HermiteRBF(n={len(self._data.points)}, d={self._d}, "
             f"basis={self._basis!r}, n_centres={self.n_centres})"
         )
-
-
-def _power_of_two_near(size):
-    """A power of two within a factor sqrt(2) of ``size`` (> 0), else 1."""
-    if not size > 0.0:
-        return 1.0
-    return float(np.ldexp(1.0, int(np.round(np.log2(size)))))
 
 
 def _block(payload, block):

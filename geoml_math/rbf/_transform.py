@@ -42,7 +42,9 @@ class Transform:
         m = m.astype(np.float64)
         if not np.isfinite(m).all():
             raise ValueError("transform must be finite")
-        if abs(np.linalg.det(m)) <= 1e-12 * max(np.abs(m).max(), 1e-300) ** d:
+        size = np.abs(m).max()
+        # scale-free: a scaled identity (1e-200 I, 1e200 I) is no flattening
+        if size == 0.0 or abs(np.linalg.det(m / size)) <= 1e-12:
             raise ValueError(
                 "transform is singular: it flattens space, so distances in it "
                 "cannot separate the points"

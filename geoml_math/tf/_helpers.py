@@ -146,8 +146,9 @@ def training_step(optimizer, loss, variables):
     loss : callable
         Called with no arguments; returns the scalar loss, computed from
         ``variables``. It is called exactly once, under a ``GradientTape``.
-    variables : sequence of tf.Variable
-        The variables to update.
+    variables : tf.Variable or sequence of tf.Variable
+        The variables to update (Keras variables too); anything else, a
+        tensor included, is a TypeError.
 
     Returns
     -------
@@ -180,7 +181,18 @@ def training_step(optimizer, loss, variables):
         )
     if isinstance(variables, (tf.Variable, tf.Tensor)):
         variables = [variables]
+    if isinstance(variables, (str, bytes)) or not hasattr(variables, "__iter__"):
+        raise TypeError(
+            "variables must be a tf.Variable or a sequence of them, got "
+            f"{type(variables).__name__}"
+        )
     variables = list(variables)
+    for i, v in enumerate(variables):
+        # a Keras 3 variable is no tf.Variable, but assigns like one
+        if not (isinstance(v, tf.Variable) or hasattr(v, "assign_sub")):
+            raise TypeError(
+                f"variables[{i}] must be a tf.Variable, got {type(v).__name__}"
+            )
     with tf.GradientTape() as tape:
         value = loss()
     grads = tape.gradient(value, variables)
