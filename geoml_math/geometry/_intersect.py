@@ -130,9 +130,11 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     none = np.zeros((0, 2), dtype=INDEX)
     if tri.shape[0] < 2:
         return none
-    welded = np.take(weld_representatives(pts, precision), tri)
-    order = _spatial_order(pts, welded)
-    centred, welded = _local_vertices(pts, np.take(welded, order, axis=0))
+    # The order needs no weld (copies of a corner lie within the weld radius).
+    order, rep = _side_by_side(
+        lambda: _spatial_order(pts, tri), lambda: weld_representatives(pts, precision)
+    )
+    centred, welded = _local_vertices(pts, np.take(rep, np.take(tri, order, axis=0)))
     corners = np.take(centred, welded, axis=0)  # (m, 3, 3)
     frames, flat = triangle_frames(corners)
     keep = np.flatnonzero(~flat)
@@ -175,12 +177,12 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
 
 
-def _spatial_order(points, welded):
+def _spatial_order(points, triangles):
     """An order of the triangles along a Morton curve of their first
     corners (a grid of up to 2**14 cells a side), so that the gathers of
     neighbours stay in cache."""
-    m = welded.shape[0]
-    first = np.take(points, welded[:, 0], axis=0)
+    m = triangles.shape[0]
+    first = np.take(points, triangles[:, 0], axis=0)
     low = first.min(axis=0)
     span = float((first.max(axis=0) - low).max())
     ib = max(1, (m - 1).bit_length())
