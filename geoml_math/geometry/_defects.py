@@ -212,7 +212,7 @@ def _centred_measures(vertices, triangles, labels, count):
     the vertices the piece's triangles use (so unused vertices shift
     nothing; an area needs no centre, its edge vectors are differences)."""
     used = used_vertices(triangles, vertices.shape[0])
-    vertex_piece = np.empty(vertices.shape[0], dtype=INDEX)
+    vertex_piece = np.zeros(vertices.shape[0], dtype=INDEX)
     for k in range(3):
         vertex_piece[triangles[:, k]] = labels
     piece_of = vertex_piece[used]
@@ -226,7 +226,10 @@ def _centred_measures(vertices, triangles, labels, count):
         )
         / np.maximum(n_used, 1)[:, None]
     )
-    det = volume_determinants(vertices, triangles, centre[labels])
+    # Each vertex is in one piece: centre the vertices once (the same
+    # differences as centring every corner on its triangle's piece).
+    centred = vertices - centre[vertex_piece]
+    det = volume_determinants(centred, triangles, np.zeros(3))
     area = triangle_areas(vertices, triangles)
     return (
         np.bincount(labels, weights=det, minlength=count) / 6.0,
