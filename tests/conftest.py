@@ -45,6 +45,12 @@ def pytest_configure(config):
 SLOW_MODULES = {"test_project.py", "test_imports.py", "test_dask.py"}
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_hermite_rbf_at_tiny_and_huge_coordinates_is_the_unit_fit_scaled",
+    "test_non_finite_input_inside_tf_function_fails_when_the_graph_runs",
+    "test_a_tiny_frame_inside_tf_function_fails_when_the_graph_runs",
+    "test_field_far_beyond_float64_is_a_value_error",
+    "test_inside_tf_function_a_nan_query_gives_nan_in_its_own_entry_only",
+    "test_non_finite_coordinates_fail_inside_tf_function_too",
     "test_stale_temporary_is_removed_when_the_cli_is_terminated_mid_write",
     "test_stale_temporary_from_a_sigkilled_write_does_not_trip_a_later_write",
     "test_a_reversed_triangle_is_another_surface",
