@@ -172,6 +172,8 @@ def scan_tags(content: bytes) -> Tags | None:
     buf = np.frombuffer(content, dtype=np.uint8)
     win = Window(buf)
     ends = _line_ends(buf)
+    if ends.dtype != np.int32 and _longest(ends) >= 2**31:
+        return None  # a line of 2 GB: widths are int32
     n = len(ends) // 2
     if n == 0:
         return None
@@ -194,7 +196,7 @@ def scan_tags(content: bytes) -> Tags | None:
             return None
         code[lo:hi] = part
     value_start = code_end + 1
-    vw = value_end - value_start
+    vw = np.subtract(value_end, value_start, dtype=np.int32)  # a line < 2 GB
     if crlf:
         vw -= buf[np.clip(value_end - 1, 0, len(buf) - 1)] == 13
     del code_end, value_end, ends
@@ -219,6 +221,15 @@ def where32(mask: np.ndarray) -> np.ndarray:
         for lo in range(0, len(mask), step)
     ]
     return np.concatenate(parts) if parts else np.zeros(0, dtype=np.int32)
+
+
+def _longest(ends: np.ndarray) -> int:
+    """The longest gap between line breaks, 4M at a time."""
+    step = 1 << 22
+    return max(
+        int(np.diff(ends[lo : lo + step + 1]).max(initial=0))
+        for lo in range(0, max(len(ends) - 1, 1), step)
+    )
 
 
 def _line_ends(buf: np.ndarray) -> np.ndarray:

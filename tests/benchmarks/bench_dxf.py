@@ -2,7 +2,7 @@
 
     .venv/bin/python tests/benchmarks/bench_dxf.py [--faces 200000 1000000]
         [--kinds 3dface mesh polyface] [--repeat 3] [--ezdxf-repeat 1]
-        [--no-memory] [--check]
+        [--no-memory] [--check] [--memory-only]
 
 For each size, writes a wavy sheet of that many triangles at mine-grid
 coordinates into /tmp (3DFACE as an R12 ENTITIES-only file, as mine software
@@ -18,7 +18,9 @@ times, as medians (wall and CPU seconds, round-robin on the shared machine):
   ``write_dxf`` did before), and ``write_dxf``;
 * the peak resident memory of a fresh process that reads the file, less
   that of one that only imports, beside the returned arrays' bytes;
-* with ``--check``, ``geoml-math check`` in a fresh process on the 3DFACE file.
+* with ``--check``, ``geoml-math check`` in a fresh process on the 3DFACE file;
+* with ``--memory-only``, the peak memory of reading alone (no timing), the
+  files written by ``write_dxf`` (3DFACE as R12): for 1e7 faces, say.
 """
 
 from __future__ import annotations
@@ -68,19 +70,22 @@ def write_3dface_r12(path: Path, pts, tri) -> None:
         out.write("  0\nENDSEC\n  0\nEOF\n")
 
 
-def make_file(kind: str, faces: int, where: Path) -> Path:
+def make_file(kind: str, faces: int, where: Path, ours: bool = False) -> Path:
     from geoml_math.adapters._dxf import write_dxf
 
     pts, tri, row = sheet(faces)
     path = where / f"sheet_{kind}_{faces}.dxf"
     if path.exists():
         return path
-    if kind == "3dface":
+    if kind == "3dface" and ours:
+        write_dxf(path, pts, tri, layers="sheet", dxfversion="R12")
+    elif kind == "3dface":
         write_3dface_r12(path, pts, tri)
     elif kind == "mesh":
         write_dxf(path, pts, tri, entity="mesh", layers="sheet")
     else:
-        band = row // 40  # 41 rows of vertices per POLYFACE: under 32767
+        # as many rows per POLYFACE as keep its vertices under 32767
+        band = row // max(1, 32767 // (int(np.sqrt(faces / 2)) + 2) - 1)
         layers = np.char.add("band", band.astype(str))
         write_dxf(path, pts, tri, entity="polyface", layers=layers)
     return path
@@ -227,6 +232,22 @@ def bench_size(kind, faces, where, opts):
     return result
 
 
+def memory_only(opts, where: Path) -> None:
+    """Peak memory of a read beside the arrays returned, files by write_dxf."""
+    for faces in opts.faces:
+        for kind in opts.kinds:
+            path = make_file(kind, faces, where, ours=True)
+            mb = path.stat().st_size / 1e6
+            peak, base, nbytes = peak_memory(path)
+            print(
+                f"{kind:<9}{faces:>9}: read peak {peak:.0f} MB, imports {base:.0f}"
+                f" MB: {peak - base:.0f} MB for {nbytes / 1e6:.0f} MB of arrays "
+                f"({(peak - base) / (nbytes / 1e6):.1f}x; file {mb:.0f} MB)",
+                flush=True,
+            )
+            path.unlink()
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--faces", type=int, nargs="+", default=[200_000, 1_000_000])
@@ -235,6 +256,7 @@ def main():
     parser.add_argument("--ezdxf-repeat", type=int, default=1)
     parser.add_argument("--no-memory", action="store_true")
     parser.add_argument("--check", action="store_true")
+    parser.add_argument("--memory-only", action="store_true")
     parser.add_argument(
         "--ours-only", nargs="*", default=[], help="kinds timed without peers"
     )
@@ -243,6 +265,8 @@ def main():
     with tempfile.TemporaryDirectory(dir=opts.dir) as tmp:
         where = Path(tmp)
         results = {}
+        if opts.memory_only:
+            return memory_only(opts, where)
         for faces in opts.faces:
             for kind in opts.kinds:
                 results[kind, faces] = bench_size(kind, faces, where, opts)
