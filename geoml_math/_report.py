@@ -193,7 +193,9 @@ def clean_surface(
             turned = orientation_of(out_pts, out_tri, np.take(rep, out_tri), True)
         out_tri = turned.triangles
         steps["flipped_triangles"] = int(turned.flipped.sum())
-        steps["flipped_components"] = int(np.unique(labels[turned.flipped]).size)
+        steps["flipped_components"] = int(
+            np.count_nonzero(np.bincount(labels[turned.flipped], minlength=1))
+        )
     if count and (min_area is not None or min_triangles is not None):
         keep_piece = np.ones(count, dtype=bool)
         if min_area is not None:

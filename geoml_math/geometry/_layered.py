@@ -3,9 +3,9 @@
 A DXF file can hold thousands of layers of a face or two each; validating
 them one at a time pays a few milliseconds of fixed cost per layer (a weld,
 an edge table, the pieces, each with its sorts and its SciPy graph).  Here
-every layer is welded in one pass (:func:`~geoml_math.geometry._weld.
-weld_groups_by_block`: nothing welds across layers, and each layer's welded
-vertices are numbered as its own weld numbers them), then one edge table,
+every layer is welded in one pass (``_weld.weld_groups_by_block``: nothing
+welds across layers, and each layer's welded vertices are numbered as its
+own weld numbers them), then one edge table,
 one set of pieces and one sliver measure serve them all, and the counts are
 split by layer.  Each answer is bit for bit that of the layer alone: the
 pieces' centres are summed over the same vertices in the same order, and

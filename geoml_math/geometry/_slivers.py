@@ -353,7 +353,8 @@ def sliver_repair(pts, tri, rep, thresholds, passes) -> SliverRepair:
         n_collapsed += done
         if not done:
             break
-    dropped = tri.shape[0] - np.unique(source).size
+    # Input triangles no output one lies in (counting: np.unique sorts).
+    dropped = tri.shape[0] - np.count_nonzero(np.bincount(source, minlength=1))
     return SliverRepair(pts, cur, source, n_split, n_collapsed, int(dropped))
 
 
