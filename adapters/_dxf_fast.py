@@ -9,7 +9,8 @@ what ``read_dxf``'s ezdxf path gives for the same file.
 Whatever this reader does not handle makes it *decline* (return None) so the
 caller falls back to ezdxf: binary DXF, a lone CR line ending, a group code it
 cannot read, an odd structure (anything but sections, no single ENTITIES
-section, a HEADER ezdxf would refuse, INSERTs to expand, paper space
+section, a HEADER ezdxf would refuse, the rest of the file with its
+ENTITIES emptied refused by ezdxf's loader, INSERTs to expand, paper space
 entities, a VERTEX outside a POLYLINE), an entity laid out otherwise than it
 expects (a repeated or missing coordinate, a MESH whose counts or face sizes
 disagree with its tags, a face index out of range, a handle on some mesh
