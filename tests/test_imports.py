@@ -40,3 +40,24 @@ def test_a_missing_optional_package_names_the_extra_to_install():
 
     with pytest.raises(ImportError, match=r"pip install 'geoml-math\[vtk\]'"):
         require("no_such_module_geoml", "inside_solid(method='vtk')", "vtk")
+
+
+@pytest.mark.parametrize(
+    "module", ["geoml_math.tf", "geoml_math.rbf", "geoml_math.interpolate"]
+)
+def test_the_tf_modules_without_tensorflow_name_the_extra(module):
+    # sys.modules[name] = None makes "import name" raise ImportError, as on a
+    # machine where the extra was not installed.
+    code = (
+        "import sys; sys.modules['tensorflow'] = None\n"
+        "try:\n"
+        f"    import {module}\n"
+        "except ImportError as exc:\n"
+        "    print(type(exc).__name__, exc)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.startswith("ImportError"), out
+    assert "pip install 'geoml-math[tf]'" in out
+    assert module in out

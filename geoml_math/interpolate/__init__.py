@@ -7,14 +7,20 @@
   :class:`CubicConvND`: Keys' cubic convolution on regular grids.
 """
 
-from geoml_math.interpolate._cubic_conv import (
+from geoml_math._lazy import require
+
+# Without the extra, the import fails naming it, not with a bare
+# "No module named 'tensorflow'".
+require("tensorflow", "geoml_math.interpolate", "tf")
+
+from geoml_math.interpolate._cubic_conv import (  # noqa: E402 (after the guard)
     CubicConv1D,
     CubicConv2DFull,
     CubicConv2DSeparable,
     CubicConv3DSeparable,
     CubicConvND,
 )
-from geoml_math.interpolate._spline import CubicSpline, MonotonicCubicSpline
+from geoml_math.interpolate._spline import CubicSpline, MonotonicCubicSpline  # noqa: E402 (after the guard)
 
 __all__ = [
     "CubicSpline",

@@ -10,7 +10,13 @@ points instead, which is what lets the thin-plate spline and the linear
 basis, not twice differentiable at the origin, be used.
 """
 
-from geoml_math.rbf._hermite import HermiteRBF
-from geoml_math.rbf._tf_system import field, solve_hermite
+from geoml_math._lazy import require
+
+# Without the extra, the import fails naming it, not with a bare
+# "No module named 'tensorflow'".
+require("tensorflow", "geoml_math.rbf", "tf")
+
+from geoml_math.rbf._hermite import HermiteRBF  # noqa: E402 (after the guard)
+from geoml_math.rbf._tf_system import field, solve_hermite  # noqa: E402 (after the guard)
 
 __all__ = ["solve_hermite", "field", "HermiteRBF"]

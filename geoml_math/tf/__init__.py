@@ -5,7 +5,13 @@ TensorFlow's retracing notices about geoml-math's own graphs are dropped
 until it is called with False.
 """
 
-from geoml_math.tf._helpers import (
+from geoml_math._lazy import require
+
+# Without the extra, the import fails naming it, not with a bare
+# "No module named 'tensorflow'".
+require("tensorflow", "geoml_math.tf", "tf")
+
+from geoml_math.tf._helpers import (  # noqa: E402 (after the guard)
     batched_dataset,
     ensure_rank_2,
     pairwise_dist,
