@@ -7,7 +7,7 @@ import pytest
 import tensorflow as tf
 
 from geoml_math import geometry
-from geoml_math.rbf import HermiteRBF
+from geoml_math.rbf import HermiteRBF, field, solve_hermite
 
 pytestmark = pytest.mark.tf
 
@@ -365,10 +365,22 @@ def squashed(unit):
     m = np.diag([1.0, 1.0, 4.0])
     sphere = 100.0 * unit[::2]
     ellipsoid = sphere @ np.linalg.inv(m)
-    # caller normals whose image through inv(M).T is the sphere's unit normal
-    normals = unit[::2] @ m.T
-    fitted = HermiteRBF(ellipsoid, normals=normals, transform=m)
-    reference = HermiteRBF(sphere, normals=unit[::2])
+    # the ellipsoid's unit normals in the caller's frame (the class rescales
+    # normals to unit length there, issue 17): their images through inv(M).T
+    # are the sphere's normals, of lengths 1 / |unit @ M.T| row by row
+    caller = unit[::2] @ m.T
+    length = np.linalg.norm(caller, axis=1)
+    fitted = HermiteRBF(ellipsoid, normals=caller / length[:, None], transform=m)
+    # the reference fits those images on the sphere with the functional core,
+    # which takes gradients as given (HermiteRBF would rescale them)
+    c = tf.constant(sphere, tf.float64)
+    g = tf.constant(unit[::2] / length[:, None], tf.float64)
+    alpha, beta, drift = solve_hermite(c, tf.zeros(len(sphere), tf.float64), c, g)
+
+    def reference(y):
+        y = tf.constant(y, tf.float64)
+        return field(y, c, alpha, c, beta, drift)[0].numpy()
+
     return m, fitted, reference
 
 

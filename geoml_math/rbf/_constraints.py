@@ -67,12 +67,39 @@ def _aligned(normals, pts, transform):
             f"normals row {int(np.flatnonzero(part)[0])} is partly NaN: a "
             "row is either a vector or all NaN (no normal there)"
         )
-    if not np.isfinite(arr[~nan.any(axis=1)]).all():
-        raise ValueError("normals must be finite where they are not NaN")
+    inf = np.isinf(arr).any(axis=1)
+    if inf.any():
+        raise ValueError(
+            f"normals must be finite where they are not NaN, but row "
+            f"{int(np.flatnonzero(inf)[0])} is {arr[np.flatnonzero(inf)[0]].tolist()}"
+        )
     owner = np.flatnonzero(~nan.any(axis=1))
+    unit = _directions(arr[owner], "normals", rows=owner)
     gloc = pts[owner]
-    vectors = transform.covector_in(gloc, arr[owner]) if len(owner) else arr[owner]
+    vectors = transform.covector_in(gloc, unit) if len(owner) else unit
     return owner, vectors
+
+
+def _directions(vectors, name, rows=None):
+    """Finite (m, d) vectors rescaled to unit length; a zero row is a ValueError.
+
+    A normal is a direction: its length would only make the field steeper
+    (three times for a vector of length 3), so it is dropped here, in the
+    caller's frame. ``rows`` are the row numbers to name (the vectors' own
+    indices by default).
+    """
+    length = _norms(vectors) if len(vectors) else np.zeros(0)
+    zero = np.flatnonzero(length == 0.0)
+    if zero.size:
+        row = int(zero[0] if rows is None else rows[zero[0]])
+        raise ValueError(
+            f"{name} row {row} has zero length: a normal is a direction, so it "
+            "needs one; give NaN for the whole row where a point has no normal"
+            if rows is not None
+            else f"{name} row {row} has zero length: a normal is a direction, "
+            "so it needs one; leave the pair's row out where there is no normal"
+        )
+    return vectors / length[:, None]
 
 
 def _gradients(normals, pts, tpts, transform, k):
@@ -99,6 +126,7 @@ def _gradients(normals, pts, tpts, transform, k):
                 "normals as a pair needs locations and vectors of one shape, "
                 f"got {gloc.shape} and {vec.shape}"
             )
+        vec = _directions(vec, "normals[1] (vectors)")
         vectors = transform.covector_in(gloc, vec) if len(gloc) else vec
         tloc = transform.forward(gloc) if len(gloc) else np.zeros((0, d))
         return None, gloc, vectors, tloc
@@ -166,7 +194,7 @@ class Constraints:
             raise ValueError(
                 "normals times the points' extent overflow float64 (the "
                 "field would change by more than 1e308 across the data): "
-                "give shorter normals"
+                "the transform maps the unit normals to covectors too long"
             )
         self.owner = owner
         self.offset = None

@@ -78,7 +78,10 @@ class HermiteRBF:
         :func:`geoml_math.geometry.point_normals` in the transformed space,
         oriented toward the surface's concavity (so the field is positive
         inside a convex body); or False, to fit values alone. A single normal
-        is enough to pin the field.
+        is enough to pin the field. Normals are directions: given vectors are
+        rescaled to unit length in the caller's frame (a vector of length 3
+        gives the field of the unit one), so none may be zero, and a row is
+        either finite or all NaN.
     basis : {"cubic", "thin_plate", "linear"}
         "cubic" (``r**3``, Hermite), "thin_plate" (``r**2 log r``) or "linear" (``r``),
         the last two through off-surface points.
@@ -109,11 +112,13 @@ class HermiteRBF:
         two copies of a point with different values (or two different
         normals); values alone at coplanar (collinear in 2-D) points, where
         the linear drift is undetermined and nothing says how the field
-        leaves that plane. Data float64 cannot carry: a NaN or inf in points,
-        values, normals or a transform (or a callable transform's output),
-        naming the argument and the first bad row; points whose span
-        overflows (e.g. -1e308 to 1e308); normals that overflow times the
-        points' extent; an offset beyond 1e6 extents. Coordinates of any
+        leaves that plane. A zero-length normal, or one NaN in only some of
+        its components, naming the row. Data float64 cannot carry: a NaN or
+        inf in points, values, normals or a transform (or a callable
+        transform's output), naming the argument and the first bad row;
+        points whose span overflows (e.g. -1e308 to 1e308); unit normals
+        whose images through a transform overflow times the points' extent;
+        an offset beyond 1e6 extents. Coordinates of any
         size the span allows are fine otherwise (1e-310 to 1e307 measured:
         the fit is made in a frame of extent 1 with data scaled to about 1
         by a power of two, so TensorFlow's flushing of subnormal numbers to
@@ -138,8 +143,8 @@ class HermiteRBF:
     The working frame is ``(transform(points) - mean) / scale``, so the fit
     does not depend on where the origin is: mine-grid coordinates (6e6 m)
     give the same surface as the origin, shifted. The field keeps the units
-    of the values: a unit normal in the caller's frame asks for a unit
-    gradient there. An off-surface point at a working-frame displacement
+    of the values: a normal, rescaled to unit length in the caller's frame,
+    asks for a unit gradient there. An off-surface point at a working-frame displacement
     ``o`` along a working gradient ``g`` carries ``value +- o |g|``, i.e.
     ``+- offset`` for a unit normal.
 
