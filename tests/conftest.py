@@ -45,6 +45,8 @@ def pytest_configure(config):
 SLOW_MODULES = {"test_project.py", "test_imports.py", "test_dask.py"}
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_finite_in_finite_out_or_a_clean_refusal",
+    "test_the_weld_family_gives_finite_answers_or_refuses",
     "test_crossing_pairs_equal_the_narrow_phase_on_every_pair",
     "test_hermite_rbf_at_tiny_and_huge_coordinates_is_the_unit_fit_scaled",
     "test_non_finite_input_inside_tf_function_fails_when_the_graph_runs",
