@@ -1,16 +1,18 @@
 """The command over mutated and hostile files, and absurd option values.
 
 ``geoml_math.cli.main([...])`` runs in process (stdout and stderr caught),
-and a few inputs through ``python -m geoml_math`` in a subprocess.  The
-oracle: exit 0 or 1 (a result), or 2 with one line on stderr per bad file
-(a usage error: argparse's usage lines, then one ``error:`` line); never an
-exception out of ``main``, never a traceback or ``INTERNAL ERROR``, never a
-raw control character on either stream (a layer name must not drive the
-terminal), JSON on stdout whenever ``check --json`` was asked and the
-arguments parsed; the exit status agrees with the library (a file ``read_dxf`` /
-``read_mesh`` refuses is not checked clean, a file it reads is not an
-error); ``clean`` leaves nothing but its output in the output's directory,
-writes a file the library reads back, and never changes its input.
+and a few inputs through ``python -m geoml_math`` in a subprocess.
+The oracle: exit 0 or 1 (a
+result), or 2 with one line on stderr per bad file (a usage error:
+argparse's usage lines, then one ``error:`` line); never an exception out of
+``main``, never a traceback or ``INTERNAL ERROR``, never a raw control
+character on either stream (a layer name must not drive the terminal), JSON
+on stdout whenever ``check --json`` was asked and the arguments parsed; the
+exit status agrees with the library (a file ``read_dxf`` / ``read_mesh``
+refuses is not checked clean; a file it reads may still be refused, cleanly,
+by the checks); ``clean`` leaves nothing but its output in the output's
+directory, writes a file the library reads back, and never changes its
+input.
 """
 
 from __future__ import annotations
@@ -40,7 +42,16 @@ def _source(rng, index, workdir: Path) -> Case:
         fmt = rng.choice(files.FORMATS)
         case = files._mutated_case(fmt)(rng, index, workdir)
     elif roll < 0.85:
-        name, make = rng.choice(sorted(hostile.generators().items()))
+        skip = set()
+        if os.environ.get("GEOML_FUZZ_QUICK"):  # what the quick mode leaves out
+            from tests.fuzz.run import QUICK_SKIP
+
+            skip = QUICK_SKIP
+        name, make = rng.choice(
+            sorted(
+                kv for kv in hostile.generators().items() if f"read.{kv[0]}" not in skip
+            )
+        )
         case = make(rng, index, workdir)
     else:
         fmt = rng.choice(files.FORMATS)
@@ -266,9 +277,6 @@ def _disagrees(case: Case, status, err: str) -> str | None:
         library_reads = exc is None and not fired
         if "--layer" in argv:
             return None  # a layer asked for may be absent: an error of its own
-        if library_reads and status == 2:
-            name = case.files[0].name
-            return f"the library reads {name}, check says: {err.strip()[:200]}"
         if not library_reads and status != 2 and not fired:
             name = case.files[0].name
             return f"the library refuses {name} ({exc}), check exits {status}"

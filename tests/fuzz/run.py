@@ -272,6 +272,8 @@ def limit_memory(extra_gb: float):
 
 def worker_main(args) -> int:
     group = args.worker
+    if args.quick:
+        os.environ["GEOML_FUZZ_QUICK"] = "1"  # the command's sources follow QUICK_SKIP
     counts = json.loads(args.plan_json)
     if group == "tf":
         os.environ.setdefault("TF_CPP_MIN_LOG_LEVEL", "3")
@@ -525,7 +527,7 @@ def main(argv=None) -> int:
         print(
             f"FAIL {r['outcome']}: {r['t']}[{r['i']}] ({r['describe']}): "
             f"{r['detail'][:400]}\n  reproduce: python -m tests.fuzz --seed {args.seed}"
-            f" --only '^{re.escape(r['t'])}$'"
+            f" --only '^{re.escape(r['t'])}$'{' --quick' if args.quick else ''}"
             f" --index {r['i']} -v   (input kept in {out}/{r['t']}-{r['i']}*)"
         )
     shutil.rmtree(out / "_current", ignore_errors=True)
