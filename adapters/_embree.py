@@ -14,6 +14,12 @@ crossing, over the rays still going. Embree's robust (watertight) mode is
 used, so a ray through an edge hits one of the two triangles rather than
 slipping between them.
 
+embreex is optional: it has no wheel for macOS on Apple silicon (nor an
+sdist). :func:`available` says whether it imports, so that
+``inside_solid``'s default engine can fall back to libigl's winding number,
+and :func:`require_embree` turns an explicit request without it into an
+ImportError naming the ``embree`` extra.
+
 Parity is only trustworthy when every crossing is clean. A ray that grazes an
 edge or a vertex (a barycentric coordinate of the hit near 0), runs nearly
 parallel to the face it hits, or meets a second crossing within the step used
@@ -28,6 +34,7 @@ or diagonal, so lattice-aligned meshes and queries do not line up with them.
 
 from __future__ import annotations
 
+import importlib
 from typing import NamedTuple
 
 import numpy as np
@@ -35,6 +42,9 @@ import numpy as np
 from geoml_math._lazy import foreign_errors, require
 
 __all__ = [
+    "EXTRA",
+    "available",
+    "require_embree",
     "DIRECTIONS",
     "Scene",
     "build_scene",
@@ -42,6 +52,45 @@ __all__ = [
     "ray_parity",
     "inside_by_rays",
 ]
+
+#: The geoml-math extra that installs embreex.
+EXTRA = "embree"
+
+_MODULES = ("embreex.rtcore_scene", "embreex.mesh_construction")
+
+
+def available() -> bool:
+    """Whether embreex imports here (it has no wheel for macOS on arm64).
+
+    Not cached: an import already done is a dictionary look-up, and a test
+    that hides embreex (``sys.modules["embreex"] = None``) is seen at once.
+    """
+    try:
+        for module in _MODULES:
+            importlib.import_module(module)
+    except ImportError:
+        return False
+    return True
+
+
+def require_embree(feature: str) -> None:
+    """Raise ImportError naming the ``embree`` extra unless embreex imports.
+
+    Parameters
+    ----------
+    feature : str
+        What needs it, e.g. ``"inside_solid(method='embree')"``.
+    """
+    try:
+        for module in _MODULES:
+            require(module, feature, EXTRA)
+    except ImportError as exc:
+        raise ImportError(
+            f"{exc}. embreex has no wheel for macOS on Apple silicon; there, "
+            "leave method at 'auto' (libigl's winding number), without "
+            "cross_check"
+        ) from exc.__cause__
+
 
 _D = np.array(
     [
@@ -63,8 +112,10 @@ STEP_FRACTION = 2.0**-17
 
 def _scene(points, triangles):
     """An Embree scene of the (already centred) triangles."""
-    rtcore_scene = require("embreex.rtcore_scene", "inside_solid(method='embree')")
-    construction = require("embreex.mesh_construction", "inside_solid(method='embree')")
+    feature = "inside_solid(method='embree')"
+    require_embree(feature)
+    rtcore_scene = require("embreex.rtcore_scene", feature, EXTRA)
+    construction = require("embreex.mesh_construction", feature, EXTRA)
     if points.shape[0] >= 2**31:
         raise ValueError(
             f"embree indexes vertices with int32; the mesh has {points.shape[0]}"

@@ -21,6 +21,16 @@ __all__ = ["inside_solid"]
 #: Engines ``inside_solid(method=...)`` accepts.
 METHODS = ("auto", "embree", "fast_winding_number", "winding_number", "vtk")
 
+#: The default engine where embreex does not import (no wheel for macOS on
+#: Apple silicon): libigl's fast winding number, and its exact one wherever
+#: the fast value is farther than ``WINDING_DOUBT`` from a whole number.
+FALLBACK = "libigl"
+
+#: Off the surface of a closed body the winding number is a whole number, so
+#: a fast (Barnes-Hut, single-precision) value farther than this from one is
+#: an approximation error near the surface, and is computed again exactly.
+WINDING_DOUBT = 0.1
+
 #: Query points handed to an engine at a time.
 DEFAULT_CHUNK = 2**18
 
@@ -51,6 +61,8 @@ def _engine(method, points, triangles):
             return inside_by_rays(points, triangles, q, scene=scene)
 
         return cast, usable_cores()
+    if method == FALLBACK:
+        return lambda q: _inside_by_checked_winding(points, triangles, q), 1
     if method in ("fast_winding_number", "winding_number"):
         from geoml_math.adapters._winding import inside_by_winding
 
@@ -59,6 +71,26 @@ def _engine(method, points, triangles):
     from geoml_math.adapters._vtk import inside_by_vtk
 
     return lambda q: inside_by_vtk(points, triangles, q), 1
+
+
+def _inside_by_checked_winding(points, triangles, queries):
+    """Odd rounded winding number: fast, exact where the fast one is doubtful."""
+    from geoml_math.adapters._winding import fast_winding_number, winding_number
+
+    w = np.abs(fast_winding_number(points, triangles, queries))
+    turns = np.rint(w)
+    doubtful = np.flatnonzero(np.abs(w - turns) > WINDING_DOUBT)
+    if doubtful.size:
+        exact = winding_number(points, triangles, queries[doubtful])
+        turns[doubtful] = np.rint(np.abs(exact))
+    return np.fmod(turns, 2.0) == 1.0
+
+
+def default_method():
+    """The engine ``method="auto"`` means here: embree if embreex imports."""
+    from geoml_math.adapters._embree import available
+
+    return "embree" if available() else FALLBACK
 
 
 def inside_solid(
@@ -87,7 +119,13 @@ def inside_solid(
         graph once (needs the ``dask`` extra).
     method : {"auto", "embree", "fast_winding_number", "winding_number", "vtk"}
         The engine.  ``"auto"`` (the default) is ``"embree"``, the fastest of
-        the exact ones.  ``"embree"``: ray-crossing parity, robust to rays
+        the exact ones, where embreex imports; where it does not (it has no
+        wheel for macOS on Apple silicon, and is the ``embree`` extra) it is
+        libigl's fast winding number, computed again exactly wherever the
+        fast value lies farther than ``WINDING_DOUBT`` (0.1) from a whole
+        number, which gives the same answers off the surface, silently (the
+        answer does not change, only the speed: embree is several times
+        faster on large queries).  ``"embree"``: ray-crossing parity, robust to rays
         grazing edges and vertices.  ``"fast_winding_number"``: libigl's
         Barnes-Hut winding number, approximate near the surface.
         ``"winding_number"``: libigl's exact winding number, O(n m), the
@@ -114,8 +152,12 @@ def inside_solid(
         right within rounding there); where they disagree farther from the
         surface, a ``ValueError`` names how many and the first.  Use it
         before a volume or a block model rests on the answer.  ``method`` must
-        then be left at ``"auto"``.  Combine with ``check=True`` to have
-        manifold3d certify the body first.
+        then be left at ``"auto"``.  It needs embreex (the ``embree`` extra):
+        without it there is no second independent engine (libigl's fast
+        and exact winding numbers are one method; VTK's is an extra of its
+        own and votes over random rays), and an ``ImportError`` says so.
+        Combine with ``check=True`` to have manifold3d certify the body
+        first.
 
     Returns
     -------
@@ -124,6 +166,10 @@ def inside_solid(
 
     Raises
     ------
+    ImportError
+        If ``method="embree"`` or ``cross_check=True`` is asked for where
+        embreex does not import (naming ``pip install 'geoml-math[embree]'``),
+        or ``method="vtk"`` without pyvista.
     TypeError
         If ``mesh`` is not one of the accepted kinds, or ``check`` is not a bool.
     ValueError
@@ -213,6 +259,11 @@ def inside_solid(
             f"leave method at 'auto' (got {method!r})"
         )
     chunk_size = as_int(chunk_size, "chunk_size", minimum=1)
+    if method == "embree" or cross_check:  # before any early answer
+        from geoml_math.adapters._embree import require_embree
+
+        feature = "inside_solid(cross_check=True)" if cross_check else None
+        require_embree(feature or "inside_solid(method='embree')")
     if check:
         _check_closed(points, triangles)
     if cross_check:
@@ -238,7 +289,7 @@ class _Body(PerProcess):
         super().__init__()
         self.points = points
         self.triangles = triangles
-        self.method = "embree" if method == "auto" else method
+        self.method = default_method() if method == "auto" else method
         self.chunk_size = chunk_size
         self.lo, self.hi, self.centre, spread = _extent(points, triangles)
         self.scale = frame_scale(spread, _ENGINE_EXPONENT)
