@@ -14,11 +14,14 @@ crossing, over the rays still going. Embree's robust (watertight) mode is
 used, so a ray through an edge hits one of the two triangles rather than
 slipping between them.
 
-embreex is optional: it has no wheel for macOS on Apple silicon (nor an
-sdist). :func:`available` says whether it imports, so that
-``inside_solid``'s default engine can fall back to libigl's winding number,
-and :func:`require_embree` turns an explicit request without it into an
-ImportError naming the ``embree`` extra.
+embreex is optional: its wheels (4.4) are for Linux and Windows on x86-64
+and for macOS (on Apple silicon from macOS 13), and there is no sdist, so it
+does not install on Linux on ARM (a Docker image on an Apple silicon Mac, a
+Raspberry Pi, AWS Graviton), on Alpine (musl) or on older macOS on arm64.
+:func:`available` says whether it imports, so that ``inside_solid``'s default
+engine can fall back to libigl's winding number, and :func:`require_embree`
+turns an explicit request without it into an ImportError naming the
+``embree`` extra.
 
 Parity is only trustworthy when every crossing is clean. A ray that grazes an
 edge or a vertex (a barycentric coordinate of the hit near 0), runs nearly
@@ -60,7 +63,7 @@ _MODULES = ("embreex.rtcore_scene", "embreex.mesh_construction")
 
 
 def available() -> bool:
-    """Whether embreex imports here (it has no wheel for macOS on arm64).
+    """Whether embreex imports here (it has no wheel for Linux on ARM, say).
 
     Not cached: an import already done is a dictionary look-up, and a test
     that hides embreex (``sys.modules["embreex"] = None``) is seen at once.
@@ -86,7 +89,8 @@ def require_embree(feature: str) -> None:
             require(module, feature, EXTRA)
     except ImportError as exc:
         raise ImportError(
-            f"{exc}. embreex has no wheel for macOS on Apple silicon; there, "
+            f"{exc}. embreex has wheels only for Linux and Windows on x86-64 "
+            "and for macOS 13+; elsewhere "
             "leave method at 'auto' (libigl's winding number), without "
             "cross_check"
         ) from exc.__cause__

@@ -1,4 +1,4 @@
-"""inside_solid where embreex does not import (no wheel for macOS on arm64).
+"""inside_solid where embreex does not import (no wheel for Linux on ARM).
 
 embreex is hidden by putting ``None`` in ``sys.modules`` for it and its
 submodules, which makes every ``import`` of them raise ImportError: once in
@@ -124,7 +124,9 @@ def test_explicit_embree_names_the_extra(no_embree):
     with pytest.raises(ImportError, match=r"pip install 'geoml-math\[embree\]'"):
         inside_solid(box(), [[0.5, 0.5, 0.5]], method="embree")
     # also when no location is in the box (no engine would be built)
-    with pytest.raises(ImportError, match="Apple silicon"):
+    with pytest.raises(
+        ImportError, match="wheels only for Linux and Windows on x86-64"
+    ):
         inside_solid(box(), [[5.0, 5.0, 5.0]], method="embree")
 
 

@@ -21,8 +21,8 @@ __all__ = ["inside_solid"]
 #: Engines ``inside_solid(method=...)`` accepts.
 METHODS = ("auto", "embree", "fast_winding_number", "winding_number", "vtk")
 
-#: The default engine where embreex does not import (no wheel for macOS on
-#: Apple silicon): libigl's fast winding number, and its exact one wherever
+#: The default engine where embreex does not import (it has no wheel for
+#: Linux on ARM, say): libigl's fast winding number, and its exact one wherever
 #: the fast value is farther than ``WINDING_DOUBT`` from a whole number.
 FALLBACK = "libigl"
 
@@ -120,7 +120,8 @@ def inside_solid(
     method : {"auto", "embree", "fast_winding_number", "winding_number", "vtk"}
         The engine.  ``"auto"`` (the default) is ``"embree"``, the fastest of
         the exact ones, where embreex imports; where it does not (it has no
-        wheel for macOS on Apple silicon, and is the ``embree`` extra) it is
+        wheel for Linux on ARM, Alpine or macOS before 13 on Apple silicon;
+        the ``embree`` extra installs it elsewhere) it is
         libigl's fast winding number, computed again exactly wherever the
         fast value lies farther than ``WINDING_DOUBT`` (0.1) from a whole
         number, which gives the same answers off the surface, silently (the
