@@ -45,6 +45,17 @@ def pytest_configure(config):
 SLOW_MODULES = {"test_project.py", "test_imports.py", "test_dask.py"}
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_the_dask_example_checks_a_bag_of_paths_on_a_local_cluster",
+    "test_jobs_print_byte_for_byte_what_one_job_prints",
+    "test_results_come_in_the_order_given_and_progress_counts_files",
+    "test_a_workers_error_is_raised_in_its_turn",
+    "test_on_a_terminal_one_bar_counts_the_files",
+    "test_ctrl_c_during_jobs_is_one_line_and_leaves_no_worker",
+    "test_a_real_terminal_gets_the_bar_and_quiet_silences_it",
+    "test_a_log_file_of_a_real_run_holds_no_carriage_return",
+    "test_compare_with_a_shifted_sphere_is_the_shift_to_sampling_accuracy",
+    "test_check_json_reports_every_layer_and_the_layers_add_up",
+    "test_the_main_job_prints_what_a_geologist_reads",
     "test_finite_in_finite_out_or_a_clean_refusal",
     "test_the_weld_family_gives_finite_answers_or_refuses",
     "test_crossing_pairs_equal_the_narrow_phase_on_every_pair",
