@@ -300,7 +300,12 @@ CLI_POSITIONALS = {
 }
 ROOT = Path(__file__).resolve().parents[1]
 #: Where the command line is documented besides its own --help.
-CLI_DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.rst"))]
+#: (docs/fuzzing.rst is left out: its options are the fuzz runner's,
+#: ``python -m tests.fuzz``, not the command's.)
+CLI_DOCS = [
+    ROOT / "README.md",
+    *sorted(p for p in (ROOT / "docs").rglob("*.rst") if p.name != "fuzzing.rst"),
+]
 
 
 def _help(capsys, monkeypatch, *argv):
