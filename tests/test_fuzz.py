@@ -90,13 +90,13 @@ def test_a_reader_error_that_does_not_name_the_file_is_unclear(tmp_path, monkeyp
         raise ValueError("cannot parse line 1")
 
     monkeypatch.setattr(files, "read_file", vague)
-    assert files.judge_read(case, 5).kind == "unclear"
+    assert files.judge_read(case, 120).kind == "unclear"
 
     def named(p, fmt):
         raise ValueError(f"{p}: cannot parse line 1")
 
     monkeypatch.setattr(files, "read_file", named)
-    assert files.judge_read(case, 5).kind == "error"
+    assert files.judge_read(case, 120).kind == "error"
 
 
 def test_a_file_read_where_an_error_was_due_is_a_wrong_answer(tmp_path):
@@ -105,11 +105,11 @@ def test_a_file_read_where_an_error_was_due_is_a_wrong_answer(tmp_path):
     case = Case(
         "read", 0, "", payload={"format": "off", "expect": "error"}, files=[path]
     )
-    assert files.judge_read(case, 5).kind == "wrong"
+    assert files.judge_read(case, 120).kind == "wrong"
     case.payload["expect"] = 2
-    assert files.judge_read(case, 5).kind == "wrong"
+    assert files.judge_read(case, 120).kind == "wrong"
     case.payload["expect"] = 1
-    assert files.judge_read(case, 5).kind == "valid"
+    assert files.judge_read(case, 120).kind == "valid"
 
 
 @pytest.mark.parametrize(

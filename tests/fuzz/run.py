@@ -280,6 +280,11 @@ def worker_main(args) -> int:
         import tensorflow  # noqa: F401 - loaded before the memory cap
 
     group_targets(group)  # import before the cap too
+    if group in ("files", "cli", "faults"):  # not on the first input's clock
+        import ezdxf  # noqa: F401
+        import trimesh  # noqa: F401
+
+        import geoml_math.cli  # noqa: F401
     import warnings
 
     # As in the test suite (pyproject.toml): the library's RuntimeWarnings
