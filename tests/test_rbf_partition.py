@@ -291,3 +291,18 @@ def test_a_patch_that_warns_is_counted_once():
         fit_partition(c, z, w, g, patch_size=300, n_jobs=1)
     ours = [x for x in seen if issubclass(x.category, GeomlWarning)]
     assert len(ours) == 1 and "partition patches" in str(ours[0].message)
+
+
+def test_blocks_and_threads_give_the_field_point_by_point():
+    w, g = working(*torus(600, seed=8))
+    part = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300, n_jobs=1)
+    x = np.random.default_rng(9).uniform(-0.6, 0.6, (2**16 + 500, 3))
+    v2, g2 = part.evaluate_with_gradient(x, n_threads=2)
+    v1, g1 = part.evaluate_with_gradient(x, n_threads=1)
+    assert np.array_equal(v1, v2) and np.array_equal(g1, g2)
+    few = np.random.default_rng(10).choice(len(x), 300, replace=False)
+    vf, gf = part.evaluate_with_gradient(x[few])
+    assert np.allclose(vf, v1[few], rtol=0, atol=1e-12)
+    assert np.allclose(gf, g1[few], rtol=0, atol=1e-10)
+    assert np.allclose(part.evaluate(x[few]), vf, rtol=0, atol=1e-12)
+    assert np.array_equal(part.gradient(x[few]), gf)

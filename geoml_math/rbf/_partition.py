@@ -55,6 +55,7 @@ __all__ = [
     "PartitionFit",
     "dense_bytes",
     "fit_partition",
+    "one_blas_thread",
     "plan_patches",
     "solve_patch",
     "solve_patches",
@@ -62,7 +63,7 @@ __all__ = [
 ]
 
 #: Scalar constraints per patch (its dense system has about this many rows).
-DEFAULT_PATCH_SIZE = 1500
+DEFAULT_PATCH_SIZE = 1000
 #: Support half-width over the leaf cube's half-width.
 DEFAULT_OVERLAP = 1.3
 # Octree depth cap: a cluster of coincident constraints cannot split forever.
@@ -202,16 +203,30 @@ def solve_patch(task):
     return x[:n], beta, x[-(d + 1) :]
 
 
+def one_blas_thread():
+    """A context holding BLAS to one thread (threadpoolctl), or doing nothing.
+
+    Many small solves side by side scale better one thread each than two
+    threads fighting for a loaded core (issue 17: OpenBLAS's two-thread
+    ``dsysv`` collapses when another process holds the other core).
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - threadpoolctl ships with scikit-learn
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(1)
+
+
 def solve_patches(tasks):
     """:func:`solve_patch` over a list, BLAS on one thread, warnings counted.
 
     Returns ``(results, warned)``: the weights and how many patches warned
     (their solve fell back to least squares).
     """
-    from threadpoolctl import threadpool_limits
-
     out, warned = [], 0
-    with threadpool_limits(1), warnings.catch_warnings(record=True) as seen:
+    with one_blas_thread(), warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always", GeomlWarning)
         for task in tasks:
             before = len(seen)

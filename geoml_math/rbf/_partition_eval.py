@@ -12,11 +12,27 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["PartitionFit", "patch_field", "wendland_weight"]
+from geoml_math._cores import usable_cores
 
-# Queries per KD-tree block, and bytes of one patch's (rows x centres) slab.
-_BLOCK_ROWS = 2**18
+__all__ = ["PartitionFit", "morton_order", "patch_field", "wendland_weight"]
+
+# Queries per block (a KD-tree each), and bytes of one patch's (rows x
+# centres) slab.
+_BLOCK_ROWS = 2**16
 _SLAB_BYTES = 32 * 2**20
+
+
+def morton_order(x, bits=10):
+    """The rows of x in Morton (Z-curve) order over their bounding box, (q,)."""
+    lo = x.min(axis=0)
+    span = float((x.max(axis=0) - lo).max()) or 1.0
+    cells = np.minimum(((x - lo) / span * 2**bits).astype(np.int64), 2**bits - 1)
+    key = np.zeros(len(x), dtype=np.int64)
+    d = x.shape[1]
+    for bit in range(bits):
+        for k in range(d):
+            key |= ((cells[:, k] >> bit) & 1) << (bit * d + k)
+    return np.argsort(key, kind="stable")
 
 
 def wendland_weight(u):
@@ -92,8 +108,9 @@ def patch_field(u, patch, basis, need_gradient=True):
     t3 = None
     if y is not None:
         b3 = 3.0 * beta
-        t3 = u @ b3.T
-        t3 -= np.einsum("ij,ij->i", y, b3)
+        # 3 t_j in one product: [u, 1] @ [3 beta_j, -3 y_j . beta_j]
+        lift = np.column_stack([b3, -np.einsum("ij,ij->i", y, b3)])
+        t3 = np.column_stack([u, np.ones(len(u))]) @ lift.T
         if same:
             tmp -= t3
     value = np.einsum("ij,ij->i", r, tmp)
@@ -176,17 +193,44 @@ class PartitionFit:
         """The field's gradient at working points x, (q, d)."""
         return self.evaluate_with_gradient(x)[1]
 
-    def evaluate_with_gradient(self, x, need_gradient=True):
-        """Value (q,) and gradient (q, d) (None without need_gradient) at x."""
+    def evaluate_with_gradient(self, x, need_gradient=True, n_threads=None):
+        """Value (q,) and gradient (q, d) (None without need_gradient) at x.
+
+        The points are taken in Morton order, in blocks of ``2**16`` rows, so
+        that a block is a compact piece of space and few patches touch it;
+        blocks run in ``n_threads`` threads (the usable cores by default),
+        NumPy, SciPy's distances and BLAS releasing the interpreter's lock.
+        """
         x = np.asarray(x, dtype=np.float64).reshape(-1, self.d)
         q = len(x)
         value = np.empty(q)
         grad = np.empty((q, self.d)) if need_gradient else None
-        for s in range(0, q, _BLOCK_ROWS):
-            v, g = self._block(x[s : s + _BLOCK_ROWS], need_gradient)
-            value[s : s + len(v)] = v
+        if q <= _BLOCK_ROWS:
+            v, g = self._block(x, need_gradient)
+            value[:] = v
             if need_gradient:
-                grad[s : s + len(v)] = g
+                grad[:] = g
+            return value, grad
+        order = morton_order(x)
+        starts = range(0, q, _BLOCK_ROWS)
+
+        def run(s):
+            rows = order[s : s + _BLOCK_ROWS]
+            v, g = self._block(x[rows], need_gradient)
+            value[rows] = v
+            if need_gradient:
+                grad[rows] = g
+
+        if n_threads is None:
+            n_threads = usable_cores()
+        if n_threads == 1:
+            for s in starts:
+                run(s)
+        else:
+            from concurrent.futures import ThreadPoolExecutor
+
+            with ThreadPoolExecutor(n_threads) as pool:
+                list(pool.map(run, starts))
         return value, grad
 
     def _block(self, x, need_gradient):
