@@ -588,8 +588,8 @@ def _contour_args(draw):
     p = _sphere(draw, n)
     size = _n(draw, 4, 9)
     grid = [np.linspace(-1.5, 1.5, size) for _ in range(3)]
-    if draw(st.integers(0, 5)) == 0:  # an absurd grid: to be refused, not run
-        grid[0] = np.linspace(-1.5, 1.5, 10 ** draw(st.integers(4, 7)))
+    if draw(st.integers(0, 5)) == 0:  # past max_nodes (2**27): refused, not run
+        grid[0] = np.linspace(-1.5, 1.5, 10**7)  # 4.9e8 nodes with the others
     kwargs = {"chunk": draw(st.sampled_from([None, 3, 8]))}
     return [p, grid, p.copy()], kwargs
 

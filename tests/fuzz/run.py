@@ -64,6 +64,7 @@ QUICK_SKIP: set[str] = {
             "geometry.sheet_elevation",
             "geometry.concave_hull",
             "geometry.ConcaveHull",
+            "geometry.inside_solid",
             "rbf.HermiteRBF.evaluate",
             "rbf.HermiteRBF.contour",
             "interpolate.CubicSpline.invert",
