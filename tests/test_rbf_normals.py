@@ -6,21 +6,9 @@ import numpy as np
 import pytest
 
 from geoml_math.rbf import HermiteRBF
+from tests.test_rbf import MINE, RADIUS, fibonacci_sphere
 
 pytestmark = pytest.mark.tf
-
-MINE = np.array([5.5e5, 6.0e6, 1.2e3])
-RADIUS = 50.0
-
-
-def fibonacci_sphere(n):
-    """n unit vectors spread evenly over the sphere."""
-    i = np.arange(n) + 0.5
-    polar = np.arccos(1.0 - 2.0 * i / n)
-    azim = np.pi * (1.0 + 5.0**0.5) * i
-    return np.column_stack(
-        [np.cos(azim) * np.sin(polar), np.sin(azim) * np.sin(polar), np.cos(polar)]
-    )
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,33 @@ import numpy as np
 
 from geoml_math._warnings import GeomlWarning
 
-__all__ = ["assemble", "solve_dense", "solve_min_norm_drift"]
+__all__ = ["assemble", "one_blas_thread", "solve_dense", "solve_min_norm_drift"]
+
+#: Systems of at least this many unknowns are factored with BLAS on one thread.
+ONE_THREAD_FROM = 1000
+
+
+def one_blas_thread():
+    """A context holding BLAS to one thread (threadpoolctl), or doing nothing.
+
+    Why the dense factorisation runs on one thread (issue 17, measured with
+    tests/benchmarks/bench_rbf.py solve [--busy] on 2 cores): OpenBLAS's
+    two-thread ``dsysv`` gains little on a quiet machine (its Bunch-Kaufman
+    panels are memory-bound level-2 work, and the two threads synchronise
+    at every panel) and collapses when another process holds the other core:
+    each barrier then waits for a descheduled thread, so the fit of 6,672
+    unknowns ran 7.5-13.9x slower than SciPy's RBFInterpolator fit of 5,000
+    values against 2.4x on one thread. LU (``dgesv``) degrades less but does
+    twice the work of LDL^T. One thread is never the collapse, and costs a
+    quiet machine little; the figures are in the benchmark's output.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - a test (and scikit-learn) dependency
+        import contextlib
+
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
 
 
 def _np_phi(r, basis):
@@ -79,9 +105,12 @@ def solve_dense(assemble, b, *, what="the RBF system"):
 
     LAPACK's ``dsysv`` (Bunch-Kaufman LDL^T) factors the matrix in place, so a
     fit holds one matrix; ``dsycon`` then estimates its reciprocal condition
-    number. ``assemble()`` builds the matrix; it is called again for the
-    least-squares fallback.
+    number. From :data:`ONE_THREAD_FROM` unknowns BLAS is held to one thread
+    meanwhile (see :func:`one_blas_thread` for why). ``assemble()`` builds
+    the matrix; it is called again for the least-squares fallback.
     """
+    import contextlib
+
     import scipy.linalg as sla
     from scipy.linalg import lapack
 
@@ -89,11 +118,14 @@ def solve_dense(assemble, b, *, what="the RBF system"):
     size = a.shape[0]
     anorm = float(np.abs(a).sum(axis=0).max())
     lwork = int(lapack.dsysv_lwork(size)[0])
-    lu, ipiv, x, info = lapack.dsysv(
-        a, b, lwork=max(lwork, 1), overwrite_a=True, overwrite_b=False
-    )
+    # after scipy.linalg's import, so that its OpenBLAS is among those held
+    threads = one_blas_thread() if size >= ONE_THREAD_FROM else contextlib.nullcontext()
+    with threads:
+        lu, ipiv, x, info = lapack.dsysv(
+            a, b, lwork=max(lwork, 1), overwrite_a=True, overwrite_b=False
+        )
+        rcond = lapack.dsycon(lu, ipiv, anorm)[0] if info == 0 else None
     if info == 0:
-        rcond, _ = lapack.dsycon(lu, ipiv, anorm)
         if rcond >= np.finfo(float).eps and np.isfinite(x).all():
             return x
         reason = f"ill-conditioned, reciprocal condition number {rcond:.1e}"

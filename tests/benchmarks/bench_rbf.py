@@ -1,7 +1,8 @@
 """Benchmark geoml_math.rbf beside SciPy's RBFInterpolator and LAPACK.
 
 Run: .venv/bin/python tests/benchmarks/bench_rbf.py [--quick] [fit] [eval]
-[max_error] [contour] (all sections by default)
+[max_error] [contour] [solve [--busy] [--large] [--once]] (all sections by
+default; --large: only 10,004 unknowns, --once: one run each, not three)
 
 Prints medians (seconds) of several runs and ratios, all in this process on
 the same inputs:
@@ -14,7 +15,11 @@ the same inputs:
    for those points (NumPy, the same chunks), and RBFInterpolator's call;
 3. max_error fits on a smooth surface (2e4 points in 3-D with normals, 1e5
    height values in 2-D), each in a fresh subprocess to read its peak memory;
-4. contour on a 128^3 grid: field evaluation vs marching cubes vs the rest.
+4. contour on a 128^3 grid: field evaluation vs marching cubes vs the rest;
+5. the dense factorisations (dsysv, dgesv, _dense's policy) at 6,672 and
+   10,004 unknowns with default BLAS threads and one, as ratios to SciPy's
+   RBFInterpolator fit of 5,000 values in the same run; --busy keeps a
+   process burning the other core meanwhile.
 """
 
 from __future__ import annotations
@@ -264,6 +269,74 @@ def bench_contour():
     )
 
 
+# --------------------------------------------------------------------------
+def _factorizations(a, b):
+    """The dense solves compared: name -> a callable solving a copy of a."""
+    from scipy.linalg import lapack
+
+    from geoml_math.rbf._dense import solve_dense
+
+    lwork = int(lapack.dsysv_lwork(a.shape[0])[0])
+    return {
+        "dsysv (LDL^T, Bunch-Kaufman)": lambda: lapack.dsysv(
+            a.copy(order="F"), b, lwork=lwork, overwrite_a=True
+        ),
+        "dgesv (LU, partial pivoting)": lambda: lapack.dgesv(
+            a.copy(order="F"), b, overwrite_a=True
+        ),
+        "_dense.solve_dense (the policy)": lambda: solve_dense(
+            lambda: a.copy(order="F"), b
+        ),
+    }
+
+
+def bench_solve():
+    """Dense factorisations quiet or with the other core busy, beside SciPy.
+
+    With --busy a process burning one core (``while True: pass``) runs for
+    the section's length, as another job on a shared machine would.
+    """
+    from scipy.interpolate import RBFInterpolator
+    from threadpoolctl import threadpool_limits
+
+    from geoml_math.rbf._dense import assemble
+
+    busy = "--busy" in sys.argv
+    burner = (
+        subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
+    )
+    try:
+        rng = np.random.default_rng(1)
+        cloud = rng.normal(size=(5000, 3))
+        vals = np.sin(3.0 * cloud[:, 0])
+        sizes = [1667] if QUICK else [1667, 2500]
+        if "--large" in sys.argv:
+            sizes = [2500]
+        repeat = 1 if "--once" in sys.argv else 3
+        print(
+            f"\n5. Dense solves, other core {'BUSY' if busy else 'quiet'}: "
+            "ratio to RBFInterpolator(cubic, degree 1) fit of 5,000 values"
+        )
+        for n in sizes:
+            u = fibonacci_sphere(n)
+            a = assemble(u, u, "cubic")
+            b = rng.normal(size=a.shape[0])
+            print(f" [{n} points with normals, {a.shape[0]} unknowns]")
+            for label, limit in (("default threads", None), ("BLAS 1 thread", 1)):
+                with threadpool_limits(limits=limit, user_api="blas"):
+                    ref = timed(
+                        lambda: RBFInterpolator(cloud, vals, kernel="cubic"), repeat
+                    )
+                    row(f"RBFInterpolator 5,000 values, {label}", ref, ref)
+                    for name, fn in _factorizations(a, b).items():
+                        row(f"{name}, {label}", timed(fn, repeat), ref)
+            del a
+    finally:
+        if burner is not None:
+            burner.kill()
+            burner.wait()
+
+
 if __name__ == "__main__":
     import threadpoolctl
 
@@ -276,6 +349,7 @@ if __name__ == "__main__":
         "eval": bench_eval,
         "max_error": bench_max_error,
         "contour": bench_contour,
+        "solve": bench_solve,
     }
     chosen = [a for a in sys.argv[1:] if a in sections] or list(sections)
     for name in chosen:
