@@ -1,7 +1,7 @@
 """``geoml-math check`` and ``clean`` end to end on a large 3DFACE DXF.
 
     .venv/bin/python tests/benchmarks/bench_cli.py [--faces 1000000]
-        [--repeat 3] [--before-repeat 1] [--no-before] [--profile]
+        [--repeat 3] [--before-repeat 1] [--no-before] [--no-after] [--profile]
 
 Writes a wavy sheet of ``--faces`` triangles at mine-grid coordinates as a
 3DFACE DXF with ``write_dxf`` (into /tmp, kept for the next run), then times
@@ -106,6 +106,7 @@ def main_(argv=None) -> None:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--before-repeat", type=int, default=1)
     ap.add_argument("--no-before", action="store_true")
+    ap.add_argument("--no-after", action="store_true")
     ap.add_argument("--profile", action="store_true")
     args = ap.parse_args(argv)
     where = Path(tempfile.gettempdir())
@@ -115,18 +116,21 @@ def main_(argv=None) -> None:
 
     check = ["check", "-q", str(path)]
     clean = ["clean", "-q", str(path), "-o", str(out)]
-    wall, cpu, _ = interleaved([lambda: run(check), lambda: run(clean)], args.repeat)
-    print(f"check: {cpu[0]:7.2f} s CPU ({wall[0]:.2f} wall)")
-    print(f"clean: {cpu[1]:7.2f} s CPU ({wall[1]:.2f} wall)")
+    cpu = [None, None]
+    if not args.no_after:
+        wall, cpu, _ = interleaved(
+            [lambda: run(check), lambda: run(clean)], args.repeat
+        )
+        print(f"check: {cpu[0]:7.2f} s CPU ({wall[0]:.2f} wall)")
+        print(f"clean: {cpu[1]:7.2f} s CPU ({wall[1]:.2f} wall)", flush=True)
     if not args.no_before:
-        with ezdxf_path():
-            bwall, bcpu, _ = interleaved(
-                [lambda: run(check), lambda: run(clean)], args.before_repeat
-            )
-        print(f"check before: {bcpu[0]:7.2f} s CPU ({bwall[0]:.2f} wall): "
-              f"{bcpu[0] / cpu[0]:.1f}x (target 6x)")  # fmt: skip
-        print(f"clean before: {bcpu[1]:7.2f} s CPU ({bwall[1]:.2f} wall): "
-              f"{bcpu[1] / cpu[1]:.1f}x (target 4x)")  # fmt: skip
+        for name, argv, target in (("check", check, 6), ("clean", clean, 4)):
+            with ezdxf_path():  # each printed as soon as it is measured
+                once = [lambda a=argv: run(a)]
+                bwall, bcpu, _ = interleaved(once, args.before_repeat)
+            ratio = f": {bcpu[0] / cpu[name == 'clean']:.1f}x" if cpu[0] else ""
+            print(f"{name} before: {bcpu[0]:7.2f} s CPU ({bwall[0]:.2f} wall)"
+                  f"{ratio} (target {target}x)", flush=True)  # fmt: skip
     print("validate phases (CPU s):")
     for name, seconds in phases(path):
         print(f"  {name:<14} {seconds:6.2f}")
