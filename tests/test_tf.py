@@ -198,3 +198,23 @@ def test_training_step_takes_a_keras_variable():
     v = keras.Variable(3.0, dtype="float64")
     training_step(tf.keras.optimizers.SGD(learning_rate=0.25), lambda: v * v, [v])
     assert float(v.numpy()) == 1.5
+
+
+@pytest.mark.parametrize("which", ["mat_a", "mat_b"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_pairwise_dist_refuses_non_finite_points_naming_the_matrix(which, bad):
+    a = np.zeros((2, 3))
+    b = np.ones((3, 3))
+    (a if which == "mat_a" else b)[1, 2] = bad
+    with pytest.raises(ValueError, match=rf"{which} must be finite, but row 1"):
+        pairwise_dist(a, b)
+
+
+def test_pairwise_dist_whose_squares_overflow_is_a_value_error():
+    a = np.array([[1e308, 0.0, 0.0]])
+    b = np.array([[-1e308, 0.0, 0.0]])
+    with pytest.raises(ValueError, match="overflow float64"):
+        pairwise_dist(a, b)
+    # Below the limit the answer is finite and right.
+    d = pairwise_dist(a * 1e-160, b * 1e-160).numpy()
+    assert np.isfinite(d).all() and d[0, 0] == pytest.approx(2e148, rel=1e-12)

@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import tensorflow as tf
 
-from geoml_math.tf._tensors import as_float64
+from geoml_math.tf._tensors import as_float64, finite_checked, is_eager
 
 _OWN_PREFIX = "geoml_math"
 _NOTICE = "triggered tf.function retracing"
@@ -114,6 +114,11 @@ def pairwise_dist(mat_a, mat_b):
     compared with their separation: centre the points first when that
     matters. The gradient at exactly coincident points is not finite.
 
+    Eagerly, NaN or inf in either matrix is a ValueError naming it, and so
+    are coordinates whose squares overflow float64 (beyond about 1e154);
+    in a traced graph the inputs are checked by
+    :func:`tf.debugging.assert_all_finite` when the graph runs.
+
     Examples
     --------
     >>> pairwise_dist([[0.0, 0.0], [3.0, 4.0]], [[0.0, 0.0]]).numpy().ravel()
@@ -130,10 +135,20 @@ def pairwise_dist(mat_a, mat_b):
             "mat_a and mat_b must have the same number of columns, got "
             f"shapes {a.shape} and {b.shape}"
         )
+    a = finite_checked(a, "mat_a")
+    b = finite_checked(b, "mat_b")
     sq_a = tf.reduce_sum(a * a, axis=1, keepdims=True)
     sq_b = tf.reduce_sum(b * b, axis=1, keepdims=True)
     sq = sq_a - 2.0 * tf.matmul(a, b, transpose_b=True) + tf.transpose(sq_b)
-    return tf.sqrt(tf.maximum(sq, 0.0))
+    dist = tf.sqrt(tf.maximum(sq, 0.0))
+    if is_eager(dist) and not np.isfinite(dist.numpy()).all():
+        big = max(float(tf.reduce_max(tf.abs(a))), float(tf.reduce_max(tf.abs(b))))
+        raise ValueError(
+            "pairwise_dist: the squared distances overflow float64 (coordinates "
+            f"of mat_a and mat_b reach {big:.3g}; squares must stay below "
+            "1.8e308): centre or scale the points first"
+        )
+    return dist
 
 
 def training_step(optimizer, loss, variables):
