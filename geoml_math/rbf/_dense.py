@@ -8,6 +8,8 @@ tests check that the two give the same weights.
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import warnings
 
 import numpy as np
@@ -17,30 +19,49 @@ from geoml_math._warnings import GeomlWarning
 __all__ = ["assemble", "one_blas_thread", "solve_dense", "solve_min_norm_drift"]
 
 #: Systems of at least this many unknowns are factored with BLAS on one thread.
+#: Below, a factorisation takes a fraction of a second either way, and the
+#: many small fits of max_error and of partition patches keep their threads.
 ONE_THREAD_FROM = 1000
 
 
 def one_blas_thread():
     """A context holding BLAS to one thread (threadpoolctl), or doing nothing.
 
-    Why the dense factorisation runs on one thread (issue 17, measured with
-    tests/benchmarks/bench_rbf.py solve [--busy] on 2 cores): OpenBLAS's
-    two-thread ``dsysv`` gains little on a quiet machine (its Bunch-Kaufman
-    panels are memory-bound level-2 work, and the two threads synchronise
-    at every panel) and collapses when another process holds the other core:
-    each barrier then waits for a descheduled thread, so the fit of 6,672
-    unknowns ran 7.5-13.9x slower than SciPy's RBFInterpolator fit of 5,000
-    values against 2.4x on one thread. LU (``dgesv``) degrades less but does
-    twice the work of LDL^T. One thread is never the collapse, and costs a
-    quiet machine little; the figures are in the benchmark's output.
+    Why the dense factorisation runs on one thread (issue 17; figures from
+    ``tests/benchmarks/bench_rbf.py solve --quick --once [--busy]`` on 2
+    cores shared with other jobs, 6,672 unknowns, wall / CPU seconds beside
+    SciPy's RBFInterpolator fit of 5,000 values in the same run): OpenBLAS's
+    two-thread ``dsysv`` collapses as soon as another process holds a core,
+    since each Bunch-Kaufman panel ends at a barrier that waits for a
+    descheduled thread: 145 s / 49 s CPU (19x RBFInterpolator) and, with a
+    process burning the other core, 294 s / 59 s (14x), against 29-44 s /
+    5.6-6.7 s CPU (1.5-2.2x; 1.9x busy) on one thread. LU (``dgesv``) on two
+    threads degrades far less (23 s / 6.8 s CPU, 3.0x; busy 57 s, 2.7x) but
+    does twice the arithmetic of LDL^T, so it can only tie one-thread LDL^T
+    on a quiet machine and loses when the other core is taken; it would change
+    the factorisation the condition estimate and the fallback rest on. One
+    thread keeps ``dsysv`` and its weights and is never the collapse.
+    """
+    controller = _controller()
+    if controller is None:  # pragma: no cover - threadpoolctl not installed
+        return contextlib.nullcontext()
+    return controller.limit(limits=1, user_api="blas")
+
+
+@functools.cache
+def _controller():
+    """threadpoolctl's view of the BLAS libraries, found once (or None).
+
+    ``threadpool_limits`` looks for the libraries at every call (23 ms
+    measured on a loaded machine, against 0.2 ms for a controller's limit).
     """
     try:
-        from threadpoolctl import threadpool_limits
+        from threadpoolctl import ThreadpoolController
     except ImportError:  # pragma: no cover - a test (and scikit-learn) dependency
-        import contextlib
+        return None
+    import scipy.linalg  # noqa: F401 (loads SciPy's OpenBLAS, so it is found)
 
-        return contextlib.nullcontext()
-    return threadpool_limits(limits=1, user_api="blas")
+    return ThreadpoolController()
 
 
 def _np_phi(r, basis):
@@ -109,8 +130,6 @@ def solve_dense(assemble, b, *, what="the RBF system"):
     meanwhile (see :func:`one_blas_thread` for why). ``assemble()`` builds
     the matrix; it is called again for the least-squares fallback.
     """
-    import contextlib
-
     import scipy.linalg as sla
     from scipy.linalg import lapack
 
