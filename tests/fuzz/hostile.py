@@ -158,24 +158,42 @@ def control_layer(rng, index, workdir):
     )
 
 
-_COORD_LINE = re.compile(rb"\n *[123][0-9]\r?\n([^\r\n]*\d[^\r\n]*)\r?\n")
+_XYZ = {b"%d" % (axis * 10 + k) for axis in (1, 2, 3) for k in range(4)}
+_HOLDERS = {b"3DFACE", b"VERTEX", b"MESH"}  # entities whose 1x/2x/3x are corners
+
+
+def _corner_values(lines: list[bytes]) -> list[int]:
+    """Line numbers of the corner coordinates in ENTITIES (pairs aligned; an
+    R12 face record, without subclass markers, is not told apart: R12 bases
+    are 3DFACE only)."""
+    start = next(k for k, line in enumerate(lines) if line.strip() == b"ENTITIES")
+    out, kind = [], None
+    for k in range(start + 1, len(lines) - 1, 2):
+        code, value = lines[k].strip(), lines[k + 1].strip()
+        if code == b"0":
+            kind = value
+            if value == b"ENDSEC":
+                break
+        elif code == b"100" and value == b"AcDbFaceRecord":
+            kind = b"face record"  # a POLYFACE face: its 10/20/30 are dummies
+        elif kind in _HOLDERS and code in _XYZ:
+            out.append(k + 1)
+    return out
 
 
 def bad_coordinate(rng, index, workdir):
     data = rng.choice([b for b in bases("dxf") if b.lstrip()[:1].isdigit()])
-    lo = data.find(b"ENTITIES")
-    hi = data.find(b"ENDSEC", lo)
-    hits = [m for m in _COORD_LINE.finditer(data, lo, hi)]  # entity coordinates
-    m = rng.choice(hits)
+    lines = data.split(b"\n")
+    at = rng.choice(_corner_values(lines))
     bad = rng.choice(BAD_NUMBERS)
-    data = data[: m.start(1)] + bad + data[m.end(1) :]
+    old, lines[at] = lines[at], bad + (b"\r" if lines[at].endswith(b"\r") else b"")
     path = workdir / "badnum.dxf"
-    path.write_bytes(data)
+    path.write_bytes(b"\n".join(lines))
     return _case(
         "read.dxf.bad_coordinate",
         index,
         path,
-        f"coordinate {m.group(1)!r} -> {bad!r}",
+        f"corner {old.strip()!r} on line {at + 1} -> {bad!r}",
         "dxf",
         "error",
     )
