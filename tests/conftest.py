@@ -45,6 +45,7 @@ def pytest_configure(config):
 SLOW_MODULES = {"test_project.py", "test_imports.py", "test_dask.py"}
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_the_quick_mode_finds_nothing",
     "test_the_dask_example_checks_a_bag_of_paths_on_a_local_cluster",
     "test_jobs_print_byte_for_byte_what_one_job_prints",
     "test_results_come_in_the_order_given_and_progress_counts_files",
