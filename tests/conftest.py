@@ -45,6 +45,14 @@ def pytest_configure(config):
 SLOW_MODULES = {"test_project.py", "test_imports.py", "test_dask.py"}
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_partition_matches_dense_near_the_data",
+    "test_value_and_gradient_are_continuous_across_the_seams",
+    "test_dask_client_gives_the_local_fit",
+    "test_contour_of_a_torus_is_closed_across_the_seams",
+    "test_contour_of_a_lens_at_mine_grid_coordinates_is_closed",
+    "test_process_pool_gives_the_serial_fit",
+    "test_patch_kernel_is_the_tf_field",
+    "test_blocks_and_threads_give_the_field_point_by_point",
     "test_the_quick_mode_finds_nothing",
     "test_the_dask_example_checks_a_bag_of_paths_on_a_local_cluster",
     "test_jobs_print_byte_for_byte_what_one_job_prints",
