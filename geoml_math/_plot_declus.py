@@ -8,7 +8,13 @@ from __future__ import annotations
 import numpy as np
 
 from geoml_math._numeric import FLOAT
-from geoml_math._plot_axes import axis_labels, check_title, display_origin, new_axes
+from geoml_math._plot_axes import (
+    axis_labels,
+    check_title,
+    display_origin,
+    new_axes,
+    settle,
+)
 from geoml_math._validation import as_float, as_int, as_points
 
 __all__ = ["plot_declustering", "plot_cell_size_curve"]
@@ -199,6 +205,7 @@ def plot_declustering(
     ax.autoscale_view()
     line = _means_line(n, d, vals, weights, cell)
     ax.set_title(line if title is None else f"{title}\n{line}", fontsize="medium")
+    settle(fig)
     return fig
 
 
@@ -325,4 +332,5 @@ def plot_cell_size_curve(
     ax.legend(fontsize="small")
     line = f"chosen cell {cell:.4g} (declustered mean departs most from {naive:.4g})"
     ax.set_title(line if title is None else f"{title}\n{line}", fontsize="medium")
+    settle(fig)
     return fig

@@ -16,6 +16,7 @@ from geoml_math._plot_axes import (
     display_origin,
     equal_box,
     new_axes,
+    settle,
 )
 from geoml_math._triangles import half_edges, triangle_cross
 from geoml_math._validation import as_float, as_mesh
@@ -379,8 +380,12 @@ def plot_defects(
         another triangle also has, either way round, filled.
 
     Coordinates far from the origin for their spread (mine-grid
-    coordinates) are drawn less a round origin, which the axis labels give
-    (``x − 588200``), so the ticks stay readable.
+    coordinates) are drawn less a round origin, which each axis label gives
+    once under its name (``x`` over ``+ 588,200 m``), so the ticks stay
+    readable.  The title is wrapped to the width it has, and ticks are
+    thinned, labels moved and margins widened until no text is clipped or
+    overlaps another (:func:`geoml_math._plot_axes.settle`), at any
+    ``figsize`` and any extent, flat data included.
 
     The legend lists each kind with its count and the first pieces with
     their triangle counts. Each kind is one collection of the axes whose
@@ -439,6 +444,7 @@ def plot_defects(
     _legend(fig, counts, found, linewidth)
     line = _counts_line(counts, found.pieces)
     ax.set_title(line if title is None else f"{title}\n{line}", fontsize="medium")
+    settle(fig)
     return fig
 
 

@@ -21,6 +21,7 @@ from geoml_math._plot_axes import (
     display_origin,
     equal_box,
     new_axes,
+    settle,
 )
 from geoml_math._plot_declus import plot_cell_size_curve, plot_declustering
 from geoml_math._plot_defects import plot_defects
@@ -194,4 +195,5 @@ def plot_hull(hull, *, ax=None, title=None, figsize=(7.0, 6.0), view=(25.0, -60.
         f"simplices kept, {len(hull.boundary)} {what}"
     )
     ax.set_title(line if title is None else f"{title}\n{line}", fontsize="medium")
+    settle(fig)
     return fig

@@ -319,8 +319,9 @@ def test_mine_grid_coordinates_draw_from_a_round_origin_named_on_the_axes():
     fig = plot_defects(pts, tri[1:])
     ax = fig.axes[0]
     # The largest span is 10 m, so the origin is rounded to tens of metres.
-    assert ax.get_xlabel() == "x \u2212 588210"
-    assert ax.get_ylabel() == "y \u2212 6641870"
+    # The offset shown once, under the axis name: ticks + offset = coordinate.
+    assert ax.get_xlabel() == "x\n+ 588,210 m"
+    assert ax.get_ylabel() == "y\n+ 6,641,870 m"
     assert ax.get_zlabel() == "z"
     lines = _by_gid(fig, "open_edges")
     drawn3d = np.concatenate(lines._segments3d)
@@ -550,7 +551,7 @@ def test_the_weight_map_at_mine_grid_coordinates_is_drawn_from_a_round_origin(
     xy, grade = clustered
     far = xy + [588000.0, 6641000.0]
     fig = plot_declustering(far, grade)
-    assert fig.axes[0].get_xlabel() == "x (east) \u2212 588000"
+    assert fig.axes[0].get_xlabel() == "x (east)\n+ 588,000 m"
     assert np.allclose(_by_gid(fig, "samples").get_offsets(), xy, atol=1e-8)
     assert np.array_equal(
         _by_gid(fig, "samples").get_array(), declustering_weights(xy, grade)[0]
