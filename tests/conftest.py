@@ -42,9 +42,16 @@ def pytest_configure(config):
 # or more on a quiet 2-core machine (`pytest --durations=40`): XLA compiles,
 # traced solves, large hypothesis searches.  Kept here, in one list, so a
 # test file needs no edit to join it; names that no longer exist are reported.
-SLOW_MODULES = {"test_project.py", "test_imports.py", "test_dask.py"}
+SLOW_MODULES = {
+    "test_project.py",
+    "test_imports.py",
+    "test_dask.py",
+    "test_plot_layout.py",
+}
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_a_fresh_interpreter_without_embreex_gives_the_embree_answer",
+    "test_default_falls_back_to_winding_and_gives_the_embree_answer",
     "test_partition_matches_dense_near_the_data",
     "test_value_and_gradient_are_continuous_across_the_seams",
     "test_dask_client_gives_the_local_fit",
