@@ -50,6 +50,10 @@ SLOW_MODULES = {
 }
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_what_write_dxf_writes_reads_fast_and_exactly",
+    "test_damage_outside_the_entities_declines",
+    "test_every_float_written_reads_back_as_itself",
+    "test_floats_written_read_back_exactly_hypothesis",
     "test_a_fresh_interpreter_without_embreex_gives_the_embree_answer",
     "test_default_falls_back_to_winding_and_gives_the_embree_answer",
     "test_partition_matches_dense_near_the_data",
