@@ -53,7 +53,7 @@ from ._dxf_write import (
     handles_needed,
     skeleton,
 )
-from ._files import atomic_output
+from ._paths import atomic_output, checked_input, checked_path
 
 __all__ = [
     "DxfMesh",
@@ -294,9 +294,7 @@ def read_dxf(
             raise TypeError(f"{name} must be an integer, got {value!r}")
         if value < 0:
             raise ValueError(f"{name} must be 0 or more, got {value}")
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such file")
+    path = checked_input(path)
     content = path.read_bytes()
     binary = sniff_dxf(path, content)
     if layers is not None:
@@ -548,4 +546,4 @@ def write_dxf(
                     out.write(chunk)
                 handle += handles_needed(kind, len(verts), len(local))
             out.write(tail.encode(encoding, errors="dxfreplace"))
-    return Path(path)
+    return checked_path(path)

@@ -337,18 +337,10 @@ _NUL_CALLS = {
     "mesh_format": lambda p: _files.mesh_format(p),
     "atomic_output": lambda p: atomic_output(p).__enter__(),
 }
-# read_dxf lives in _dxf.py: it takes the path with pathlib, not checked_path
-_DXF_READ = pytest.mark.xfail(reason="read_dxf does not call checked_path yet")
 
 
 @pytest.mark.parametrize("kind", [str, bytes])
-@pytest.mark.parametrize(
-    "call",
-    [
-        pytest.param(name, marks=_DXF_READ) if name == "read_dxf" else name
-        for name in _NUL_CALLS
-    ],
-)
+@pytest.mark.parametrize("call", list(_NUL_CALLS))
 def test_nul_byte_in_a_path_is_a_value_error_naming_the_argument(tmp_path, kind, call):
     path = os.path.join(tmp_path, "sh\0ell.stl")
     path = path.encode() if kind is bytes else path
@@ -393,7 +385,6 @@ def test_non_utf8_file_name_round_trips_as_bytes_and_as_str(tmp_path, fmt):
         np.testing.assert_array_equal(back_pts[back_tri], pts[tri])
 
 
-@pytest.mark.xfail(reason="write_dxf returns Path(path), which refuses bytes")
 def test_non_utf8_file_name_round_trips_through_dxf(tmp_path):
     raw = os.path.join(os.fsencode(tmp_path), b"gruvomr\xe5de.dxf")
     adapters.write_dxf(raw, *box())
