@@ -30,6 +30,7 @@ follow, is refused with a ValueError naming the file and the problem.
 
 from __future__ import annotations
 
+import os
 import re
 from collections import Counter
 from collections.abc import Sequence
@@ -211,6 +212,27 @@ def fan(faces: Faces) -> tuple[np.ndarray, np.ndarray]:
 # --------------------------------------------------------------------------
 
 
+def _read_bytes(path: Path, progress, chunk: int = 1 << 25) -> bytes:
+    """The file's bytes; with ``progress``, read 32 MiB at a time, each
+    reported as ``progress("loading", done, size)``."""
+    if progress is None:
+        return path.read_bytes()
+    with open(path, "rb") as f:
+        size = os.fstat(f.fileno()).st_size
+        buf = bytearray(size)
+        view = memoryview(buf)
+        done = 0
+        progress("loading", 0, size)
+        while done < size:
+            n = f.readinto(view[done : done + chunk])
+            if not n:
+                break  # the file shrank while read: what is there is read
+            done += n
+            progress("loading", done, size)
+        rest = f.read()  # or grew
+    return bytes(view[:done]) + rest
+
+
 def read_dxf(
     path,
     *,
@@ -295,7 +317,7 @@ def read_dxf(
         if value < 0:
             raise ValueError(f"{name} must be 0 or more, got {value}")
     path = checked_input(path)
-    content = path.read_bytes()
+    content = _read_bytes(path, progress)
     binary = sniff_dxf(path, content)
     if layers is not None:
         if isinstance(layers, str):
@@ -303,7 +325,11 @@ def read_dxf(
         wanted = {str(name).casefold() for name in layers}
     else:
         wanted = None
+    if progress is not None and not binary:
+        progress("scanning", 0, len(content))
     tags = None if binary else scan_tags(content)
+    if progress is not None and not binary:
+        progress("scanning", len(content), len(content))
     if tags is not None:
         fast = read_tags(path, tags, wanted=wanted, inserts=inserts, progress=progress)
         if fast is not None:

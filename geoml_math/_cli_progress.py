@@ -26,6 +26,8 @@ DELAY = 0.5
 #: What each phase reported is called on the bar, and its unit (bytes are
 #: shown scaled: kB, MB).  Phases not named here are shown as reported.
 PHASES = {
+    "loading": ("loading", "B"),
+    "scanning": ("scanning", "B"),
     "parsing": ("reading", "B"),
     "entities": ("entities", " entities"),
     "files": ("files", " files"),
