@@ -50,6 +50,13 @@ SLOW_MODULES = {
 }
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_hermite_fits_are_unchanged_by_the_policy",
+    "test_the_weights_are_those_of_the_unlimited_solve",
+    "test_a_large_system_is_factored_with_blas_on_one_thread",
+    "test_tiny_and_huge_normals_are_the_unit_ones",
+    "test_rescaling_is_in_the_callers_frame_under_a_transform",
+    "test_off_surface_points_sit_at_offset_for_any_length",
+    "test_nan_rows_still_mean_no_normal_and_the_rest_are_rescaled",
     "test_what_write_dxf_writes_reads_fast_and_exactly",
     "test_damage_outside_the_entities_declines",
     "test_every_float_written_reads_back_as_itself",

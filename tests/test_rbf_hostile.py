@@ -278,10 +278,12 @@ def test_hermite_rbf_refuses_an_absurd_offset(sphere):
         HermiteRBF(sphere, normals=sphere, basis="linear", offset=1e308)
 
 
-def test_hermite_rbf_refuses_normals_that_overflow_with_the_extent(sphere):
-    # an OverflowError from the scaling of the data, before
-    with pytest.raises(ValueError, match="normals times the points' extent overflow"):
-        HermiteRBF(sphere, normals=sphere * 1e308)
+def test_normals_near_the_top_of_float64_are_directions(sphere):
+    # an OverflowError from the scaling of the data, before; normals are now
+    # rescaled to unit length first, so 1e308-long ones give the unit field
+    plain = HermiteRBF(sphere, normals=sphere)
+    huge = HermiteRBF(sphere, normals=sphere * 1e308)
+    np.testing.assert_allclose(huge(QUERY), plain(QUERY), atol=1e-9)
 
 
 @pytest.mark.parametrize("factor", [1e-200, 1e200])
