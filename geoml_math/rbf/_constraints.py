@@ -23,6 +23,7 @@ from geoml_math._warnings import GeomlWarning
 __all__ = [
     "Constraints",
     "as_seed",
+    "drift_rank",
     "greedy_selection",
     "merge_duplicates",
     "off_surface_offset",
@@ -259,9 +260,7 @@ class Constraints:
         else:
             centres, values = wc, vc
         # the drift [1, x, ...] is pinned only by centres that span the space
-        p = np.hstack([np.ones((len(centres), 1)), centres])
-        _, sv, vt = np.linalg.svd(p, full_matrices=False)
-        rank = int((sv > 1e-10 * max(1.0, np.abs(p).max())).sum())
+        rank, basis_of_drift = drift_rank(centres)
         if rank == d + 1:
             return centres, values, None, None, gsel, None
         shape = "collinear" if d == 2 else "coplanar"
@@ -284,7 +283,20 @@ class Constraints:
             GeomlWarning,
             stacklevel=4,  # the caller of HermiteRBF._fit, as before the split
         )
-        return centres, values, None, None, gsel, vt[:rank].T
+        return centres, values, None, None, gsel, basis_of_drift
+
+
+def drift_rank(centres):
+    """The rank of the drift matrix ``[1, x, ...]`` of ``centres`` and an
+    orthonormal ``(d + 1, rank)`` basis of the directions it determines.
+
+    One home for the rule (singular values above 1e-10 of the largest entry)
+    the class and the partition's patches both apply.
+    """
+    p = np.hstack([np.ones((len(centres), 1)), centres])
+    _, sv, vt = np.linalg.svd(p, full_matrices=False)
+    rank = int((sv > 1e-10 * max(1.0, np.abs(p).max())).sum())
+    return rank, vt[:rank].T
 
 
 #: The largest off-surface offset, in extents of the points.

@@ -48,14 +48,19 @@ from geoml_math._cores import usable_cores
 from geoml_math._validation import as_float, as_int
 from geoml_math._warnings import GeomlWarning
 from geoml_math.rbf._basis import check_basis
-from geoml_math.rbf._dense import assemble, solve_dense, solve_min_norm_drift
+from geoml_math.rbf._constraints import drift_rank
+from geoml_math.rbf._dense import (
+    assemble,
+    one_blas_thread,
+    solve_dense,
+    solve_min_norm_drift,
+)
 from geoml_math.rbf._partition_eval import PartitionFit
 
 __all__ = [
     "PartitionFit",
     "dense_bytes",
     "fit_partition",
-    "one_blas_thread",
     "plan_patches",
     "solve_patch",
     "solve_patches",
@@ -173,10 +178,8 @@ def plan_patches(
 
 def _drift_basis(centres):
     """An orthonormal basis of the drift's determined directions, or None."""
-    p = np.hstack([np.ones((len(centres), 1)), centres])
-    _, sv, vt = np.linalg.svd(p, full_matrices=False)
-    rank = int((sv > 1e-10 * max(1.0, np.abs(p).max())).sum())
-    return None if rank == p.shape[1] else vt[:rank].T
+    rank, basis = drift_rank(centres)
+    return None if rank == centres.shape[1] + 1 else basis
 
 
 def solve_patch(task):
@@ -201,22 +204,6 @@ def solve_patch(task):
     n = len(c)
     beta = None if g_c is None else x[n : n + g_c.size].reshape(-1, d)
     return x[:n], beta, x[-(d + 1) :]
-
-
-def one_blas_thread():
-    """A context holding BLAS to one thread (threadpoolctl), or doing nothing.
-
-    Many small solves side by side scale better one thread each than two
-    threads fighting for a loaded core (issue 17: OpenBLAS's two-thread
-    ``dsysv`` collapses when another process holds the other core).
-    """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - threadpoolctl ships with scikit-learn
-        import contextlib
-
-        return contextlib.nullcontext()
-    return threadpool_limits(1)
 
 
 def solve_patches(tasks):
