@@ -43,11 +43,20 @@ MAX_INSERTED = 1_000_000
 
 
 def _entities(msp, inserts: bool, depth: int, most: int):
-    """Modelspace mesh entities in file order, INSERTs expanded if asked."""
+    """Modelspace mesh entities in file order, INSERTs expanded if asked.
+
+    Each INSERT's expanded count is multiplied out (:class:`_Counts`) before
+    it is expanded, so a fan-out or a MINSERT past ``most`` is refused up
+    front, not after expanding most of it.
+    """
     budget = [most, most]
+    counts = _Counts(msp.doc, depth)
     for e in msp:
         kind = e.dxftype()
         if kind == "INSERT" and inserts:
+            need = counts.of_insert(e, ())
+            if need > budget[0]:
+                raise _too_many(budget[1], e)
             yield from _expand(e, (), depth, budget)
         elif kind in _MESH_TYPES:
             yield e
@@ -57,9 +66,19 @@ class _InsertError(ValueError):
     """An INSERT ezdxf could not expand, or one past the limits."""
 
 
-def _expand(insert, chain: tuple, depth: int, budget: list):
-    """The mesh entities an INSERT (or MINSERT: every row and column)
-    brings in, nested INSERTs followed; ``chain`` the blocks it is inside."""
+def _too_many(most: int, insert) -> _InsertError:
+    name = insert.dxf.get("name", "?")
+    handle = insert.dxf.get("handle", "?")
+    return _InsertError(
+        f"INSERTs bring in more than {most} mesh entities (the "
+        f"limit; INSERT #{handle} of block {name!r} was being "
+        "expanded); read with max_inserted raised, or inserts=False"
+    )
+
+
+def _check_chain(insert, chain: tuple, depth: int) -> tuple:
+    """``chain`` with the INSERT's block added; _InsertError for a block
+    inserting itself or a chain past ``depth``."""
     name = insert.dxf.get("name", "?")
     handle = insert.dxf.get("handle", "?")
     if name in chain:
@@ -75,6 +94,66 @@ def _expand(insert, chain: tuple, depth: int, budget: list):
             f"), past the limit of {depth}; read with max_insert_depth raised, "
             "or inserts=False"
         )
+    return chain
+
+
+def _copies(insert) -> int:
+    """How many copies an INSERT makes: rows x columns for a MINSERT."""
+    try:
+        return max(int(insert.mcount), 1)
+    except (TypeError, ValueError, AttributeError):
+        return 1
+
+
+class _Counts:
+    """The mesh entities an INSERT brings in, multiplied out from the block
+    definitions without expanding anything: a block's own mesh entities plus,
+    per INSERT in it, its copies times the inserted block's count.  Memoised
+    per block, with each block's nesting height so the depth check holds
+    wherever the block is met."""
+
+    def __init__(self, doc, depth: int):
+        self.blocks = None if doc is None else doc.blocks
+        self.depth = depth
+        self.memo: dict[str, tuple[int, int]] = {}
+
+    def of_insert(self, insert, chain: tuple) -> int:
+        """The mesh entities ``insert`` (inside the blocks ``chain``) brings in."""
+        return _copies(insert) * self._block(insert, chain)[0]
+
+    def _block(self, insert, chain: tuple) -> tuple[int, int]:
+        """(mesh entities, nesting height) of the block ``insert`` inserts."""
+        name = insert.dxf.get("name", "?")
+        known = self.memo.get(name)
+        if known is not None:
+            if len(chain) + known[1] > self.depth:  # raises the depth error
+                self._walk(insert, chain)
+            return known
+        return self._walk(insert, chain)
+
+    def _walk(self, insert, chain: tuple) -> tuple[int, int]:
+        name = insert.dxf.get("name", "?")
+        chain = _check_chain(insert, chain, self.depth)
+        block = None if self.blocks is None else self.blocks.get(name)
+        total, height = 0, 1
+        for e in block if block is not None else ():
+            kind = e.dxftype()
+            if kind == "INSERT":
+                count, h = self._block(e, chain)
+                total += _copies(e) * count
+                height = max(height, h + 1)
+            elif kind in _MESH_TYPES:
+                total += 1
+        self.memo[name] = (total, height)
+        return total, height
+
+
+def _expand(insert, chain: tuple, depth: int, budget: list):
+    """The mesh entities an INSERT (or MINSERT: every row and column)
+    brings in, nested INSERTs followed; ``chain`` the blocks it is inside."""
+    name = insert.dxf.get("name", "?")
+    handle = insert.dxf.get("handle", "?")
+    chain = _check_chain(insert, chain, depth)
     try:
         copies = list(insert.multi_insert()) if insert.mcount > 1 else [insert]
         virtual = [e for c in copies for e in c.virtual_entities()]
@@ -91,11 +170,7 @@ def _expand(insert, chain: tuple, depth: int, budget: list):
         elif kind in _MESH_TYPES:
             budget[0] -= 1
             if budget[0] < 0:
-                raise _InsertError(
-                    f"INSERTs bring in more than {budget[1]} mesh entities (the "
-                    f"limit; INSERT #{handle} of block {name!r} was being "
-                    "expanded); read with max_inserted raised, or inserts=False"
-                )
+                raise _too_many(budget[1], insert)
             yield e
 
 
