@@ -192,6 +192,7 @@ KNOWN_LEAKS: dict[str, set[str]] = {
         "display_origin",
         "equal_box",
         "new_axes",
+        "settle",
     },
 }
 

@@ -304,8 +304,12 @@ def test_a_partly_nan_normal_row_raises():
 
 def test_a_dense_system_too_large_to_hold_raises_before_allocating():
     xy, z = smooth_heights(25_000)
+    # solver="auto" takes the partition there (issue 17); asked for, the
+    # dense solve still refuses before allocating, and names the way out
     with pytest.raises(ValueError, match="dense system would have 25003 unknowns"):
-        HermiteRBF(xy, z, normals=False)
+        HermiteRBF(xy, z, normals=False, solver="dense")
+    with pytest.raises(ValueError, match="solver='partition'"):
+        HermiteRBF(xy, z, normals=False, solver="dense")
 
 
 # --------------------------------------------------------------- normals forms

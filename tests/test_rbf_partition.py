@@ -306,3 +306,44 @@ def test_blocks_and_threads_give_the_field_point_by_point():
     assert np.allclose(gf, g1[few], rtol=0, atol=1e-10)
     assert np.allclose(part.evaluate(x[few]), vf, rtol=0, atol=1e-12)
     assert np.array_equal(part.gradient(x[few]), gf)
+
+
+# --------------------------------------------------------------------------
+# the class: HermiteRBF(solver=...)
+# --------------------------------------------------------------------------
+
+
+def test_the_class_with_the_partition_passes_through_the_points_and_agrees_in_sign():
+    from geoml_math.rbf import HermiteRBF
+
+    pts, nrm = torus(400, seed=3)
+    pts = pts * 100.0 + MINE  # mine-grid coordinates: the class centres them
+    dense = HermiteRBF(pts, normals=nrm, solver="dense")
+    part = HermiteRBF(pts, normals=nrm, solver="partition")
+    assert part._pu is not None and len(part._pu.patches) > 1  # seams to cross
+    scale = 100.0 * 2.8  # the body's extent
+    np.testing.assert_allclose(part(pts), 0.0, atol=1e-8 * scale)
+    rng = np.random.default_rng(4)
+    off = pts + nrm * rng.choice([-10.0, 10.0], (len(pts), 1))  # 0.036 of it
+    np.testing.assert_array_equal(np.sign(part(off)), np.sign(dense(off)))
+    assert np.abs(part(pts + nrm * 1.0) - dense(pts + nrm * 1.0)).max() < 1e-2 * scale
+
+
+def test_auto_is_dense_while_the_matrix_is_small():
+    from geoml_math.rbf import HermiteRBF
+
+    pts, nrm = sphere(50)
+    auto = HermiteRBF(pts, normals=nrm)
+    assert auto._pu is None
+    np.testing.assert_array_equal(
+        auto(pts[:5] * 1.5), HermiteRBF(pts, normals=nrm, solver="dense")(pts[:5] * 1.5)
+    )
+
+
+@pytest.mark.parametrize("bad", ["Partition", "", None, 1, "lu"])
+def test_an_unknown_solver_is_a_value_error_naming_it(bad):
+    from geoml_math.rbf import HermiteRBF
+
+    pts, nrm = sphere(20)
+    with pytest.raises(ValueError, match="solver must be one of"):
+        HermiteRBF(pts, normals=nrm, solver=bad)

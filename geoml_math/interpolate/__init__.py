@@ -12,6 +12,7 @@ from geoml_math._lazy import require
 # Without the extra, the import fails naming it, not with a bare
 # "No module named 'tensorflow'".
 require("tensorflow", "geoml_math.interpolate", "tf")
+del require  # not a public name of this module
 
 from geoml_math.interpolate._cubic_conv import (  # noqa: E402 (after the guard)
     CubicConv1D,

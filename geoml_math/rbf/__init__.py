@@ -15,6 +15,7 @@ from geoml_math._lazy import require
 # Without the extra, the import fails naming it, not with a bare
 # "No module named 'tensorflow'".
 require("tensorflow", "geoml_math.rbf", "tf")
+del require  # not a public name of this module
 
 from geoml_math.rbf._hermite import HermiteRBF  # noqa: E402 (after the guard)
 from geoml_math.rbf._tf_system import field, solve_hermite  # noqa: E402 (after the guard)

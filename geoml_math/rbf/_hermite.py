@@ -33,6 +33,7 @@ from geoml_math.rbf._contour import (
     grid_axes,
 )
 from geoml_math.rbf._dense import assemble, solve_dense, solve_min_norm_drift
+from geoml_math.rbf._partition import fit_partition
 from geoml_math.rbf._tf_system import compiled_field
 from geoml_math.rbf._transform import Transform
 
@@ -49,6 +50,10 @@ DEFAULT_MEMORY_BUDGET = 256 * 2**20
 _TEMPORARIES = 10
 #: The largest dense system matrix a fit may allocate, in bytes.
 MAX_SYSTEM_BYTES = 4 * 2**30
+#: The largest dense matrix ``solver="auto"`` solves densely (1 GiB: 11,585
+#: unknowns, 2,896 points with normals in 3-D); beyond it, the partition.
+AUTO_DENSE_BYTES = 2**30
+_SOLVERS = ("auto", "dense", "partition")
 
 
 class HermiteRBF:
@@ -104,6 +109,12 @@ class HermiteRBF:
         Makes the random start of the max_error selection reproducible.
     memory_budget : int, optional
         Bytes one evaluation chunk may use (default 256 MiB).
+    solver : {"auto", "dense", "partition"}
+        "dense" solves one system over every constraint (exact, its matrix
+        ``8 N**2`` bytes for N unknowns, at most 4 GiB); "partition" blends
+        local dense fits over an octree of overlapping patches (see Notes),
+        for 1e4-1e6 points; "auto" is dense while the matrix fits in 1 GiB
+        (about 2,900 points with normals in 3-D), else the partition.
 
     Raises
     ------
@@ -170,8 +181,19 @@ class HermiteRBF:
     a normal gives a field that is zero at the point and increases along the
     normal.
 
+    ``solver="partition"`` blends local dense fits (Ohtake et al. 2003): an
+    octree of overlapping patches of at most 1,000 constraints, fitted in
+    parallel processes (on Dask with an active Client) and joined by C2
+    weights, so that the field and its gradient are continuous; it passes
+    through the points, and is the dense field to about 1e-3 of the extent
+    near them (:mod:`geoml_math.rbf._partition`).
+
     References
     ----------
+    Ohtake, Y., Belyaev, A., Alexa, M., Turk, G. and Seidel, H.-P. (2003).
+    Multi-level partition of unity implicits. ACM Transactions on Graphics
+    22(3), 463-470.
+
     Carr, J. C., et al. (2001). Reconstruction and representation of 3D
     objects with radial basis functions. SIGGRAPH 2001, 67-76.
 
@@ -210,6 +232,7 @@ class HermiteRBF:
         *,
         seed=None,
         memory_budget=DEFAULT_MEMORY_BUDGET,
+        solver="auto",
     ):
         pts = as_points(points, "points", dims=(2, 3), min_rows=1)
         n, d = pts.shape
@@ -223,6 +246,11 @@ class HermiteRBF:
         if max_error is not None:
             max_error = as_float(max_error, "max_error", nonnegative=True)
         self._budget = as_int(memory_budget, "memory_budget", minimum=1)
+        if not isinstance(solver, str) or solver not in _SOLVERS:
+            listed = ", ".join(repr(x) for x in _SOLVERS)
+            raise ValueError(f"solver must be one of {listed}, got {solver!r}")
+        self._solver = solver
+        self._pu = None
         rng = as_seed(seed)
         self._tr = Transform(transform, d)
         # the points, values and normals in the working frame
@@ -252,12 +280,15 @@ class HermiteRBF:
         )
         d = self._d
         size = len(centres) + (0 if grads is None else grads.size) + d + 1
-        if 8.0 * size * size > MAX_SYSTEM_BYTES:
+        partition = self._solver == "partition" or (
+            self._solver == "auto" and 8.0 * size * size > AUTO_DENSE_BYTES
+        )
+        if not partition and 8.0 * size * size > MAX_SYSTEM_BYTES:
             raise ValueError(
                 f"the dense system would have {size} unknowns and need "
                 f"{8.0 * size * size / 2**30:.1f} GiB (limit "
                 f"{MAX_SYSTEM_BYTES / 2**30:.0f} GiB): fit fewer points or normals, "
-                "or use max_error on a smaller set"
+                "use max_error on a smaller set, or solver='partition'"
             )
         b = np.concatenate(
             [
@@ -271,6 +302,20 @@ class HermiteRBF:
         unit = frame_scale(float(np.abs(b).max()), 0)
         self._vscale = 1.0 / unit
         b = b * unit
+        self._centres, self._gcentres, self._gsel = centres, gcentres, gsel
+        self._same = gcentres is not None and np.array_equal(gcentres, centres)
+        self._residuals = None
+        if partition:  # local fits, each with its own drift (see Notes)
+            self._pu = fit_partition(
+                centres,
+                b[: len(centres)],
+                gcentres,
+                None if grads is None else b[len(centres) : -(d + 1)].reshape(-1, d),
+                self._basis,
+            )
+            self._alpha = self._beta = self._drift = self._tf = None
+            return
+        self._pu = None
         if drift_basis is None:
             x = solve_dense(
                 lambda: assemble(centres, gcentres, self._basis),
@@ -285,15 +330,11 @@ class HermiteRBF:
                 what="the HermiteRBF system",
             )
         n_c = len(centres)
-        self._centres = centres
         self._alpha = x[:n_c]
-        self._gcentres = gcentres
         self._beta = (
             None if gcentres is None else x[n_c : n_c + gcentres.size].reshape(-1, d)
         )
         self._drift = x[-(d + 1) :]
-        self._gsel = gsel
-        self._same = gcentres is not None and np.array_equal(gcentres, centres)
         self._tf = (
             tf.constant(self._centres, _DT),
             tf.constant(self._alpha, _DT),
@@ -306,7 +347,6 @@ class HermiteRBF:
                 "the HermiteRBF system gave non-finite weights (its matrix is "
                 "singular beyond what least squares repairs)"
             )
-        self._residuals = None
 
     def _point_residuals(self):
         value, _ = self._eval_working(self._data.wpts, need_gradient=False)
@@ -326,6 +366,26 @@ class HermiteRBF:
 
     def _eval_working(self, w, need_gradient=True, memory_budget=None):
         """Value (q,) and working-frame gradient (q, d) at working points."""
+        if self._pu is not None:
+            value, grad = self._pu.evaluate_with_gradient(w, need_gradient)
+        else:
+            value, grad = self._eval_dense(w, need_gradient, memory_budget)
+        value *= self._vscale
+        if need_gradient:
+            grad *= self._vscale
+        bad = ~np.isfinite(value)
+        if need_gradient:
+            bad |= ~np.isfinite(grad).all(axis=1)
+        if bad.any():
+            row = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"x row {row} is {np.abs(w[row]).max():.3g} data extents from "
+                "the data: the field overflows float64 that far out"
+            )
+        return value, grad
+
+    def _eval_dense(self, w, need_gradient, memory_budget):
+        """The dense fit's value and gradient, in TensorFlow, chunk by chunk."""
         rows = self._rows_per_chunk(memory_budget)
         q = len(w)
         value = np.empty(q)
@@ -341,18 +401,6 @@ class HermiteRBF:
             value[s : s + rows] = v.numpy()
             if need_gradient:
                 grad[s : s + rows] = g.numpy()
-        value *= self._vscale
-        if need_gradient:
-            grad *= self._vscale
-        bad = ~np.isfinite(value)
-        if need_gradient:
-            bad |= ~np.isfinite(grad).all(axis=1)
-        if bad.any():
-            row = int(np.flatnonzero(bad)[0])
-            raise ValueError(
-                f"x row {row} is {np.abs(w[row]).max():.3g} data extents from "
-                "the data: the field overflows float64 that far out"
-            )
         return value, grad
 
     def _working(self, x):

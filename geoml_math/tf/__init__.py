@@ -10,6 +10,7 @@ from geoml_math._lazy import require
 # Without the extra, the import fails naming it, not with a bare
 # "No module named 'tensorflow'".
 require("tensorflow", "geoml_math.tf", "tf")
+del require  # not a public name of this module
 
 from geoml_math.tf._helpers import (  # noqa: E402 (after the guard)
     batched_dataset,
