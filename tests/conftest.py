@@ -50,6 +50,9 @@ SLOW_MODULES = {
 }
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_generated_layers_are_each_their_own_report",
+    "test_many_one_face_layers",
+    "test_the_block_weld_is_each_blocks_weld",
     "test_hermite_fits_are_unchanged_by_the_policy",
     "test_the_weights_are_those_of_the_unlimited_solve",
     "test_a_large_system_is_factored_with_blas_on_one_thread",
