@@ -419,9 +419,9 @@ def test_finite_in_finite_out_or_a_clean_refusal(name, pts):
 
 
 # ------------------------------------------------- the weld family
-# Their kernels are another file's (_weld_bins.py, _weld_order.py): the
-# answers are right, but NumPy's overflow warnings escape on the way.  Strict
-# xfails, so that the fix shows here.
+# Their kernels are _weld_bins.py's and _weld_order.py's: a span that
+# overflows, or a last place float64 cannot hold at the coordinates, is a
+# ValueError naming precision, without NumPy's overflow warnings.
 
 _WELD_FAMILY = [
     "weld",
@@ -434,11 +434,6 @@ _WELD_FAMILY = [
 ]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=RuntimeWarning,
-    reason="_weld_bins.check_span divides an overflowing span (line 289)",
-)
 @pytest.mark.parametrize("name", _WELD_FAMILY)
 def test_the_weld_family_refuses_a_spread_of_1e308(name):
     pts, tri = box(hi=(1e308,) * 3)
@@ -446,14 +441,13 @@ def test_the_weld_family_refuses_a_spread_of_1e308(name):
         getattr(geometry, name)(pts, tri)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=RuntimeWarning,
-    reason="_weld_order._scaled multiplies 1e308 by 10**precision (line 27)",
-)
 def test_weld_of_points_that_coincide_at_1e308():
     pts, tri = box(lo=(1e308,) * 3, hi=(1e308 + 1.0,) * 3)  # all one point
-    welded, triangles = geometry.weld(pts, tri)
+    # precision=6 asks for a last place float64 cannot hold there (its
+    # spacing at 1e308 is ~2e292): refused, naming the way out
+    with pytest.raises(ValueError, match="precision=6 is too fine .* magnitude 1e"):
+        geometry.weld(pts, tri)
+    welded, triangles = geometry.weld(pts, tri, precision=0)
     assert welded.shape == (1, 3) and (triangles == 0).all()
 
 

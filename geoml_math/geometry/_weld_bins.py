@@ -294,12 +294,27 @@ def check_span(points: np.ndarray, precision: int):
     """
     h = weld_radius(precision)
     lo, hi = _column_range(points)
-    anchor = lattice_anchor(lo, h)
-    if ((hi - anchor) / h >= 2.0**62).any():
+    # a span near the top of float64 overflows on the way: inf compares as
+    # too wide, without NumPy's warning
+    with np.errstate(over="ignore", invalid="ignore"):
+        anchor = lattice_anchor(lo, h)
+        too_wide = bool(((hi - anchor) / h >= 2.0**62).any())
+        span = float((hi - lo).max()) if len(lo) else 0.0
+    if too_wide:
+        what = f"spanning {span:g}" if np.isfinite(span) else "spanning beyond 1.8e308"
         raise ValueError(
-            f"precision={precision} is too fine for coordinates spanning "
-            f"{(hi - lo).max():g}: the bins would overflow 64-bit integers; use "
-            "a smaller precision"
+            f"precision={precision} is too fine for coordinates {what}: the bins "
+            "would overflow 64-bit integers; use a smaller precision"
+        )
+    big = float(max(np.abs(lo).max(), np.abs(hi).max())) if len(lo) else 0.0
+    if precision > 0 and big > np.finfo(np.float64).max / 10.0**precision:
+        # the rounding keys (coordinates in units of the last place,
+        # _weld_order.scaled_rint) would overflow: float64 holds no such
+        # place there anyway (its spacing at 1e308 is about 2e292)
+        raise ValueError(
+            f"precision={precision} is too fine for coordinates of magnitude "
+            f"{big:g}: their last place (1e-{precision}) is far below what float64 "
+            "holds there; use a smaller (or negative) precision"
         )
     return lo, hi, h, anchor
 
