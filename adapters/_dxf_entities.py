@@ -210,12 +210,15 @@ def mesh_part(path, e, what: str, claims, handle: str) -> tuple[np.ndarray, list
             f"{claim[1]}: the entity is corrupt"
         )
     if claim is not None and claim[2] is not None:
-        face, claimed, present = claim[2]
-        raise ValueError(
-            f"{path}: {what}: face {face}'s size tag (group code 90) claims "
-            f"{claimed} corners but {present} follow: the entity is corrupt"
-        )
-    return verts, [list(f) for f in e.faces]
+        raise ValueError(f"{path}: {what}: {claim[2]}: the entity is corrupt")
+    faces = [list(f) for f in e.faces]
+    for k, f in enumerate(faces):  # binary DXF, where there is no raw scan
+        if len(f) < 3:
+            raise ValueError(
+                f"{path}: {what}: face {k} has {len(f)} corners, where a face "
+                "has 3 or more: the entity is corrupt"
+            )
+    return verts, faces
 
 
 def polyface_part(path, e, what: str) -> tuple[np.ndarray, list]:

@@ -159,7 +159,8 @@ def _raw_meshes(content: bytes, *, faces: bool):
     ``100 AcDbSubDMesh`` the subclass, ``92`` the vertex count then ``10``
     vertices, ``93`` the face list then ``90`` tags, each face's size before
     its indices.  The claimed count is None where there is none; the faces
-    are read only when asked for, else None.
+    (``(faces, problem)``, see :func:`_raw_faces`) are read only when asked
+    for, else None.
     """
     lines = [ln.strip() for ln in content.splitlines()]
     i, n = 0, len(lines) - 1
@@ -186,49 +187,68 @@ def _raw_meshes(content: bytes, *, faces: bool):
                 j = k
                 continue
             elif faces and in_sub and code == b"93" and face_list is None:
-                face_list, j = _raw_faces(lines, j + 2, n)
+                face_list, j = _raw_faces(lines, j + 2, n, value)
                 continue
             j += 2
         yield handle, layer, claim, held, face_list
         i = j
 
 
-def _raw_faces(lines: list[bytes], k: int, n: int):
-    """A MESH's faces from its ``90`` tags at line ``k``; and the next line.
+def _raw_faces(lines: list[bytes], k: int, n: int, count: bytes):
+    """A MESH's face list from its ``90`` tags at line ``k``: ``((faces,
+    problem), next line)``.
 
-    A last face whose size tag claims more corners than follow is listed
-    with the claim: ``face + [None] * missing``.
+    ``count`` is the group code 93 value, the number of ``90`` tags (each
+    face's size, then its indices).  ``problem`` is None, or the first lie
+    told, in words: a size below 3, a size claiming more corners than tags
+    follow (bounded by the tags present, never allocated), or sizes that do
+    not add up to the count.  ``faces`` holds the faces read before it.
     """
-    faces, face, left = [], [], 0
+    values = []
     try:
         while k < n and lines[k] == b"90":
-            v = int(lines[k + 1])
-            if left:
-                face.append(v)
-                left -= 1
-            else:
-                if face:
-                    faces.append(face)
-                face, left = [], v
+            values.append(int(lines[k + 1]))
             k += 2
     except ValueError:  # not an integer: the loader said so
         pass
-    if face or left:
-        faces.append(face + [None] * left)
-    return faces, k
+    faces, at, problem = [], 0, None
+    while at < len(values):
+        size, left = values[at], len(values) - at - 1
+        if size > left:
+            problem = (
+                f"face {len(faces)}'s size tag (group code 90) claims {size} "
+                f"corners but {left} follow"
+            )
+            break
+        if size < 3:
+            problem = (
+                f"face {len(faces)}'s size tag (group code 90) is {size}, where "
+                "a face has 3 corners or more"
+            )
+            break
+        faces.append(values[at + 1 : at + 1 + size])
+        at += 1 + size
+    try:
+        claimed = int(count)
+    except ValueError:
+        claimed = None
+    if problem is None and claimed is not None and claimed != len(values):
+        problem = (
+            f"its face list (group code 93) counts {claimed} items but "
+            f"{len(values)} follow (group code 90)"
+        )
+    return (faces, problem), k
 
 
 def mesh_vertex_claims(content: bytes) -> dict[str, tuple]:
     """Per MESH handle: (vertex count the entity claims or None, vertices it
-    lists, and None or ``(face, corners claimed, corners present)`` for a
-    face whose size tag (group code 90) claims more corners than follow)."""
+    lists, and None or, in words, the first lie its face list (group codes
+    93 and 90) tells: a face size below 3, beyond the tags that follow, or
+    sizes not adding up to the count)."""
     out = {}
     for handle, _, claim, held, faces in _raw_meshes(content, faces=True):
-        short = None
-        if faces and None in faces[-1]:
-            last = faces[-1]
-            short = (len(faces) - 1, len(last), last.index(None))
-        out[handle.upper()] = (claim, held, short)
+        problem = faces[1] if faces is not None else None
+        out[handle.upper()] = (claim, held, problem)
     return out
 
 
@@ -238,8 +258,8 @@ def _check_mesh_face_indices(path: Path, content: bytes) -> None:
     For the load ezdxf fails on a negative MESH face index; returns quietly
     when the raw faces show nothing wrong.
     """
-    for handle, layer, _, held, faces in _raw_meshes(content, faces=True):
-        faces = [[i for i in f if i is not None] for f in faces or []]
+    for handle, layer, _, held, face_list in _raw_meshes(content, faces=True):
+        faces = face_list[0] if face_list is not None else []
         if faces:
             check_indices(path, entity_label("MESH", handle, layer), faces, held)
 

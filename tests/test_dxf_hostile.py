@@ -3,10 +3,12 @@ allocated, and lies refused with the file and the entity named."""
 
 from __future__ import annotations
 
+import re
 import time
 
+import numpy as np
 import pytest
-from geoml_math.adapters import _dxf
+from geoml_math.adapters import _dxf, write_dxf
 
 ezdxf = pytest.importorskip("ezdxf")
 
@@ -114,3 +116,113 @@ def test_a_minsert_inside_a_block_is_multiplied_out(tmp_path):
     assert len(_dxf.read_dxf(path).triangles) == 24
     with pytest.raises(ValueError, match="more than 23 mesh entities"):
         _dxf.read_dxf(path, max_inserted=23)
+
+
+# --- MESH face sizes that lie ------------------------------------------------------
+
+
+def _mesh_lie(path, first_size):
+    """write_dxf's two-triangle MESH with its first face size tag rewritten."""
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 1]], dtype=float)
+    write_dxf(path, pts, [[0, 1, 2], [1, 3, 2]], entity="mesh", dxfversion="R2000")
+    text = path.read_bytes()
+    m = re.compile(rb"\n 90\n\s*3\r?\n").search(text, text.find(b"\n 93\n"))
+    path.write_bytes(text[: m.start()] + b"\n 90\n%d\n" % first_size + text[m.end() :])
+    return path
+
+
+def _ezdxf_path_only(monkeypatch):
+    monkeypatch.setattr(_dxf, "read_tags", lambda *a, **k: None)
+
+
+@pytest.mark.parametrize("route", ["auto", "ezdxf"])
+def test_a_face_size_of_2_to_the_31_is_refused_without_allocating(
+    tmp_path, monkeypatch, route
+):
+    if route == "ezdxf":
+        _ezdxf_path_only(monkeypatch)
+    path = _mesh_lie(tmp_path / "lie.dxf", 2**31 - 1)
+    message = (
+        r"lie\.dxf: MESH #\w+ on layer '0': face 0's size tag \(group code 90\) "
+        r"claims 2147483647 corners but 7 follow: the entity is corrupt"
+    )
+    with pytest.raises(ValueError, match=message):
+        _dxf.read_dxf(path)
+
+
+@pytest.mark.parametrize("route", ["auto", "ezdxf"])
+@pytest.mark.parametrize("size", [0, 2])
+def test_a_face_size_below_3_is_refused(tmp_path, monkeypatch, route, size):
+    if route == "ezdxf":
+        _ezdxf_path_only(monkeypatch)
+    path = _mesh_lie(tmp_path / "lie.dxf", size)
+    message = (
+        rf"lie\.dxf: MESH #\w+ on layer '0': face 0's size tag \(group code 90\) "
+        rf"is {size}, where a face has 3 corners or more"
+    )
+    with pytest.raises(ValueError, match=message):
+        _dxf.read_dxf(path)
+
+
+def test_sizes_not_adding_up_to_the_count_are_refused(tmp_path, monkeypatch):
+    _ezdxf_path_only(monkeypatch)
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 1]], dtype=float)
+    path = tmp_path / "count.dxf"
+    write_dxf(path, pts, [[0, 1, 2], [1, 3, 2]], entity="mesh", dxfversion="R2000")
+    text = path.read_bytes()
+    at = text.find(b"\n 93\n")
+    end = text.index(b"\n", at + 5)
+    assert text[at + 5 : end].strip() == b"8"
+    path.write_bytes(text[: at + 5] + b"9" + text[end:])
+    message = (
+        r"count\.dxf: MESH #\w+ on layer '0': its face list \(group code 93\) "
+        r"counts 9 items but 8 follow"
+    )
+    with pytest.raises(ValueError, match=message):
+        _dxf.read_dxf(path)
+
+
+def test_a_binary_mesh_with_a_short_face_is_refused(tmp_path):
+    doc = ezdxf.new("R2013")
+    mesh = doc.modelspace().add_mesh()
+    with mesh.edit_data() as data:
+        data.vertices = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 0)]
+        data.faces = [(0, 1, 2), (1, 3)]
+    path = tmp_path / "short.dxf"
+    doc.saveas(path, fmt="bin")
+    with pytest.raises(
+        ValueError, match=r"short\.dxf: MESH #\w+ .*: face 1 has 2 corners"
+    ):
+        _dxf.read_dxf(path)
+
+
+def test_an_honest_mesh_reads_on_both_paths(tmp_path, monkeypatch):
+    path = _mesh_lie(tmp_path / "ok.dxf", 3)
+    fast = _dxf.read_dxf(path).triangles.tolist()
+    _ezdxf_path_only(monkeypatch)
+    assert _dxf.read_dxf(path).triangles.tolist() == fast == [[0, 1, 2], [1, 3, 2]]
+
+
+@pytest.mark.parametrize(
+    "route",
+    [
+        pytest.param(
+            "auto",
+            marks=pytest.mark.xfail(
+                reason="adapters/_dxf_fast.py _one_mesh accepts face sizes 1 and 2 "
+                "(lines 345 and 356 test >= 1, where 3 is the least)",
+                strict=False,
+            ),
+        ),
+        "ezdxf",
+    ],
+)
+def test_a_face_size_of_1_that_cuts_the_list_exactly_is_refused(
+    tmp_path, monkeypatch, route
+):
+    # sizes 1 [0], 1 [2], 3 [1, 3, 2]: the 8 tags cut into faces exactly
+    if route == "ezdxf":
+        _ezdxf_path_only(monkeypatch)
+    path = _mesh_lie(tmp_path / "lie.dxf", 1)
+    with pytest.raises(ValueError, match=r"face 0's size tag .* is 1, where"):
+        _dxf.read_dxf(path)

@@ -46,9 +46,6 @@ QUICK_N, LONG_N = 300, 5000
 #: ending in "/extremes" keeps the target but leaves the finite extremes
 #: (1e308, subnormals) out of its inputs.
 QUICK_SKIP: set[str] = {
-    "read.dxf.fan_out",  # 100**4 INSERTs: still expanding after 300 s
-    "read.dxf.minsert",  # a 10000 x 10000 MINSERT is expanded, not refused
-    "read.dxf.mesh_face_lie",  # size 2**31-1: MemoryError; size 0: read silently
     # 1e308 coordinates: an overflow RuntimeWarning in the weld bins and the
     # hull, inf from the RBF and pairwise distances (being fixed)
     *(
