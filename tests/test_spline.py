@@ -392,3 +392,15 @@ def test_inside_tf_function_a_nan_query_gives_nan_in_its_own_entry_only():
     traced = tf.function(lambda q: s.interpolate([0.0, 1.0, 2.0], [0.0, 1.0, 4.0], q))
     out = traced(tf.constant([0.5, np.nan, 1.5], tf.float64)).numpy()
     assert np.isnan(out[1]) and np.isfinite(out[[0, 2]]).all()
+
+
+def test_invert_far_beyond_the_knots_where_t_overflows_is_a_value_error():
+    from geoml_math.interpolate import CubicSpline
+
+    x = np.array([[0.0], [1.0], [2.0]])
+    y = np.array([[0.0], [1e-10], [2e-10]])  # slope 1e-10: t = y / 1e-10
+    spline = CubicSpline()
+    with pytest.raises(ValueError, match="overflows float64"):
+        spline.invert(x, y, np.array([[1e300]]))
+    t = spline.invert(x, y, np.array([[1e-9]])).numpy()  # beyond, finite
+    assert t[0, 0] == pytest.approx(10.0, rel=1e-9)

@@ -330,7 +330,8 @@ class _CubicSpline:
         Outside the range of the y-knots the linear extrapolation is
         inverted exactly; with a zero end slope the end knot is returned.
         Non-finite knots and values are refused eagerly and propagate inside
-        ``tf.function``, as in :meth:`interpolate`.
+        ``tf.function``, as in :meth:`interpolate`; so is (eagerly) a ynew so
+        far beyond the knots that its extrapolated t overflows float64.
         Accuracy is limited by the map, not by the iteration: where it
         compresses by a factor s, a residual at machine precision comes back
         magnified by 1/s.
@@ -387,6 +388,14 @@ class _CubicSpline:
         )
         t = tf.where(below, t_lo, tf.where(above, t_hi, t))
         t = tf.transpose(t)
+        if is_eager(t) and not np.isfinite(t.numpy()).all():
+            # finite ynew so far beyond the knots that the extrapolated t
+            # overflows float64: no number answers
+            bad = np.argwhere(~np.isfinite(t.numpy()))[0].tolist()
+            raise ValueError(
+                f"ynew at {bad} lies so far beyond the y-knots that its inverse "
+                "on the linear extrapolation overflows float64"
+            )
         return t[:, 0] if squeeze else t
 
 
