@@ -224,8 +224,7 @@ def mesh_part(path, e, what: str, claims, handle: str) -> tuple[np.ndarray, list
 def polyface_part(path, e, what: str) -> tuple[np.ndarray, list]:
     """A POLYFACE's vertices and faces."""
     vertices, proxies = e.indexed_faces()
-    locations = [v.dxf.location for v in vertices]
-    verts = np.array(locations, dtype=FLOAT).reshape(-1, 3)
+    verts = _vertex_locations(path, what, vertices)
     claim = int(e.dxf.get("m_count", 0) or 0)
     if claim > verts.shape[0]:
         raise ValueError(
@@ -235,10 +234,33 @@ def polyface_part(path, e, what: str) -> tuple[np.ndarray, list]:
     return verts, [list(p.indices) for p in proxies]
 
 
+def _vertex_locations(path, what: str, vertices) -> np.ndarray:
+    """(n, 3) float64: the locations of a POLYLINE's VERTEX entities; a
+    location that is not three numbers (a broken file ezdxf's recovering
+    loader let through) is a ValueError naming the file, the entity and the
+    vertex."""
+    rows = []
+    for k, v in enumerate(vertices):
+        loc = v.dxf.get("location")
+        try:
+            row = [float(x) for x in loc]
+        except (TypeError, ValueError):
+            row = None
+        if row is None or len(row) != 3:
+            raise ValueError(
+                f"{path}: {what}: vertex {k} (VERTEX #{v.dxf.get('handle', '?')}) "
+                f"has {'no location' if loc is None else f'location {loc!r}'}, "
+                "where a vertex has 3 coordinates (group codes 10, 20, 30): the "
+                "entity is corrupt"
+            )
+        rows.append(row)
+    return np.array(rows, dtype=FLOAT).reshape(-1, 3)
+
+
 def polymesh_part(path, e, what: str) -> tuple[np.ndarray, list]:
     """A POLYMESH's ``M x N`` vertices and its quads, wrapping where closed."""
     m, n = int(e.dxf.m_count), int(e.dxf.n_count)
-    verts = np.array([v.dxf.location for v in e.vertices], dtype=FLOAT).reshape(-1, 3)
+    verts = _vertex_locations(path, what, e.vertices)
     if verts.shape[0] != m * n:
         raise ValueError(
             f"{path}: {what} claims {m} x {n} = {m * n} vertices but "

@@ -226,3 +226,33 @@ def test_a_face_size_of_1_that_cuts_the_list_exactly_is_refused(
     path = _mesh_lie(tmp_path / "lie.dxf", 1)
     with pytest.raises(ValueError, match=r"face 0's size tag .* is 1, where"):
         _dxf.read_dxf(path)
+
+
+# --- POLYLINE vertices without three coordinates -----------------------------------
+
+
+@pytest.mark.parametrize("entity", ["polyface", "polymesh"])
+def test_a_vertex_without_three_coordinates_names_the_file_and_entity(tmp_path, entity):
+    # the fuzz suite's mutation: a VERTEX's group code 20 changed to 19, so
+    # its location is no point; ezdxf's recovering loader keeps the VERTEX
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 1]], dtype=float)
+    path = tmp_path / "vertex.dxf"
+    write_dxf(path, pts, [[0, 1, 2], [1, 3, 2]], entity="polyface", dxfversion="R2013")
+    if entity == "polymesh":
+        doc = ezdxf.new("R2013")
+        grid = doc.modelspace().add_polymesh(size=(2, 2), dxfattribs={"layer": "g"})
+        for i, p in enumerate([(0, 0, 0), (1, 0, 0), (0, 1, 0), (1, 1, 1)]):
+            grid.set_mesh_vertex((i // 2, i % 2), p)
+        doc.saveas(path)
+    lines = path.read_text().split("\n")
+    at = next(
+        k for k in range(lines.index("VERTEX"), len(lines)) if lines[k].strip() == "20"
+    )
+    lines[at] = " 19"
+    path.write_text("\n".join(lines))
+    message = (
+        rf"vertex\.dxf: {entity.upper()} #\w+ on layer '\w+': vertex 0 "
+        r"\(VERTEX #\w+\) has no location, where a vertex has 3 coordinates"
+    )
+    with pytest.raises(ValueError, match=message):
+        _dxf.read_dxf(path)
