@@ -342,7 +342,8 @@ def _one_mesh(tags, c, fv, base):
     if items is None:
         return None
     first = int(items[0])
-    if first >= 1 and nf % (first + 1) == 0:  # faces all of one size
+    # a face of fewer than 3 corners is declined: the ezdxf path names it
+    if first >= 3 and nf % (first + 1) == 0:  # faces all of one size
         rows = items.reshape(-1, first + 1)
         if (rows[:, 0] == first).all():
             flat = rows[:, 1:].ravel()
@@ -353,7 +354,7 @@ def _one_mesh(tags, c, fv, base):
     items_l = items.tolist()
     while k < nf:  # the face-size chain, one face at a time
         s = items_l[k]
-        if s < 1 or k + 1 + s > nf:
+        if s < 3 or k + 1 + s > nf:
             return None
         sizes.append(s)
         flat.append(items[k + 1 : k + 1 + s])

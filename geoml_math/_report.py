@@ -77,6 +77,20 @@ def _sliver_options(thresholds: dict, precision: int) -> tuple:
     return check_sliver_thresholds(*given.values(), precision)[:3]
 
 
+#: What clean_surface counts, in the order its summary gives them.
+_CLEAN_STEPS = (
+    "dropped_degenerate_or_twinned",
+    "split_vertices",
+    "flipped_triangles",
+    "flipped_components",
+    "dropped_small_components",
+    "dropped_small_triangles",
+    "split_sliver_caps",
+    "collapsed_sliver_edges",
+    "dropped_slivers",
+)
+
+
 def clean_surface(
     points,
     triangles,
@@ -149,17 +163,7 @@ def clean_surface(
         min_area = as_float(min_area, "min_area", nonnegative=True)
     if min_triangles is not None:
         min_triangles = as_int(min_triangles, "min_triangles", minimum=0)
-    steps = {
-        "dropped_degenerate_or_twinned": 0,
-        "split_vertices": 0,
-        "flipped_triangles": 0,
-        "flipped_components": 0,
-        "dropped_small_components": 0,
-        "dropped_small_triangles": 0,
-        "split_sliver_caps": 0,
-        "collapsed_sliver_edges": 0,
-        "dropped_slivers": 0,
-    }
+    steps = dict.fromkeys(_CLEAN_STEPS, 0)
     # One weld of the points serves every step until a split copies some.
     welding = weld_groups(pts, check_precision(precision))
     alive = kept_faces(tri, welding) if tri.shape[0] else np.zeros(0, bool)

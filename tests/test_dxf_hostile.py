@@ -206,14 +206,7 @@ def test_an_honest_mesh_reads_on_both_paths(tmp_path, monkeypatch):
 @pytest.mark.parametrize(
     "route",
     [
-        pytest.param(
-            "auto",
-            marks=pytest.mark.xfail(
-                reason="adapters/_dxf_fast.py _one_mesh accepts face sizes 1 and 2 "
-                "(lines 345 and 356 test >= 1, where 3 is the least)",
-                strict=False,
-            ),
-        ),
+        "auto",
         "ezdxf",
     ],
 )
