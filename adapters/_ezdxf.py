@@ -9,10 +9,17 @@ import happens with an empty temporary folder as the working directory, and
 the folder is restored at once.  The user's own and the environment's
 configuration still apply.  When ezdxf was imported before (by the caller),
 it is used as it is.
+
+ezdxf logs what its recovering loader repairs (``recovered invalid integer
+value ...``); with no logging configured, Python's last-resort handler would
+print that to stderr beside the one error line the command gives.  The
+``ezdxf`` logger gets a :class:`logging.NullHandler`, as a library's logger
+should: a script that configures logging still sees the messages.
 """
 
 from __future__ import annotations
 
+import logging
 import os
 import sys
 import tempfile
@@ -23,6 +30,8 @@ from geoml_math._lazy import require
 __all__ = ["ezdxf_module"]
 
 _LOCK = threading.Lock()
+
+logging.getLogger("ezdxf").addHandler(logging.NullHandler())
 
 
 def ezdxf_module():

@@ -249,3 +249,15 @@ def test_a_vertex_without_three_coordinates_names_the_file_and_entity(tmp_path, 
     )
     with pytest.raises(ValueError, match=message):
         _dxf.read_dxf(path)
+
+
+def test_what_ezdxf_logs_while_recovering_is_not_printed_beside_the_error():
+    # with no logging configured, Python's last-resort handler printed
+    # ezdxf's "recovered invalid integer value ..." to stderr
+    import logging
+
+    from geoml_math.adapters._ezdxf import ezdxf_module
+
+    ezdxf_module()
+    handlers = logging.getLogger("ezdxf").handlers
+    assert any(isinstance(h, logging.NullHandler) for h in handlers)

@@ -370,3 +370,20 @@ def test_a_chunk_larger_than_the_grid_is_one_block(sphere_fit):
     axes = [np.linspace(-1.5, 1.5, 9)] * 3
     one = sphere_fit.contour(axes, chunk=10**12)
     assert one.closed and len(one.triangles) > 0
+
+
+def test_complex_normals_or_transform_are_a_type_error(sphere):
+    # a complex array passed np.number and was cast with a ComplexWarning
+    with pytest.raises(TypeError, match="normals must hold real numbers"):
+        HermiteRBF(sphere, normals=sphere.astype(complex))
+    with pytest.raises(TypeError, match="transform must be a"):
+        HermiteRBF(sphere, normals=sphere, transform=np.eye(3, dtype=complex))
+
+
+def test_duplicates_whose_normals_differ_near_the_top_of_float64_are_refused(sphere):
+    # comparing the copies' gradients overflowed (a RuntimeWarning, an error
+    # under the suite's filters); the difference is a conflict all the same
+    pts = np.vstack([sphere, sphere[:1]])
+    nrm = np.vstack([sphere, -sphere[:1]]) * 1e308
+    with pytest.raises(ValueError, match="duplicates"):
+        HermiteRBF(pts, normals=nrm)

@@ -320,6 +320,7 @@ def test_validate_file_reports_reading_checking_and_layers():
 
 def test_a_one_layer_file_on_every_point_shares_the_files_report(tmp_path):
     from geoml_math.adapters import write_dxf
+
     from geoml_math.validate import validate_file
 
     pts, tri = box()

@@ -53,8 +53,11 @@ def _aligned(normals, pts, transform):
     """An (n, d) array of normals, NaN rows for none: (owner, vectors)."""
     n, d = pts.shape
     arr = np.asarray(normals)
-    if arr.dtype == object or not np.issubdtype(arr.dtype, np.number):
-        raise TypeError(f"normals must hold numbers, got {type(normals).__name__}")
+    if arr.dtype.kind not in "biuf":  # complex, strings, objects
+        raise TypeError(
+            f"normals must hold real numbers, got {type(normals).__name__} of "
+            f"dtype {arr.dtype}"
+        )
     if arr.shape != (n, d):
         raise ValueError(
             f"normals must be aligned with points, ({n}, {d}), or a pair "
@@ -355,16 +358,19 @@ def merge_duplicates(data):
     if len(pairs):
         vscale = max(float(np.abs(vals).max()), data.scale) * 1e-12
         i, j = pairs.min(axis=1), pairs.max(axis=1)
-        conflict = np.abs(vals[i] - vals[j]) > vscale
-        row = np.full(n, -1)
-        if data.owner is not None and len(data.owner):
-            row[data.owner] = np.arange(len(data.owner))
-            gi, gj = row[i], row[j]
-            has = (gi >= 0) & (gj >= 0)  # both carry a normal: compare
-            diff = np.zeros(len(i), dtype=bool)
-            step = np.abs(data.wgrad[gi[has]] - data.wgrad[gj[has]])
-            diff[has] = step.max(axis=1) > 1e-12 * data.scale
-            conflict |= diff
+        # differences of values or gradients near the top of float64 overflow
+        # to inf, which compares as a conflict: refused, without the warning
+        with np.errstate(over="ignore", invalid="ignore"):
+            conflict = np.abs(vals[i] - vals[j]) > vscale
+            row = np.full(n, -1)
+            if data.owner is not None and len(data.owner):
+                row[data.owner] = np.arange(len(data.owner))
+                gi, gj = row[i], row[j]
+                has = (gi >= 0) & (gj >= 0)  # both carry a normal: compare
+                diff = np.zeros(len(i), dtype=bool)
+                step = np.abs(data.wgrad[gi[has]] - data.wgrad[gj[has]])
+                diff[has] = step.max(axis=1) > 1e-12 * data.scale
+                conflict |= diff
         if conflict.any():
             a, b = int(i[conflict][0]), int(j[conflict][0])
             raise ValueError(

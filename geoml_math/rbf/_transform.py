@@ -29,10 +29,10 @@ class Transform:
             self.func = transform
             return
         m = np.asarray(transform)
-        if m.dtype == object or not np.issubdtype(m.dtype, np.number):
+        if m.dtype.kind not in "biuf":  # complex, strings, objects
             raise TypeError(
-                "transform must be a (d, d) matrix or a callable, got "
-                f"{type(transform).__name__}"
+                "transform must be a (d, d) matrix of real numbers or a callable, "
+                f"got {type(transform).__name__} of dtype {m.dtype}"
             )
         if m.shape != (d, d):
             raise ValueError(
