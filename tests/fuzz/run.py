@@ -45,30 +45,7 @@ QUICK_N, LONG_N = 300, 5000
 #: the class they find is not fixed yet; each named in the report.  A name
 #: ending in "/extremes" keeps the target but leaves the finite extremes
 #: (1e308, subnormals) out of its inputs.
-QUICK_SKIP: set[str] = {
-    # 1e308 coordinates: an overflow RuntimeWarning in the weld bins and the
-    # hull, inf from the RBF and pairwise distances (being fixed)
-    *(
-        f"{name}/extremes"
-        for name in (
-            "geometry.weld",
-            "geometry.edge_defects",
-            "geometry.open_edges",
-            "geometry.reversed_edges",
-            "geometry.components",
-            "geometry.drop_degenerate_faces",
-            "geometry.split_touching_edges",
-            "geometry.sheet_elevation",
-            "geometry.concave_hull",
-            "geometry.ConcaveHull",
-            "geometry.inside_solid",
-            "rbf.HermiteRBF.evaluate",
-            "rbf.HermiteRBF.contour",
-            "interpolate.CubicSpline.invert",
-            "tf.pairwise_dist",
-        )
-    ),
-}
+QUICK_SKIP: set[str] = set()  # every class the long runs found is fixed
 
 
 # --- the targets of a group ---------------------------------------------------
