@@ -268,6 +268,28 @@ def _flush_to_disk(tmp: Path) -> None:
 
 
 @contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """SIGINT and SIGTERM held back (POSIX) while the block runs.
+
+    A Ctrl-C landing after mkstemp made the temporary but before its name
+    was bound would leave it behind (the cleanup knows no name): the signal
+    is delivered, and its exception raised, once the name is bound.
+    """
+    import signal
+
+    mask = getattr(signal, "pthread_sigmask", None)
+    if mask is None:  # pragma: no cover - Windows
+        yield
+        return
+    held = {signal.SIGINT, signal.SIGTERM}
+    before = mask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        mask(signal.SIG_SETMASK, before)
+
+
+@contextlib.contextmanager
 def atomic_output(path, *, source=None) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it over ``path`` on success.
 
@@ -332,10 +354,11 @@ def atomic_output(path, *, source=None) -> Iterator[Path]:
     mode = _new_file_mode(target)
     tmp = None
     try:
-        fd, name = tempfile.mkstemp(
-            prefix=f".{target.name[:40]}.", suffix=".part", dir=directory
-        )
-        tmp = Path(name)
+        with _signals_deferred():  # no Ctrl-C between the file and its name
+            fd, name = tempfile.mkstemp(
+                prefix=f".{target.name[:40]}.", suffix=".part", dir=directory
+            )
+            tmp = Path(name)
         os.close(fd)
         os.chmod(tmp, mode)
         yield tmp

@@ -527,3 +527,24 @@ def test_long_output_name_any_valid_name_round_trips_and_leaves_nothing(name):
         assert os.listdir(os.fsencode(directory)) == [name]
         back_pts, back_tri = read_mesh(written, format="stl")
         np.testing.assert_array_equal(back_pts[back_tri], pts[tri])
+
+
+def test_ctrl_c_while_the_temporary_is_made_leaves_nothing(tmp_path, monkeypatch):
+    # A SIGINT landing inside mkstemp, after the file exists but before its
+    # name is bound, left the temporary behind (seen once in the fuzz suite's
+    # kill test): the signal is held until the name is known, then raised.
+    import signal
+    import tempfile
+
+    real = tempfile.mkstemp
+
+    def interrupted_mkstemp(*args, **kwargs):
+        made = real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGINT)  # held back: delivered later
+        return made
+
+    monkeypatch.setattr(tempfile, "mkstemp", interrupted_mkstemp)
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_output(tmp_path / "out.stl") as tmp:
+            tmp.write_bytes(b"never")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
