@@ -12,6 +12,7 @@ nothing.  File-derived text (the file's name) goes through
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import threading
 import time
@@ -96,11 +97,14 @@ class Progress:
                 self._start_phase(phase, total)
             if total and self.bar.total != total:
                 self.bar.total = total
-            if new:  # drawn at once, where the phase stands
-                self.bar.n = done
-                self.bar.refresh()
-            else:
-                self.bar.update(done - self.bar.n)
+            # a display is never worth a failed command: older tqdm releases
+            # (4.67-4.68) overflow formatting an ETA just after a phase starts
+            with contextlib.suppress(OverflowError, ZeroDivisionError):
+                if new:  # drawn at once, where the phase stands
+                    self.bar.n = done
+                    self.bar.refresh()
+                else:
+                    self.bar.update(done - self.bar.n)
 
     def _open(self, phase: str, total: float) -> None:
         from tqdm import tqdm
