@@ -17,9 +17,12 @@ import numpy as np
 from geoml_math._lazy import require
 from geoml_math._validation import as_mesh
 
-__all__ = ["to_arrays", "to_trimesh", "to_polydata"]
+__all__ = ["to_arrays", "mesh_pair", "to_trimesh", "to_polydata"]
 
-_KINDS = "a pyvista.PolyData, a trimesh.Trimesh or a (points, triangles) pair"
+_KINDS = (
+    "a pyvista.PolyData, a trimesh.Trimesh, a mesh read_dxf returned "
+    "or a (points, triangles) pair"
+)
 
 
 def _module_of(obj) -> str:
@@ -88,7 +91,9 @@ def to_arrays(mesh, name: str = "mesh", *, allow_empty: bool = False):
     >>> pts.dtype, tri.dtype, tri.shape
     (dtype('float64'), dtype('int64'), (1, 3))
     """
-    if isinstance(mesh, (tuple, list)):
+    if _is_read_mesh(mesh):
+        points, triangles = mesh.points, mesh.triangles
+    elif isinstance(mesh, (tuple, list)):
         if len(mesh) != 2:
             raise ValueError(
                 f"{name} must be {_KINDS}; got a {type(mesh).__name__} of "
@@ -111,6 +116,77 @@ def to_arrays(mesh, name: str = "mesh", *, allow_empty: bool = False):
         triangles_name=f"{name} triangles",
         allow_empty=allow_empty,
     )
+
+
+def _is_read_mesh(obj) -> bool:
+    """A reader's named tuple (``DxfMesh``): it has points and triangles."""
+    fields = getattr(type(obj), "_fields", ())
+    return "points" in fields and "triangles" in fields
+
+
+def _is_mesh_object(obj) -> bool:
+    if isinstance(obj, np.ndarray):  # trimesh's TrackedArray among them
+        return False
+    return _is_read_mesh(obj) or _module_of(obj) in ("trimesh", "pyvista", "vtkmodules")
+
+
+def mesh_pair(
+    points,
+    triangles=None,
+    *,
+    allow_empty: bool = True,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The checked arrays of a public function's ``(points, triangles)``.
+
+    Every public function whose first parameters are ``points, triangles``
+    takes either the two arrays or one whole mesh as ``points`` with
+    ``triangles`` left out: a ``trimesh.Trimesh``, a ``pyvista.PolyData``, a
+    ``DxfMesh`` from ``read_dxf`` or a ``(points, triangles)`` tuple.
+
+    Parameters
+    ----------
+    points : (n, 3) array_like or mesh
+        The vertices, or the whole mesh.
+    triangles : (m, 3) array_like of int, optional
+        The vertex indices; left out (None) when ``points`` is a mesh.
+    allow_empty : bool
+        When False, a mesh with no triangles raises ``ValueError``.
+
+    Returns
+    -------
+    points : (n, 3) ndarray of float64
+        In the mesh's own order, never merged; may be the caller's array.
+    triangles : (m, 3) ndarray of int64
+
+    Raises
+    ------
+    TypeError
+        If ``triangles`` is left out and ``points`` is no mesh, or a mesh is
+        given together with ``triangles`` (a further positional argument
+        landed in ``triangles``: pass it by keyword).
+
+    Examples
+    --------
+    >>> pts, tri = mesh_pair(([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]))
+    >>> tri.tolist()
+    [[0, 1, 2]]
+    """
+    if triangles is None:
+        if not (_is_mesh_object(points) or isinstance(points, tuple)):
+            raise TypeError(
+                "triangles is missing: pass the (points, triangles) arrays, or "
+                f"one whole mesh as points ({_KINDS}); got points as a "
+                f"{type(points).__name__} and no triangles"
+            )
+        return to_arrays(points, "mesh", allow_empty=allow_empty)
+    if _is_mesh_object(points):
+        raise TypeError(
+            f"points is a whole mesh (a {type(points).__name__}), so triangles "
+            f"must be left out; got triangles as a {type(triangles).__name__} "
+            "(a further argument given by position lands there: pass it by "
+            "keyword)"
+        )
+    return as_mesh(points, triangles, allow_empty=allow_empty)
 
 
 def to_trimesh(points, triangles):

@@ -23,6 +23,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from geoml_math._numeric import FLOAT, FLOAT_MAX, INDEX, box_spread, reach
+from geoml_math._warnings import warn_caller
 
 __all__ = [
     "as_points",
@@ -104,6 +105,7 @@ def as_points(
         raise ValueError(f"{name} must be a {want} array, got {_describe(arr)}")
     if arr.shape[0] < min_rows:
         raise ValueError(f"{name} needs at least {min_rows} rows, got {_describe(arr)}")
+    source = arr.dtype
     arr = arr.astype(FLOAT, copy=False)
     if not np.isfinite(arr).all():
         bad = int(np.flatnonzero(~np.isfinite(arr).all(axis=1))[0])
@@ -111,7 +113,31 @@ def as_points(
             f"{name} must be finite, but row {bad} is {arr[bad].tolist()} "
             f"({_describe(arr)})"
         )
+    if source.kind == "f" and source.itemsize < 8:
+        _warn_if_rounded(arr, source, name)
     return arr
+
+
+#: A float32 (or float16) coordinate array warns when its rounding at its
+#: largest coordinate exceeds this fraction of its extent: the coordinates are
+#: far from the origin for their size, as at mine-grid coordinates.
+ROUNDING_WARN_FRACTION = 1e-6
+
+
+def _warn_if_rounded(arr: np.ndarray, dtype: np.dtype, name: str) -> None:
+    """Warn when narrow floats cannot hold these coordinates to the body's scale."""
+    if arr.size == 0:
+        return
+    largest = float(np.abs(arr).max())
+    error = float(np.spacing(dtype.type(largest))) / 2
+    extent = float((arr.max(axis=0) - arr.min(axis=0)).max())
+    if error > ROUNDING_WARN_FRACTION * extent:
+        warn_caller(
+            f"{name} is {dtype.name}: at coordinates up to {largest:,.6g} its "
+            f"values are rounded by up to {error:.3g} (the points span "
+            f"{extent:,.6g}); pass float64 coordinates, or centre them before "
+            f"converting to {dtype.name}"
+        )
 
 
 def as_triangles(

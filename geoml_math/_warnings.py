@@ -8,7 +8,16 @@ silence, log or escalate the library's own warnings by category (a
 
 from __future__ import annotations
 
-__all__ = ["GeomlWarning"]
+import sys
+import warnings
+from pathlib import Path
+
+__all__ = ["GeomlWarning", "warn_caller"]
+
+_HERE = Path(__file__).resolve().parent
+# An installed wheel holds the adapters inside the package; an editable
+# install of the source tree maps them from the sibling ``adapters`` folder.
+_LIBRARY = (str(_HERE) + "/", str(_HERE.parent / "adapters") + "/")
 
 
 class GeomlWarning(UserWarning):
@@ -24,3 +33,23 @@ class GeomlWarning(UserWarning):
     >>> with warnings.catch_warnings():
     ...     warnings.simplefilter("error", GeomlWarning)  # escalate them all
     """
+
+
+def warn_caller(message: str) -> None:
+    """Warn with a :class:`GeomlWarning` attributed to the caller's own line.
+
+    The first frame outside the package (``geoml_math`` and its adapters) is
+    the one the warning names, however deep in the library it was raised.
+    """
+    level, frame = 2, sys._getframe(1)
+    while frame is not None and _inside(frame.f_code.co_filename):
+        level, frame = level + 1, frame.f_back
+    warnings.warn(message, GeomlWarning, stacklevel=level)
+
+
+def _inside(filename: str) -> bool:
+    try:
+        path = str(Path(filename).resolve())
+    except (OSError, ValueError):
+        return False
+    return path.startswith(_LIBRARY)

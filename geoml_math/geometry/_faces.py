@@ -18,6 +18,7 @@ from geoml_math._triangles import (
     triangle_cross,
     volume_determinants,
 )
+from geoml_math._typing import ArrayLike, MeshLike
 from geoml_math._validation import (
     as_float,
     as_mesh,
@@ -25,6 +26,7 @@ from geoml_math._validation import (
     check_representable,
     check_spread,
 )
+from geoml_math.adapters._convert import mesh_pair
 
 __all__ = [
     "fan_triangulation",
@@ -356,17 +358,18 @@ def _rescaled_units(v: np.ndarray) -> np.ndarray:
     return out
 
 
-def area(points, triangles):
+def area(points: ArrayLike | MeshLike, triangles: ArrayLike | None = None) -> float:
     """The surface area of a triangulation.
 
     Meaningful whether or not the surface closes, unlike its volume.
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
 
     Returns
     -------
@@ -549,7 +552,7 @@ def _measure(points, triangles, power: int, what: str, kernel) -> float:
     """``kernel(points, triangles)``, a sum over the triangles growing with
     the points' spread to ``power``, in ``_in_frame``'s units and checked:
     0.0 with no triangles."""
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     if tri.shape[0] == 0:
         return 0.0
     frame, scale, corners = _in_frame(pts, tri)
