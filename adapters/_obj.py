@@ -170,8 +170,8 @@ def _face_skeleton(text: bytes, n_faces: int):
     if form == b"//":
         doubled = text.count(b"//")
         per_corner = 2 if doubled == corners else 3 if doubled == 0 else None
-        if per_corner is None:
-            return None
+    if per_corner is None:
+        return None
     numbers = parse_numbers(text.translate(_FACE_NUMBERS), per_corner * corners, INDEX)
     if numbers is None:
         return None

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -131,8 +132,9 @@ def read_ply(path: Path) -> tuple[np.ndarray, np.ndarray]:
     vertex = next((e for e in elements if e.name == "vertex"), None)
     if vertex is None:
         raise ValueError(f"{path}: could not be read as PLY (no vertex element)")
-    xyz = [vertex.find([c]) for c in "xyz"]
-    if any(p is None or p[1] is not None for p in xyz):
+    found = [vertex.find([c]) for c in "xyz"]
+    xyz = [p for p in found if p is not None and p[1] is None]
+    if len(xyz) < 3:
         raise ValueError(
             f"{path}: could not be read as PLY (the vertex element needs "
             "scalar x, y and z properties)"
@@ -164,6 +166,7 @@ def read_ply(path: Path) -> tuple[np.ndarray, np.ndarray]:
     if face is None or face.count == 0:
         return points, np.zeros((0, 3), dtype=INDEX)
     values, pos, lengths = rows[elements.index(face)]
+    assert corner_prop is not None  # checked with the header
     name, count_type, item_type = corner_prop
     counts = lengths[name]
     corners = values.items(pos[name], counts, count_type, item_type)
@@ -216,7 +219,7 @@ class _PlyData:
         row.  Returns ``(pos, lengths, end)``."""
         n = element.count
         props = element.props
-        pos: dict[str, np.ndarray] = {}
+        pos: dict[str, np.ndarray | _Strided] = {}
         lengths: dict[str, np.ndarray] = {}
         if n == 0:
             for name, count_type, _ in props:
@@ -357,7 +360,9 @@ class _BinaryValues:
     def count_reader(self, limit: int, element: _Element):
         owner = self.owner
         data = owner.data
-        order = "big" if owner.fmt == "binary_big_endian" else "little"
+        order: Literal["big", "little"] = (
+            "big" if owner.fmt == "binary_big_endian" else "little"
+        )
 
         def one(cursor: int, count_type: np.dtype, row: int) -> int:
             size = count_type.itemsize

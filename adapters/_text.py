@@ -116,9 +116,9 @@ def bad_token(text: bytes) -> tuple[int, str]:
     for match in re.finditer(rb"\S+", text):
         if not _NUMBER.fullmatch(match.group()):
             return match.start(), match.group().decode("ascii", "replace")
-    match = re.search(rb"\S+", text)
+    first = re.search(rb"\S+", text)
     return (
-        (match.start(), match.group().decode("ascii", "replace")) if match else (0, "")
+        (first.start(), first.group().decode("ascii", "replace")) if first else (0, "")
     )
 
 

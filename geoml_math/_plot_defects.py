@@ -198,12 +198,13 @@ def _draw_defects(ax, drawn: dict, linewidth: float) -> None:
 
 def _legend(fig, counts: dict, found, linewidth: float) -> None:
     """Each kind with its count, then the first pieces with theirs."""
+    from matplotlib.artist import Artist
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     from geoml_math.validate import counted
 
-    handles = [
+    handles: list[Artist] = [
         Line2D(
             [], [], color=DEFECT_COLOURS[k], lw=linewidth, label=counted(counts[k], k)
         )

@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 import warnings
 from pathlib import Path
+from types import FrameType
 
 __all__ = ["GeomlWarning", "warn_caller"]
 
@@ -41,7 +42,8 @@ def warn_caller(message: str) -> None:
     The first frame outside the package (``geoml_math`` and its adapters) is
     the one the warning names, however deep in the library it was raised.
     """
-    level, frame = 2, sys._getframe(1)
+    level = 2
+    frame: FrameType | None = sys._getframe(1)
     while frame is not None and _inside(frame.f_code.co_filename):
         level, frame = level + 1, frame.f_back
     warnings.warn(message, GeomlWarning, stacklevel=level)

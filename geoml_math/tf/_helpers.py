@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import logging
 import sys
+from types import FrameType
 
 import numpy as np
 import tensorflow as tf
@@ -24,7 +25,7 @@ def _traced_function_module(record_frame_limit: int = 40) -> str | None:
     looks up the caller's frame (``called_with_tracing(..., function_name,
     ...)``) that is logging it, which holds the function object itself.
     """
-    frame = sys._getframe(1)
+    frame: FrameType | None = sys._getframe(1)
     for _ in range(record_frame_limit):
         if frame is None:
             return None

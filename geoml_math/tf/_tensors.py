@@ -62,6 +62,7 @@ def as_float64(x, name: str, *, cast: bool = False) -> tf.Tensor:
         return _tensor_as_float64(x, name, cast)
     if isinstance(x, (str, bytes)) or x is None:
         raise TypeError(f"{name} must be array-like, got {type(x).__name__}")
+    arr: np.ndarray | None
     try:
         arr = np.asarray(x)
     except (ValueError, TypeError) as exc:
@@ -70,6 +71,7 @@ def as_float64(x, name: str, *, cast: bool = False) -> tf.Tensor:
         arr = None
     if cast and (arr is None or arr.dtype == object):
         return _converted_by_tensorflow(x, name)
+    assert arr is not None  # read, since a failed read raised or converted
     if arr.dtype.kind not in ("fiu" if cast else "fiub"):
         note = " (float64; float32 and integers are cast)" if cast else ""
         raise TypeError(f"{name} must hold real numbers{note}, got dtype {arr.dtype}")

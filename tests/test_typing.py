@@ -1,0 +1,165 @@
+"""mypy over the package, as installed: geoml_math/ and adapters/ together.
+
+The source tree maps ``adapters/`` to ``geoml_math.adapters`` (pyproject's
+``package-dir``); the editable install does it with an import hook mypy never
+runs, and mypy has no package-dir option of its own.  So the check runs on a
+tree of symbolic links laid out as the installed package (``geoml_math/*``
+beside ``geoml_math/adapters -> adapters/``), with pyproject's ``[tool.mypy]``
+section, and each error is read back to the source file it is in.  The tree
+and mypy's cache sit at one path per checkout under the temporary directory,
+so a second run only re-checks what changed (the cache names its files by
+the path it saw them at).
+
+Each file is a test of its own: a file with errors fails by name.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("mypy")
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE, ADAPTERS = ROOT / "geoml_math", ROOT / "adapters"
+ERROR = re.compile(r"^(?P<path>[^:\n]+\.py):(?P<line>\d+): error: (?P<message>.*)$")
+SUMMARY = re.compile(r"^(Success: no issues found|Found \d+ errors? in \d+ files?) ")
+
+# Files whose errors another helper is fixing in this round (issue 19); strict,
+# so a file that has become clean says so and leaves this list.
+_FIXING = "mypy errors in a file another helper owns, fixed in this round"
+OTHERS = dict.fromkeys(
+    [
+        "adapters/_dxf.py",
+        "adapters/_dxf_blocks.py",
+        "adapters/_dxf_entities.py",
+        "adapters/_dxf_fast.py",
+        "adapters/_dxf_raw.py",
+        "adapters/_dxf_tags.py",
+        "geoml_math/_cli_progress.py",
+        "geoml_math/_report.py",
+        "geoml_math/geometry/_edges.py",
+        "geoml_math/geometry/_weld_bins.py",
+        "geoml_math/rbf/_tf_system.py",
+        "geoml_math/validate.py",
+    ],
+    _FIXING,
+)
+
+
+def _sources() -> list[str]:
+    found = [*PACKAGE.rglob("*.py"), *ADAPTERS.rglob("*.py")]
+    return sorted(
+        str(p.relative_to(ROOT)) for p in found if "__pycache__" not in p.parts
+    )
+
+
+def _link(link: Path, target: Path) -> None:
+    """``link -> target``, replacing a stale link; safe against a second run."""
+    if link.is_symlink() and os.readlink(link) == str(target):
+        return
+    if link.is_symlink() or link.exists():
+        link.unlink()
+    try:
+        link.symlink_to(target)
+    except FileExistsError:  # made by a concurrent run meanwhile
+        pass
+
+
+def _installed_layout() -> Path:
+    """The link tree ``<base>/tree/geoml_math`` laid out as the installed package."""
+    key = hashlib.sha1(str(ROOT).encode()).hexdigest()[:12]
+    base = Path(tempfile.gettempdir()) / f"geoml-math-mypy-{os.getuid()}-{key}"
+    package = base / "tree" / "geoml_math"
+    package.mkdir(parents=True, exist_ok=True)
+    wanted = {p.name: p for p in PACKAGE.iterdir() if p.name != "__pycache__"}
+    wanted["adapters"] = ADAPTERS
+    for entry in package.iterdir():
+        if entry.name not in wanted:
+            entry.unlink()
+    for name, target in wanted.items():
+        _link(package / name, target)
+    return base
+
+
+def _source_of(path: str, package: Path) -> str:
+    """The source file (relative to the checkout) that mypy saw at ``path``."""
+    rel = Path(path).relative_to(package)
+    if rel.parts[0] == "adapters":
+        return str(Path("adapters", *rel.parts[1:]))
+    return str(Path("geoml_math", rel))
+
+
+@pytest.fixture(scope="module")
+def mypy_errors() -> dict[str, list[str]]:
+    base = _installed_layout()
+    package = base / "tree" / "geoml_math"
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mypy",
+            "--config-file",
+            str(ROOT / "pyproject.toml"),
+            "--cache-dir",
+            str(base / "cache"),
+            "--no-pretty",
+            "--no-color-output",
+            str(package),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=900,
+    )
+    lines = run.stdout.splitlines()
+    # 0 clean, 1 errors found; anything else (2) is mypy failing to run.
+    assert run.returncode in (0, 1), run.stdout + run.stderr
+    assert lines and SUMMARY.match(lines[-1]), run.stdout + run.stderr
+    errors: dict[str, list[str]] = {}
+    for line in lines:
+        if m := ERROR.match(line):
+            source = _source_of(m["path"], package)
+            errors.setdefault(source, []).append(
+                f"{source}:{m['line']}: {m['message']}"
+            )
+    unknown = set(errors) - set(_sources())
+    assert not unknown, f"errors reported outside the sources: {sorted(unknown)}"
+    return errors
+
+
+def _params() -> list:
+    return [
+        pytest.param(
+            s,
+            marks=pytest.mark.xfail(strict=True, reason=OTHERS[s])
+            if s in OTHERS
+            else (),
+        )
+        for s in _sources()
+    ]
+
+
+@pytest.mark.parametrize("source", _params())
+def test_mypy_finds_no_error(source, mypy_errors):
+    assert source not in mypy_errors, "\n".join(mypy_errors[source])
+
+
+def test_every_source_is_checked_under_its_installed_name():
+    """The link tree holds every source file where the wheel installs it."""
+    package = _installed_layout() / "tree" / "geoml_math"
+    seen = {
+        _source_of(os.path.join(folder, name), package)
+        for folder, _, names in os.walk(package, followlinks=True)
+        for name in names
+        if name.endswith(".py") and "__pycache__" not in folder
+    }
+    assert seen == set(_sources())
+    assert (package / "adapters" / "_convert.py").resolve() == ADAPTERS / "_convert.py"
