@@ -21,7 +21,9 @@ __all__ = [
     "MAX_JOBS",
     "MAX_INSERT_DEPTH_LIMIT",
     "MAX_INSERTED_LIMIT",
+    "MAX_CROSSING_PAIRS_LIMIT",
     "build_parser",
+    "crossing_budget",
     "insert_limits",
     "sliver_thresholds",
 ]
@@ -44,7 +46,8 @@ last of --precision decimals are one vertex):
   edges on 3 faces,    non-manifold edges by the number of triangles on them
   touching edges (4),  (4: two pieces touching along a line)
   edges on 5+ faces
-  self-intersections   pairs of triangles that cross (exact predicates)
+  self-intersections   pairs of triangles that cross (exact predicates); the
+                       search stops past --max-crossing-pairs ("at least N")
   components           pieces connected through shared vertices, each with
                        its volume, or why it has none
   closed               no open edge anywhere (a body; else a sheet)
@@ -183,6 +186,12 @@ MAX_INSERT_DEPTH_LIMIT = 100
 MAX_INSERTED_LIMIT = 100_000_000
 
 
+#: The largest ``--max-crossing-pairs`` and ``--list-crossing-pairs``: each
+#: pair found is 16 bytes, sorted with as much again (about 1.6 GB at this
+#: bound, and a minute of search); the JSON lists a pair in some 40 bytes.
+MAX_CROSSING_PAIRS_LIMIT = 50_000_000
+
+
 #: Most points ``compare --samples`` draws on each surface (about 40 bytes
 #: each, twice: a few hundred MB at this bound).
 MAX_SAMPLES = 10_000_000
@@ -270,6 +279,30 @@ def _add_reading(p) -> None:
     )
 
 
+def _add_crossing_budget(p) -> None:
+    """The crossing search's budgets (validate's)."""
+    from geoml_math.validate import LISTED_CROSSING_PAIRS, MAX_CROSSING_PAIRS
+
+    top = MAX_CROSSING_PAIRS_LIMIT
+    p.add_argument(
+        "--max-crossing-pairs",
+        type=_whole("--max-crossing-pairs", 0, top),
+        default=MAX_CROSSING_PAIRS,
+        metavar="N",
+        help=f"stop looking for crossing triangles once more than N pairs are "
+        f"found (default {MAX_CROSSING_PAIRS:,}; the count is then 'at least', "
+        f"and no piece gets a volume unchecked; at most {top:,})",
+    )
+    p.add_argument(
+        "--list-crossing-pairs",
+        type=_whole("--list-crossing-pairs", 0, top),
+        default=LISTED_CROSSING_PAIRS,
+        metavar="N",
+        help=f"--json lists the first N crossing pairs (default "
+        f"{LISTED_CROSSING_PAIRS:,}; self_intersections counts them all)",
+    )
+
+
 def _add_slivers(p) -> None:
     """What a sliver face is: the thresholds of geometry.sliver_faces."""
     p.add_argument(
@@ -302,6 +335,14 @@ def insert_limits(args) -> dict:
     return {
         "max_insert_depth": args.max_insert_depth,
         "max_inserted": args.max_inserted,
+    }
+
+
+def crossing_budget(args) -> dict:
+    """The keyword arguments of validate's crossing budgets from ``args``."""
+    return {
+        "max_crossing_pairs": args.max_crossing_pairs,
+        "listed_crossing_pairs": args.list_crossing_pairs,
     }
 
 
@@ -362,6 +403,7 @@ def _add_check(sub) -> None:
         help="do not look for crossing triangles (faster on big files; a "
         "volume is then given without that check)",
     )
+    _add_crossing_budget(check)
     _add_slivers(check)
     _add_reading(check)
     _add_common(check)

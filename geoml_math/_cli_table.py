@@ -53,6 +53,8 @@ def check_table(entry: dict) -> str:
         for name, item in layers.items():
             q = item["report"]
             v, cross = q["edge_valence"], q["self_intersections"]
+            if cross is not None and q.get("crossing_search_complete") is False:
+                cross = f"{cross}+"  # at least
             lines.append(
                 f"    {name:<{width}}  {q['triangles']:>9}  {q['open_edges']:>6}  "
                 f"{q['reversed_edges']:>8}  {q['degenerate_faces']:>5}  "
@@ -71,6 +73,7 @@ NO_VOLUME_WORDS = {
     "non_manifold": "non-manifold",
     "inconsistent_winding": "inconsistently wound",
     "self_intersecting": "self-intersecting",
+    "crossing_search_stopped": "crossing search stopped before it",
     "no_triangles": "no triangles",
 }
 
@@ -158,8 +161,9 @@ def _defect_rows(r: dict) -> list[tuple[str, ...]]:
         ("triangles", str(r["triangles"])),
         *(
             (name, "not looked for" if n is None else str(n), note if n else "")
-            for name, n, note in counts
+            for name, n, note in counts[:-1]
         ),
+        _crossing_row(r),
         (
             "components",
             str(comps),
@@ -168,6 +172,22 @@ def _defect_rows(r: dict) -> list[tuple[str, ...]]:
             else "",
         ),
     ]
+
+
+def _crossing_row(r: dict) -> tuple[str, str, str]:
+    """(name, value, note) of the crossing pairs: their count, "at least"
+    when the search stopped at its budget."""
+    n = r["self_intersections"]
+    if n is None:
+        return ("self-intersections", "not looked for", "")
+    if r.get("crossing_search_complete") is False:
+        return (
+            "self-intersections",
+            f"at least {n}",
+            "pairs of triangles that cross; the search stopped there "
+            "(--max-crossing-pairs)",
+        )
+    return ("self-intersections", str(n), "pairs of triangles that cross" if n else "")
 
 
 def _shape_rows(r: dict) -> list[tuple[str, ...]]:

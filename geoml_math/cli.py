@@ -39,6 +39,7 @@ import numpy as np
 from geoml_math._cli_parser import (  # noqa: F401 (PRECISION_RANGE: cli's name)
     PRECISION_RANGE,
     build_parser,
+    crossing_budget,
     insert_limits,
     sliver_thresholds,
 )
@@ -103,7 +104,12 @@ def _check_one(path, args, progress) -> dict:
         **sliver_thresholds(args),
     }
     found = validate_file(
-        path, layers=args.layer, progress=progress, **options, **insert_limits(args)
+        path,
+        layers=args.layer,
+        progress=progress,
+        **options,
+        **crossing_budget(args),
+        **insert_limits(args),
     )
     entry = {
         "file": found.file,

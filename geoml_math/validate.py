@@ -25,15 +25,18 @@ fill them; the arrays behind them live in ``geometry/_defects.py`` and
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from geoml_math._loading import layer_arrays, load_surface
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
 from geoml_math._triangles import used_vertices
-from geoml_math._validation import as_mesh
+from geoml_math._validation import as_int, as_mesh
 from geoml_math.adapters._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED
 from geoml_math.geometry import bounding_box, single_valued
 from geoml_math.geometry._defects import (
@@ -60,6 +63,8 @@ __all__ = [
     "SCHEMA_VERSION",
     "DEFECT_CODES",
     "NO_VOLUME_REASONS",
+    "MAX_CROSSING_PAIRS",
+    "LISTED_CROSSING_PAIRS",
     "Defect",
     "ComponentReport",
     "SurfaceReport",
@@ -98,6 +103,18 @@ DEFECT_CODES = {
     ),
 }
 
+#: The search for crossing triangles stops once it has found more pairs than
+#: this (:func:`validate`'s ``max_crossing_pairs``): about a second on this
+#: library's test machine, where 8,000 copies of one triangle, which cross
+#: in 32 million pairs, would take a minute to search through and more to
+#: list.  The count is then reported as a lower bound ("at least").
+MAX_CROSSING_PAIRS = 100_000
+
+#: The crossing pairs a report keeps and its JSON lists, the first in
+#: ``(i, j)`` order (:func:`validate`'s ``listed_crossing_pairs``); the
+#: count of them all is kept beside.
+LISTED_CROSSING_PAIRS = 1_000
+
 #: (one, many) of every count :func:`counted` phrases: the defects and
 #: the twinned faces (the triangles of the twinned face groups).
 LABELS = {**DEFECT_CODES, "twinned_faces": ("twinned face", "twinned faces")}
@@ -109,18 +126,24 @@ NO_VOLUME_REASONS = {
     "inconsistent_winding": "its triangles are not wound consistently",
     "self_intersecting": "a triangle of it crosses another (of it, or of "
     "another component)",
+    "crossing_search_stopped": "the search for crossing triangles stopped at "
+    "its budget (max_crossing_pairs) before finding one in it, so it may "
+    "still have some",
 }
 
 
-def counted(count: int, code: str) -> str:
-    """``count`` things of kind ``code`` (of :data:`LABELS`), as a phrase.
+def counted(count: int, code: str, *, at_least: bool = False) -> str:
+    """``count`` things of kind ``code`` (of :data:`LABELS`), as a phrase;
+    ``at_least``: the count is a lower bound.
 
     Examples
     --------
     >>> counted(1, "open_edges"), counted(3, "open_edges")
     ('1 open edge', '3 open edges')
+    >>> counted(100001, "self_intersections", at_least=True)
+    'at least 100001 pairs of crossing triangles'
     """
-    return f"{count} {LABELS[code][count != 1]}"
+    return f"{'at least ' * at_least}{count} {LABELS[code][count != 1]}"
 
 
 class Defect(NamedTuple):
@@ -146,7 +169,8 @@ class ComponentReport:
     manifold: bool
     #: No edge walked twice the same way.
     consistently_wound: bool
-    #: A triangle of it crosses another; None when not looked for.
+    #: A triangle of it crosses another; None when not looked for, or when
+    #: the search stopped at its budget before finding one in it.
     self_intersecting: bool | None
     #: Its area, in square coordinate units.
     area: float
@@ -162,7 +186,7 @@ class ComponentReport:
         """True when it has a volume and faces outward, None without one."""
         return None if self.volume is None else self.signed_volume > 0
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         """The component as JSON-ready plain values."""
         return {
             "index": self.index,
@@ -198,21 +222,32 @@ class SurfaceReport:
     #: (k,) int64: the sliver faces (:func:`geoml_math.geometry.sliver_faces`:
     #: three distinct welded corners, and collinear, flat, sharp or short),
     #: ascending.
-    sliver_faces: np.ndarray = field(repr=False)
-    #: (k, 2) int64: the pairs of triangles that cross
-    #: (:func:`geoml_math.geometry.crossing_pairs`), ``i < j``, sorted; None
-    #: when not looked for (``intersections=False``).
-    crossing_pairs: np.ndarray | None = field(repr=False)
+    sliver_faces: NDArray[np.int64] = field(repr=False)
+    #: (k, 2) int64: pairs of triangles that cross
+    #: (:func:`geoml_math.geometry.crossing_pairs`), ``i < j``, sorted: the
+    #: first ``listed_crossing_pairs`` (:data:`LISTED_CROSSING_PAIRS`) of
+    #: those found, all of them when there are no more (compare
+    #: :attr:`self_intersections`); None when not looked for
+    #: (``intersections=False``).  When the search stopped at its budget,
+    #: the first of those found, not necessarily the lowest numbered.
+    crossing_pairs: NDArray[np.int64] | None = field(repr=False)
+    #: The number of crossing pairs found, None when not looked for; a lower
+    #: bound when :attr:`crossing_search_complete` is False.
+    self_intersections: int | None
+    #: True: every crossing pair was found; False: the search stopped at
+    #: its budget (``max_crossing_pairs``), so there are at least
+    #: :attr:`self_intersections`; None when not looked for.
+    crossing_search_complete: bool | None
     #: Non-manifold edges by the number of triangles on them:
     #: ``{"3": ..., "4": ..., "5+": ...}`` (on four: two pieces touching).
-    edge_valence: dict = field(repr=False)
+    edge_valence: dict[str, int] = field(repr=False)
     #: One entry per component.
     components: tuple[ComponentReport, ...] = field(repr=False)
     single_valued: bool = False  #: One height over each (x, y).
     area: float = 0.0  #: Total area.
     #: (2, 3) float64 lowest and highest corner of the used vertices, or
     #: None without triangles.
-    box: np.ndarray | None = field(default=None, repr=False)
+    box: NDArray[np.float64] | None = field(default=None, repr=False)
     diagonal: float = 0.0  #: Length of the box's diagonal.
 
     @property
@@ -248,12 +283,6 @@ class SurfaceReport:
         return tuple(r for r in NO_VOLUME_REASONS if r in found)
 
     @property
-    def self_intersections(self) -> int | None:
-        """The number of crossing pairs, None when not looked for."""
-        pairs = self.crossing_pairs
-        return None if pairs is None else int(pairs.shape[0])
-
-    @property
     def inward_components(self) -> int:
         """Components with a volume whose triangles face inward."""
         return sum(c.outward is False for c in self.components)
@@ -277,12 +306,17 @@ class SurfaceReport:
             "self_intersections": self.self_intersections or 0,
             "inward_components": self.inward_components,
         }
-        found = [Defect(k, n, counted(n, k)) for k, n in counts.items() if n]
+        at_least = {"self_intersections": self.crossing_search_complete is False}
+        found = [
+            Defect(k, n, counted(n, k, at_least=at_least.get(k, False)))
+            for k, n in counts.items()
+            if n
+        ]
         if self.triangles == 0:
             found.insert(0, Defect("no_triangles", 1, "no triangles"))
         return tuple(found)
 
-    def to_json(self) -> dict:
+    def to_json(self) -> dict[str, Any]:
         """The report as JSON-ready plain values: the ``report`` of one file
         (or layer) in the schema of :data:`SCHEMA_VERSION`."""
         box = self.box
@@ -300,6 +334,7 @@ class SurfaceReport:
             "edge_valence": dict(self.edge_valence),
             "touching_edges": self.touching_edges,
             "self_intersections": self.self_intersections,
+            "crossing_search_complete": self.crossing_search_complete,
             "crossing_pairs": (
                 None if self.crossing_pairs is None else self.crossing_pairs.tolist()
             ),
@@ -321,10 +356,19 @@ class SurfaceReport:
         }
 
 
-def component_reports(found: PieceMeasures, looked: bool, start=0, stop=None):
+def component_reports(
+    found: PieceMeasures,
+    looked: bool,
+    start: int = 0,
+    stop: int | None = None,
+    *,
+    complete: bool = True,
+) -> tuple[ComponentReport, ...]:
     """The :class:`ComponentReport` of each piece measured (of pieces
     ``start`` to ``stop``, numbered from 0); ``looked``: whether crossings
-    were looked for."""
+    were looked for; ``complete``: whether that search was (else a piece
+    where none was found may still have some: no volume, and
+    ``self_intersecting`` None)."""
     part = slice(start, found.sizes.size if stop is None else stop)
     flags = zip(*(f[part].tolist() for f in found[:4]))
     out = []
@@ -333,6 +377,9 @@ def component_reports(found: PieceMeasures, looked: bool, start=0, stop=None):
             found.signed_volume[part].tolist())
     ):  # fmt: skip
         reasons = tuple(r for r, bad in zip(NO_VOLUME_REASONS, flag) if bad)
+        unknown = looked and not complete and not flag[3]
+        if unknown:
+            reasons += ("crossing_search_stopped",)
         vol = None if reasons else signed
         out.append(
             ComponentReport(
@@ -341,7 +388,7 @@ def component_reports(found: PieceMeasures, looked: bool, start=0, stop=None):
                 closed=not flag[0],
                 manifold=not flag[1],
                 consistently_wound=not flag[2],
-                self_intersecting=flag[3] if looked else None,
+                self_intersecting=flag[3] if looked and not unknown else None,
                 area=area,
                 volume=None if vol is None else abs(vol),
                 signed_volume=vol,
@@ -364,16 +411,66 @@ def _phases(progress):
     return lambda p: progress(p or PHASES[-1], n if p is None else PHASES.index(p), n)
 
 
+#: ``progress(stage, done, total)``: what :func:`validate` and
+#: :func:`validate_file` report their progress to.
+Progress = Callable[[str, int, int], object]
+
+
+def check_crossing_budget(
+    max_crossing_pairs: int | None, listed_crossing_pairs: int | None
+) -> tuple[int | None, int | None]:
+    """The two budgets of the crossing search, checked: whole numbers >= 0,
+    or None (no bound)."""
+    return tuple(
+        None if value is None else as_int(value, name, minimum=0)
+        for value, name in (
+            (max_crossing_pairs, "max_crossing_pairs"),
+            (listed_crossing_pairs, "listed_crossing_pairs"),
+        )
+    )
+
+
+class Crossings(NamedTuple):
+    """What the crossing search found, as a report keeps it."""
+
+    #: (k, 2) int64: every pair found (what marks the components).
+    found: NDArray[np.int64]
+    #: The search ran to its end.
+    complete: bool
+    #: The first ``listed_crossing_pairs`` of ``found``.
+    listed: NDArray[np.int64]
+
+
+def crossings_of(
+    found: NDArray[np.int64], complete: bool, listed_crossing_pairs: int | None
+) -> Crossings:
+    """:class:`Crossings` of the sorted pairs ``found`` (``complete``: the
+    search ran to its end), with the first ``listed_crossing_pairs`` kept."""
+    n = listed_crossing_pairs
+    listed = found if n is None or found.shape[0] <= n else found[:n].copy()
+    return Crossings(found, complete, listed)
+
+
+def _crossings(pts, tri, precision, max_pairs, listed) -> Crossings:
+    """:func:`crossing_pairs` under its budget: complete unless more than
+    ``max_pairs`` were found (then the search may have stopped)."""
+    found = crossing_pairs(pts, tri, precision=precision, max_pairs=max_pairs)
+    complete = max_pairs is None or found.shape[0] <= max_pairs
+    return crossings_of(found, complete, listed)
+
+
 def validate(
-    points,
-    triangles,
+    points: ArrayLike,
+    triangles: ArrayLike,
     *,
-    precision=DEFAULT_PRECISION,
-    area_ratio=AREA_RATIO,
-    min_angle=MIN_ANGLE,
-    min_edge=None,
-    intersections=True,
-    progress=None,
+    precision: int = DEFAULT_PRECISION,
+    area_ratio: float = AREA_RATIO,
+    min_angle: float = MIN_ANGLE,
+    min_edge: float | None = None,
+    intersections: bool = True,
+    max_crossing_pairs: int | None = MAX_CROSSING_PAIRS,
+    listed_crossing_pairs: int | None = LISTED_CROSSING_PAIRS,
+    progress: Progress | None = None,
 ) -> SurfaceReport:
     """Validate a triangulated surface: its defects, components and volume.
 
@@ -396,6 +493,16 @@ def validate(
         exact predicates on centred coordinates; about a second per million
         triangles).  Without, ``crossing_pairs`` is None and a volume is
         given without that check.
+    max_crossing_pairs : int or None, default :data:`MAX_CROSSING_PAIRS`
+        The search's budget: it stops once more than this many crossing
+        pairs are found (None: no bound).  The report then says
+        ``crossing_search_complete=False``, its ``self_intersections`` is a
+        lower bound, and a component in which none was found has no volume
+        (``"crossing_search_stopped"``): it may still have some.
+    listed_crossing_pairs : int or None, default :data:`LISTED_CROSSING_PAIRS`
+        The crossing pairs kept in the report (and listed in its JSON): the
+        first, in ``(i, j)`` order (None: all found).
+        ``self_intersections`` counts them all.
     progress : callable, optional
         Called as ``progress(phase, done, total)`` as each phase of
         :data:`PHASES` begins (``done`` phases finished of ``total``), and
@@ -410,7 +517,9 @@ def validate(
     Raises
     ------
     ValueError
-        If the mesh or ``precision`` is invalid.
+        If the mesh, ``precision``, a sliver threshold or a budget is invalid.
+    TypeError
+        If a budget is not a whole number (or None).
 
     Notes
     -----
@@ -436,6 +545,7 @@ def validate(
     pts, tri = as_mesh(points, triangles)
     precision = check_precision(precision)
     thresholds = check_sliver_thresholds(area_ratio, min_angle, min_edge, precision)
+    budget = check_crossing_budget(max_crossing_pairs, listed_crossing_pairs)
     step = _phases(progress)
     found = defect_locations(pts, tri, precision, progress=step)
     m = tri.shape[0]
@@ -447,16 +557,17 @@ def validate(
     step("slivers")
     slivers = measure_slivers(pts, tri, found.representatives, *thresholds[:3])
     step("intersections")
-    pairs = crossing_pairs(pts, tri, precision=precision) if intersections else None
+    cross = _crossings(pts, tri, precision, *budget) if intersections else None
     step("components")
     comps = ()
     if m:
         comps = component_reports(
             piece_measures(
-                found.vertices, found.welded, found.labels, found.pieces, pairs,
-                found.edges,
+                found.vertices, found.welded, found.labels, found.pieces,
+                None if cross is None else cross.found, found.edges,
             ),
-            pairs is not None,
+            cross is not None,
+            complete=cross is None or cross.complete,
         )  # fmt: skip
     report = SurfaceReport(
         vertices=int(pts.shape[0]),
@@ -468,7 +579,7 @@ def validate(
         twinned_face_groups=found.twin_groups,
         twinned_faces=int(found.twinned.sum()),
         sliver_faces=np.flatnonzero(slivers.sliver).astype(INDEX, copy=False),
-        crossing_pairs=pairs,
+        **_crossing_fields(cross),
         edge_valence=found.valence.counts(),
         components=comps,
         single_valued=bool(single_valued(pts, tri)),
@@ -478,6 +589,20 @@ def validate(
     )
     step(None)
     return report
+
+
+def _crossing_fields(cross: Crossings | None) -> dict[str, Any]:
+    """The :class:`SurfaceReport` fields of a crossing search (None: not
+    looked for)."""
+    if cross is None:
+        return dict.fromkeys(
+            ("crossing_pairs", "self_intersections", "crossing_search_complete")
+        )
+    return {
+        "crossing_pairs": cross.listed,
+        "self_intersections": int(cross.found.shape[0]),
+        "crossing_search_complete": cross.complete,
+    }
 
 
 @dataclass(frozen=True, eq=False)
@@ -490,7 +615,7 @@ class FileReport:
     format: str
     #: DXF: ``{type: {"entities": e, "faces": f}}`` per entity type read, in
     #: file order; None for other formats.
-    entities: dict | None
+    entities: dict[str, dict[str, int]] | None
     #: The whole file's surface.
     report: SurfaceReport
     #: DXF: layer name -> the report of that layer alone (its triangles and
@@ -500,17 +625,19 @@ class FileReport:
 
 
 def validate_file(
-    path,
+    path: str | os.PathLike[str],
     *,
-    layers=None,
-    precision=DEFAULT_PRECISION,
-    intersections=True,
-    area_ratio=AREA_RATIO,
-    min_angle=MIN_ANGLE,
-    min_edge=None,
-    max_insert_depth=MAX_INSERT_DEPTH,
-    max_inserted=MAX_INSERTED,
-    progress=None,
+    layers: str | Sequence[str] | None = None,
+    precision: int = DEFAULT_PRECISION,
+    intersections: bool = True,
+    area_ratio: float = AREA_RATIO,
+    min_angle: float = MIN_ANGLE,
+    min_edge: float | None = None,
+    max_crossing_pairs: int | None = MAX_CROSSING_PAIRS,
+    listed_crossing_pairs: int | None = LISTED_CROSSING_PAIRS,
+    max_insert_depth: int = MAX_INSERT_DEPTH,
+    max_inserted: int = MAX_INSERTED,
+    progress: Progress | None = None,
 ) -> FileReport:
     """Read a surface file and validate it, and each of its layers.
 
@@ -526,6 +653,8 @@ def validate_file(
         DXF only: validate only these layers (matched ignoring case).
     precision, intersections, area_ratio, min_angle, min_edge
         As for :func:`validate`.
+    max_crossing_pairs, listed_crossing_pairs : int or None
+        As for :func:`validate`, for the file and for each layer.
     max_insert_depth, max_inserted : int
         DXF only: the bounds on INSERTs of
         :func:`geoml_math.adapters.read_dxf` (a deeper chain, or more
@@ -565,12 +694,15 @@ def validate_file(
     area_ratio, min_angle, min_edge, precision = check_sliver_thresholds(
         area_ratio, min_angle, min_edge, check_precision(precision)
     )
+    max_pairs, listed = check_crossing_budget(max_crossing_pairs, listed_crossing_pairs)
     options = {
         "precision": precision,
         "intersections": bool(intersections),
         "area_ratio": area_ratio,
         "min_angle": min_angle,
         "min_edge": min_edge,
+        "max_crossing_pairs": max_pairs,
+        "listed_crossing_pairs": listed,
     }
     loaded = load_surface(
         path,
@@ -610,7 +742,14 @@ def _one_layer_on_every_point(loaded) -> bool:
 
 
 def layer_reports(
-    points, triangles, layers, *, progress=None, **options
+    points: ArrayLike,
+    triangles: ArrayLike,
+    layers: ArrayLike,
+    *,
+    progress: Progress | None = None,
+    max_crossing_pairs: int | None = MAX_CROSSING_PAIRS,
+    listed_crossing_pairs: int | None = LISTED_CROSSING_PAIRS,
+    **options: Any,
 ) -> dict[str, SurfaceReport]:
     """A :class:`SurfaceReport` per layer of a surface, each :func:`validate`
     of the layer alone (its triangles and the points they use).
@@ -618,26 +757,36 @@ def layer_reports(
     ``layers`` (m,) names the layer of each triangle; ``options`` are
     :func:`validate`'s, checked.  The layers go in one batch
     (:mod:`geoml_math.geometry._layered`) where their extent allows, alone
-    otherwise; the dict is in order of each layer's first triangle.
+    otherwise; the dict is in order of each layer's first triangle.  The
+    batch's crossing search has no budget yet (``max_crossing_pairs`` bounds
+    the layers validated alone): its counts are complete.
     """
     names, pts, tri, ps, ts = layer_arrays(points, triangles, layers)
     if progress is not None:
         progress("layers", 0, names.size)
     fit = layers_fit_blocks(pts, ps, options["precision"])
     reports = [None] * names.size
+    budget = {
+        "max_crossing_pairs": max_crossing_pairs,
+        "listed_crossing_pairs": listed_crossing_pairs,
+    }
     for k in np.flatnonzero(~fit):  # beyond the batch's lattice: alone
         reports[k] = validate(pts[ps[k] : ps[k + 1]], tri[ts[k] : ts[k + 1]] - ps[k],
-                              **options)  # fmt: skip
+                              **options, **budget)  # fmt: skip
     if fit.any():
         found = layer_defects(*select_layers(pts, tri, ps, ts, fit), **options)
         for j, k in enumerate(np.flatnonzero(fit).tolist()):
-            reports[k] = _layer_report(found, j, options["intersections"])
+            reports[k] = _layer_report(
+                found, j, options["intersections"], listed_crossing_pairs
+            )
     if progress is not None:
         progress("layers", names.size, names.size)
     return dict(zip(map(str, names.tolist()), reports))
 
 
-def _layer_report(found: LayerDefects, j: int, looked: bool) -> SurfaceReport:
+def _layer_report(
+    found: LayerDefects, j: int, looked: bool, listed: int | None
+) -> SurfaceReport:
     """Layer ``j``'s :class:`SurfaceReport`, as :func:`validate` builds it."""
     c = found.counts[j].tolist()
     comps = component_reports(
@@ -655,7 +804,9 @@ def _layer_report(found: LayerDefects, j: int, looked: bool) -> SurfaceReport:
         twinned_face_groups=c[6],
         twinned_faces=c[7],
         sliver_faces=found.slivers[lo:hi] - found.tri_starts[j],
-        crossing_pairs=found.crossing[j] if looked else None,
+        **_crossing_fields(
+            crossings_of(found.crossing[j], True, listed) if looked else None
+        ),
         edge_valence={"3": c[8], "4": c[9], "5+": c[10]},
         components=comps,
         single_valued=bool(found.single_valued[j]),

@@ -805,6 +805,56 @@ def test_check_can_skip_the_crossing_test(capsys):
     assert "self_intersecting" not in report["no_volume"]
 
 
+def _fan_dxf(path, fan, levels):
+    """A block of one triangle inserted ``fan`` times per level, ``levels``
+    deep, all at (1, 1) from the one above: copies piled on one another
+    (issue 16's 20**3 fan: 8,421 faces, 32 million crossing pairs)."""
+    import ezdxf
+
+    doc = ezdxf.new("R2010")
+    for level in range(levels, -1, -1):
+        block = doc.blocks.new(f"L{level}")
+        block.add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+        for _ in range(fan if level < levels else 0):
+            block.add_blockref(f"L{level + 1}", (1, 1))
+    doc.modelspace().add_blockref("L0", (0, 0))
+    doc.saveas(path)
+    return path
+
+
+def test_crossing_pairs_budget_check_says_at_least_and_lists_the_first(
+    capsys, tmp_path
+):
+    path = _fan_dxf(tmp_path / "fan.dxf", 10, 2)  # 1 + 10 + 100 faces
+    every = 45 + 4950  # the copies of each level cross each other
+    status, data = check_json(capsys, path)
+    report = data["files"][0]["report"]
+    assert status == 1 and report["self_intersections"] == every
+    assert report["crossing_search_complete"] is True
+    assert len(report["crossing_pairs"]) == 1000  # the first thousand
+    status, data = check_json(
+        capsys, "--max-crossing-pairs", "100", "--list-crossing-pairs", "2", path
+    )
+    report = data["files"][0]["report"]
+    assert status == 1 and report["crossing_search_complete"] is False
+    assert 100 < report["self_intersections"] <= every
+    assert len(report["crossing_pairs"]) == 2
+    assert report["volume"] is None
+    message = data["files"][0]["defects"][-1]["message"]
+    assert message.startswith("at least ") and message.endswith("crossing triangles")
+    status, out, _ = run(capsys, "check", "--max-crossing-pairs", "100", path)
+    (row,) = [line for line in out.splitlines() if "self-intersections" in line]
+    assert f"at least {report['self_intersections']}" in row
+    assert "--max-crossing-pairs" in row
+
+
+@pytest.mark.parametrize("flag", ["--max-crossing-pairs", "--list-crossing-pairs"])
+@pytest.mark.parametrize("value", ["-1", "1.5", "nan", "100000001"])
+def test_crossing_pairs_budget_flags_are_checked_at_parse_time(capsys, flag, value):
+    status, _, err = run(capsys, "check", flag, value, REAL / "no_such.dxf")
+    assert status == 2 and flag in err and "no_such" not in err
+
+
 def test_a_quoted_glob_is_expanded_and_a_pattern_matching_nothing_reported(capsys):
     pattern = str(BUILT / "cube_*.obj")
     status, data = check_json(capsys, pattern, str(BUILT / "no_such_*.obj"))

@@ -447,3 +447,66 @@ def test_real_fixture_counts(path):
         found = crossing_pairs(shifted, triangles)
         digest = hashlib.sha256(found.astype(np.int64).tobytes()).hexdigest()[:16]
         assert (len(found), digest) == EXPECTED_PAIRS.get(path.name, _NO_PAIRS)
+
+
+# ---------------------------------------------------------------------------
+# The budget (issue 16: 8,000 copies of one triangle cross in 32 million
+# pairs, which took 42 s to find and more to list)
+# ---------------------------------------------------------------------------
+
+
+def _copies(n, offset=0.0):
+    """``n`` copies of one triangle: each pair crosses (n (n - 1) / 2)."""
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float) + offset
+    return points, np.tile([0, 1, 2], (n, 1))
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+def test_crossing_pairs_budget_stops_past_max_pairs_with_true_pairs(
+    monkeypatch, offset
+):
+    monkeypatch.setattr(_intersect, "_PAIR_CHUNK", 1024)  # many small chunks
+    points, triangles = _copies(600, offset)  # 179,700 pairs
+    found = crossing_pairs(points, triangles, max_pairs=100)
+    assert 100 < found.shape[0] < 600 * 599 // 2
+    # every row is a crossing pair (all are here), once, i < j, sorted
+    assert (found[:, 0] < found[:, 1]).all()
+    assert (found >= 0).all() and (found < 600).all()
+    assert np.unique(found, axis=0).tolist() == found.tolist()
+
+
+@pytest.mark.parametrize("offset", OFFSETS, ids=["origin", "mine-grid"])
+def test_crossing_pairs_twins_cross_in_either_winding_and_welded(offset):
+    """Twins are accepted before the narrow phase: the same answer."""
+    points = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1e-8, 0, 0]]) + offset
+    tri = [[0, 1, 2], [2, 1, 0], [3, 1, 2], [1, 0, 2]]
+    assert pairs(points, tri) == [[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]]
+    # unwelded (precision 9), 3 is its own vertex: [3, 1, 2] shares an edge
+    # with the others and lies folded onto them in their plane
+    assert pairs(points, tri, precision=9) == pairs(points, tri)
+
+
+def test_crossing_pairs_budget_not_reached_gives_every_pair():
+    points, triangles = _copies(40)
+    every = crossing_pairs(points, triangles)
+    assert every.shape[0] == 40 * 39 // 2
+    for budget in (every.shape[0], every.shape[0] + 1, 10**9):
+        np.testing.assert_array_equal(
+            crossing_pairs(points, triangles, max_pairs=budget), every
+        )
+    # one short of the count: more than the budget come back, a lower bound
+    assert crossing_pairs(points, triangles, max_pairs=779).shape[0] > 779
+
+
+def test_crossing_pairs_budget_of_zero_stops_at_the_first_found():
+    assert pairs(*LINKS, max_pairs=0) == [[0, 1]]
+    assert pairs(*box(), max_pairs=0) == []
+
+
+@pytest.mark.parametrize(
+    ("value", "error"),
+    [(-1, ValueError), (1.5, TypeError), (True, TypeError), ("10", TypeError)],
+)
+def test_crossing_pairs_budget_refuses_what_is_not_a_count(value, error):
+    with pytest.raises(error, match="max_pairs"):
+        crossing_pairs(*LINKS, max_pairs=value)

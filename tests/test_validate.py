@@ -336,3 +336,82 @@ def test_a_one_layer_file_on_every_point_shares_the_files_report(tmp_path):
     found = validate_file(spare)
     assert found.report.vertices == 9 and found.layers["0"].vertices == 8
     _same_report(found.layers["0"], validate(pts, tri))
+
+
+# --- the crossing search's budget (issue 16) ----------------------------------
+
+
+def _cube_and_copies(copies):
+    """A unit cube (no crossing) and, far off, ``copies`` copies of one
+    triangle: every pair of them crosses."""
+    pts, tri = box()
+    tri_pts = np.array([[10, 10, 10], [11, 10, 10], [10, 11, 10]], float)
+    return np.vstack([pts, tri_pts]), np.vstack([tri, np.tile([8, 9, 10], (copies, 1))])
+
+
+def test_crossing_pairs_budget_stopped_is_at_least_and_takes_every_volume():
+    pts, tri = _cube_and_copies(200)  # 19,900 pairs
+    r = validate(pts, tri, max_crossing_pairs=50)
+    assert r.crossing_search_complete is False
+    assert 50 < r.self_intersections <= 19_900  # here one chunk held them all
+    assert r.crossing_pairs.shape == (min(r.self_intersections, 1000), 2)
+    assert (r.crossing_pairs >= 12).all()  # all among the copies
+    # the cube had no pair found, but may have had one: no volume, and why
+    cube, copies = r.components
+    assert cube.self_intersecting is None and cube.volume is None
+    assert cube.no_volume == ("crossing_search_stopped",)
+    assert copies.self_intersecting is True and copies.volume is None
+    assert r.volume is None and "crossing_search_stopped" in r.no_volume
+    (d,) = [d for d in r.defects() if d.code == "self_intersections"]
+    assert d.count == r.self_intersections
+    assert d.message == f"at least {r.self_intersections} pairs of crossing triangles"
+    data = json.loads(json.dumps(r.to_json()))
+    check_schema(data, load_schema()["$defs"]["report"], load_schema())
+    assert data["crossing_search_complete"] is False
+    assert data["per_component"][0]["no_volume"] == ["crossing_search_stopped"]
+
+
+def test_crossing_pairs_budget_listing_keeps_the_first_and_counts_all():
+    pts, tri = _cube_and_copies(60)  # 1,770 pairs
+    every = validate(pts, tri, listed_crossing_pairs=None)
+    assert every.self_intersections == every.crossing_pairs.shape[0] == 1770
+    r = validate(pts, tri)  # the default lists 1,000
+    assert r.crossing_search_complete is True and r.self_intersections == 1770
+    np.testing.assert_array_equal(r.crossing_pairs, every.crossing_pairs[:1000])
+    r = validate(pts, tri, listed_crossing_pairs=3)
+    assert r.crossing_pairs.tolist() == [[12, 13], [12, 14], [12, 15]]
+    assert r.to_json()["crossing_pairs"] == [[12, 13], [12, 14], [12, 15]]
+    assert r.to_json()["self_intersections"] == 1770
+    # the cube's volume stands: the search ran to its end and found none there
+    assert r.components[0].volume == pytest.approx(1.0)
+    assert r.components[0].self_intersecting is False
+
+
+def test_crossing_pairs_budget_not_reached_or_not_looked_for():
+    pts, tri = _cube_and_copies(5)
+    r = validate(pts, tri, max_crossing_pairs=10)  # exactly 10 pairs: complete
+    assert r.crossing_search_complete is True and r.self_intersections == 10
+    assert r.components[0].volume == pytest.approx(1.0)
+    r = validate(pts, tri, intersections=False)
+    assert r.crossing_pairs is None and r.self_intersections is None
+    assert r.crossing_search_complete is None
+    assert r.to_json()["crossing_search_complete"] is None
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error"),
+    [
+        ({"max_crossing_pairs": -1}, ValueError),
+        ({"max_crossing_pairs": 2.0}, TypeError),
+        ({"listed_crossing_pairs": -5}, ValueError),
+        ({"listed_crossing_pairs": True}, TypeError),
+    ],
+)
+def test_crossing_pairs_budget_refuses_what_is_not_a_count(kwargs, error):
+    from geoml_math.validate import validate_file
+
+    (name,) = kwargs
+    with pytest.raises(error, match=name):
+        validate(*box(), **kwargs)
+    with pytest.raises(error, match=name):  # before reading
+        validate_file(FIXTURES / "no_such_file.dxf", **kwargs)

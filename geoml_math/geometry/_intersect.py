@@ -14,13 +14,14 @@ from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from geoml_math._cores import usable_cores
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
 from geoml_math._stars import flat_stars, share_a_flat_star, star_ids
 from geoml_math._touch import boxes_and_faces, touch_apart
 from geoml_math._tritri import may_cross, pairs_cross, triangle_frames
-from geoml_math._validation import as_mesh
+from geoml_math._validation import as_int, as_mesh
 from geoml_math.geometry._weld import check_precision, weld_representatives
 
 __all__: list[str] = []  # crossing_pairs is package-internal (the report's)
@@ -35,7 +36,13 @@ _RECORDS_PER_TRIANGLE = 6
 _CELL_SIDE = 2.0
 
 
-def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndarray:
+def crossing_pairs(
+    points: ArrayLike,
+    triangles: ArrayLike,
+    *,
+    precision: int = DEFAULT_PRECISION,
+    max_pairs: int | None = None,
+) -> NDArray[np.int64]:
     """The pairs of triangles that cross each other.
 
     Parameters
@@ -45,6 +52,16 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     precision : int, optional
         Decimal places vertices are welded to (see :func:`weld`): copies of a
         vertex count as one shared vertex.
+    max_pairs : int, optional
+        A budget: stop the search as soon as more than ``max_pairs`` pairs
+        are found (None: find them all).  The pairs found so far are
+        returned, sorted, and there are then more than ``max_pairs`` of
+        them: a lower bound on the number of crossing pairs, which need not
+        be those of the lowest triangle numbers.  At most ``max_pairs`` pairs
+        returned means the search was complete.  8,000 copies of one
+        triangle cross in 32 million pairs (about a minute and 0.5 GB to
+        list); the search stops after a few chunks of ``2**18`` candidates
+        instead.
 
     Returns
     -------
@@ -57,6 +74,13 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
         triangle (the same three welded vertices, either winding) overlap
         everywhere and count.  Triangles that only touch along a shared edge,
         or at a shared vertex, do not.
+
+    Raises
+    ------
+    ValueError
+        If the mesh or ``precision`` is invalid, or ``max_pairs`` negative.
+    TypeError
+        If ``max_pairs`` is not an integer (or None).
 
     See Also
     --------
@@ -104,6 +128,10 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     * one certified plane test: the corners of one that it does not share
       lie all strictly on one side of the other's plane.
 
+    Twins (two triangles on the same three welded vertices) cross without
+    a test: the narrow phase's exact arithmetic would settle every one of
+    their coplanar corners, about ten times the cost of another pair.
+
     The rest go to the exact narrow phase (module ``_tritri``), which
     reduces every case to closed segment-triangle tests.  Candidates are
     generated and decided in chunks of about 2**18 pairs of records, on a
@@ -124,9 +152,16 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
     ...        [9, 9, 9], [10, 9, 9], [9, 10, 9]]
     >>> crossing_pairs(pts, [[0, 1, 2], [3, 4, 5], [6, 7, 8]]).tolist()
     [[0, 1]]
+
+    With a budget of no pair, the search stops at the first one found:
+
+    >>> crossing_pairs(pts, [[0, 1, 2], [3, 4, 5], [6, 7, 8]], max_pairs=0).tolist()
+    [[0, 1]]
     """
     pts, tri = as_mesh(points, triangles)
     precision = check_precision(precision)
+    if max_pairs is not None:
+        max_pairs = as_int(max_pairs, "max_pairs", minimum=0)
     none = np.zeros((0, 2), dtype=INDEX)
     if tri.shape[0] < 2:
         return none
@@ -155,6 +190,11 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
         return lo, hi, faces, records, _spans(records)
 
     ids, (lo, hi, faces, records, spans) = _side_by_side(stars, grid)
+    corner_set = np.sort(welded, axis=1)  # a twin: the same three vertices
+
+    def twins(i, j):
+        same = np.take(corner_set, i, axis=0) == np.take(corner_set, j, axis=0)
+        return same.all(axis=1)
 
     def decide(span):
         i, j = _cell_pairs(records, *span)
@@ -164,17 +204,36 @@ def crossing_pairs(points, triangles, *, precision=DEFAULT_PRECISION) -> np.ndar
         i, j = np.take(i, live), np.take(j, live)
         live = np.flatnonzero(~touch_apart(lo, hi, faces, welded, i, j))
         i, j = np.take(i, live), np.take(j, live)
+        twin = twins(i, j)  # they cross (pairs_cross would say so, slowly)
+        ti, tj = i[twin], j[twin]
+        live = np.flatnonzero(~twin)
+        i, j = np.take(i, live), np.take(j, live)
         live = np.flatnonzero(may_cross(corners, frames, lo, hi, welded, i, j))
         i, j = np.take(i, live), np.take(j, live)
         hit = pairs_cross(centred, welded, frames, i, j)
-        return np.stack([i[hit], j[hit]])
+        return np.stack([np.r_[ti, i[hit]], np.r_[tj, j[hit]]])
 
-    found = [f for f in _in_threads(decide, spans) if f.shape[1]]
+    found = _found_pairs(_in_threads(decide, spans), max_pairs)
     if not found:
         return none
     pairs = np.take(order, np.concatenate(found, axis=1).T)
     pairs.sort(axis=1)
     return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+
+
+def _found_pairs(decided, max_pairs):
+    """The non-empty (2, k) results of ``decided`` (an iterator of the
+    chunks' pairs, in order), stopped once more than ``max_pairs`` are in
+    (its remaining chunks cancelled)."""
+    found, total = [], 0
+    for f in decided:
+        if f.shape[1]:
+            found.append(f)
+            total += f.shape[1]
+            if max_pairs is not None and total > max_pairs:
+                decided.close()
+                break
+    return found
 
 
 def _spatial_order(points, triangles):
@@ -237,23 +296,30 @@ def _side_by_side(first, second):
 
 
 def _in_threads(fn, items):
-    """``fn`` of each item, in order, on a thread per core (NumPy releases
-    the GIL in its loops), with no more than two items per thread in flight
-    so that memory stays bounded."""
+    """``fn`` of each item, yielded in order, computed on a thread per core
+    (NumPy releases the GIL in its loops), with no more than two items per
+    thread in flight so that memory stays bounded.  Closing the generator
+    cancels the items not yet started (and waits for those running)."""
     threads = usable_cores()
     items = iter(items)
     head = list(itertools.islice(items, 2))
     if threads < 2 or len(head) < 2:  # one chunk: no pool
-        return [fn(item) for item in itertools.chain(head, items)]
+        for item in itertools.chain(head, items):
+            yield fn(item)
+        return
     items = itertools.chain(head, items)
-    out, pending = [], deque()
+    pending = deque()
     with ThreadPoolExecutor(threads) as pool:
-        for item in items:
-            pending.append(pool.submit(fn, item))
-            if len(pending) >= 2 * threads:
-                out.append(pending.popleft().result())
-        out.extend(f.result() for f in pending)
-    return out
+        try:
+            for item in items:
+                pending.append(pool.submit(fn, item))
+                if len(pending) >= 2 * threads:
+                    yield pending.popleft().result()
+            while pending:
+                yield pending.popleft().result()
+        finally:
+            for job in pending:
+                job.cancel()
 
 
 def _cells(lo, hi):

@@ -79,6 +79,8 @@ CHECK_OPTIONS = (
     ("--sliver-area-ratio", NUMBERS),
     ("--sliver-min-angle", NUMBERS),
     ("--sliver-min-edge", NUMBERS),
+    ("--max-crossing-pairs", ("0", "100", "-1", "nan", "1e9", "50000001", "2.5")),
+    ("--list-crossing-pairs", ("0", "3", "-2", "abc", "99999999999")),
 )
 CLEAN_OPTIONS = (
     ("--min-area", NUMBERS),
