@@ -10,14 +10,23 @@ attributes is read.  matplotlib is imported inside the functions.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, TypeAlias
+
 import numpy as np
 
 from geoml_math._blockwise import PerProcess
 
-__all__ = ["SheetRecipe", "is_tri_interpolator"]
+if TYPE_CHECKING:  # annotations only: matplotlib is imported where it is used
+    from matplotlib.tri import LinearTriInterpolator
+
+__all__ = ["SheetInterpolator", "SheetRecipe", "is_tri_interpolator"]
+
+#: What :func:`~geoml_math.geometry.sheet_interpolator` returns, named for
+#: annotations: a ``matplotlib.tri.LinearTriInterpolator``.
+SheetInterpolator: TypeAlias = "LinearTriInterpolator"
 
 
-def is_tri_interpolator(obj) -> bool:
+def is_tri_interpolator(obj: object) -> bool:
     """Whether ``obj`` is a matplotlib ``TriInterpolator``."""
     from matplotlib.tri import TriInterpolator
 
@@ -53,7 +62,16 @@ class SheetRecipe(PerProcess):
     cannot be made (triangles overlapping in plan).
     """
 
-    def __init__(self, xy, triangles, z, search_xy, search_triangles, mask, origin):
+    def __init__(
+        self,
+        xy: np.ndarray,
+        triangles: np.ndarray,
+        z: np.ndarray,
+        search_xy: np.ndarray,
+        search_triangles: np.ndarray,
+        mask: np.ndarray,
+        origin: np.ndarray,
+    ) -> None:
         super().__init__()
         self.xy = xy
         self.triangles = triangles
@@ -63,7 +81,7 @@ class SheetRecipe(PerProcess):
         self.mask = mask
         self.origin = origin
 
-    def make(self):
+    def make(self) -> LinearTriInterpolator:
         """The ``matplotlib.tri.LinearTriInterpolator``, as ``built()`` keeps it."""
         from matplotlib.tri import (
             LinearTriInterpolator,

@@ -5,6 +5,8 @@ Public through :mod:`geoml_math.plot`; each drawing step is a function here.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from geoml_math._numeric import FLOAT
@@ -15,7 +17,12 @@ from geoml_math._plot_axes import (
     new_axes,
     settle,
 )
+from geoml_math._typing import ArrayLike
 from geoml_math._validation import as_float, as_int, as_points
+
+if TYPE_CHECKING:  # annotations only
+    from matplotlib.colors import Colormap
+    from matplotlib.figure import Figure
 
 __all__ = ["plot_declustering", "plot_cell_size_curve"]
 
@@ -94,19 +101,19 @@ def _means_line(n, d, vals, weights, cell) -> str:
 
 
 def plot_declustering(
-    coordinates,
-    values=None,
-    weights=None,
-    cell=None,
+    coordinates: ArrayLike,
+    values: ArrayLike | None = None,
+    weights: ArrayLike | None = None,
+    cell: float | None = None,
     *,
-    origins=4,
-    n_sizes=24,
-    ax=None,
-    cmap="viridis",
-    title=None,
-    figsize=(7.0, 6.0),
-    size=18.0,
-):
+    origins: int = 4,
+    n_sizes: int = 24,
+    ax: Any = None,
+    cmap: str | Colormap = "viridis",
+    title: str | None = None,
+    figsize: tuple[float, float] = (7.0, 6.0),
+    size: float = 18.0,
+) -> Figure:
     """Map the samples coloured by their declustering weight, with the cell.
 
     Crowded samples come out dark (small weights), isolated ones bright, and
@@ -228,15 +235,15 @@ def _cell_size_sweep(coords, vals, origins, n_sizes):
 
 
 def plot_cell_size_curve(
-    coordinates,
-    values,
+    coordinates: ArrayLike,
+    values: ArrayLike,
     *,
-    origins=4,
-    n_sizes=24,
-    ax=None,
-    title=None,
-    figsize=(7.0, 4.5),
-):
+    origins: int = 4,
+    n_sizes: int = 24,
+    ax: Any = None,
+    title: str | None = None,
+    figsize: tuple[float, float] = (7.0, 4.5),
+) -> Figure:
     """The declustered mean against the cell size, the chosen size marked.
 
     The curve :func:`~geoml_math.geometry.declustering_weights` sweeps when

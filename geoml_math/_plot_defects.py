@@ -7,6 +7,8 @@ locations ``geoml-math check`` counts; each drawing step is a function here.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
@@ -19,8 +21,13 @@ from geoml_math._plot_axes import (
     settle,
 )
 from geoml_math._triangles import half_edges, triangle_cross
-from geoml_math._validation import as_float, as_mesh
+from geoml_math._typing import ArrayLike, MeshLike
+from geoml_math._validation import as_float
+from geoml_math.adapters._convert import mesh_pair
 from geoml_math.geometry._slivers import AREA_RATIO, MIN_ANGLE
+
+if TYPE_CHECKING:  # annotations only
+    from matplotlib.figure import Figure
 
 __all__ = ["DEFECT_COLOURS", "plot_defects"]
 
@@ -266,22 +273,22 @@ def _counts_line(counts: dict, count: int) -> str:
 
 
 def plot_defects(
-    points,
-    triangles,
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
     *,
-    precision=DEFAULT_PRECISION,
-    title=None,
-    ax=None,
-    view=(25.0, -60.0),
-    figsize=(8.0, 6.0),
-    linewidth=2.5,
-    wireframe=None,
-    intersections=True,
-    slivers=True,
-    area_ratio=AREA_RATIO,
-    min_angle=MIN_ANGLE,
-    min_edge=None,
-):
+    precision: int = DEFAULT_PRECISION,
+    title: str | None = None,
+    ax: Any = None,
+    view: tuple[float, float] = (25.0, -60.0),
+    figsize: tuple[float, float] = (8.0, 6.0),
+    linewidth: float = 2.5,
+    wireframe: bool | None = None,
+    intersections: bool = True,
+    slivers: bool = True,
+    area_ratio: float = AREA_RATIO,
+    min_angle: float = MIN_ANGLE,
+    min_edge: float | None = None,
+) -> Figure:
     """Draw a triangulated surface with its defects marked.
 
     The surface is filled one pale colour per connected piece; over it, in
@@ -293,10 +300,11 @@ def plot_defects(
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int, default 6
         Decimal places the coordinates are welded to, as in
         :func:`geoml_math.geometry.weld`.
@@ -420,10 +428,10 @@ def plot_defects(
     from geoml_math.geometry._weld import check_precision
 
     precision = check_precision(precision)
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     check_title(title)
     linewidth = as_float(linewidth, "linewidth", positive=True)
-    thresholds = None
+    thresholds: dict[str, float | None] | None = None
     if slivers:
         thresholds = {"area_ratio": area_ratio, "min_angle": min_angle}
         thresholds["min_edge"] = min_edge

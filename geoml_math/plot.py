@@ -14,6 +14,11 @@ function's Notes), so a test or a notebook can find it with
 
 from __future__ import annotations
 
+# Modules, not names: the names of this module are its API.
+import os
+import pathlib
+import typing
+
 from geoml_math import _plot_defects
 from geoml_math._plot_axes import (
     axis_labels,
@@ -26,6 +31,11 @@ from geoml_math._plot_axes import (
 from geoml_math._plot_declus import plot_cell_size_curve, plot_declustering
 from geoml_math._plot_defects import plot_defects
 from geoml_math._validation import as_float
+
+if typing.TYPE_CHECKING:  # annotations only
+    from matplotlib.figure import Figure
+
+    from geoml_math.geometry import ConcaveHull
 
 __all__ = [
     "DEFECT_COLOURS",
@@ -42,7 +52,13 @@ __all__ = [
 DEFECT_COLOURS = _plot_defects.DEFECT_COLOURS
 
 
-def save_figure(figure, path, *, source=None, dpi=150):
+def save_figure(
+    figure: Figure,
+    path: str | os.PathLike[str],
+    *,
+    source: str | os.PathLike[str] | None = None,
+    dpi: float = 150,
+) -> pathlib.Path:
     """Write a figure to a file atomically: all of it or nothing.
 
     The picture goes to a temporary file beside ``path`` that is renamed over
@@ -73,8 +89,6 @@ def save_figure(figure, path, *, source=None, dpi=150):
     FileNotFoundError
         If the directory of ``path`` does not exist.
     """
-    from pathlib import Path
-
     from matplotlib.figure import Figure
 
     from geoml_math.adapters._files import atomic_output
@@ -83,7 +97,7 @@ def save_figure(figure, path, *, source=None, dpi=150):
         raise TypeError(
             f"figure must be a matplotlib Figure, got {type(figure).__name__}"
         )
-    path = Path(path)
+    path = pathlib.Path(path)
     fmt = path.suffix[1:].lower()
     supported = figure.canvas.get_supported_filetypes()
     if fmt not in supported:
@@ -102,7 +116,14 @@ def save_figure(figure, path, *, source=None, dpi=150):
 # --------------------------------------------------------------------------
 
 
-def plot_hull(hull, *, ax=None, title=None, figsize=(7.0, 6.0), view=(25.0, -60.0)):
+def plot_hull(
+    hull: ConcaveHull,
+    *,
+    ax: typing.Any = None,
+    title: str | None = None,
+    figsize: tuple[float, float] = (7.0, 6.0),
+    view: tuple[float, float] = (25.0, -60.0),
+) -> Figure:
     """Draw a concave hull over the points it was built from.
 
     Parameters

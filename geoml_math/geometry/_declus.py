@@ -30,6 +30,7 @@ import numpy as np
 
 from geoml_math._blockwise import check_coordinates, dask_modules, is_dask_array
 from geoml_math._numeric import FLOAT, FLOAT_MAX, INDEX
+from geoml_math._typing import ArrayLike, FloatArray
 from geoml_math._validation import as_float, as_int, as_points
 
 __all__ = ["declustering_weights", "cell_size_sweep", "sweep_sizes", "check_values"]
@@ -52,7 +53,7 @@ MAX_ORIGINS = 1000
 MAX_SIZES = 1000
 
 
-def check_values(values, n: int) -> np.ndarray:
+def check_values(values: ArrayLike, n: int) -> FloatArray:
     """``values`` as a float64 ``(n,)`` array, one per location, or raise."""
     if isinstance(values, (str, bytes)):
         raise TypeError(f"values must be array-like, got {type(values).__name__}")
@@ -164,7 +165,7 @@ class _Lattices:
 
 
 # --------------------------------------------------------------- the sweep
-def sweep_sizes(span, n, n_sizes):
+def sweep_sizes(span: np.ndarray, n: int, n_sizes: int) -> FloatArray:
     """The cell sides the automatic choice tries, ``(n_sizes,)`` float64.
 
     ``geomspace(max(L / n**(1/d), L / 1000), L, n_sizes)``, ``L`` the
@@ -233,7 +234,9 @@ def _sweep(coords, values, origins, n_sizes):
         yield float(size), mean / scale, w
 
 
-def cell_size_sweep(coords, values, origins, n_sizes):
+def cell_size_sweep(
+    coords: np.ndarray, values: np.ndarray, origins: int, n_sizes: int
+) -> tuple[FloatArray, FloatArray]:
     """The cell sizes the automatic choice sweeps, and their declustered means.
 
     Parameters
@@ -280,7 +283,13 @@ def _choose_cell(coords, values, origins, n_sizes):
     return choice.cell, best
 
 
-def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes=24):
+def declustering_weights(
+    coordinates: ArrayLike,
+    values: ArrayLike | None = None,
+    cell: float | None = None,
+    origins: int = 4,
+    n_sizes: int = 24,
+) -> tuple[FloatArray, float]:
     """Cell-declustering weights, one per location.
 
     Samples are rarely laid down evenly: drilling follows the ore, so the
@@ -418,6 +427,7 @@ def declustering_weights(coordinates, values=None, cell=None, origins=4, n_sizes
 
     raw = None
     if cell is None:
+        assert vals is not None  # values choose the cell when it is not given
         finite = np.isfinite(vals)
         if np.count_nonzero(finite) < 2:
             return ones, 0.0

@@ -14,6 +14,7 @@ import numbers
 import numpy as np
 
 from geoml_math._numeric import FLOAT, INDEX
+from geoml_math._typing import ArrayLike, BoolArray, FloatArray, IntArray
 from geoml_math._validation import as_bool_mask, as_int
 from geoml_math.geometry._cell_keys import (
     INT64_MAX,
@@ -90,7 +91,7 @@ def _discretization(discretization) -> tuple[int, int, int]:
     return out[0], out[1], out[2]
 
 
-def sub_block_index(discretization):
+def sub_block_index(discretization: int | ArrayLike) -> IntArray:
     """Which sub-block sits where, as integer counts along each axis.
 
     Parameters
@@ -120,7 +121,7 @@ def sub_block_index(discretization):
     return np.indices(n, dtype=INDEX).reshape(3, -1, order="F").T.copy()
 
 
-def unit_sub_grid(discretization):
+def unit_sub_grid(discretization: int | ArrayLike) -> FloatArray:
     """Sub-block offsets from a block's centre, as fractions of its size.
 
     Parameters
@@ -146,7 +147,7 @@ def unit_sub_grid(discretization):
     return (sub_block_index(discretization) - (n - 1.0) / 2.0) / n
 
 
-def trilinear_weights(discretization):
+def trilinear_weights(discretization: int | ArrayLike) -> FloatArray:
     """What each of a block's eight corners is worth at each sub-block centre.
 
     Parameters
@@ -300,7 +301,7 @@ def _holding(cols, ss, lo, hi, k_top: int) -> dict[int, tuple[np.ndarray, ...]]:
     return held
 
 
-def dyadic_overlaps(origin, size):
+def dyadic_overlaps(origin: ArrayLike, size: ArrayLike) -> IntArray:
     """The cells of a dyadic tiling that sit inside a larger one.
 
     Parameters
@@ -361,7 +362,9 @@ def dyadic_overlaps(origin, size):
     return np.flatnonzero(offending).astype(INDEX)
 
 
-def dyadic_complement(origin, size, shape, coarsest):
+def dyadic_complement(
+    origin: ArrayLike, size: ArrayLike, shape: ArrayLike, coarsest: int
+) -> tuple[IntArray, IntArray]:
     """The gaps of a dyadic tiling, as the largest aligned cells that fit.
 
     Parameters
@@ -487,7 +490,7 @@ def dyadic_complement(origin, size, shape, coarsest):
 # --------------------------------------------------------------------------
 
 
-def grow(corners, marked, rings):
+def grow(corners: ArrayLike, marked: ArrayLike, rings: int) -> BoolArray:
     """Add rings of neighbouring blocks, through the corners blocks share.
 
     Parameters

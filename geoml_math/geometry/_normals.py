@@ -27,6 +27,7 @@ import warnings
 import numpy as np
 
 from geoml_math._numeric import INDEX, rounding_singular_values, unit_frame
+from geoml_math._typing import ArrayLike, FloatArray
 from geoml_math._validation import as_int, as_points, as_vector
 from geoml_math._warnings import GeomlWarning
 
@@ -199,7 +200,9 @@ def _propagate(tree, normals, roots):
     return normals * flip[:, None]
 
 
-def point_normals(points, k=12, orient="concave"):
+def point_normals(
+    points: ArrayLike, k: int = 12, orient: str | ArrayLike = "concave"
+) -> FloatArray:
     """Unit normals of a scattered point set lying on a surface.
 
     Each normal is the direction of least spread among a point's nearest

@@ -26,7 +26,8 @@ from geoml_math._triangles import (
     linked_components,
     volume_determinants,
 )
-from geoml_math._validation import as_mesh
+from geoml_math._typing import ArrayLike, BoolArray, IntArray, MeshLike
+from geoml_math.adapters._convert import mesh_pair
 from geoml_math.geometry._edges import edge_table
 from geoml_math.geometry._weld import check_precision, weld_representatives
 
@@ -61,16 +62,21 @@ class Orientation(NamedTuple):
 
 
 def orient_consistently(
-    points, triangles, *, precision=DEFAULT_PRECISION, outward=True
-):
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    *,
+    precision: int | None = DEFAULT_PRECISION,
+    outward: bool = True,
+) -> tuple[IntArray, BoolArray]:
     """Wind every piece of a surface consistently, closed pieces outward.
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`,
         to decide which triangles share an edge. None reads the indices as
@@ -139,7 +145,13 @@ def orient_consistently(
     return out.triangles, out.flipped
 
 
-def orientation(points, triangles, *, precision=DEFAULT_PRECISION, outward=True):
+def orientation(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    *,
+    precision: int | None = DEFAULT_PRECISION,
+    outward: bool = True,
+) -> Orientation:
     """:func:`orient_consistently`, with what it found in each piece.
 
     Parameters
@@ -173,7 +185,7 @@ def orientation(points, triangles, *, precision=DEFAULT_PRECISION, outward=True)
     if precision is not None:
         precision = check_precision(precision)
     outward = bool(outward)
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     n = pts.shape[0]
     welded = tri
     if n and precision is not None:

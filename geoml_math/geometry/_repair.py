@@ -20,7 +20,8 @@ from geoml_math._triangles import (
     half_edges,
     linked_components,
 )
-from geoml_math._validation import as_mesh
+from geoml_math._typing import ArrayLike, FloatArray, IntArray, MeshLike
+from geoml_math.adapters._convert import mesh_pair
 from geoml_math.geometry._sorting import run_starts
 from geoml_math.geometry._weld import check_precision, weld_groups
 
@@ -93,7 +94,11 @@ def twin_groups(welded: np.ndarray, degenerate: np.ndarray, n_vertices: int):
     return twin, np.sort(first)
 
 
-def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
+def drop_degenerate_faces(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    precision: int = DEFAULT_PRECISION,
+) -> tuple[FloatArray, IntArray]:
     """Removes the faces of a triangulation that bound nothing.
 
     Two kinds go: a triangle whose corners are not three distinct places,
@@ -110,10 +115,11 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
 
@@ -180,7 +186,7 @@ def drop_degenerate_faces(points, triangles, precision=DEFAULT_PRECISION):
     12
     """
     precision = check_precision(precision)
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     if tri.shape[0] == 0:
         return pts, tri.copy()
     return pts, tri[kept_faces(tri, weld_groups(pts, precision))]
@@ -300,7 +306,11 @@ def _edge_pairs(points, welded, hs, lo, hi, forward):
     return split, pairs
 
 
-def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
+def split_touching_edges(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    precision: int = DEFAULT_PRECISION,
+) -> tuple[FloatArray, IntArray]:
     """Splits every edge where two pieces of a surface touch.
 
     A surface touching itself along a line (a level set meeting its own
@@ -315,10 +325,12 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices, consistently wound where the pieces are.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices, consistently wound where the pieces are; left out
+        when ``points`` is a whole mesh.
     precision : int, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
 
@@ -391,7 +403,7 @@ def split_touching_edges(points, triangles, precision=DEFAULT_PRECISION):
     True
     """
     precision = check_precision(precision)
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     given = (
         points if isinstance(points, np.ndarray) else pts,
         triangles if isinstance(triangles, np.ndarray) else tri,

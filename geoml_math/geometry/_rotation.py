@@ -21,7 +21,11 @@ from __future__ import annotations
 import numpy as np
 
 from geoml_math._numeric import FLOAT, FLOAT_MAX, unit_frame
+from geoml_math._typing import ArrayLike, FloatArray
 from geoml_math._validation import as_points
+
+#: azimuth, dip and rake, each a float or an array for a stack of matrices.
+Angles = tuple[float | FloatArray, float | FloatArray, float | FloatArray]
 
 __all__ = [
     "rotation_matrix",
@@ -62,7 +66,7 @@ def _as_real_array(x, name: str) -> np.ndarray:
     return arr
 
 
-def _scalar_or_array(arr: np.ndarray):
+def _scalar_or_array(arr: np.ndarray) -> float | FloatArray:
     """A Python float for a 0-d result, else the array."""
     if arr.ndim == 0:
         return float(arr)
@@ -76,7 +80,9 @@ def _wrap_degrees(deg: np.ndarray) -> np.ndarray:
     return out + 0.0  # turns -0.0 into 0.0
 
 
-def rotation_matrix(azimuth=0.0, dip=0.0, rake=0.0):
+def rotation_matrix(
+    azimuth: ArrayLike = 0.0, dip: ArrayLike = 0.0, rake: ArrayLike = 0.0
+) -> FloatArray:
     """The rotation whose rows are the local axes of a plane and a line in it.
 
     Parameters
@@ -157,7 +163,9 @@ def rotation_matrix(azimuth=0.0, dip=0.0, rake=0.0):
     return out
 
 
-def angles_from_rotation_matrix(rotmat):
+def angles_from_rotation_matrix(
+    rotmat: ArrayLike,
+) -> Angles | float | FloatArray:
     """Azimuth, dip and rake of a rotation matrix.
 
     Parameters
@@ -301,7 +309,7 @@ def _not_a_rotation(bad: np.ndarray, why: str) -> ValueError:
     )
 
 
-def azimuth_from_xy(x, y):
+def azimuth_from_xy(x: ArrayLike, y: ArrayLike) -> float | FloatArray:
     """Azimuth of a horizontal direction, clockwise from north.
 
     Parameters
@@ -333,7 +341,7 @@ def azimuth_from_xy(x, y):
     return _scalar_or_array(_wrap_degrees(90.0 - np.rad2deg(np.arctan2(ya, xa))))
 
 
-def dip_from_vec(vec):
+def dip_from_vec(vec: ArrayLike) -> float | FloatArray:
     """Plunge of a vector below the horizontal.
 
     Parameters
@@ -367,7 +375,7 @@ def dip_from_vec(vec):
     return _scalar_or_array(dip)
 
 
-def rotation_matrix_from_points(points):
+def rotation_matrix_from_points(points: ArrayLike) -> FloatArray:
     """The principal axes of a point cloud, as a rotation matrix.
 
     Parameters
@@ -429,7 +437,7 @@ def rotation_matrix_from_points(points):
     return axes
 
 
-def vector_product(vec1, vec2):
+def vector_product(vec1: ArrayLike, vec2: ArrayLike) -> FloatArray:
     """Cross product of vectors, one pair per row.
 
     Parameters

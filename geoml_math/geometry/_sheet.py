@@ -21,8 +21,14 @@ from geoml_math._numeric import (
     box_spread,
     reach,
 )
-from geoml_math._validation import as_mesh, as_points
-from geoml_math.adapters._mpl_tri import SheetRecipe, is_tri_interpolator
+from geoml_math._typing import ArrayLike, FloatArray, MeshLike
+from geoml_math._validation import as_points
+from geoml_math.adapters._convert import mesh_pair
+from geoml_math.adapters._mpl_tri import (
+    SheetInterpolator,
+    SheetRecipe,
+    is_tri_interpolator,
+)
 from geoml_math.geometry._weld import check_precision, weld_groups
 
 __all__ = ["sheet_interpolator", "sheet_elevation"]
@@ -33,7 +39,12 @@ __all__ = ["sheet_interpolator", "sheet_elevation"]
 _RECIPE = "_geoml_sheet"
 
 
-def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
+def sheet_interpolator(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    *,
+    precision: int = DEFAULT_PRECISION,
+) -> SheetInterpolator:
     """Prepares a sheet to be asked its elevation.
 
     The sheet must be single valued: checking that is the caller's
@@ -43,10 +54,12 @@ def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices, at least one triangle.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices, at least one triangle; left out when ``points`` is a
+        whole mesh.
     precision : int, default 6
         Decimal places the (x, y) locations are welded to when finding which
         triangle a location falls in, as in :func:`weld`. Keyword only.
@@ -92,7 +105,7 @@ def sheet_interpolator(points, triangles, *, precision=DEFAULT_PRECISION):
     [0.5, nan]
     """
     precision = check_precision(precision)
-    pts, tri = as_mesh(points, triangles, allow_empty=False)
+    pts, tri = mesh_pair(points, triangles, allow_empty=False)
     _check_plane_products(pts)
     with np.errstate(over="ignore"):
         origin = pts[:, :2].mean(axis=0)
@@ -150,7 +163,9 @@ def _check_plane_products(pts: np.ndarray) -> None:
         )
 
 
-def sheet_elevation(interpolator, coordinates):
+def sheet_elevation(
+    interpolator: SheetInterpolator, coordinates: ArrayLike
+) -> FloatArray:
     """The sheet's height over each location, NaN past its edge.
 
     Parameters

@@ -38,7 +38,9 @@ import numpy as np
 
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
 from geoml_math._triangles import degenerate_triangles, edge_keys, triangle_cross
-from geoml_math._validation import as_float, as_mesh
+from geoml_math._typing import ArrayLike, MeshLike
+from geoml_math._validation import as_float
+from geoml_math.adapters._convert import mesh_pair
 from geoml_math.geometry._weld import check_precision, weld_representatives
 
 __all__ = [
@@ -101,22 +103,23 @@ def check_sliver_thresholds(area_ratio, min_angle, min_edge, precision):
 
 
 def sliver_faces(
-    points,
-    triangles,
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
     *,
-    area_ratio=AREA_RATIO,
-    min_angle=MIN_ANGLE,
-    min_edge=None,
-    precision=DEFAULT_PRECISION,
-):
+    area_ratio: float = AREA_RATIO,
+    min_angle: float = MIN_ANGLE,
+    min_edge: float | None = None,
+    precision: int | None = DEFAULT_PRECISION,
+) -> Slivers:
     """Which triangles are slivers, and why.
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     area_ratio : float, default 1e-5
         A face whose area is below this times its longest edge squared is
         ``flat``. 0 turns the test off.
@@ -166,7 +169,7 @@ def sliver_faces(
     area_ratio, min_angle, min_edge, precision = check_sliver_thresholds(
         area_ratio, min_angle, min_edge, precision
     )
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     return measure_slivers(
         pts, tri, _representatives(pts, precision), area_ratio, min_angle, min_edge
     )
@@ -243,25 +246,26 @@ class SliverRepair(NamedTuple):
 
 
 def drop_slivers(
-    points,
-    triangles,
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
     *,
-    area_ratio=AREA_RATIO,
-    min_angle=MIN_ANGLE,
-    min_edge=None,
-    precision=DEFAULT_PRECISION,
-    passes=8,
-):
+    area_ratio: float = AREA_RATIO,
+    min_angle: float = MIN_ANGLE,
+    min_edge: float | None = None,
+    precision: int | None = DEFAULT_PRECISION,
+    passes: int = 8,
+) -> SliverRepair:
     """Removes slivers without opening holes where a neighbour can take their place.
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
         Vertex indices, consistently wound (see :func:`orient_consistently`):
         a cap's neighbour is split only where the two walk the shared edge
-        in opposite directions.
+        in opposite directions. Left out when ``points`` is a whole mesh.
     area_ratio, min_angle, min_edge, precision
         What a sliver is, as for :func:`sliver_faces`.
     passes : int, default 8
@@ -326,7 +330,7 @@ def drop_slivers(
     area_ratio, min_angle, min_edge, precision = check_sliver_thresholds(
         area_ratio, min_angle, min_edge, precision
     )
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     thresholds = (area_ratio, min_angle, min_edge)
     return sliver_repair(pts, tri, _representatives(pts, precision), thresholds, passes)
 
