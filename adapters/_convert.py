@@ -12,9 +12,12 @@ come out index the same vertices in the same order as the object that went in
 
 from __future__ import annotations
 
+from typing import Any, cast
+
 import numpy as np
 
 from geoml_math._lazy import require
+from geoml_math._typing import ArrayLike, FloatArray, IntArray, MeshLike
 from geoml_math._validation import as_mesh
 
 __all__ = ["to_arrays", "mesh_pair", "to_trimesh", "to_polydata"]
@@ -52,7 +55,9 @@ def _polydata_arrays(mesh, name: str):
     return points, triangles
 
 
-def to_arrays(mesh, name: str = "mesh", *, allow_empty: bool = False):
+def to_arrays(
+    mesh: MeshLike, name: str = "mesh", *, allow_empty: bool = False
+) -> tuple[FloatArray, IntArray]:
     """Read a mesh argument as checked vertex and triangle arrays.
 
     Parameters
@@ -91,24 +96,25 @@ def to_arrays(mesh, name: str = "mesh", *, allow_empty: bool = False):
     >>> pts.dtype, tri.dtype, tri.shape
     (dtype('float64'), dtype('int64'), (1, 3))
     """
-    if _is_read_mesh(mesh):
-        points, triangles = mesh.points, mesh.triangles
-    elif isinstance(mesh, (tuple, list)):
-        if len(mesh) != 2:
+    obj: Any = mesh  # told apart by what it is, below
+    if _is_read_mesh(obj):
+        points, triangles = obj.points, obj.triangles
+    elif isinstance(obj, (tuple, list)):
+        if len(obj) != 2:
             raise ValueError(
-                f"{name} must be {_KINDS}; got a {type(mesh).__name__} of "
-                f"length {len(mesh)}"
+                f"{name} must be {_KINDS}; got a {type(obj).__name__} of "
+                f"length {len(obj)}"
             )
-        points, triangles = mesh
-    elif _module_of(mesh) == "trimesh" and hasattr(mesh, "faces"):
-        points, triangles = np.asarray(mesh.vertices), np.asarray(mesh.faces)
-    elif _module_of(mesh) in ("pyvista", "vtkmodules"):
-        if _module_of(mesh) == "vtkmodules":
+        points, triangles = obj
+    elif _module_of(obj) == "trimesh" and hasattr(obj, "faces"):
+        points, triangles = np.asarray(obj.vertices), np.asarray(obj.faces)
+    elif _module_of(obj) in ("pyvista", "vtkmodules"):
+        if _module_of(obj) == "vtkmodules":
             pv = require("pyvista", f"reading {name} as a VTK mesh", "vtk")
-            mesh = pv.wrap(mesh)
-        points, triangles = _polydata_arrays(mesh, name)
+            obj = pv.wrap(obj)
+        points, triangles = _polydata_arrays(obj, name)
     else:
-        raise TypeError(f"{name} must be {_KINDS}; got a {type(mesh).__name__}")
+        raise TypeError(f"{name} must be {_KINDS}; got a {type(obj).__name__}")
     return as_mesh(
         points,
         triangles,
@@ -131,11 +137,11 @@ def _is_mesh_object(obj) -> bool:
 
 
 def mesh_pair(
-    points,
-    triangles=None,
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
     *,
     allow_empty: bool = True,
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[FloatArray, IntArray]:
     """The checked arrays of a public function's ``(points, triangles)``.
 
     Every public function whose first parameters are ``points, triangles``
@@ -178,7 +184,7 @@ def mesh_pair(
                 f"one whole mesh as points ({_KINDS}); got points as a "
                 f"{type(points).__name__} and no triangles"
             )
-        return to_arrays(points, "mesh", allow_empty=allow_empty)
+        return to_arrays(cast("MeshLike", points), "mesh", allow_empty=allow_empty)
     if _is_mesh_object(points):
         raise TypeError(
             f"points is a whole mesh (a {type(points).__name__}), so triangles "
@@ -189,7 +195,7 @@ def mesh_pair(
     return as_mesh(points, triangles, allow_empty=allow_empty)
 
 
-def to_trimesh(points, triangles):
+def to_trimesh(points: ArrayLike, triangles: ArrayLike) -> Any:
     """Build a ``trimesh.Trimesh`` that holds exactly these arrays.
 
     Parameters
@@ -214,7 +220,7 @@ def to_trimesh(points, triangles):
     return trimesh.Trimesh(vertices=pts, faces=tri, process=False, validate=False)
 
 
-def to_polydata(points, triangles):
+def to_polydata(points: ArrayLike, triangles: ArrayLike) -> Any:
     """Build a ``pyvista.PolyData`` of these triangles.
 
     Parameters

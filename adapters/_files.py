@@ -36,10 +36,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
+from geoml_math._typing import ArrayLike, FloatArray, IntArray, MeshLike, PathArg
 from geoml_math._validation import as_mesh, check_choice
 
+from ._convert import mesh_pair
 from ._obj import read_obj, write_obj
 from ._off import read_off, write_off
 from ._paths import (
@@ -68,7 +68,7 @@ __all__ = [
 MESH_FORMATS = ("obj", "ply", "stl", "off")
 
 
-def mesh_format(path, format=None) -> str:
+def mesh_format(path: PathArg, format: str | None = None) -> str:
     """The lower-case format name of ``path``: its suffix unless given.
 
     Parameters
@@ -104,7 +104,9 @@ def mesh_format(path, format=None) -> str:
     return suffix
 
 
-def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
+def read_mesh(
+    path: PathArg, *, format: str | None = None
+) -> tuple[FloatArray, IntArray]:
     """Read an OBJ, PLY, STL or OFF file as ``(points, triangles)``.
 
     Parameters
@@ -235,7 +237,14 @@ def read_mesh(path, *, format=None) -> tuple[np.ndarray, np.ndarray]:
     return points, triangles
 
 
-def write_mesh(path, points, triangles, *, format=None, source=None) -> Path:
+def write_mesh(
+    path: PathArg,
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    *,
+    format: str | None = None,
+    source: PathArg | None = None,
+) -> Path:
     """Write ``(points, triangles)`` as OBJ, PLY, STL or OFF, atomically.
 
     Parameters
@@ -248,16 +257,18 @@ def write_mesh(path, points, triangles, *, format=None, source=None) -> Path:
         and the link kept (a dangling link's target is created, as
         :func:`open` would).  A directory, FIFO, device (``/dev/null``) or
         socket is refused.
-    points : (n, 3) array_like
+    points : (n, 3) array_like, or a mesh
         Vertex coordinates, written in order (STL stores corners per triangle)
         so that reading the file back gives the same float64 values, bit for
         bit.  OBJ and OFF are text with the shortest decimal that reads back
         as the same float64 (``repr``, up to 17 significant digits); PLY is
         binary with float64 coordinates; STL binary when float32 holds the
         coordinates exactly, else ASCII with every digit (binary STL is
-        float32: half-metre steps at mine-grid coordinates).
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+        float32: half-metre steps at mine-grid coordinates).  Or the whole
+        surface (a Trimesh, a PolyData, a ``read_dxf`` result, a ``(points,
+        triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     format : str, optional
         ``"obj"``, ``"ply"``, ``"stl"`` or ``"off"``; by default the suffix.
     source : str, bytes or os.PathLike, optional
@@ -293,7 +304,7 @@ def write_mesh(path, points, triangles, *, format=None, source=None) -> Path:
     >>> read_mesh(out)[1].tolist()
     [[0, 1, 2]]
     """
-    points, triangles = as_mesh(points, triangles)
+    points, triangles = mesh_pair(points, triangles)
     path = checked_path(path, "path")
     fmt = mesh_format(path, format)
     if fmt == "dxf":

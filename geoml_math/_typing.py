@@ -9,6 +9,7 @@ library:
   pandas column: whatever :func:`numpy.asarray` accepts);
 * :data:`FloatArray`, :data:`IntArray`, :data:`BoolArray` for the float64,
   int64 and boolean arrays the library returns;
+* :data:`PathArg` for a file name: ``str``, ``bytes`` or ``os.PathLike``;
 * :data:`MeshLike` for a whole surface given as one argument: a
   ``trimesh.Trimesh``, a ``pyvista.PolyData``, a
   :class:`~geoml_math.adapters.DxfMesh`-like result of :func:`read_dxf` or a
@@ -18,6 +19,7 @@ library:
 
 from __future__ import annotations
 
+import os
 from typing import Any, Protocol, TypeAlias
 
 import numpy as np
@@ -28,6 +30,7 @@ __all__ = [
     "FloatArray",
     "IntArray",
     "BoolArray",
+    "PathArg",
     "TrimeshLike",
     "PolyDataLike",
     "ReadMeshLike",
@@ -37,6 +40,7 @@ __all__ = [
 FloatArray: TypeAlias = NDArray[np.float64]
 IntArray: TypeAlias = NDArray[np.int64]
 BoolArray: TypeAlias = NDArray[np.bool_]
+PathArg: TypeAlias = str | bytes | os.PathLike[str] | os.PathLike[bytes]
 
 
 class TrimeshLike(Protocol):

@@ -12,7 +12,7 @@ import numpy as np
 
 # Modules, not names, so that assert_same_surface is this module's one
 # public name (tests/test_api.py).
-from geoml_math import _numeric, _validation
+from geoml_math import _numeric, _typing, _validation
 from geoml_math.geometry import _weld
 
 __all__ = ["assert_same_surface"]
@@ -55,15 +55,15 @@ def _multiset_difference(a: np.ndarray, b: np.ndarray):
 
 
 def assert_same_surface(
-    points_a,
-    triangles_a,
-    points_b,
-    triangles_b,
+    points_a: _typing.ArrayLike,
+    triangles_a: _typing.ArrayLike,
+    points_b: _typing.ArrayLike,
+    triangles_b: _typing.ArrayLike,
     *,
-    tolerance=1e-6,
-    oriented=True,
-    max_report=5,
-):
+    tolerance: float = 1e-6,
+    oriented: bool = True,
+    max_report: int = 5,
+) -> None:
     """Assert that two triangulations hold the same triangles in space.
 
     Vertex numbering, unused vertices, triangle order and which corner a

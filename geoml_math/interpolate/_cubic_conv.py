@@ -8,11 +8,14 @@ are the grids and the interpolator classes.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import tensorflow as tf
 
 from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
 from geoml_math._grid import mean_step, uneven_step
+from geoml_math._typing import ArrayLike
 from geoml_math.interpolate._keys import axis_stencil
 from geoml_math.interpolate._matrix import InterpolationMatrix, SeparableMatrix
 from geoml_math.tf._tensors import as_float64, finite_checked, is_eager
@@ -92,17 +95,17 @@ class _Interpolator:
 
     _ndim: int | None = None
 
-    def __init__(self, grid):
+    def __init__(self, grid: Any) -> None:
         self._origin, self._step, self._size = _check_grid(grid, self._ndim)
         self.ndim = len(self._size)
 
     @property
-    def shape(self):
+    def shape(self) -> tuple[int, ...]:
         """Nodes per axis, ``(n0, n1, ...)``."""
         return self._size
 
     @property
-    def full_size(self):
+    def full_size(self) -> int:
         """Number of grid nodes, the length of a values vector."""
         return int(np.prod(self._size))
 
@@ -176,7 +179,9 @@ class _Interpolator:
         ]
 
     @_no_autograph
-    def make_interpolation_matrix(self, coordinates, derivative=-1):
+    def make_interpolation_matrix(
+        self, coordinates: ArrayLike | tf.Tensor, derivative: int = -1
+    ) -> InterpolationMatrix:
         """Sparse matrix from grid values to values at ``coordinates``.
 
         Parameters
@@ -213,7 +218,9 @@ class _Interpolator:
         return values
 
     @_no_autograph
-    def interpolate(self, values, coordinates):
+    def interpolate(
+        self, values: ArrayLike | tf.Tensor, coordinates: ArrayLike | tf.Tensor
+    ) -> tf.Tensor:
         """Interpolated values at ``coordinates``.
 
         Parameters
@@ -239,11 +246,12 @@ class _Interpolator:
             # NumPy; the coordinates checked per block, raised when computed
             vals = values.numpy() if hasattr(values, "numpy") else np.asarray(values)
             vals = np.asarray(self._check_values(vals).numpy(), dtype=np.float64)
-            if self.ndim == 1 and coordinates.ndim == 1:
-                coordinates = coordinates[:, None]
+            lazy: Any = coordinates
+            if self.ndim == 1 and lazy.ndim == 1:
+                lazy = lazy[:, None]
             return map_points(
                 _interpolate_block,
-                check_coordinates(coordinates, "coordinates", (self.ndim,)),
+                check_coordinates(lazy, "coordinates", (self.ndim,)),
                 (self, vals),
                 dtype=np.float64,
                 columns=None if vals.ndim == 1 else vals.shape[1],
@@ -253,7 +261,12 @@ class _Interpolator:
         return self.make_interpolation_matrix(coordinates).matmul(values)
 
     @_no_autograph
-    def interpolate_gradient(self, values, coordinates, directions):
+    def interpolate_gradient(
+        self,
+        values: ArrayLike | tf.Tensor,
+        coordinates: ArrayLike | tf.Tensor,
+        directions: ArrayLike | tf.Tensor,
+    ) -> tf.Tensor:
         """Directional derivatives at ``coordinates``, per coordinate unit.
 
         Parameters
@@ -415,7 +428,9 @@ class CubicConv2DFull(_Interpolator):
     _ndim = 2
 
     @_no_autograph
-    def make_interpolation_matrix(self, coordinates, derivative=-1):
+    def make_interpolation_matrix(
+        self, coordinates: ArrayLike | tf.Tensor, derivative: int = -1
+    ) -> InterpolationMatrix:
         """Sparse matrix from grid values to values at ``coordinates``.
 
         Parameters
@@ -463,7 +478,9 @@ class CubicConvND(_Interpolator):
     """
 
     @_no_autograph
-    def make_interpolation_matrix(self, coordinates, derivative=-1):
+    def make_interpolation_matrix(
+        self, coordinates: ArrayLike | tf.Tensor, derivative: int = -1
+    ) -> InterpolationMatrix:
         """Sparse matrix from grid values to values at ``coordinates``.
 
         Parameters
@@ -480,7 +497,8 @@ class CubicConvND(_Interpolator):
             4^d weights and indices per query.
         """
         stencils = self._stencils(coordinates, derivative)
-        mat = InterpolationMatrix(*stencils[0], self._size[0])
+        (w0, i0), n0 = stencils[0], self._size[0]
+        mat = InterpolationMatrix(w0, i0, n0)
         for (w, i), n in zip(stencils[1:], self._size[1:]):
             mat = mat.outer_product(InterpolationMatrix(w, i, n))
         return mat

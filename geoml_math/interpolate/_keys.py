@@ -17,7 +17,7 @@ __all__ = ["XLA_MIN_QUERIES", "use_xla", "axis_stencil"]
 XLA_MIN_QUERIES = 65536
 
 
-def use_xla(t) -> bool:
+def use_xla(t: tf.Tensor) -> bool:
     m = t.shape[0]
     return m is not None and m >= XLA_MIN_QUERIES
 
@@ -96,7 +96,9 @@ _axis_stencil_xla = tf.function(
 )
 
 
-def axis_stencil(u, n: int, step: float, derivative: bool):
+def axis_stencil(
+    u: tf.Tensor, n: int, step: float, derivative: bool
+) -> tuple[tf.Tensor, tf.Tensor]:
     """:func:`_axis_stencil_eager`, fused by XLA (one trace per axis setup)."""
     if use_xla(u):
         return _axis_stencil_xla(u, int(n), float(step), bool(derivative))

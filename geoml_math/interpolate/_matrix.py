@@ -7,10 +7,12 @@ Values on a grid are a flat vector in Fortran order: node (i, j, k) of an
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 
 import numpy as np
 import tensorflow as tf
 
+from geoml_math._typing import ArrayLike
 from geoml_math.interpolate._keys import use_xla
 from geoml_math.tf._tensors import as_float64
 from geoml_math.tf._tensors import no_autograph as _no_autograph
@@ -18,7 +20,7 @@ from geoml_math.tf._tensors import no_autograph as _no_autograph
 __all__ = ["InterpolationMatrix", "SeparableMatrix", "check_power"]
 
 
-def check_power(power) -> float:
+def check_power(power: float) -> float:
     """``power`` as a float when it is a positive whole number, else an error.
 
     Keys' weights are negative in the kernel's outer lobes, so a fractional
@@ -64,21 +66,21 @@ class InterpolationMatrix:
         ``(m, full_size)``, m None when unknown while tracing.
     """
 
-    def __init__(self, weights, index, full_size):
+    def __init__(self, weights: tf.Tensor, index: tf.Tensor, full_size: int) -> None:
         self._weights = weights
         self._index = index
         self.full_size = int(full_size)
 
     @property
-    def weights(self):
+    def weights(self) -> tf.Tensor:
         return self._weights
 
     @property
-    def index(self):
+    def index(self) -> tf.Tensor:
         return self._index
 
     @property
-    def shape(self):
+    def shape(self) -> tuple[int | None, int]:
         return (self.weights.shape[0], self.full_size)
 
     def _check_x(self, x):
@@ -95,7 +97,7 @@ class InterpolationMatrix:
         return x
 
     @_no_autograph
-    def matmul(self, x, power=1.0):
+    def matmul(self, x: ArrayLike | tf.Tensor, power: float = 1.0) -> tf.Tensor:
         """The product with node values: ``y[r] = sum_k w[r, k]**power x[i[r, k]]``.
 
         Parameters
@@ -123,7 +125,7 @@ class InterpolationMatrix:
         return tf.einsum("mk,mkc->mc", w, g)
 
     @_no_autograph
-    def outer_product(self, other):
+    def outer_product(self, other: InterpolationMatrix) -> InterpolationMatrix:
         """Row-wise outer (Kronecker) product with another matrix.
 
         Combines a matrix over grid A with one over grid B, for the same
@@ -220,13 +222,15 @@ class SeparableMatrix(InterpolationMatrix):
     full product, built on first use.
     """
 
-    def __init__(self, factors, sizes):
+    def __init__(
+        self, factors: Sequence[tuple[tf.Tensor, tf.Tensor]], sizes: Sequence[int]
+    ) -> None:
         self._factors = factors
         self._sizes = tuple(sizes)
-        self._full = None
+        self._full: InterpolationMatrix | None = None
         self.full_size = int(np.prod(sizes))
 
-    def _product(self):
+    def _product(self) -> InterpolationMatrix:
         if self._full is None:
             (w, i), sizes = self._factors[0], self._sizes
             mat = InterpolationMatrix(w, i, sizes[0])
@@ -236,19 +240,19 @@ class SeparableMatrix(InterpolationMatrix):
         return self._full
 
     @property
-    def weights(self):
+    def weights(self) -> tf.Tensor:
         return self._product().weights
 
     @property
-    def index(self):
+    def index(self) -> tf.Tensor:
         return self._product().index
 
     @property
-    def shape(self):
+    def shape(self) -> tuple[int | None, int]:
         return (self._factors[0][0].shape[0], self.full_size)
 
     @_no_autograph
-    def matmul(self, x, power=1.0):
+    def matmul(self, x: ArrayLike | tf.Tensor, power: float = 1.0) -> tf.Tensor:
         x = self._check_x(x)
         power = check_power(power)
         ws = [w if power == 1.0 else w**power for w, _ in self._factors]

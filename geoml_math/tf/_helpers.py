@@ -7,11 +7,14 @@ from __future__ import annotations
 
 import logging
 import sys
+from collections.abc import Callable, Sequence
 from types import FrameType
+from typing import Any
 
 import numpy as np
 import tensorflow as tf
 
+from geoml_math._typing import ArrayLike
 from geoml_math.tf._tensors import as_float64, finite_checked, is_eager
 
 _OWN_PREFIX = "geoml_math"
@@ -55,7 +58,7 @@ class _RetracingFilter(logging.Filter):
 _FILTER = _RetracingFilter()
 
 
-def silence_retracing_notices(silence=True):
+def silence_retracing_notices(silence: bool = True) -> None:
     """Whether to drop TensorFlow's retracing notice for geoml-math's own graphs.
 
     On by default: installed when :mod:`geoml_math.tf` is first imported.
@@ -91,7 +94,9 @@ def silence_retracing_notices(silence=True):
         logger.addFilter(_FILTER)
 
 
-def pairwise_dist(mat_a, mat_b):
+def pairwise_dist(
+    mat_a: ArrayLike | tf.Tensor, mat_b: ArrayLike | tf.Tensor
+) -> tf.Tensor:
     """Distances between every row of ``mat_a`` and every row of ``mat_b``.
 
     Parameters
@@ -152,7 +157,11 @@ def pairwise_dist(mat_a, mat_b):
     return dist
 
 
-def training_step(optimizer, loss, variables):
+def training_step(
+    optimizer: Any,
+    loss: Callable[[], tf.Tensor],
+    variables: tf.Variable | Sequence[tf.Variable],
+) -> tf.Tensor:
     """Take one gradient step of ``optimizer`` on ``loss``.
 
     Parameters
@@ -218,7 +227,7 @@ def training_step(optimizer, loss, variables):
     return value
 
 
-def ensure_rank_2(x):
+def ensure_rank_2(x: ArrayLike | tf.Tensor) -> tf.Tensor:
     """A rank-1 tensor as a column; a rank-2 tensor unchanged.
 
     Parameters
@@ -246,7 +255,9 @@ def ensure_rank_2(x):
     raise ValueError(f"x must be rank 1 or 2, got shape {x.shape}")
 
 
-def batched_dataset(y_data, batch_size, shuffle=True):
+def batched_dataset(
+    y_data: ArrayLike | tf.Tensor, batch_size: int, shuffle: bool = True
+) -> tf.data.Dataset:
     """A ``tf.data`` pipeline of (row, index) batches over ``y_data``.
 
     Parameters

@@ -7,15 +7,22 @@ tensors; it imports nothing of the library, so each of them can use it.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, TypeVar
+
 import numpy as np
 import tensorflow as tf
+
+from geoml_math._typing import ArrayLike
 
 __all__ = ["as_float64", "finite_checked", "safe_div", "is_eager", "no_autograph"]
 
 _F64 = tf.float64
 
+_F = TypeVar("_F", bound=Callable[..., Any])
 
-def as_float64(x, name: str, *, cast: bool = False) -> tf.Tensor:
+
+def as_float64(x: ArrayLike | tf.Tensor, name: str, *, cast: bool = False) -> tf.Tensor:
     """``x`` as a float64 tensor; what cannot be float64 is a TypeError.
 
     One rule: a float64 tensor passes as it is, and NumPy arrays, numbers
@@ -143,14 +150,14 @@ def safe_div(num: tf.Tensor, den: tf.Tensor) -> tf.Tensor:
     return tf.where(ok, num / den_safe, tf.zeros_like(num / den_safe))
 
 
-def is_eager(*tensors) -> bool:
+def is_eager(*tensors: Any) -> bool:
     """True when the tensors hold values we can inspect now (not tracing)."""
     return tf.executing_eagerly() and all(
         not isinstance(t, tf.Tensor) or hasattr(t, "numpy") for t in tensors
     )
 
 
-def no_autograph(fn):
+def no_autograph(fn: _F) -> _F:
     """Keep AutoGraph out of a function made of TensorFlow ops only.
 
     Our code has no Python control flow on tensors, so converting it buys
