@@ -7,12 +7,12 @@ some layers; INSERTs are expanded into the mesh entities of their blocks by
 default (MINSERT rows and columns too), up to ``max_insert_depth`` blocks
 deep and ``max_inserted`` mesh entities, a block inserting itself refused.
 An ASCII file is read first by the vectorised reader of :mod:`._dxf_fast`,
-which declines what it does not handle (INSERTs to expand among it); ezdxf
-reads the rest, with the same answer.  The points are the file's own
-vertices in the file's own order: each 3DFACE contributes its corners, in
-order, none merged; a MESH, POLYFACE or POLYMESH its vertex list.  Faces
-are split into triangles as a fan from their first corner,
-``(f0, fk, fk+1)``, exactly as ``geoml_math.geometry.fan_triangulation``
+which declines what it does not handle (INSERTs of blocks holding more than
+mesh entities among it); ezdxf reads the rest, with the same answer.  The
+points are the file's own vertices in the file's own order: each 3DFACE
+contributes its corners, in order, none merged; a MESH, POLYFACE or POLYMESH
+its vertex list.  Faces are split into triangles as a fan from their first
+corner, ``(f0, fk, fk+1)``, exactly as ``geoml_math.geometry.fan_triangulation``
 does.  On the ezdxf path the file is checked and parsed in :mod:`._dxf_raw`,
 its entities read one kind at a time and gathered in :mod:`._dxf_entities`.
 A handle ezdxf makes up for an entity the file gives none is read as ``""``.
@@ -331,7 +331,15 @@ def read_dxf(
     if progress is not None and not binary:
         progress("scanning", len(content), len(content))
     if tags is not None:
-        fast = read_tags(path, tags, wanted=wanted, inserts=inserts, progress=progress)
+        fast = read_tags(
+            path,
+            tags,
+            wanted=wanted,
+            inserts=inserts,
+            progress=progress,
+            max_insert_depth=max_insert_depth,
+            max_inserted=max_inserted,
+        )
         if fast is not None:
             return _mesh(path, *fast, version=_header_version(content))
     doc = parse_dxf(path, content, binary, progress)

@@ -30,10 +30,16 @@ __all__ = [
     "polymesh_quads",
     "MAX_INSERT_DEPTH",
     "MAX_INSERTED",
+    "MESH_TYPES",
+    "InsertError",
+    "InsertCounts",
+    "check_chain",
+    "copies_of",
+    "too_many",
 ]
 
 #: The entity types that may hold a mesh (POLYFACE and POLYMESH are POLYLINEs).
-_MESH_TYPES = ("3DFACE", "MESH", "POLYLINE")
+MESH_TYPES = ("3DFACE", "MESH", "POLYLINE")
 
 
 #: The deepest chain of INSERTs followed, and the most mesh entities INSERTs
@@ -45,51 +51,51 @@ MAX_INSERTED = 1_000_000
 def _entities(msp, inserts: bool, depth: int, most: int):
     """Modelspace mesh entities in file order, INSERTs expanded if asked.
 
-    Each INSERT's expanded count is multiplied out (:class:`_Counts`) before
+    Each INSERT's expanded count is multiplied out (:class:`InsertCounts`) before
     it is expanded, so a fan-out or a MINSERT past ``most`` is refused up
     front, not after expanding most of it.
     """
     budget = [most, most]
-    counts = _Counts(msp.doc, depth)
+    counts = InsertCounts(None if msp.doc is None else msp.doc.blocks, depth)
     for e in msp:
         kind = e.dxftype()
         if kind == "INSERT" and inserts:
             need = counts.of_insert(e, ())
             if need > budget[0]:
-                raise _too_many(budget[1], e)
+                raise too_many(budget[1], e)
             yield from _expand(e, (), depth, budget)
-        elif kind in _MESH_TYPES:
+        elif kind in MESH_TYPES:
             yield e
 
 
-class _InsertError(ValueError):
+class InsertError(ValueError):
     """An INSERT ezdxf could not expand, or one past the limits."""
 
 
-def _too_many(most: int, insert) -> _InsertError:
+def too_many(most: int, insert) -> InsertError:
     name = insert.dxf.get("name", "?")
     handle = insert.dxf.get("handle", "?")
-    return _InsertError(
+    return InsertError(
         f"INSERTs bring in more than {most} mesh entities (the "
         f"limit; INSERT #{handle} of block {name!r} was being "
         "expanded); read with max_inserted raised, or inserts=False"
     )
 
 
-def _check_chain(insert, chain: tuple, depth: int) -> tuple:
-    """``chain`` with the INSERT's block added; _InsertError for a block
+def check_chain(insert, chain: tuple, depth: int) -> tuple:
+    """``chain`` with the INSERT's block added; InsertError for a block
     inserting itself or a chain past ``depth``."""
     name = insert.dxf.get("name", "?")
     handle = insert.dxf.get("handle", "?")
     if name in chain:
         path = " -> ".join(map(repr, (*chain, name)))
-        raise _InsertError(
+        raise InsertError(
             f"INSERT #{handle} of block {name!r} inserts the block into itself "
             f"({path}); read with inserts=False to skip INSERTs"
         )
     chain = (*chain, name)
     if len(chain) > depth:
-        raise _InsertError(
+        raise InsertError(
             f"INSERTs nest {len(chain)} deep (blocks {' -> '.join(map(repr, chain))}"
             f"), past the limit of {depth}; read with max_insert_depth raised, "
             "or inserts=False"
@@ -97,7 +103,7 @@ def _check_chain(insert, chain: tuple, depth: int) -> tuple:
     return chain
 
 
-def _copies(insert) -> int:
+def copies_of(insert) -> int:
     """How many copies an INSERT makes: rows x columns for a MINSERT."""
     try:
         return max(int(insert.mcount), 1)
@@ -105,21 +111,21 @@ def _copies(insert) -> int:
         return 1
 
 
-class _Counts:
+class InsertCounts:
     """The mesh entities an INSERT brings in, multiplied out from the block
     definitions without expanding anything: a block's own mesh entities plus,
     per INSERT in it, its copies times the inserted block's count.  Memoised
     per block, with each block's nesting height so the depth check holds
     wherever the block is met."""
 
-    def __init__(self, doc, depth: int):
-        self.blocks = None if doc is None else doc.blocks
+    def __init__(self, blocks, depth: int):
+        self.blocks = blocks  # .get(name): the block's entities, or None
         self.depth = depth
         self.memo: dict[str, tuple[int, int]] = {}
 
     def of_insert(self, insert, chain: tuple) -> int:
         """The mesh entities ``insert`` (inside the blocks ``chain``) brings in."""
-        return _copies(insert) * self._block(insert, chain)[0]
+        return copies_of(insert) * self._block(insert, chain)[0]
 
     def _block(self, insert, chain: tuple) -> tuple[int, int]:
         """(mesh entities, nesting height) of the block ``insert`` inserts."""
@@ -133,16 +139,16 @@ class _Counts:
 
     def _walk(self, insert, chain: tuple) -> tuple[int, int]:
         name = insert.dxf.get("name", "?")
-        chain = _check_chain(insert, chain, self.depth)
+        chain = check_chain(insert, chain, self.depth)
         block = None if self.blocks is None else self.blocks.get(name)
         total, height = 0, 1
         for e in block if block is not None else ():
             kind = e.dxftype()
             if kind == "INSERT":
                 count, h = self._block(e, chain)
-                total += _copies(e) * count
+                total += copies_of(e) * count
                 height = max(height, h + 1)
-            elif kind in _MESH_TYPES:
+            elif kind in MESH_TYPES:
                 total += 1
         self.memo[name] = (total, height)
         return total, height
@@ -153,12 +159,12 @@ def _expand(insert, chain: tuple, depth: int, budget: list):
     brings in, nested INSERTs followed; ``chain`` the blocks it is inside."""
     name = insert.dxf.get("name", "?")
     handle = insert.dxf.get("handle", "?")
-    chain = _check_chain(insert, chain, depth)
+    chain = check_chain(insert, chain, depth)
     try:
         copies = list(insert.multi_insert()) if insert.mcount > 1 else [insert]
         virtual = [e for c in copies for e in c.virtual_entities()]
     except Exception as exc:  # ezdxf refuses some transforms
-        raise _InsertError(
+        raise InsertError(
             f"INSERT #{handle} of block {name!r} could not be expanded "
             f"({type(exc).__name__}: {exc}); read with inserts=False to skip "
             "INSERTs"
@@ -167,10 +173,10 @@ def _expand(insert, chain: tuple, depth: int, budget: list):
         kind = e.dxftype()
         if kind == "INSERT":
             yield from _expand(e, chain, depth, budget)
-        elif kind in _MESH_TYPES:
+        elif kind in MESH_TYPES:
             budget[0] -= 1
             if budget[0] < 0:
-                raise _too_many(budget[1], insert)
+                raise too_many(budget[1], insert)
             yield e
 
 
@@ -410,7 +416,7 @@ def gather_meshes(
     while True:
         try:
             e = next(entities, None)
-        except _InsertError as exc:
+        except InsertError as exc:
             raise ValueError(f"{path}: {exc}") from None
         if e is None:
             break

@@ -2,20 +2,23 @@
 POLYMESH).
 
 The tag stream and its numbers come from :mod:`._dxf_tags` (NumPy over the
-raw bytes, never a Python object per tag); :func:`read_fast` reads the
-ENTITIES section's 3DFACE, MESH, POLYFACE and POLYMESH entities from it into
-what ``read_dxf``'s ezdxf path gives for the same file.
+raw bytes, never a Python object per tag); :func:`read_tags` reads the
+ENTITIES section's 3DFACE, MESH, POLYFACE and POLYMESH entities from it
+(each kind parsed by :mod:`._dxf_kinds`) into what ``read_dxf``'s ezdxf path
+gives for the same file; INSERTs are expanded from the BLOCKS section's
+mesh entities, parsed the same way, by :mod:`._dxf_blocks`.
 
 Whatever this reader does not handle makes it *decline* (return None) so the
-caller falls back to ezdxf: binary DXF, a lone CR line ending, a group code it
-cannot read, an odd structure (anything but sections, no single ENTITIES
-section, a HEADER ezdxf would refuse, the rest of the file with its
-ENTITIES emptied refused by ezdxf's loader, INSERTs to expand, paper space
-entities, a VERTEX outside a POLYLINE), an entity laid out otherwise than it
-expects (a repeated or missing coordinate, a MESH whose counts or face sizes
-disagree with its tags, a face index out of range, a handle on some mesh
-entities only), a non-ASCII or escaped layer name, a non-finite value.  It
-never guesses; the ezdxf path then reads the file, or says what is wrong.
+caller falls back to ezdxf: binary DXF, a lone CR line ending, a group code
+it cannot read, an odd structure (anything but sections, no single ENTITIES
+section, a HEADER ezdxf would refuse, the rest of the file with its ENTITIES
+emptied refused by ezdxf's loader, an INSERT :mod:`._dxf_blocks` does not
+follow, paper space entities, a VERTEX outside a POLYLINE), an entity laid
+out otherwise than it expects (a repeated or missing coordinate, a MESH
+whose counts or face sizes disagree with its tags, a face index out of
+range, a handle on some mesh entities only), a non-ASCII or escaped layer
+name, a non-finite value.  It never guesses; the ezdxf path then reads the
+file, or says what is wrong.
 
 A value that does not parse as a number where the group code says there is
 one (``6641874.7O655``, ``0x1p3``) is an error, not something to repair:
@@ -25,22 +28,37 @@ text, for the ezdxf path too (whose recovering loader would repair it).
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable
+
 import numpy as np
+import numpy.typing as npt
 
 from geoml_math._numeric import FLOAT, INDEX
 
-from ._dxf_entities import polymesh_quads
+from ._dxf_blocks import Decline, blocks_of, expand, insert_plan, rest_of_file
+from ._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED
+from ._dxf_kinds import entity_ints, faces_3d, meshes, one_per_entity, polylines
 from ._dxf_raw import parse_dxf
-from ._dxf_tags import WINDOW, Tags, check_values, parse_ints, scan_tags, where32
+from ._dxf_tags import Tags, check_values, scan_tags
 
 __all__ = ["read_fast", "read_tags", "file_handles"]
+
+#: What a read gives: points (n, 3), indices (k,), offsets (f + 1,), then
+#: per face its layer, entity type and handle.
+_Read = tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.int64],
+    npt.NDArray[np.str_],
+    npt.NDArray[np.str_],
+    npt.NDArray[np.str_],
+]
 
 
 # --------------------------------------------------------------------------
 # Structure
 # --------------------------------------------------------------------------
-
-_FACE_CODES = np.array([10, 20, 30, 11, 21, 31, 12, 22, 32, 13, 23, 33])
 
 
 _SECTIONS = (b"HEADER", b"CLASSES", b"TABLES", b"BLOCKS", b"ENTITIES", b"OBJECTS")
@@ -101,21 +119,43 @@ def _header_ok(tags: Tags, a: int, b: int) -> bool:
     return bool((tags.buf[tags.start[rows]] == ord("$")).all())
 
 
-def read_fast(path, content: bytes, *, wanted=None, inserts=True, progress=None):
-    """The mesh entities of ASCII DXF ``content``, or None to fall back.
+def read_fast(path: os.PathLike | str, content: bytes, **options) -> _Read | None:
+    """The mesh entities of ASCII DXF ``content``, or None to fall back:
+    :func:`read_tags` (which takes the same keyword ``options``) on the tags
+    :func:`scan_tags` finds in it."""
+    tags = scan_tags(content)
+    return None if tags is None else read_tags(path, tags, **options)
+
+
+def read_tags(
+    path: os.PathLike | str,
+    tags: Tags,
+    *,
+    wanted: set[str] | None = None,
+    inserts: bool = True,
+    progress: Callable[[str, int, int], object] | None = None,
+    max_insert_depth: int = MAX_INSERT_DEPTH,
+    max_inserted: int = MAX_INSERTED,
+) -> _Read | None:
+    """The mesh entities of the tags of an ASCII DXF file, or None to fall
+    back.
 
     Parameters
     ----------
     path : pathlib.Path
         Named in errors.
-    content : bytes
-        The file.
+    tags : Tags
+        The file's tag stream, as :func:`scan_tags` found it.
     wanted : set of str, optional
         Casefolded layer names to keep (None: every layer).
     inserts : bool
-        Whether INSERTs would be expanded (any INSERT then declines).
+        Whether INSERTs are expanded into the mesh entities of their blocks
+        (:mod:`._dxf_blocks`), as the ezdxf path expands them.
     progress : callable, optional
         ``progress(stage, done, total)``, as ``read_dxf`` takes it.
+    max_insert_depth, max_inserted : int
+        ``read_dxf``'s limits on INSERTs: past them the reader declines and
+        the ezdxf path refuses the file, with its own error.
 
     Returns
     -------
@@ -127,14 +167,6 @@ def read_fast(path, content: bytes, *, wanted=None, inserts=True, progress=None)
     ValueError
         A floating-point value that is not a number (line and text named).
     """
-    tags = scan_tags(content)
-    if tags is None:
-        return None
-    return read_tags(path, tags, wanted=wanted, inserts=inserts, progress=progress)
-
-
-def read_tags(path, tags: Tags, *, wanted=None, inserts=True, progress=None):
-    """:func:`read_fast` on the tags :func:`scan_tags` found."""
     total = int(tags.start[-1]) if len(tags.start) else 0
     if progress is not None:
         progress("parsing", 0, total)
@@ -143,7 +175,8 @@ def read_tags(path, tags: Tags, *, wanted=None, inserts=True, progress=None):
         return None
     box = [fval]  # handed over: _read_entities frees it before assembling
     del fval
-    out = _read_entities(path, tags, box, wanted, inserts)
+    limits = (max_insert_depth, max_inserted)
+    out = _read_entities(path, tags, box, wanted, inserts, limits)
     if progress is not None and out is not None:
         progress("parsing", total, total)
         progress("entities", len(out[3]), len(out[3]))
@@ -156,7 +189,68 @@ def file_handles(tags: Tags) -> set[str]:
     return {tags.text(int(i)).decode("latin-1").strip().upper() for i in rows}
 
 
-def _read_entities(path, tags, box, wanted, inserts):
+class _Section:
+    """One section's entities as the fast reader parsed them: per entity
+    its tag range, type, layer and handle (bytes, and whether usable), and
+    the 3DFACE corners and MESH / POLYFACE / POLYMESH parts."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+
+
+def _parse_section(tags, zeros, names, a: int, b: int, fval):
+    """The entities of the tag range ``[a, b)`` (``fval`` each tag's
+    float), or None for what the reader does not take."""
+    code = tags.code
+    inside = (zeros >= a) & (zeros < b)
+    ent, kind = zeros[inside], names[inside]
+    if ent.size == 0 or ent[0] != a:
+        return None
+    sub = code[a:b]
+    is_face, is_mesh = kind == b"3DFACE", kind == b"MESH"
+    stop = np.append(ent[1:], b)
+    eid = np.cumsum(sub == 0, dtype=np.int32) - 1  # entity of each tag
+    fval = fval[a:b]
+    polys = polylines(tags, sub, eid, a, fval, kind)
+    if polys is None:
+        return None
+    parts = dict(polys)
+    is_poly = np.zeros(len(ent), dtype=bool)
+    is_poly[list(parts)] = True
+    layer = one_per_entity(tags, sub, eid, a, 8, len(ent))
+    handle = one_per_entity(tags, sub, eid, a, 5, len(ent))
+    if layer is None or handle is None:
+        return None
+    pieces = faces_3d(sub, eid, fval, is_face)
+    if pieces is None:
+        return None
+    mesh_parts = meshes(tags, sub, eid, a, fval, is_mesh, ent, stop)
+    if mesh_parts is None:
+        return None
+    parts.update(mesh_parts)
+    return _Section(
+        a=a,
+        b=b,
+        sub=sub,
+        eid=eid,
+        ent=ent,
+        kind=kind,
+        stop=stop,
+        is_face=is_face,
+        face_no=np.cumsum(is_face) - 1,
+        is_poly=is_poly,
+        mine=is_face | is_mesh | is_poly,
+        lay_keys=layer[0],
+        lay_ok=layer[1],
+        han_keys=handle[0],
+        han_ok=handle[1],
+        corners=pieces[0],
+        n_corner=pieces[1],
+        parts=parts,
+    )
+
+
+def _read_entities(path, tags, box, wanted, inserts, limits):
     code = tags.code
     zeros = np.flatnonzero(code == 0)
     names = tags.keys(zeros, 9)
@@ -170,58 +264,96 @@ def _read_entities(path, tags, box, wanted, inserts):
         return None
     a, b, others = bounds
     inside = (zeros >= a) & (zeros < b)
-    ent, kind = zeros[inside], names[inside]
-    if ent.size == 0 or ent[0] != a:
+    expand = inserts and (names[inside] == b"INSERT").any()
+    if np.isin(code[a:b], (67, 410)).any():  # paper space, or a layout named
         return None
-    if inserts and (kind == b"INSERT").any():
+    fval = box.pop()
+    sec = _parse_section(tags, zeros, names, a, b, fval)
+    if sec is None:
         return None
-    sub = code[a:b]
-    if np.isin(sub, (67, 410)).any():  # paper space, or a layout named
+    mine = np.flatnonzero(sec.mine)
+    if mine.size == 0 and not expand:
         return None
-    is_face, is_mesh = kind == b"3DFACE", kind == b"MESH"
-    stop = np.append(ent[1:], b)
-    eid = np.cumsum(code[a:b] == 0, dtype=np.int32) - 1  # entity of each tag
-    fval = box.pop()[a:b]
-    polys = _polylines(tags, sub, eid, a, fval, kind)
-    if polys is None:
-        return None
-    parts = dict(polys)
-    is_poly = np.zeros(len(ent), dtype=bool)
-    is_poly[list(parts)] = True
-    mine = np.flatnonzero(is_face | is_mesh | is_poly)
-    if mine.size == 0:
-        return None
-
-    layer = _one_per_entity(tags, sub, eid, a, 8, len(ent))
-    handle = _one_per_entity(tags, sub, eid, a, 5, len(ent))
-    if layer is None or handle is None:
-        return None
-    lay_keys, lay_ok = layer
-    han_keys, han_ok = handle
-    if not (lay_ok[mine] & han_ok[mine]).all():
+    if not (sec.lay_ok[mine] & sec.han_ok[mine]).all():
         return None
     # ezdxf makes up a handle where the file has none; read_dxf blanks those
     # that are no handle of the file's, which is sure only with no handle
-    if (han_keys[mine] == b"").any() and (code == 5).any():
+    if (sec.han_keys[mine] == b"").any() and (code == 5).any():
         return None
-    keep = np.ones(len(ent), dtype=bool)
+    keep = np.ones(len(sec.ent), dtype=bool)
     if wanted is not None:
-        keep = _on_layers(lay_keys, wanted)
-    pieces = _faces_3d(sub, eid, fval, is_face)
-    if pieces is None:
-        return None
-    corners, n_corner = pieces
-    meshes = _meshes(tags, sub, eid, a, fval, is_mesh, ent, stop)
-    if meshes is None:
-        return None
-    parts.update(meshes)
+        keep = _on_layers(sec.lay_keys, wanted)
     take = mine[keep[mine]]
+    if expand:
+        return _read_inserts(path, tags, zeros, names, fval, sec, take, wanted, limits)
     if take.size == 0:
         return None
     if others and not _rest_loads(path, tags, a, b):
         return None
-    del fval, eid  # the largest per-tag arrays, before the output is built
-    return _assemble(take, is_face, corners, n_corner, parts, lay_keys, han_keys)
+    del fval, sec.eid  # the largest per-tag arrays, before the output is built
+    return _assemble(take, sec, sec.parts, sec.lay_keys, sec.han_keys)
+
+
+def _read_inserts(path, tags, zeros, names, fval, sec, take, wanted, limits):
+    """The ENTITIES section ``sec`` with its INSERTs expanded from the
+    BLOCKS section, as the ezdxf path expands them (:mod:`._dxf_blocks`)."""
+    bounds = _section(tags, zeros, names, b"BLOCKS")
+    if bounds is None:
+        return None
+    blk = _parse_section(tags, zeros, names, bounds[0], bounds[1], fval)
+    if blk is None:
+        return None
+    n = len(blk.ent)
+    name = one_per_entity(tags, blk.sub, blk.eid, blk.a, 2, n)
+    flags = entity_ints(tags, blk.sub, blk.eid, blk.a, (70,), n, blk.kind == b"BLOCK")
+    if name is None or flags is None:
+        return None
+    okay = ~blk.mine | (blk.lay_ok & ((blk.kind != b"POLYLINE") | blk.is_poly))
+    blocked = np.zeros(n, dtype=bool)
+    blocked[blk.eid[np.isin(blk.sub, (67, 410))]] = True
+    blocks = blocks_of(blk.kind, name[0], name[1], flags[:, 0], okay, blocked)
+    if blocks is None:
+        return None
+    is_insert = sec.kind == b"INSERT"
+    if (sec.kind == b"ATTRIB").any():
+        return None
+    # the rest of the file, for ezdxf: the ENTITIES' INSERTs, the BLOCKS
+    # without their mesh entities, the other sections whole
+    drop_e = np.flatnonzero(~is_insert)
+    drop_b = np.flatnonzero(np.isin(blk.kind, _BLOCK_MESH))
+    lo = np.concatenate([sec.ent[drop_e], blk.ent[drop_b]])
+    hi = np.concatenate([sec.stop[drop_e], blk.stop[drop_b]])
+    order = np.argsort(lo, kind="stable")
+    rest = rest_of_file(tags, lo[order], hi[order])
+    keep_b = np.ones(n, dtype=bool)
+    if wanted is not None:
+        keep_b = _on_layers(blk.lay_keys, wanted)
+    try:
+        plans, _ = insert_plan(
+            path, rest, blocks, int(is_insert.sum()), limits[0], limits[1]
+        )
+        pieces = expand(plans, blocks, blk, keep_b)
+    except Decline:
+        return None
+    ins = np.flatnonzero(is_insert)
+    take = np.union1d(take, ins)
+    extra = {}
+    m = len(sec.ent)
+    for e, piece in zip(ins.tolist(), pieces):
+        if piece is not None:
+            v, s, flat, kinds, owner = piece
+            extra[e] = (v, s, flat, kinds, owner + m)
+    take = take[~is_insert[take] | np.isin(take, list(extra))]
+    if take.size == 0:
+        return None
+    parts = {**sec.parts, **extra}
+    lay_keys = np.concatenate([sec.lay_keys, blk.lay_keys])
+    han_keys = np.concatenate([sec.han_keys, np.zeros(n, dtype=sec.han_keys.dtype)])
+    return _assemble(take, sec, parts, lay_keys, han_keys)
+
+
+#: The entity types cut out of the BLOCKS section for ezdxf's look at the rest.
+_BLOCK_MESH = (b"3DFACE", b"MESH", b"POLYLINE", b"VERTEX", b"SEQEND")
 
 
 def _rest_loads(path, tags: Tags, a: int, b: int) -> bool:
@@ -247,219 +379,21 @@ def _rest_loads(path, tags: Tags, a: int, b: int) -> bool:
     return True
 
 
-def _one_per_entity(tags, sub, eid, a, c, n):
-    """Per entity, the value of its one tag of code ``c`` as bytes (b"0"
-    layer, b"" handle where there is none), and whether it is usable:
-    at most one such tag, printable ASCII, no backslash."""
-    at = np.flatnonzero(sub == c)
-    count = np.bincount(eid[at], minlength=n)
-    width = tags.width[at + a]
-    if width.size and width.max() >= WINDOW:
-        return None
-    size = max(int(width.max()) if width.size else 1, 1)
-    vals = np.full(n, b"0" if c == 8 else b"", dtype=f"S{size}")
-    first = np.ones(len(at), dtype=bool)
-    if at.size:
-        first[1:] = eid[at][1:] != eid[at][:-1]
-    m = tags.window[tags.start[at + a], :size]
-    good = ((m >= 32) & (m < 127) & (m != 92)) | (np.arange(size) >= width[:, None])
-    vals[eid[at][first]] = tags.keys(at[first] + a, size)
-    ok = count <= 1
-    ok[eid[at][~good.all(axis=1)]] = False
-    if c == 8:
-        ok[eid[at][width == 0]] = False
-    return vals, ok
-
-
 def _on_layers(keys: np.ndarray, wanted) -> np.ndarray:
     uniq, inv = np.unique(keys, return_inverse=True)
-    hit = np.array(
-        [u.decode("ascii").casefold() in wanted for u in uniq.tolist()], dtype=bool
+    hit = np.array(  # latin-1: a name the reader does not take is no match
+        [u.decode("latin-1").casefold() in wanted for u in uniq.tolist()], dtype=bool
     )
     return hit[inv.ravel()]
 
 
-def _faces_3d(sub, eid, fval, is_face):
-    """Every 3DFACE's four corners, (e, 4, 3), and 3 or 4 corners each."""
-    nf = int(is_face.sum())
-    if nf == 0:
-        return np.zeros((0, 4, 3)), np.zeros(0, dtype=INDEX)
-    coord = (sub >= 10) & (sub < 40)
-    at = where32(coord & is_face[eid])
-    if len(at) != 12 * nf:
-        return None
-    at = at.reshape(nf, 12)
-    if not (sub[at] == _FACE_CODES).all():
-        return None
-    if (eid[at] != eid[at[:, :1]]).any():
-        return None
-    xyz = fval[at].reshape(nf, 4, 3)
-    n = np.where((xyz[:, 3] == xyz[:, 2]).all(axis=1), 3, 4)
-    return xyz, n
-
-
-def _meshes(tags, sub, eid, a, fval, is_mesh, ent, stop):
-    """Per MESH (in order): (vertices (n, 3), face sizes, flat indices)."""
-    out = {}
-    for e in np.flatnonzero(is_mesh).tolist():
-        lo, hi = int(ent[e]) - a, int(stop[e]) - a
-        part = _one_mesh(tags, sub[lo:hi], fval[lo:hi], lo + a)
-        if part is None:
-            return None
-        out[e] = (*part, "MESH")
-    return out
-
-
-def _one_mesh(tags, c, fv, base):
-    """One MESH from its tags: exactly one 92 count, that many vertices, one
-    93 count and that many 90 tags that cut into faces exactly."""
-    if (c == 310).any() or (c == 92).sum() != 1 or (c == 93).sum() != 1:
-        return None
-    subclass = np.flatnonzero(c == 100)
-    i92, i93 = int(np.flatnonzero(c == 92)[0]), int(np.flatnonzero(c == 93)[0])
-    if len(subclass) != 2 or subclass[1] > i92 or i93 < i92:
-        return None
-    counts = parse_ints(tags, np.array([i92, i93]) + base)
-    if counts is None:
-        return None
-    nv, nf = int(counts[0]), int(counts[1])
-    if nv < 1 or nf < 1:
-        return None
-    vt = c[i92 + 1 : i92 + 1 + 3 * nv]
-    if len(vt) != 3 * nv or not (vt.reshape(nv, 3) == [10, 20, 30]).all():
-        return None
-    if i92 + 1 + 3 * nv < len(c) and c[i92 + 1 + 3 * nv] == 10:
-        return None
-    if i93 != i92 + 1 + 3 * nv and (c[i92 + 1 + 3 * nv : i93] == 10).any():
-        return None
-    verts = fv[i92 + 1 : i92 + 1 + 3 * nv].reshape(nv, 3)
-    ft = c[i93 + 1 : i93 + 1 + nf]
-    if len(ft) != nf or not (ft == 90).all():
-        return None
-    if i93 + 1 + nf < len(c) and c[i93 + 1 + nf] == 90:
-        return None
-    items = parse_ints(tags, np.arange(i93 + 1, i93 + 1 + nf) + base)
-    if items is None:
-        return None
-    first = int(items[0])
-    # a face of fewer than 3 corners is declined: the ezdxf path names it
-    if first >= 3 and nf % (first + 1) == 0:  # faces all of one size
-        rows = items.reshape(-1, first + 1)
-        if (rows[:, 0] == first).all():
-            flat = rows[:, 1:].ravel()
-            if (flat < 0).any() or (flat >= nv).any():
-                return None
-            return verts, np.full(len(rows), first, dtype=INDEX), flat
-    sizes, flat, k = [], [], 0
-    items_l = items.tolist()
-    while k < nf:  # the face-size chain, one face at a time
-        s = items_l[k]
-        if s < 3 or k + 1 + s > nf:
-            return None
-        sizes.append(s)
-        flat.append(items[k + 1 : k + 1 + s])
-        k += 1 + s
-    flat = np.concatenate(flat)
-    if (flat < 0).any() or (flat >= nv).any():
-        return None
-    return verts, np.asarray(sizes, dtype=INDEX), flat
-
-
-def _entity_ints(tags, sub, eid, a, codes, n, default=0):
-    """Per entity, the integer of its one tag of each of ``codes``
-    (``default`` where there is none): (n, len(codes)) int64, or None where
-    a tag repeats or does not hold a plain integer."""
-    out = np.full((n, len(codes)), default, dtype=INDEX)
-    for j, c in enumerate(codes):
-        at = np.flatnonzero(sub == c)
-        if np.bincount(eid[at], minlength=n).max(initial=0) > 1:
-            return None
-        vals = parse_ints(tags, at + a)
-        if vals is None:
-            return None
-        out[eid[at], j] = vals
-    return out
-
-
-def _polylines(tags, sub, eid, a, fval, kind):
-    """POLYFACE and POLYMESH entities: ``[(entity, part)]``, or None.
-
-    A POLYLINE is followed by its VERTEX entities and a SEQEND, nothing
-    else; a POLYFACE's vertices are flagged 64 + 128 and its face records
-    128 (ezdxf counts anything else as a face record: declined); a
-    POLYMESH's vertices are all its VERTEXes, ``M x N`` of them.
-    """
-    is_pl, is_vx, is_sq = kind == b"POLYLINE", kind == b"VERTEX", kind == b"SEQEND"
-    if not (is_pl.any() or is_vx.any() or is_sq.any()):
-        return []
-    prev = np.concatenate([[b"?"], kind[:-1]])
-    nxt = np.concatenate([kind[1:], [b"?"]])
-    inner = is_pl | is_vx
-    if not np.isin(prev[is_vx | is_sq], [b"POLYLINE", b"VERTEX"]).all():
-        return None
-    if not np.isin(nxt[inner], [b"VERTEX", b"SEQEND"]).all():
-        return None
-    n = len(kind)
-    ints = _entity_ints(tags, sub, eid, a, (70, 71, 72, 73, 74), n)
-    if ints is None:
-        return None
-    flags = ints[:, 0]
-    vx = np.flatnonzero(is_vx)
-    at = np.flatnonzero((sub == 10) & is_vx[eid])
-    if len(at) != len(vx) or (eid[at] != vx).any():
-        return None
-    if at.size and not ((sub[at + 1] == 20) & (sub[at + 2] == 30)).all():
-        return None
-    if ((sub == 20) | (sub == 30))[is_vx[eid]].sum() != 2 * len(vx):
-        return None
-    loc = np.column_stack([fval[at], fval[at + 1], fval[at + 2]])
-    out = []
-    pls = np.flatnonzero(is_pl)
-    owner = np.searchsorted(pls, vx) - 1  # the POLYLINE each VERTEX is in
-    cut = np.searchsorted(owner, np.arange(len(pls) + 1))
-    for i, e in enumerate(pls.tolist()):
-        f = int(flags[e])
-        rows = slice(cut[i], cut[i + 1])
-        if f & 64:
-            part = _polyface(loc[rows], flags[vx[rows]], ints[vx[rows], 1:], ints[e, 1])
-        elif f & 16:
-            part = _polymesh(loc[rows], ints[e, 1], ints[e, 2], f)
-        else:
-            continue
-        if part is None:
-            return None
-        out.append((e, part))
-    return out
-
-
-def _polyface(loc, vflags, idx, claim):
-    kind = vflags & 192
-    if not np.isin(kind, (128, 192)).all():
-        return None
-    verts = loc[kind == 192]
-    rec = idx[kind == 128]
-    if claim > len(verts):
-        return None
-    used = rec != 0
-    flat = np.abs(rec[used]) - 1
-    if (flat >= len(verts)).any():
-        return None
-    return verts, used.sum(axis=1).astype(INDEX), flat.astype(INDEX), "POLYFACE"
-
-
-def _polymesh(loc, m, n, flags):
-    m, n = int(m), int(n)
-    if len(loc) != m * n or m < 0 or n < 0:
-        return None
-    quads = polymesh_quads(m, n, bool(flags & 1), bool(flags & 32))
-    sizes = np.full(len(quads), 4, dtype=INDEX)
-    return loc, sizes, quads.ravel().astype(INDEX), "POLYMESH"
-
-
-def _assemble(take, is_face, corners, n_corner, parts, lay_keys, han_keys):
+def _assemble(take, sec, parts, lay_keys, han_keys):
     """Points, faces and per-face tags of entities ``take``, in file order:
-    runs of 3DFACEs at once, other entities one by one."""
-    face_no = np.cumsum(is_face) - 1
+    runs of 3DFACEs at once, other entities one by one (an INSERT's part
+    its expansion, its faces owned by BLOCKS entities numbered after the
+    section's)."""
+    is_face, corners, n_corner = sec.is_face, sec.corners, sec.n_corner
+    face_no = sec.face_no
     sel_face = is_face[take]
     # runs: a new one at each non-3DFACE entity and after it
     new = np.ones(len(take), dtype=bool)
@@ -484,12 +418,17 @@ def _assemble(take, is_face, corners, n_corner, parts, lay_keys, han_keys):
             kinds.append(np.zeros(len(f), dtype=np.int8))
             base += len(p)
             continue
-        v, s, flat, name = parts[int(e[0])]
+        part = parts[int(e[0])]
+        v, s, flat = part[:3]
         pts.append(v)
         idx.append(flat + base)
         sizes.append(s)
-        per_face.append(np.full(len(s), e[0]))
-        kinds.append(np.full(len(s), _KINDS.index(name), dtype=np.int8))
+        if len(part) == 5:  # an INSERT: each face its kind and owner
+            kinds.append(part[3])
+            per_face.append(part[4])
+        else:
+            per_face.append(np.full(len(s), e[0]))
+            kinds.append(np.full(len(s), _KINDS.index(part[3]), dtype=np.int8))
         base += len(v)
     sizes = np.concatenate(sizes).astype(INDEX)
     if sizes.size == 0:

@@ -328,9 +328,14 @@ def test_mutated_files_never_read_differently(tmp_path):
     """Identical arrays, or the fast path declined: never a file read fast
     that ezdxf refuses, wherever the damage lies (a broken table, a layout
     pointing at the wrong object, the section structure)."""
+    _fuzz(tmp_path, _bases(tmp_path), 20261220)
+
+
+def _fuzz(tmp_path, bases: list[bytes], seed: int) -> None:
+    """``GEOML_DXF_FUZZ`` (30) mutated copies of ``bases`` through
+    :func:`compare`: identical arrays or a decline, and some read fast."""
     n = int(os.environ.get("GEOML_DXF_FUZZ", "30"))
-    rng = random.Random(20261220)
-    bases = _bases(tmp_path)
+    rng = random.Random(seed)
     seen = {"fast": 0, "declined": 0, "error": 0}
     for t in range(n):
         data = _mutate(rng.choice(bases), rng)
@@ -378,3 +383,192 @@ def test_what_write_dxf_writes_reads_fast_and_exactly(tmp_path, kind, version):
     assert np.array_equal(got, want) and np.array_equal(
         np.signbit(got), np.signbit(want)
     )
+
+
+# --- INSERTs of mesh blocks -----------------------------------------------------
+
+
+def _block_content(block, kind, rng, layer):
+    """A few mesh entities of ``kind`` in ``block`` (a block or modelspace)."""
+    pts = rng.uniform(-50, 50, (12, 3)).round(3)
+    faces = [tuple(rng.choice(12, 3, replace=False).tolist()) for _ in range(4)]
+    faces.append((0, 1, 2, 3))
+    attribs = {"layer": layer}
+    if kind == "3dface":
+        for f in faces:
+            block.add_3dface([pts[i].tolist() for i in f], dxfattribs=attribs)
+        # a quad whose fourth corner is a hair off its third: a quad in the
+        # file, perhaps a triangle once scaled (ezdxf compares after)
+        c = pts[[4, 5, 6, 6]].copy()
+        c[3, 0] += 1e-12
+        block.add_3dface(c.tolist(), dxfattribs=attribs)
+    elif kind == "mesh":
+        mesh = block.add_mesh(dxfattribs=attribs)
+        with mesh.edit_data() as data:
+            data.vertices = pts.tolist()
+            data.faces = faces
+    elif kind == "polyface":
+        pf = block.add_polyface(dxfattribs=attribs)
+        pf.append_faces([[pts[i].tolist() for i in f] for f in faces])
+    else:
+        pm = block.add_polymesh(size=(3, 4), dxfattribs=attribs)
+        for i in range(3):
+            for j in range(4):
+                pm.set_mesh_vertex((i, j), pts[i * 4 + j].tolist())
+
+
+PLACEMENTS = {
+    "plain": {},
+    "rotated": {"rotation": 33.3},
+    "scaled": {"xscale": 2.5, "yscale": 2.5, "zscale": 2.5},
+    "mirrored": {"xscale": -1.5, "yscale": 1.5, "zscale": 1.5, "rotation": 190.0},
+    "nonuniform": {"xscale": 2.0, "yscale": 0.5, "zscale": 3.0},
+    "extruded": {"extrusion": (0.3, -0.4, 0.866), "rotation": 12.0},
+    "skewed": {"xscale": 2.0, "yscale": 0.5, "zscale": 1.0, "rotation": 30.0},
+}
+
+
+def _write_inserts(path, version, kinds, *, depth=1, place="rotated", grid=None):
+    """A file whose modelspace INSERTs blocks of mesh entities: ``depth``
+    blocks nested (each inserting the next, plus its own entities), a
+    MINSERT grid ``(rows, cols)`` at the top if asked, a block base point,
+    mesh entities in modelspace around the INSERTs."""
+    import ezdxf
+
+    rng = np.random.default_rng(len(kinds) + depth)
+    doc = ezdxf.new(version)
+    msp = doc.modelspace()
+    names = [f"B{k}" for k in range(depth)]
+    for k, name in enumerate(names):
+        block = doc.blocks.new(name, base_point=(1.5 * k, -2.0, 0.25))
+        for j, kind in enumerate(kinds):
+            _block_content(block, kind, rng, "0" if j == 0 else f"in{k}")
+        if k + 1 < depth:
+            inner = "extruded" if place == "skewed" else place  # tilted inside
+            attribs = {**PLACEMENTS[inner], "layer": "ignored"}
+            block.add_blockref(names[k + 1], (3.0, 4.0 + k, -1.0), dxfattribs=attribs)
+    _block_content(msp, kinds[0], rng, "top")
+    attribs = dict(PLACEMENTS[place])
+    ref = msp.add_blockref(names[0], (5.9e5, 6.6e6, 120.5), dxfattribs=attribs)
+    if grid is not None:
+        ref.grid(size=grid, spacing=(7.25, 11.5))
+    msp.add_line((0, 0), (1, 1))
+    msp.add_blockref(names[-1], (-10.0, 3.0, 0.0), dxfattribs={"zscale": 4.0})
+    _block_content(msp, kinds[-1], rng, "top")
+    doc.saveas(path)
+    return path
+
+
+BLOCK_KINDS = [("3dface",), ("mesh",), ("polyface",), ("polymesh",)]
+BLOCK_KINDS.append(("3dface", "mesh", "polyface", "polymesh"))
+
+
+@pytest.mark.parametrize("kinds", BLOCK_KINDS, ids="+".join)
+@pytest.mark.parametrize("version", ["R12", "R2000", "R2018"])
+def test_inserts_of_each_mesh_kind_read_fast(tmp_path, version, kinds):
+    if version == "R12" and "mesh" in kinds:
+        kinds = tuple(k for k in kinds if k != "mesh") or ("3dface",)
+    path = _write_inserts(tmp_path / "i.dxf", version, kinds)
+    assert compare(path) == "fast"
+    if kinds == ("3dface",):  # the hair-off quad: a triangle at 5.9e5 only
+        sizes = _dxf.read_dxf(path).faces.sizes
+        assert sizes[4:6].tolist() == [4, 4] and sizes[10:12].tolist() == [4, 3]
+
+
+@pytest.mark.parametrize("place", sorted(PLACEMENTS))
+@pytest.mark.parametrize("depth", [1, 2, 3])
+def test_nested_and_placed_inserts_read_as_ezdxf_expands_them(tmp_path, depth, place):
+    kinds = ("3dface", "mesh", "polyface")
+    path = _write_inserts(tmp_path / "i.dxf", "R2013", kinds, depth=depth, place=place)
+    got = compare(path)
+    # ezdxf cannot re-express a tilted INSERT inside a non-uniformly scaled
+    # one as an INSERT (it expands it in place): the fast path leaves that
+    assert got == ("declined" if place == "skewed" and depth > 1 else "fast")
+
+
+@pytest.mark.parametrize("place", ["plain", "rotated", "extruded"])
+def test_minsert_grids_read_fast(tmp_path, place):
+    kinds = ("3dface", "polymesh")
+    path = _write_inserts(
+        tmp_path / "i.dxf", "R2000", kinds, depth=2, place=place, grid=(3, 4)
+    )
+    assert compare(path) == "fast"
+    mesh = _dxf.read_dxf(path)
+    assert (mesh.handles == "").sum() > 12 * len(kinds)
+
+
+def test_inserts_on_wanted_layers_and_inserts_false(tmp_path):
+    path = _write_inserts(tmp_path / "i.dxf", "R2013", ("3dface", "mesh"), depth=2)
+    for layers in (["0"], ["IN1"], ["top"], ["ignored"], ["in0", "TOP"]):
+        compare(path, layers=layers)
+    assert compare(path, layers=["in1"]) == "fast"
+    assert compare(path, inserts=False) == "fast"
+
+
+def _errors_agree(path, **kw):
+    """Both paths refuse ``path`` with the same message (the fast one by
+    declining)."""
+    assert read_fast(path, path.read_bytes(), **kw) is None
+    with pytest.raises(ValueError) as fast:
+        _dxf.read_dxf(path, **kw)
+    with _ezdxf_only(), pytest.raises(ValueError) as slow:
+        _dxf.read_dxf(path, **kw)
+    assert str(fast.value) == str(slow.value)
+    return str(fast.value)
+
+
+def test_insert_limits_give_the_ezdxf_paths_errors(tmp_path):
+    path = _write_inserts(tmp_path / "i.dxf", "R2013", ("3dface",), depth=3)
+    assert "nest 3 deep" in _errors_agree(path, max_insert_depth=2)
+    assert compare(path, max_insert_depth=3) == "fast"
+    assert "more than 20" in _errors_agree(path, max_inserted=20)
+    grid = _write_inserts(tmp_path / "g.dxf", "R2013", ("3dface",), grid=(30, 30))
+    assert "more than 5000" in _errors_agree(grid, max_inserted=5000)
+
+
+def test_a_block_inserting_itself_gives_the_ezdxf_paths_error(tmp_path):
+    import ezdxf
+
+    doc = ezdxf.new("R2000")
+    a, b = doc.blocks.new("A"), doc.blocks.new("B")
+    _block_content(a, "3dface", np.random.default_rng(1), "0")
+    a.add_blockref("B", (1, 0, 0))
+    b.add_blockref("A", (0, 1, 0))
+    doc.modelspace().add_blockref("A", (0, 0, 0))
+    path = tmp_path / "loop.dxf"
+    doc.saveas(path)
+    assert "inserts the block into itself" in _errors_agree(path)
+
+
+@pytest.mark.parametrize("what", ["attrib", "anonymous", "line", "missing", "xref"])
+def test_what_the_fast_path_does_not_model_declines(tmp_path, what):
+    import ezdxf
+
+    doc = ezdxf.new("R2013")
+    name = "*U7" if what == "anonymous" else "B"
+    block = doc.blocks.new(name)
+    _block_content(block, "3dface", np.random.default_rng(2), "0")
+    if what == "line":
+        block.add_line((0, 0), (1, 1))
+    if what == "xref":
+        block.block.dxf.flags |= 4
+    ref = doc.modelspace().add_blockref("Nope" if what == "missing" else name, (1, 2))
+    if what == "attrib":
+        ref.add_attrib("TAG", "text")
+    _block_content(doc.modelspace(), "mesh", np.random.default_rng(3), "top")
+    path = tmp_path / "odd.dxf"
+    doc.saveas(path)
+    assert read_fast(path, path.read_bytes()) is None
+    assert compare(path) == "declined"
+
+
+def test_mutated_insert_files_never_read_differently(tmp_path):
+    """The mutation run of ``test_mutated_files_never_read_differently`` on
+    files of nested INSERTs and MINSERT grids, R12 and R2000."""
+    kinds = ("3dface", "polyface", "polymesh")
+    bases = [
+        _write_inserts(tmp_path / "a.dxf", "R12", kinds, depth=2, place="extruded"),
+        _write_inserts(tmp_path / "b.dxf", "R2000", ("mesh",) + kinds, depth=3),
+        _write_inserts(tmp_path / "c.dxf", "R2000", kinds[:1], grid=(2, 3)),
+    ]
+    _fuzz(tmp_path, [p.read_bytes() for p in bases], 20261221)
