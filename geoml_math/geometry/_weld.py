@@ -41,7 +41,7 @@ from geoml_math.geometry._weld_bins import (
     first_of_rest,
     group_heads,
     lattice_anchor,
-    looks_like_a_soup,
+    soup_kind,
 )
 from geoml_math.geometry._weld_order import (
     break_ties,
@@ -71,13 +71,13 @@ def representatives(points: np.ndarray, precision: int):
     lo, hi, h, anchor = check_span(points, precision)
     if n < 2:
         return None, lo, hi
-    soup = looks_like_a_soup(points, anchor, h)
-    if soup:
+    soup, exact = soup_kind(points, anchor, h)
+    if exact:
         # Most points have exact copies (an STL file): weld the distinct ones.
         distinct, inv = exact_copies(np.ascontiguousarray(points))
         if distinct.size < n:
             sub = np.take(points, distinct, axis=0)
-            soup = sub.shape[0] > 1 and looks_like_a_soup(sub, anchor, h)
+            soup = sub.shape[0] > 1 and soup_kind(sub, anchor, h)[0]
             rep_sub = _representatives_of(sub, anchor, h, precision, soup)
             if rep_sub is not None:
                 distinct = np.take(distinct, rep_sub)
@@ -233,8 +233,8 @@ def _weld_groups(points, precision, dedupe=True):
     if n == 0:
         return np.zeros(0, dtype=INDEX), np.zeros(0, dtype=INDEX)
     lo, hi, h, anchor = check_span(points, precision)
-    soup = n > 1 and looks_like_a_soup(points, anchor, h)
-    if soup and dedupe:
+    soup, exact = soup_kind(points, anchor, h) if n > 1 else (False, False)
+    if exact and dedupe:
         # Most points have exact copies (an STL file): weld the distinct ones.
         distinct, inv = exact_copies(np.ascontiguousarray(points))
         if distinct.size < n:
@@ -246,7 +246,7 @@ def _weld_groups(points, precision, dedupe=True):
         out = _weld_groups_one_sort(points, lo, hi, h, anchor, precision)
         if out is not None:
             return out
-    rep, lo, hi = representatives(points, precision)
+    rep = _representatives_of(points, anchor, h, precision, soup) if n > 1 else None
     if rep is None:  # every point a vertex of its own
         order = rounded_order(points, None, lo, hi, precision)
         return inverse_permutation(order), order

@@ -74,7 +74,9 @@ def _hash(bins: np.ndarray) -> np.ndarray:
     """Multiply-add hash of integer rows (n, d) as uint64; wraps by design.
 
     Only the top bits are used (they mix every input bit). Collisions cost
-    time, never correctness: every use checks the bins themselves.
+    time, never correctness: every use checks the bins themselves. Linear
+    (wrapping): the hash of ``bins + offset`` is the hash of ``bins`` plus
+    the hash of ``offset``, which ``_neighbour_pairs`` relies on.
     """
     u = bins.view(np.uint64)
     h = u[:, 0] * _MIX[0]
@@ -89,7 +91,10 @@ def _top_bits(h: np.ndarray, bits: int) -> np.ndarray:
 
 
 def _cells(bins: np.ndarray):
-    """(cell of each point, number of cells): points sharing a bin."""
+    """Points sharing a bin: ``(cell, g, head, by_cell)``, the cell of each
+    point, the number of cells, each cell's first point, and ``(rows, their
+    cells)``: the points grouped by cell (cells ascending, points ascending
+    within a cell)."""
     n = bins.shape[0]
     hb = 63 - bits_for(n)
     order, skey = packed_order(_top_bits(_hash(bins), hb), hb)
@@ -126,7 +131,7 @@ def _cells(bins: np.ndarray):
     cell_sorted = np.cumsum(start, dtype=INDEX) - 1
     cell = np.empty(n, dtype=INDEX)
     cell[order] = cell_sorted
-    return cell, int(cell_sorted[-1]) + 1, order[start]
+    return cell, int(cell_sorted[-1]) + 1, order[start], (order, cell_sorted)
 
 
 def _candidates(cell_bins: np.ndarray) -> np.ndarray:
@@ -170,16 +175,23 @@ def _neighbour_pairs(cand_bins: np.ndarray):
         return None
     offsets = _FORWARD if d == 3 else np.unique(_FORWARD[:, :d], axis=0)
     offsets = offsets[(offsets != 0).any(axis=1)]
+    # The hash is linear (wrapping): the hash of bins + offset is the hash of
+    # the bins plus the hash of the offset, so the targets' hashes are the
+    # sorted hashes shifted (still sorted but for one wrap, which keeps the
+    # binary searches cache-friendly); the bins are compared on hits only.
+    shift = _hash(offsets).view(INDEX)
     rows, cols = [], []
-    for off in offsets:
-        target = cand_bins + off
-        th = _hash(target).view(INDEX)
-        pos = np.minimum(np.searchsorted(sh, th), k - 1)
-        hit = order[pos]
-        ok = (sh[pos] == th) & (cand_bins[hit] == target).all(axis=1)
-        if ok.any():
-            rows.append(np.flatnonzero(ok))
-            cols.append(hit[ok])
+    target = np.empty_like(sh)
+    for off, step in zip(offsets, shift):
+        np.add(sh, step, out=target)  # wraps like the hash
+        pos = np.searchsorted(sh, target)
+        np.minimum(pos, k - 1, out=pos)
+        hit = np.flatnonzero(sh[pos] == target)
+        if hit.size:
+            a, b = order[hit], order[pos[hit]]
+            ok = (cand_bins[b] == cand_bins[a] + off).all(axis=1)
+            rows.append(a[ok])
+            cols.append(b[ok])
     if not rows:
         return np.zeros(0, INDEX), np.zeros(0, INDEX)
     return np.concatenate(rows), np.concatenate(cols)
@@ -190,7 +202,7 @@ _PAIR_BLOCK = 1 << 20  # point pairs compared at once
 _TREE_WORK = 1 << 12  # above this many point pairs, a k-d tree per cell pair
 
 
-def _within_reach(points, cell, a, b, cell_bins, h):
+def _within_reach(points, by_cell, a, b, cell_bins, h):
     """Which neighbouring cells ``a[i]``, ``b[i]`` hold a point each within
     ``h`` of the other in every coordinate: the pairs that weld.
 
@@ -207,13 +219,14 @@ def _within_reach(points, cell, a, b, cell_bins, h):
     involved = np.zeros(g, dtype=bool)
     involved[a] = True
     involved[b] = True
-    rows = np.flatnonzero(involved[cell])
-    rows = rows[np.argsort(cell[rows], kind="stable")]
+    order, cell_sorted = by_cell
+    keep = involved[cell_sorted]
+    rows, cells = order[keep], cell_sorted[keep]  # grouped by cell
     pts = np.take(points, rows, axis=0)
-    start = np.flatnonzero(run_starts(cell[rows]))
+    start = np.flatnonzero(run_starts(cells))
     count = np.diff(np.append(start, rows.size))
     slot = np.empty(g, dtype=INDEX)
-    slot[cell[rows][start]] = np.arange(start.size, dtype=INDEX)
+    slot[cells[start]] = np.arange(start.size, dtype=INDEX)
     lo = np.minimum.reduceat(pts, start, axis=0)
     hi = np.maximum.reduceat(pts, start, axis=0)
     sa, sb = slot[a], slot[b]
@@ -370,19 +383,35 @@ def crowded_points(points: np.ndarray, lo: np.ndarray, h: float) -> np.ndarray:
     return np.flatnonzero(rim)
 
 
-def looks_like_a_soup(points: np.ndarray, lo: np.ndarray, h: float) -> bool:
-    """Whether a quarter or more of the first points repeat an earlier bin.
+#: Points looked at to tell a soup (``soup_kind``): enough to see an STL
+#: file's copies, few enough to cost little at ten thousand points.
+SOUP_HEAD = 4096
 
-    A speed choice only (both paths give the same answer): an STL file or a
+
+def soup_kind(points: np.ndarray, lo: np.ndarray, h: float) -> tuple[bool, bool]:
+    """``(soup, exact)``: whether a quarter or more of the first points
+    repeat an earlier bin, and whether most of those repeats are exact copies.
+
+    A speed choice only (every path gives the same answer): an STL file or a
     pyvista.Cylinder lists every corner of every triangle, so its first few
-    thousand points are already full of copies.
+    thousand points are already full of copies, bit for bit (``exact``:
+    weld the distinct points, :func:`exact_copies`); copies moved by a
+    rounding error share their bin without being equal (group the points
+    into cells straight away).
     """
-    head = points[:POINT_CHUNK]
+    head = points[:SOUP_HEAD]
     if head.shape[0] < 64:
-        return False
+        return False, False
     b = ((head - lo) / h).astype(INDEX)
-    k = np.sort(_hash(b))
-    return bool(np.count_nonzero(k[1:] == k[:-1]) * 4 >= head.shape[0])
+    k = _hash(b)
+    order = np.argsort(k)
+    k = k[order]
+    same = np.flatnonzero(k[1:] == k[:-1])
+    if same.size * 4 < head.shape[0]:
+        return False, False
+    a, c = order[same], order[same + 1]
+    exact = np.count_nonzero((head[a] == head[c]).all(axis=1))
+    return True, exact * 2 >= same.size
 
 
 def first_of_rest(points, rest, lo, h) -> np.ndarray:
@@ -397,7 +426,7 @@ def first_of_rest(points, rest, lo, h) -> np.ndarray:
 def first_of_bins(sel, bins, rest, h) -> np.ndarray | None:
     """:func:`first_of_rest` of the points ``sel`` (rows ``rest`` of the
     input) in their ``bins`` ((k, d) int64); None on a hash collision."""
-    cell, g, head = _cells(bins)
+    cell, g, head, by_cell = _cells(bins)
     cell_bins = np.take(bins, head, axis=0)
     comp = np.arange(g, dtype=INDEX)
     cand = _candidates(cell_bins)
@@ -407,7 +436,7 @@ def first_of_bins(sel, bins, rest, h) -> np.ndarray | None:
             return None
         r, c = pairs
         if r.size:
-            reach = _within_reach(sel, cell, cand[r], cand[c], cell_bins, h)
+            reach = _within_reach(sel, by_cell, cand[r], cand[c], cell_bins, h)
             r, c = r[reach], c[reach]
         if r.size:
             k = cand.size
