@@ -13,6 +13,20 @@ blocks share a namespace, like the cells of a notebook, run in order.
     Available to the code: saves a matplotlib figure and puts it in the page
     after the block.
 
+``.. tutorial-file:: NAME``
+    Writes its content to the file ``NAME`` in the document's directory
+    (below) and shows it, captioned with its name; the language of the
+    highlighting is ``:language:``, else guessed from the suffix.  A script
+    a later block runs, or a CI job's YAML, is then shown as it was used.
+
+``.. tutorial-shell::``
+    Runs its content with ``bash`` in the document's directory and shows
+    the script and what it printed (stdout and stderr, as a terminal
+    would).  ``geoml-math`` and ``python`` there are the interpreter
+    building the docs (``python -m geoml_math``), whatever the ``PATH``.
+    ``:status: N`` checks the exit status (anything else fails the build)
+    and shows it; without it a status other than 0 fails the build.
+
 ``:tutorial-value:`expression```
     Evaluates an expression in the document's namespace and puts its
     ``str`` in the text (format it in the expression: ``f"{x:.2f}"``).
@@ -29,12 +43,15 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import subprocess
+import sys
 import tempfile
 import traceback
 from pathlib import Path
 
 from docutils import nodes
 from docutils.parsers.rst import directives
+from sphinx.directives.code import container_wrapper
 from sphinx.util.docutils import SphinxDirective
 
 _KEY = "tutorial_run_namespace"
@@ -129,6 +146,82 @@ class TutorialRun(SphinxDirective):
         return found
 
 
+#: Highlighting by suffix for ``tutorial-file``.
+_LANGUAGES = {".py": "python", ".sh": "bash", ".yml": "yaml", ".yaml": "yaml"}
+#: How long a ``tutorial-shell`` script may run, in seconds.
+SHELL_TIMEOUT = 600
+
+
+class TutorialFile(SphinxDirective):
+    required_arguments = 1
+    has_content = True
+    option_spec = {"language": directives.unchanged}
+
+    def run(self):
+        name = self.arguments[0]
+        text = "\n".join(self.content) + "\n"
+        path = Path(_namespace(self.env)["_cwd"], name)
+        if not path.resolve().is_relative_to(
+            Path(_namespace(self.env)["_cwd"]).resolve()
+        ):
+            raise self.error(f"tutorial-file {name!r} is outside the document's folder")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+        language = self.options.get("language") or _LANGUAGES.get(path.suffix, "none")
+        block = nodes.literal_block(text, text, language=language)
+        return [container_wrapper(self, block, name)]
+
+
+def _tool_folder(cwd: Path) -> Path:
+    """A folder of ``geoml-math`` and ``python`` scripts running this Python."""
+    folder = cwd / ".tutorial-bin"
+    if not folder.is_dir():
+        folder.mkdir()
+        for name, argv in (("geoml-math", "-m geoml_math "), ("python", "")):
+            tool = folder / name
+            tool.write_text(f'#!/bin/sh\nexec "{sys.executable}" {argv}"$@"\n')
+            tool.chmod(0o755)
+    return folder
+
+
+class TutorialShell(SphinxDirective):
+    has_content = True
+    option_spec = {"status": directives.nonnegative_int}
+
+    def run(self):
+        cwd = Path(_namespace(self.env)["_cwd"])
+        script = "\n".join(self.content) + "\n"
+        env = dict(os.environ, PYTHONUNBUFFERED="1", COLUMNS="100")
+        env["PATH"] = f"{_tool_folder(cwd)}{os.pathsep}{env.get('PATH', '')}"
+        try:
+            done = subprocess.run(
+                ["bash", "-c", script],
+                cwd=cwd,
+                env=env,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                text=True,
+                timeout=SHELL_TIMEOUT,
+            )
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            raise self.error(f"tutorial shell failed:\n{script}\n{exc}") from None
+        expected = self.options.get("status", 0)
+        if done.returncode != expected:
+            raise self.error(
+                f"tutorial shell exited {done.returncode}, not {expected}:\n"
+                f"{script}\n{done.stdout}"
+            )
+        text = done.stdout.rstrip("\n")
+        if "status" in self.options:
+            text += f"\n(exit status {done.returncode})"
+        result = [nodes.literal_block(script, script, language="bash")]
+        if text.strip():
+            shown = nodes.literal_block(text, text, language="none")
+            shown["classes"].append("tutorial-output")
+            result.append(shown)
+        return result
+
+
 def tutorial_value(name, rawtext, text, lineno, inliner, options=None, content=None):
     env = inliner.document.settings.env
     ns = _namespace(env)
@@ -147,5 +240,7 @@ def tutorial_value(name, rawtext, text, lineno, inliner, options=None, content=N
 def setup(app):
     app.add_config_value("tutorial_run_root", "", "env", types=[str])
     app.add_directive("tutorial-run", TutorialRun)
+    app.add_directive("tutorial-file", TutorialFile)
+    app.add_directive("tutorial-shell", TutorialShell)
     app.add_role("tutorial-value", tutorial_value)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
