@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from geoml_math._cores import usable_cores
+from geoml_math.rbf._dense import one_blas_thread
+from geoml_math.rbf._np_field import CubicField
 
 __all__ = ["PartitionFit", "morton_order", "patch_field", "wendland_weight"]
 
@@ -20,6 +22,8 @@ __all__ = ["PartitionFit", "morton_order", "patch_field", "wendland_weight"]
 # centres) slab.
 _BLOCK_ROWS = 2**16
 _SLAB_BYTES = 32 * 2**20
+# From this many queries BLAS is held to one thread (threadpoolctl, 0.2 ms).
+_ONE_THREAD_ROWS = 4096
 
 
 def morton_order(x, bits=10):
@@ -50,21 +54,39 @@ def wendland_weight(u):
     dw : (q, d) ndarray
         Its gradient in ``u``.
     """
-    t = np.minimum(np.abs(u), 1.0)
+    u = np.asarray(u, dtype=np.float64)
+    w, dw = wendland_columns(np.minimum(np.abs(u.T), 1.0) * np.sign(u.T))
+    return w, dw.T
+
+
+def wendland_columns(ut):
+    """:func:`wendland_weight` of points given as columns, ``ut`` (d, q).
+
+    The coordinates must lie in [-1, 1]. Returns ``w`` (q,) and ``dw`` (d, q),
+    each axis a contiguous row (the form the partition's blocks use).
+    """
+    t = np.abs(ut)
     one = 1.0 - t
-    one3 = one * one * one
-    psi = one3 * one * (4.0 * t + 1.0)
-    dpsi = -20.0 * u * one3  # psi'(|u|) sign(u)
-    d = u.shape[1]
+    one3 = one * one
+    one3 *= one
+    psi = one3 * one
+    t *= 4.0
+    t += 1.0
+    psi *= t
+    dpsi = one3
+    dpsi *= ut
+    dpsi *= -20.0  # psi'(|u|) sign(u)
+    d = len(ut)
     # the product of the other axes' factors, by prefix and suffix products
-    before = np.ones_like(u)
-    after = np.ones_like(u)
+    before = np.ones_like(psi)
+    after = np.ones_like(psi)
     for k in range(1, d):
-        before[:, k] = before[:, k - 1] * psi[:, k - 1]
-        after[:, d - 1 - k] = after[:, d - k] * psi[:, d - k]
-    w = before[:, -1] * psi[:, -1]
-    dw = dpsi * before * after
-    return w, dw
+        np.multiply(before[k - 1], psi[k - 1], out=before[k])
+        np.multiply(after[d - k], psi[d - k], out=after[d - 1 - k])
+    w = before[-1] * psi[-1]
+    dpsi *= before
+    dpsi *= after
+    return w, dpsi
 
 
 def patch_field(u, patch, basis, need_gradient=True):
@@ -88,50 +110,13 @@ def patch_field(u, patch, basis, need_gradient=True):
 
     Notes
     -----
-    With ``t_j = (u - y_j) . beta_j`` (one matrix product) the cubic value is
-    ``sum_i alpha_i r_i^3 - 3 sum_j r_j t_j`` and its gradient
-    ``sum_i 3 alpha_i r_i (u - x_i) - 3 sum_j (t_j / r_j (u - y_j) + r_j
-    beta_j)``: each sum over centres is a row sum or a product with the
-    centres, so every (rows x centres) array is read a few times only. A
-    ratio ``t_j / r_j`` is taken with ``r_j`` at least 1e-7 (the frame is of
-    size 1), where ``|t_j| <= r_j |beta_j|`` keeps the term below 1e-7.
+    The cubic kernel is :class:`~geoml_math.rbf._np_field.CubicField` (built
+    here for one call; :class:`PartitionFit` keeps one per patch).
     """
-    from scipy.spatial.distance import cdist
-
     x, alpha, y, beta, drift, same = patch
     if basis != "cubic":
         return _offsurface_field(u, x, alpha, drift, basis, need_gradient)
-    r = cdist(u, x)
-    ry = None if y is None else (r if same else cdist(u, y))
-    tmp = r * r
-    tmp *= alpha
-    t3 = None
-    if y is not None:
-        b3 = 3.0 * beta
-        # 3 t_j in one product: [u, 1] @ [3 beta_j, -3 y_j . beta_j]
-        lift = np.column_stack([b3, -np.einsum("ij,ij->i", y, b3)])
-        t3 = np.column_stack([u, np.ones(len(u))]) @ lift.T
-        if same:
-            tmp -= t3
-    value = np.einsum("ij,ij->i", r, tmp)
-    if y is not None and not same:
-        value -= np.einsum("ij,ij->i", ry, t3)
-    value += drift[0] + u @ drift[1:]
-    if not need_gradient:
-        return value, None
-    k = np.multiply(r, 3.0 * alpha, out=tmp)  # grad r^3 = 3 r (u - x)
-    grad = np.zeros_like(u)
-    if y is not None:
-        np.divide(t3, np.maximum(ry, 1e-7), out=t3)
-        if same:
-            k -= t3
-        else:
-            grad -= t3.sum(axis=1)[:, None] * u - t3 @ y
-        grad -= ry @ b3
-    grad += k.sum(axis=1)[:, None] * u
-    grad -= k @ x
-    grad += drift[1:]
-    return value, grad
+    return CubicField(x, alpha, y, beta, drift, same)(u, need_gradient)
 
 
 def _offsurface_field(u, x, alpha, drift, basis, need_gradient):
@@ -202,6 +187,15 @@ class PartitionFit:
         NumPy, SciPy's distances and BLAS releasing the interpreter's lock.
         """
         x = np.asarray(x, dtype=np.float64).reshape(-1, self.d)
+        if self.basis == "cubic":
+            self._fields()  # built once, before the threads share them
+        if len(x) < _ONE_THREAD_ROWS:
+            return self._evaluate(x, need_gradient, n_threads)
+        # the threads here are the parallelism: BLAS's own would compete
+        with one_blas_thread():
+            return self._evaluate(x, need_gradient, n_threads)
+
+    def _evaluate(self, x, need_gradient, n_threads):
         q = len(x)
         value = np.empty(q)
         grad = np.empty((q, self.d)) if need_gradient else None
@@ -236,63 +230,114 @@ class PartitionFit:
     def _block(self, x, need_gradient):
         """Value and gradient at one block of working points."""
         q, d = x.shape
-        # columns: sum w, sum w f, then sum grad w, sum (grad w f + w grad f)
-        acc = np.zeros((q, 2 + 2 * d if need_gradient else 2))
-        for i, rows in self._touching(x):
-            h = self.supports[i]
-            u = (x[rows] - self.leaf_centres[i]) / h
-            w, dw = wendland_weight(u)
-            keep = w > 0
-            if not keep.all():
-                rows, u, w, dw = rows[keep], u[keep], w[keep], dw[keep]
-            f, gf = self._patch(u, i, need_gradient)
-            part = np.empty((len(rows), acc.shape[1]))
-            part[:, 0] = w
-            part[:, 1] = w * f
+        if not q:
+            return np.empty(0), np.empty((0, d)) if need_gradient else None
+        order, runs = self._cells(x)
+        xt = np.ascontiguousarray(x[order].T)  # (d, q), the cells' order
+        # rows: sum w, sum w f, then sum grad w, sum (grad w f + w grad f)
+        acc = np.zeros((2 + 2 * d if need_gradient else 2, q))
+        for i, idx, ut in self._touching(xt, runs):
+            w, dw = wendland_columns(ut)
+            f, gf = self._patch(ut.T, i, need_gradient)
+            acc[0, idx] += w
+            acc[1, idx] += w * f
             if need_gradient:
+                h = self.supports[i]
                 dw /= h
-                part[:, 2 : 2 + d] = dw
-                part[:, 2 + d :] = dw * f[:, None] + w[:, None] * (gf / h)
-            acc[rows] += part
-        covered = acc[:, 0] > 0
+                acc[2 : 2 + d, idx] += dw
+                dw *= f
+                gf *= (w / h)[:, None]
+                dw += gf.T
+                acc[2 + d :, idx] += dw
+        value_s = np.empty(q)
+        grad_s = np.empty((d, q)) if need_gradient else None
+        covered = acc[0] > 0
+        value_s[covered] = acc[1, covered] / acc[0, covered]
+        if need_gradient:
+            grad_s[:, covered] = (
+                acc[2 + d :, covered] - value_s[covered] * acc[2 : 2 + d, covered]
+            ) / acc[0, covered]
         value = np.empty(q)
-        value[covered] = acc[covered, 1] / acc[covered, 0]
+        value[order] = value_s
         grad = None
         if need_gradient:
             grad = np.empty((q, d))
-            grad[covered] = (
-                acc[covered, 2 + d :] - value[covered, None] * acc[covered, 2 : 2 + d]
-            ) / acc[covered, :1]
+            grad[order] = grad_s.T
         if not covered.all():
-            self._outside(x, ~covered, value, grad, need_gradient)
+            self._outside(
+                x, np.isin(np.arange(q), order[~covered]), value, grad, need_gradient
+            )
         return value, grad
 
-    def _touching(self, x):
-        """(patch, rows of x inside its support) for every patch holding some."""
-        from scipy.spatial import cKDTree
+    def _cells(self, x):
+        """The block's points sorted into a grid of cells of about 16 points.
 
-        if not len(x):
-            return
+        Returns ``order`` (q,), the rows in cell order (a counting sort), and
+        ``(lo, step, g, start)``: the grid's corner, cell size, cells per axis
+        and the first sorted row of each cell (``start[-1] = q``).
+        """
+        q, d = x.shape
         lo, hi = x.min(axis=0), x.max(axis=0)
+        g = max(1, int(round((q / 16.0) ** (1.0 / d))))
+        step = (hi - lo) / g
+        step[step == 0] = 1.0
+        cell = np.clip(((x - lo) / step).astype(np.int64), 0, g - 1)
+        key = np.ravel_multi_index(tuple(cell.T), (g,) * d)
+        order = np.argsort(key, kind="stable")
+        start = np.zeros(g**d + 1, dtype=np.int64)
+        np.cumsum(np.bincount(key, minlength=g**d), out=start[1:])
+        return order, (lo, hi, step, g, start)
+
+    def _touching(self, xt, runs):
+        """(patch, sorted rows strictly inside its support, their u as columns).
+
+        A support box covers runs of consecutive cells along the last axis,
+        whose points are contiguous in the cells' order, so each patch
+        gathers its candidates with a few vectorised range operations and
+        keeps those with every ``|u_k| < 1`` (where its weight is positive).
+        """
+        lo, hi, step, g, start = runs
+        d = len(xt)
         reach = self.supports[:, None]
+        centres = self.leaf_centres
         near = np.flatnonzero(
-            ((self.leaf_centres + reach >= lo) & (self.leaf_centres - reach <= hi)).all(
-                axis=1
-            )
+            ((centres + reach > lo) & (centres - reach < hi)).all(axis=1)
         )
-        tree = cKDTree(x, balanced_tree=False, compact_nodes=False)
-        hits = tree.query_ball_point(
-            self.leaf_centres[near], self.supports[near], p=np.inf, return_sorted=True
-        )
-        for i, rows in zip(near, hits):
-            if rows:
-                yield i, np.asarray(rows, dtype=np.int64)
+        first = ((centres[near] - reach[near] - lo) / step).astype(np.int64)
+        last = ((centres[near] + reach[near] - lo) / step).astype(np.int64)
+        np.clip(first, 0, g - 1, out=first)
+        np.clip(last, 0, g - 1, out=last)
+        strides = g ** np.arange(d - 1, -1, -1)
+        for i, c0, c1 in zip(near, first, last):
+            # the runs: every cell of the leading axes, the last axis c0..c1
+            base = np.zeros(1, dtype=np.int64)
+            for k in range(d - 1):
+                span = np.arange(c0[k], c1[k] + 1) * strides[k]
+                base = (base[:, None] + span[None, :]).reshape(-1)
+            begin = start[base + c0[-1]]
+            length = start[base + c1[-1] + 1] - begin
+            total = int(length.sum())
+            if not total:
+                continue
+            idx = np.repeat(begin - np.cumsum(length) + length, length)
+            idx += np.arange(total)
+            c, h = centres[i], self.supports[i]
+            inside = np.abs(xt[0, idx] - c[0]) < h
+            for k in range(1, d):
+                inside &= np.abs(xt[k, idx] - c[k]) < h
+            idx = idx[inside]
+            if len(idx):
+                ut = xt[:, idx]
+                ut -= c[:, None]
+                ut /= h
+                yield i, idx, ut
 
     def _patch(self, u, i, need_gradient):
         """Patch i's field (and gradient, in its frame) at u, in row slabs."""
+        if self.basis == "cubic":
+            return self._fields()[i](u, need_gradient)
         patch = self.patches[i]
-        cols = len(patch[0]) + (0 if patch[2] is None else len(patch[2]))
-        rows = max(1, _SLAB_BYTES // (8 * 6 * max(cols, 1)))
+        rows = max(1, _SLAB_BYTES // (8 * 6 * max(len(patch[0]), 1)))
         if len(u) <= rows:
             return patch_field(u, patch, self.basis, need_gradient)
         value = np.empty(len(u))
@@ -303,6 +348,14 @@ class PartitionFit:
             if need_gradient:
                 grad[s : s + rows] = g
         return value, grad
+
+    def _fields(self):
+        """The patches' cubic kernels (CubicField), built at the first call."""
+        fields = self.__dict__.get("_kernels")
+        if fields is None:
+            fields = [CubicField(*patch) for patch in self.patches]
+            self._kernels = fields
+        return fields
 
     def _outside(self, x, mask, value, grad, need_gradient):
         """Points beyond every support: the nearest patch's own field."""

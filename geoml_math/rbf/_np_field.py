@@ -1,0 +1,179 @@
+"""The cubic Hermite field in NumPy: value and gradient from a few matrix products.
+
+What :class:`~geoml_math.rbf.HermiteRBF` (dense fit, cubic basis) and every
+patch of the partition of unity (:mod:`geoml_math.rbf._partition_eval`)
+evaluate with. The kernel is that of :mod:`geoml_math.rbf._tf_system`'s notes:
+for a centre ``z_i`` carrying a value weight ``a_i`` and a gradient weight
+``b_i`` (either may be zero), with ``r_i = |u - z_i|`` and
+``t_i = 3 (u - z_i) . b_i``,
+
+* value ``sum_i a_i r_i^3 - r_i t_i = sum_i r_i C_i``, ``C_i = a_i r_i^2 - t_i``;
+* gradient ``sum_i k_i (u - z_i) - 3 r_i b_i``, ``k_i = (3 a_i r_i^2 - t_i) / r_i``.
+
+``r_i^2 = |u|^2 - 2 u . z_i + |z_i|^2``, ``C_i`` and ``3 a_i r_i^2 - t_i``
+are linear in the lifted query ``[u, |u|^2, 1]``, so one matrix product with
+a ``(d + 2, 3 K + 1)`` matrix fixed at the fit gives all three (and the
+drift), and one product of ``[r | k]`` with a ``(2 K, d + 1)`` matrix gives
+the gradient's sums. Beside it an elementwise square root, one row dot and
+one division: about five passes over a (rows x centres) slab against the
+fifteen of distances, powers and separate products, in slabs sized for the
+cache. The distances from the expansion carry an absolute error of about
+``sqrt(eps)`` times the frame's size near a centre (1e-8 in a frame of size
+1), which reaches the gradient there through ``r_i b_i`` only (measured:
+below 1e-8 of the gradient at the data) and the value not at all (``r C``
+vanishes to second order).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["CubicField"]
+
+# Elements of one (rows x centres) slab: 2**17 float64 (1 MiB), a few such
+# arrays live at once, in L2/L3 cache rather than memory.
+_SLAB_ELEMENTS = 2**17
+# Added to every squared distance: above the expansion's rounding error in a
+# frame of size about 1 (at most ~7e-15 there), so that none is negative and
+# r >= 1e-7 can divide; it moves a distance r by at most 5e-15 / r, and puts
+# 3e-7 |b| into the gradient at a centre.
+_R2_FLOOR = 1e-14
+# Pairs closer than this (in the frame's units) are recomputed from the
+# differences in the gradient pass (see CubicField._near_centres).
+_CLOSE = 1e-3
+
+
+class CubicField:
+    """A cubic Hermite field fixed at its weights, evaluated in NumPy.
+
+    Parameters
+    ----------
+    centres : (n, d) ndarray
+        Value centres.
+    alpha : (n,) ndarray
+        Their weights.
+    gradient_centres : (m, d) ndarray or None
+        Gradient centres (may be the value centres themselves, ``same``).
+    beta : (m, d) ndarray or None
+        Their weights (of the derivative with respect to the centre).
+    drift : (d + 1,) ndarray
+        ``[c, g_1, ..., g_d]``: the field's ``c + g . u``.
+    same : bool
+        True when the gradient centres are the value centres, row for row,
+        so that each carries both weights (K = n columns, not n + m).
+    """
+
+    def __init__(
+        self,
+        centres: NDArray[np.float64],
+        alpha: NDArray[np.float64],
+        gradient_centres: NDArray[np.float64] | None,
+        beta: NDArray[np.float64] | None,
+        drift: NDArray[np.float64],
+        same: bool = False,
+    ) -> None:
+        x = np.asarray(centres, dtype=np.float64)
+        d = x.shape[1]
+        a = np.asarray(alpha, dtype=np.float64)
+        if gradient_centres is None or beta is None:
+            z, b = x, np.zeros_like(x)
+        elif same:
+            z, b = x, np.asarray(beta, dtype=np.float64)
+        else:
+            y = np.asarray(gradient_centres, dtype=np.float64)
+            z = np.vstack([x, y])
+            a = np.concatenate([a, np.zeros(len(y))])
+            b = np.vstack([np.zeros_like(x), np.asarray(beta, dtype=np.float64)])
+        k = len(z)
+        drift = np.asarray(drift, dtype=np.float64)
+        # coefficients over the lifted query [u, |u|^2, 1]
+        r2 = np.vstack(
+            [-2.0 * z.T, np.ones(k), np.einsum("ij,ij->i", z, z) + _R2_FLOOR]
+        )
+        t3 = np.vstack([3.0 * b.T, np.zeros(k), -3.0 * np.einsum("ij,ij->i", z, b)])
+        lin = np.concatenate([drift[1:], [0.0], drift[:1]])[:, None]
+        self.d, self.k = d, k
+        # value: [r^2 | C | drift]; value and gradient: [r^2 | C | D | drift]
+        self._value_cols = np.ascontiguousarray(np.hstack([r2, a * r2 - t3, lin]))
+        self._both_cols = np.ascontiguousarray(
+            np.hstack([r2, a * r2 - t3, 3.0 * a * r2 - t3, lin])
+        )
+        # [r | k] @ rows -> [sum 3 r b | sum k z, sum k]
+        rows = np.zeros((2 * k, d + 1))
+        rows[:k, :d] = 3.0 * b
+        rows[k:, :d] = z
+        rows[k:, d] = 1.0
+        self._grad_rows = rows
+        self._slope = drift[1:].copy()
+        self._z, self._a, self._b = z, a, b
+
+    def slab_rows(self) -> int:
+        """Query rows per slab: about 2**17 (rows x centres) elements."""
+        return max(64, _SLAB_ELEMENTS // max(self.k, 1))
+
+    def __call__(
+        self, u: NDArray[np.float64], need_gradient: bool = True
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        """Value (q,) and gradient (q, d) (None without need_gradient) at u (q, d)."""
+        u = np.asarray(u, dtype=np.float64)
+        rows = self.slab_rows()
+        if len(u) <= rows:
+            return self._slab(u, need_gradient)
+        value = np.empty(len(u))
+        grad = np.empty_like(u) if need_gradient else None
+        for s in range(0, len(u), rows):
+            v, g = self._slab(u[s : s + rows], need_gradient)
+            value[s : s + rows] = v
+            if grad is not None:
+                grad[s : s + rows] = g
+        return value, grad
+
+    def _slab(self, u, need_gradient):
+        q, d = u.shape
+        k = self.k
+        lift = np.empty((q, d + 2))
+        lift[:, :d] = u
+        lift[:, d] = np.einsum("ij,ij->i", u, u)
+        lift[:, d + 1] = 1.0
+        if not need_gradient:
+            p = lift @ self._value_cols
+            r = p[:, :k]
+            np.sqrt(r, out=r)
+            return np.einsum("ij,ij->i", r, p[:, k : 2 * k]) + p[:, -1], None
+        p = lift @ self._both_cols
+        rk = np.empty((q, 2 * k))
+        r, kk = rk[:, :k], rk[:, k:]
+        np.sqrt(p[:, :k], out=r)
+        near = np.flatnonzero(r.min(axis=1) < _CLOSE)
+        value = np.einsum("ij,ij->i", r, p[:, k : 2 * k]) + p[:, -1]
+        np.divide(p[:, 2 * k : 3 * k], r, out=kk)
+        s = rk @ self._grad_rows
+        grad = u * s[:, d:]
+        grad -= s[:, :d]
+        grad += self._slope
+        if len(near):
+            j, i = np.nonzero(r[near] < _CLOSE)
+            self._near_centres(u, (near[j], i), rk, p, value, grad)
+        return value, grad
+
+    def _near_centres(self, u, close, rk, p, value, grad):
+        """Pairs closer than ``_CLOSE``: the slab's terms replaced by exact ones.
+
+        There the expanded distance's error (about ``sqrt(eps)`` at a
+        centre) would reach the gradient through ``3 r b``; the differences
+        ``u - z`` give it to rounding, and ``r = 0`` its limit.
+        """
+        j, i = close
+        k = self.k
+        delta = u[j] - self._z[i]
+        r = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+        b = self._b[i]
+        t = 3.0 * np.einsum("ij,ij->i", delta, b)
+        exact_c = self._a[i] * r * r - t
+        with np.errstate(divide="ignore", invalid="ignore"):
+            exact_k = np.where(r > 0, (3.0 * self._a[i] * r * r - t) / r, 0.0)
+        r_a, k_a = rk[j, i], rk[j, k + i]
+        np.add.at(value, j, r * exact_c - r_a * p[j, k + i])
+        change = (exact_k - k_a)[:, None] * delta - 3.0 * (r - r_a)[:, None] * b
+        np.add.at(grad, j, change)
