@@ -404,3 +404,47 @@ def test_invert_far_beyond_the_knots_where_t_overflows_is_a_value_error():
         spline.invert(x, y, np.array([[1e300]]))
     t = spline.invert(x, y, np.array([[1e-9]])).numpy()  # beyond, finite
     assert t[0, 0] == pytest.approx(10.0, rel=1e-9)
+
+
+# --- output that overflows float64 from finite input (issue 16, fuzz) ---------
+
+
+@pytest.mark.parametrize("cls", [CubicSpline, MonotonicCubicSpline])
+@pytest.mark.parametrize(
+    ("x", "y", "knots"),
+    [
+        ([0.0, 1.0, 2.0], [-1e308, 1e308, 1.5e308], "0 and 1"),  # secant 2e308
+        ([0.0, 1.0], [1e308, 1.7e308], "0 and 1"),  # 3 x secant overflows
+        ([0.0, 1e-300, 2.0], [0.0, 1e10, 2e10], "0 and 1"),  # slope 1e310
+    ],
+    ids=["secant", "curvature", "steep"],
+)
+def test_interpolate_output_overflow_is_a_value_error_naming_the_knots(
+    cls, x, y, knots
+):
+    # each came back NaN or inf without a word
+    with pytest.raises(ValueError, match=rf"xnew at \[0\]: .*knots {knots} "):
+        cls().interpolate(x, y, [1e-301])
+    with pytest.raises(ValueError, match="overflows float64"):
+        cls().interpolate_d1(x, y, [1e-301])
+
+
+def test_interpolate_output_overflow_far_beyond_the_knots_names_the_query():
+    x = np.array([[0.0, 0.0], [1.0, 1.0]])
+    y = np.array([[0.0, 0.0], [1.0, 1e300]])  # column 1: slope 1e300
+    with pytest.raises(ValueError, match=r"xnew at \[1, 1\]: the spline's value"):
+        CubicSpline().interpolate(x, y, np.array([[0.5, 0.5], [2.0, 1e10]]))
+    # the same far query on the gentle column is a number
+    out = CubicSpline().interpolate(x, y, np.array([[0.5, 0.5], [1e10, 2.0]]))
+    assert out.numpy()[1].tolist() == pytest.approx([1e10, 2e300])
+
+
+def test_interpolate_output_overflow_is_not_checked_inside_tf_function():
+    s = CubicSpline()
+    traced = tf.function(lambda q: s.interpolate([0.0, 1.0], [1e308, 1.7e308], q))
+    assert not np.isfinite(traced(tf.constant([0.5], tf.float64)).numpy()).any()
+
+
+def test_invert_with_knots_that_overflow_names_the_interval():
+    with pytest.raises(ValueError, match=r"ynew at \[0\]: .*knots 0 and 1 "):
+        CubicSpline().invert([0.0, 1.0], [-1e308, 1e308], [0.3])

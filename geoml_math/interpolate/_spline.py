@@ -49,7 +49,7 @@ def _check_knots(x, y, new, new_name: str):
         xv, yv = x.numpy(), y.numpy()
         if not (np.isfinite(xv).all() and np.isfinite(yv).all()):
             raise ValueError("x and y must be finite")
-        if (np.diff(xv, axis=0) < 0).any():
+        if (xv[1:] < xv[:-1]).any():  # no difference taken: it may overflow
             raise ValueError("x must be sorted (non-decreasing) along axis 0")
         finite_checked(new, new_name)
     return x, y, new, squeeze
@@ -182,6 +182,33 @@ def _safeguarded_newton(coef, target, t, a, b, iterations: int):
 MAX_STEPS = 1000
 
 
+def _finite_or_raise(out, table, k, name, squeeze, beyond):
+    """Eagerly, a ValueError when ``out`` [B, M] (a result at the queries
+    ``name`` [M, B]) is not finite, saying where and why: the cubic of its
+    interval ``k`` [B, M] of ``table`` already overflows float64 (knots too
+    steep or too large), or else ``beyond`` (the query's own reason).  Inside
+    ``tf.function`` nothing is checked (the values are not at hand)."""
+    if not is_eager(out):
+        return
+    arr = out.numpy()
+    bad = ~np.isfinite(arr)
+    if not bad.any():
+        return
+    b, i = (int(v) for v in np.argwhere(bad)[0])
+    at = f"{name} at [{i}]" if squeeze else f"{name} at [{i}, {b}]"
+    kk = int(k.numpy()[b, i])
+    coef = table.numpy()[b, kk]
+    column = "" if squeeze else f" of column {b}"
+    if not np.isfinite(coef[2:]).all():
+        raise ValueError(
+            f"{at}: the spline between knots {kk} and {kk + 1}{column} "
+            "overflows float64 (its slope or curvature there is not a finite "
+            "number: y knots near the top of float64, or knots nearly at one x "
+            "with y values apart); scale y down, or x up"
+        )
+    raise ValueError(f"{at}: {beyond}")
+
+
 def _is_int(x) -> bool:
     return isinstance(x, (int, np.integer)) and not isinstance(x, (bool, np.bool_))
 
@@ -239,13 +266,25 @@ class _CubicSpline:
         ``x``, ``y`` and ``xnew``, and runs inside ``tf.function``.
 
         Eagerly, a NaN or inf in ``x``, ``y`` or ``xnew`` is a ValueError (the
-        query's names its first bad row). Inside ``tf.function`` nothing is
-        checked: a NaN query gives NaN in its own entry only, a NaN knot NaN
-        across its column (spline).
+        query's names its first bad row), and so is a result that overflows
+        float64 from finite input (y knots near the top of float64, a secant
+        steeper than float64 holds, xnew so far beyond the end knots that the
+        end slope carries the line past it): the message names the query
+        and, where the knots are the cause, the interval. Inside
+        ``tf.function`` nothing is checked: a NaN query gives NaN in its own
+        entry only, a NaN knot NaN across its column (spline).
         """
         x, y, xnew, squeeze = _check_knots(x, y, xnew, "xnew")
         table = _hermite_table(x, y, self._slopes(x, y))
-        value, slope = _evaluate(table, _locate(x, xnew), tf.transpose(xnew))
+        k = _locate(x, xnew)
+        value, slope = _evaluate(table, k, tf.transpose(xnew))
+        for out, what in ((value, "value"), (slope, "slope"))[: 1 + bool(grad)]:
+            _finite_or_raise(
+                out, table, k, "xnew", squeeze,
+                f"the spline's {what} there overflows float64 (y knots near "
+                "its top, or xnew so far beyond the end knots that the end "
+                "slope carries the line past it)",
+            )  # fmt: skip
         value, slope = tf.transpose(value), tf.transpose(slope)
         if squeeze:
             value, slope = value[:, 0], slope[:, 0]
@@ -339,8 +378,9 @@ class _CubicSpline:
         steps = _check_steps(steps, max_steps)
         x, y, ynew, squeeze = _check_knots(x, y, ynew, "ynew")
         if is_eager(y):
-            dy = np.diff(y.numpy(), axis=0)
-            if ((dy < 0).any(axis=0) & (dy > 0).any(axis=0)).any():
+            yv = y.numpy()  # compared, not subtracted: a difference may overflow
+            down, up = yv[1:] < yv[:-1], yv[1:] > yv[:-1]
+            if (down.any(axis=0) & up.any(axis=0)).any():
                 raise ValueError("y must be monotone down each column to invert")
         # make every column increasing: both slope rules are odd in y
         sign = tf.where(
@@ -387,15 +427,14 @@ class _CubicSpline:
             yn - tf.transpose(y[-1:]), tf.transpose(m[-1:])
         )
         t = tf.where(below, t_lo, tf.where(above, t_hi, t))
+        # finite ynew so far beyond the knots that the extrapolated t
+        # overflows float64, or knots whose cubic does: no number answers
+        _finite_or_raise(
+            t, forward, k, "ynew", squeeze,
+            "it lies so far beyond the y-knots that its inverse on the linear "
+            "extrapolation overflows float64",
+        )  # fmt: skip
         t = tf.transpose(t)
-        if is_eager(t) and not np.isfinite(t.numpy()).all():
-            # finite ynew so far beyond the knots that the extrapolated t
-            # overflows float64: no number answers
-            bad = np.argwhere(~np.isfinite(t.numpy()))[0].tolist()
-            raise ValueError(
-                f"ynew at {bad} lies so far beyond the y-knots that its inverse "
-                "on the linear extrapolation overflows float64"
-            )
         return t[:, 0] if squeeze else t
 
 
