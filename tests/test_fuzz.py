@@ -55,6 +55,19 @@ def test_a_call_past_its_time_limit_is_a_hang_even_if_it_catches_everything():
     assert _judge(stubborn, timeout=0.2) == "hang"
 
 
+def test_a_call_starved_of_cpu_is_not_a_hang_until_three_limits_pass():
+    # 0.3 s asleep spends no CPU: past the 0.2 s limit on the clock only
+    assert _judge(lambda: time.sleep(0.3), timeout=0.2) == "valid"
+
+
+def test_a_call_burning_cpu_past_its_limit_is_a_hang():
+    def burn():
+        while True:
+            pass
+
+    assert _judge(burn, timeout=0.2) == "hang"
+
+
 def test_value_and_type_errors_are_clean_and_others_foreign():
     def raises(exc):
         raise exc

@@ -28,7 +28,9 @@ from __future__ import annotations
 import copy
 import hashlib
 import math
+import os
 import signal
+import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -74,19 +76,37 @@ class Case:
 
 # --- the watchdog -------------------------------------------------------------
 
+#: An input starved of CPU by other jobs is a hang after this many times its
+#: time limit on the clock, whatever CPU it got.
+STARVED_LIMIT = 3
+
 
 @contextmanager
 def watchdog(seconds: float):
-    """Raise :class:`Hang` in the main thread after ``seconds``.
+    """Raise :class:`Hang` in the main thread once ``seconds`` have passed
+    both on the clock and in this process's CPU time (its threads' and the
+    children it waited for), or :data:`STARVED_LIMIT` times ``seconds`` on
+    the clock alone.
 
-    Interrupts Python code only; a C call that never returns is the
-    supervisor's business (:mod:`tests.fuzz.run` kills a silent worker).
+    On a machine whose cores other jobs share, ten seconds of the clock can
+    be three of CPU: the clock alone would call a starved input hung.  So
+    when the clock's alarm rings before the CPU time is spent, it is set
+    again for the CPU time left, up to the starved limit (which also catches
+    a wait that spends no CPU).  Interrupts Python code only; a C call that
+    never returns is the supervisor's business (:mod:`tests.fuzz.run` kills
+    a worker silent on one input for 30 s past the longest such alarm).
     ``fired`` in the yielded dict is set even if the code under test catches
     and replaces the exception.
     """
     state = {"fired": False}
+    start, clock = _cpu_seconds(), time.monotonic()
 
     def _alarm(signum, frame):
+        left = seconds - (_cpu_seconds() - start)
+        late = STARVED_LIMIT * seconds - (time.monotonic() - clock)
+        if left > 0.05 and late > 0.05:  # starved: wait for the CPU time due
+            signal.setitimer(signal.ITIMER_REAL, min(left, late))
+            return
         state["fired"] = True
         raise Hang(f"still running after {seconds:g} s")
 
@@ -129,6 +149,12 @@ def classify_exception(exc: BaseException, fired: bool) -> Outcome:
 def _first_line(exc) -> str:
     text = str(exc).strip().splitlines()
     return text[0][:300] if text else ""
+
+
+def _cpu_seconds() -> float:
+    """CPU seconds of this process (every thread) and its waited children."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
 
 
 # --- inputs never change ------------------------------------------------------

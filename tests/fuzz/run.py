@@ -282,7 +282,11 @@ def worker_main(args) -> int:
 def supervise(args, group: str, counts: dict[str, int], progress: Path) -> list[dict]:
     """Run ``group`` in worker processes until every input has an outcome."""
     resume = None
-    hard = args.timeout * 2 + 30
+    from tests.fuzz.cli import SLOWER
+    from tests.fuzz.core import STARVED_LIMIT
+
+    # past the longest in-process alarm (a command starved of CPU) by 30 s
+    hard = STARVED_LIMIT * SLOWER * args.timeout + 30
     while True:
         cmd = [
             sys.executable,
