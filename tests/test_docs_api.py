@@ -142,3 +142,61 @@ def test_contour_is_documented_with_the_fields_it_has():
     body = text[text.index(head) :]
     assert re.findall(r"^   \.\. py:attribute:: (\w+)$", body, re.M) == fields
     assert "HermiteRBF.contour" in _tabled(text)
+
+
+# --- the tutorial extension's file and shell directives ----------------------
+
+_SHELL_PAGE = """\
+Shell
+=====
+
+.. tutorial-file:: tools/count.py
+
+   import sys
+   print(len(sys.argv) - 1, "arguments")
+
+.. tutorial-shell::
+   :status: 3
+
+   python tools/count.py a b
+   geoml-math --version
+   exit 3
+"""
+
+
+def _build(tmp_path, page):
+    """One page built with docs/_ext/tutorial_run: (status, its html, warnings)."""
+    import contextlib
+    import io
+
+    from sphinx.cmd.build import build_main
+
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "conf.py").write_text(
+        f"import sys\nsys.path.insert(0, {str(DOCS / '_ext')!r})\n"
+        "extensions = ['tutorial_run']\n"
+    )
+    (src / "index.rst").write_text(page)
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        status = build_main(["-q", "-E", "-b", "html", str(src), str(tmp_path / "out")])
+    return status, (tmp_path / "out" / "index.html").read_text(), err.getvalue()
+
+
+def test_a_tutorial_file_is_written_shown_and_run_by_a_tutorial_shell(tmp_path):
+    pytest.importorskip("sphinx")
+    from geoml_math import __version__
+
+    status, html, warnings = _build(tmp_path, _SHELL_PAGE)
+    assert status == 0 and not warnings, warnings
+    assert "tools/count.py" in html  # the caption
+    assert "2 arguments" in html
+    assert __version__ in html  # geoml-math is the interpreter building the docs
+    assert "(exit status 3)" in html
+
+
+def test_a_tutorial_shell_exiting_otherwise_fails_the_build(tmp_path):
+    pytest.importorskip("sphinx")
+    _, _, warnings = _build(tmp_path, _SHELL_PAGE.replace("exit 3", "exit 4"))
+    assert "tutorial shell exited 4, not 3" in warnings
