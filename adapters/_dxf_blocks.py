@@ -61,32 +61,27 @@ class _Stub:
         return self.kind
 
 
+_MESH = _Stub("3DFACE")  # any mesh type counts alike
+
+
 class Block:
     """One block definition of the BLOCKS section, as the fast reader
-    parsed it: its name, flags, and contents in order, cut into runs of
-    mesh entities (``segments``, entity numbers in the section) between
-    its INSERTs."""
+    parsed it: its name, flags, whether the fast path reads it, and its
+    contents in file order (``order``: ``("seg", k)`` or ``("insert", k)``),
+    its mesh entities cut into runs (``segments``, arrays of entity numbers
+    in the section) between its INSERTs."""
 
-    def __init__(self, name: str, flags: int, first: int, ok: bool):
-        self.name, self.flags, self.first, self.ok = name, flags, first, ok
-        self.order: list = []  # ("seg", k) or ("insert", k), in file order
-        self.segments: list[list[int]] = []
-        self.n_inserts = 0
-        self.stubs: list[_Stub] = []  # per mesh entity, in order
-
-    def add(self, e: int, kind: bytes) -> None:
-        """Entity ``e`` of the section, of type ``kind``, comes next (a
-        POLYLINE's VERTEX and SEQEND entities are part of it)."""
-        if kind in (b"VERTEX", b"SEQEND"):
-            return
-        if kind == b"INSERT":
-            self.order.append(("insert", self.n_inserts))
-            self.n_inserts += 1
-            return
-        if not self.order or self.order[-1][0] != "seg":
-            self.order.append(("seg", len(self.segments)))
-            self.segments.append([])
-        self.segments[-1].append(e)
+    def __init__(self, name: str, flags: int, ok: bool, mesh, inserts):
+        self.name, self.flags, self.ok = name, flags, ok
+        self.n_inserts = len(inserts)
+        cut = np.searchsorted(mesh, inserts)
+        self.segments = [part for part in np.split(mesh, cut)]
+        self.order: list = []
+        for k, part in enumerate(self.segments):
+            if part.size:
+                self.order.append(("seg", k))
+            if k < len(inserts):
+                self.order.append(("insert", k))
 
     def merged(self, inserts: list) -> list:
         """The block's entities for :class:`InsertCounts`: ezdxf's INSERTs
@@ -96,7 +91,7 @@ class Block:
             if what == "insert":
                 out.append(next(it))
             else:
-                out.extend(_Stub("3DFACE") for _ in self.segments[k])
+                out.extend([_MESH] * len(self.segments[k]))
         return out
 
 
@@ -108,31 +103,39 @@ def blocks_of(kind, names, name_ok, flags, sec_ok, blocked) -> dict | None:
     it is one printable ASCII value, ``flags`` its code-70 integer,
     ``sec_ok`` whether each mesh entity parsed, ``blocked`` whether an
     entity carries paper-space or layout codes (67, 410).  None for an odd
-    structure or two blocks whose names differ only in case.
+    structure or two blocks whose names are the same but for case.  A block
+    holding what the fast path does not read is kept, not ``ok``: reading
+    it is declined only if something inserts it.
     """
+    opens = np.flatnonzero(kind == b"BLOCK")
+    ends = np.flatnonzero(kind == b"ENDBLK")
+    # BLOCK, its contents, ENDBLK; the next BLOCK at once; nothing else
+    if len(opens) != len(ends) or (ends <= opens).any():
+        return None
+    if len(opens) and (opens[0] != 0 or ends[-1] != len(kind) - 1):
+        return None
+    if (opens[1:] != ends[:-1] + 1).any():
+        return None
+    bad = ~np.isin(kind, _MESH_KINDS + (b"INSERT", b"BLOCK", b"ENDBLK"))
+    bad |= blocked | ~sec_ok
+    bad_before = np.concatenate([[0], np.cumsum(bad)])
+    mesh = np.flatnonzero(np.isin(kind, (b"3DFACE", b"MESH", b"POLYLINE")))
+    inserts = np.flatnonzero(kind == b"INSERT")
     out: dict[str, Block] = {}
-    current = None
-    for e, k in enumerate(kind.tolist()):
-        if k == b"BLOCK":
-            if current is not None:
-                return None
-            name = names[e].decode("ascii") if name_ok[e] else None
-            current = Block(name or "", int(flags[e]), e, bool(name_ok[e]))
-        elif k == b"ENDBLK":
-            if current is None:
-                return None
-            if current.ok:
-                if any(n.casefold() == current.name.casefold() for n in out):
-                    return None
-                out[current.name] = current
-            current = None
-        elif current is None:
+    folded = set()
+    for o, e in zip(opens.tolist(), ends.tolist()):
+        raw = names[o]
+        name = raw.decode("ascii") if name_ok[o] else None
+        if name is None or name != name.strip() or not name:
+            continue  # never matched: an INSERT of it declines
+        if name.casefold() in folded:
             return None
-        else:
-            current.add(e, k)
-            if k not in _MESH_KINDS and k != b"INSERT" or blocked[e] or not sec_ok[e]:
-                current.ok = False  # read if never inserted
-    return None if current is not None else out
+        folded.add(name.casefold())
+        ok = bad_before[e] == bad_before[o + 1]
+        m = mesh[np.searchsorted(mesh, o) : np.searchsorted(mesh, e)]
+        i = inserts[np.searchsorted(inserts, o) : np.searchsorted(inserts, e)]
+        out[name] = Block(name, int(flags[o]), bool(ok), m, i)
+    return out
 
 
 def rest_of_file(tags, drop_lo: np.ndarray, drop_hi: np.ndarray) -> bytes:
@@ -295,31 +298,39 @@ class _Segment:
 
     def __init__(self, entities: list[int], data):
         pts, flat, sizes, owner, kinds, fourth = [], [], [], [], [], []
+        ents = np.asarray(entities, dtype=INDEX)
+        face = data.is_face[ents]
+        new = np.ones(len(ents), dtype=bool)  # runs of 3DFACEs, other entities
+        new[1:] = ~(face[1:] & face[:-1])
+        heads = np.flatnonzero(new).tolist() + [len(ents)]
         base = 0
-        for e in entities:
-            if data.is_face[e]:
-                corners = data.corners[data.face_no[e]]
-                pts.append(corners)
-                flat.append(np.arange(base, base + 4, dtype=INDEX))
-                sizes.append(np.array([4], dtype=INDEX))
-                fourth.append(base + 3)
-                kinds.append(np.zeros(1, dtype=np.int8))
-                owner.append(np.array([e], dtype=INDEX))
-                base += 4
+        for h, t in zip(heads[:-1], heads[1:]):
+            if face[h]:  # a run of 3DFACEs at once, four corners each
+                e = ents[h:t]
+                n = len(e)
+                pts.append(data.corners[data.face_no[e]].reshape(-1, 3))
+                flat.append(np.arange(base, base + 4 * n, dtype=INDEX))
+                sizes.append(np.full(n, 4, dtype=INDEX))
+                fourth.append(np.arange(base + 3, base + 4 * n, 4, dtype=INDEX))
+                kinds.append(np.zeros(n, dtype=np.int8))
+                owner.append(e)
+                base += 4 * n
                 continue
-            v, s, fl, name = data.parts[e]
+            e = int(ents[h])
+            v, sz, fl, name = data.parts[e]
             pts.append(v)
             flat.append(fl.astype(INDEX) + base)
-            sizes.append(s.astype(INDEX))
-            kinds.append(np.full(len(s), KIND_CODES[name], dtype=np.int8))
-            owner.append(np.full(len(s), e, dtype=INDEX))
+            sizes.append(sz.astype(INDEX))
+            kinds.append(np.full(len(sz), KIND_CODES[name], dtype=np.int8))
+            owner.append(np.full(len(sz), e, dtype=INDEX))
             base += len(v)
+        fourth = np.concatenate(fourth) if fourth else np.zeros(0, dtype=INDEX)
         self.points = np.concatenate(pts) if pts else np.zeros((0, 3), dtype=FLOAT)
         self.flat = np.concatenate(flat) if flat else np.zeros(0, dtype=INDEX)
         self.sizes = np.concatenate(sizes) if sizes else np.zeros(0, dtype=INDEX)
         self.owner = np.concatenate(owner) if owner else np.zeros(0, dtype=INDEX)
         self.kinds = np.concatenate(kinds) if kinds else np.zeros(0, dtype=np.int8)
-        self.fourth = np.asarray(fourth, dtype=INDEX)  # rows of fourth corners
+        self.fourth = fourth  # the rows of 3DFACE fourth corners
         self.fourth_face = np.flatnonzero(self.kinds == 0)
         # the flat entry of each fourth corner: a 3DFACE's last of four
         ends = np.cumsum(self.sizes)
@@ -385,8 +396,9 @@ def expand(plans: list[list], blocks: dict[str, Block], data, keep) -> list:
         for q, (name, k, m) in enumerate(pairs):
             key = (name, k)
             if key not in segs:
-                ents = [e for e in blocks[name].segments[k] if keep[e]]
-                segs[key] = _Segment(ents, data) if ents else None
+                ents = blocks[name].segments[k]
+                ents = ents[keep[ents]]
+                segs[key] = _Segment(ents, data) if ents.size else None
             if segs[key] is not None:
                 users.setdefault(key, []).append((p, q, m))
     out: list = [None] * len(plans)

@@ -540,7 +540,10 @@ def test_a_block_inserting_itself_gives_the_ezdxf_paths_error(tmp_path):
     assert "inserts the block into itself" in _errors_agree(path)
 
 
-@pytest.mark.parametrize("what", ["attrib", "anonymous", "line", "missing", "xref"])
+DECLINED = ["attrib", "anonymous", "line", "missing", "xref", "twin", "Twin"]
+
+
+@pytest.mark.parametrize("what", DECLINED)
 def test_what_the_fast_path_does_not_model_declines(tmp_path, what):
     import ezdxf
 
@@ -550,6 +553,8 @@ def test_what_the_fast_path_does_not_model_declines(tmp_path, what):
     _block_content(block, "3dface", np.random.default_rng(2), "0")
     if what == "line":
         block.add_line((0, 0), (1, 1))
+    if what.lower() == "twin":  # a second block of the same name, but for case
+        _block_content(doc.blocks.new("TWIN"), "mesh", np.random.default_rng(4), "0")
     if what == "xref":
         block.block.dxf.flags |= 4
     ref = doc.modelspace().add_blockref("Nope" if what == "missing" else name, (1, 2))
@@ -558,6 +563,9 @@ def test_what_the_fast_path_does_not_model_declines(tmp_path, what):
     _block_content(doc.modelspace(), "mesh", np.random.default_rng(3), "top")
     path = tmp_path / "odd.dxf"
     doc.saveas(path)
+    if what.lower() == "twin":
+        twin = b"\nB\n" if what == "twin" else b"\nb\n"
+        path.write_bytes(path.read_bytes().replace(b"\nTWIN\n", twin))
     assert read_fast(path, path.read_bytes()) is None
     assert compare(path) == "declined"
 

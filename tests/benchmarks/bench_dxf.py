@@ -1,19 +1,24 @@
 """Reading and writing large mesh DXF files: ours beside ezdxf, in one run.
 
     .venv/bin/python tests/benchmarks/bench_dxf.py [--faces 200000 1000000]
-        [--kinds 3dface mesh polyface] [--repeat 3] [--ezdxf-repeat 1]
+        [--kinds 3dface mesh polyface insert] [--repeat 3] [--ezdxf-repeat 1]
         [--no-memory] [--check] [--memory-only]
 
 For each size, writes a wavy sheet of that many triangles at mine-grid
 coordinates into /tmp (3DFACE as an R12 ENTITIES-only file, as mine software
 exports them; MESH and POLYFACE through ``write_dxf``, R2013, POLYFACE one
-entity per band of rows since a POLYFACE holds at most 32767 vertices), then
-times, as medians (wall and CPU seconds, round-robin on the shared machine):
+entity per band of rows since a POLYFACE holds at most 32767 vertices;
+INSERT: an R2000 file whose sixth of the sheet, as 3DFACEs in a block with a
+base point, is inserted six times: a rotated 2 x 2 MINSERT grid and a
+scaled, tilted block of two nested INSERTs), then times, as medians (wall
+and CPU seconds, round-robin on the shared machine):
 
 * reading: ``ezdxf.readfile``; ezdxf's ``iterdxf.modelspace`` collecting the
-  same coordinates; trimesh's DXF loading (``trimesh.load``) where it
-  applies (it reads 2D paths only, so it gives no mesh: timed for the record
-  on 3DFACE); ``read_dxf`` (the fast path; it must not have declined);
+  same coordinates (for INSERT, ``read_dxf``'s ezdxf path instead: readfile
+  and the expansion through ``virtual_entities``); trimesh's DXF loading
+  (``trimesh.load``) where it applies (it reads 2D paths only, so it gives
+  no mesh: timed for the record on 3DFACE); ``read_dxf`` (the fast path; it
+  must not have declined);
 * writing the same triangles: ezdxf entity by entity then ``saveas`` (what
   ``write_dxf`` did before), and ``write_dxf``;
 * the peak resident memory of a fresh process that reads the file, less
@@ -70,13 +75,42 @@ def write_3dface_r12(path: Path, pts, tri) -> None:
         out.write("  0\nENDSEC\n  0\nEOF\n")
 
 
+def write_inserts(path: Path, faces: int) -> None:
+    """A sixth of the sheet as 3DFACEs in block TILE (base point 5.9e5,
+    6.6e6, 100), inserted six times: a 2 x 2 MINSERT grid rotated 30
+    degrees, and block PAIR (TILE twice, once rotated) scaled 1.5 and
+    tilted."""
+    import ezdxf
+
+    pts, tri, _ = sheet(faces // 6)
+    doc = ezdxf.new("R2000")
+    tile = doc.blocks.new("TILE", base_point=(5.9e5, 6.6e6, 100.0))
+    for a, b, c in pts[tri].tolist():
+        tile.add_3dface([a, b, c, c], dxfattribs={"layer": "sheet"})
+    pair = doc.blocks.new("PAIR")
+    pair.add_blockref("TILE", (0.0, 0.0, 0.0))
+    pair.add_blockref("TILE", (2000.0, 0.0, 0.0), dxfattribs={"rotation": 90.0})
+    msp = doc.modelspace()
+    grid = msp.add_blockref("TILE", (5.9e5, 6.6e6, 0.0), dxfattribs={"rotation": 30})
+    grid.grid(size=(2, 2), spacing=(1500.0, 1500.0))
+    msp.add_blockref(
+        "PAIR",
+        (5.95e5, 6.61e6, 50.0),
+        dxfattribs={"xscale": 1.5, "yscale": 1.5, "zscale": 1.5},
+    ).dxf.extrusion = (0.0, 0.6, 0.8)
+    doc.saveas(path)
+
+
 def make_file(kind: str, faces: int, where: Path, ours: bool = False) -> Path:
     from geoml_math.adapters._dxf import write_dxf
 
-    pts, tri, row = sheet(faces)
     path = where / f"sheet_{kind}_{faces}.dxf"
     if path.exists():
         return path
+    if kind == "insert":
+        write_inserts(path, faces)
+        return path
+    pts, tri, row = sheet(faces)
     if kind == "3dface" and ours:
         write_dxf(path, pts, tri, layers="sheet", dxfversion="R12")
     elif kind == "3dface":
@@ -89,6 +123,18 @@ def make_file(kind: str, faces: int, where: Path, ours: bool = False) -> Path:
         layers = np.char.add("band", band.astype(str))
         write_dxf(path, pts, tri, entity="polyface", layers=layers)
     return path
+
+
+def ezdxf_path(path: Path):
+    """``read_dxf`` with its fast path declining: ezdxf reads and expands."""
+    from geoml_math.adapters import _dxf
+
+    real = _dxf.read_tags
+    _dxf.read_tags = lambda *a, **k: None
+    try:
+        return _dxf.read_dxf(path)
+    finally:
+        _dxf.read_tags = real
 
 
 def ezdxf_iter(path: Path) -> int:
@@ -158,6 +204,15 @@ def _row(name, wall, cpu, ref=None):
     print(f"  {name:<34}{wall:>9.2f}{cpu:>9.2f}{ratio}")
 
 
+def _memory(path: Path, mb: float) -> None:
+    peak, base, nbytes = peak_memory(path)
+    print(
+        f"  memory: read peak {peak:.0f} MB, imports alone {base:.0f} MB: "
+        f"{peak - base:.0f} MB for {nbytes / 1e6:.0f} MB of arrays "
+        f"({(peak - base) / (nbytes / 1e6):.1f}x; file {mb:.0f} MB)"
+    )
+
+
 def bench_size(kind, faces, where, opts):
     import ezdxf
     from geoml_math.adapters import _dxf
@@ -184,6 +239,8 @@ def bench_size(kind, faces, where, opts):
     peers = [("ezdxf.readfile", lambda: ezdxf.readfile(path))]
     if kind in opts.ours_only:
         peers = []
+    elif kind == "insert":
+        peers.append(("read_dxf, its ezdxf path", lambda: ezdxf_path(path)))
     else:
         peers.append(("ezdxf iterdxf.modelspace", lambda: ezdxf_iter(path)))
     if kind == "3dface" and peers:
@@ -195,6 +252,10 @@ def bench_size(kind, faces, where, opts):
     for (name, _), w, c in zip(peers, walls, cpus):
         _row(name, w, c, ref)
     _row("read_dxf (fast path)", ours_w, ours_c, ref)
+    if kind == "insert":  # no INSERT writer: read only
+        if not opts.no_memory:
+            _memory(path, mb)
+        return {"read": (ours_c, ref), "write": (None, None)}
     pts, tri = mesh.points, mesh.triangles
     if kind == "3dface":  # write the sheet itself, not its unwelded corners
         pts, tri, _ = sheet(faces)
@@ -218,12 +279,7 @@ def bench_size(kind, faces, where, opts):
     _row("write_dxf", w_us, c_us, c_ez)
     result = {"read": (ours_c, ref), "write": (c_us, c_ez)}
     if not opts.no_memory:
-        peak, base, nbytes = peak_memory(path)
-        print(
-            f"  memory: read peak {peak:.0f} MB, imports alone {base:.0f} MB: "
-            f"{peak - base:.0f} MB for {nbytes / 1e6:.0f} MB of arrays "
-            f"({(peak - base) / (nbytes / 1e6):.1f}x; file {mb:.0f} MB)"
-        )
+        _memory(path, mb)
     if opts.check and kind == "3dface":
         cmd = [str(ROOT / ".venv" / "bin" / "geoml-math"), "check", "-q", str(path)]
         t = time.perf_counter()
@@ -251,7 +307,9 @@ def memory_only(opts, where: Path) -> None:
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--faces", type=int, nargs="+", default=[200_000, 1_000_000])
-    parser.add_argument("--kinds", nargs="+", default=["3dface", "mesh", "polyface"])
+    parser.add_argument(
+        "--kinds", nargs="+", default=["3dface", "mesh", "polyface", "insert"]
+    )
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--ezdxf-repeat", type=int, default=1)
     parser.add_argument("--no-memory", action="store_true")
@@ -278,7 +336,7 @@ def main():
             vs_r = f"({re_ / rc:5.1f}x)" if re_ else "(  n/a )"
             vs_w = f"({we / wc:5.1f}x)" if we else "(  n/a )"
             print(f"  {kind:<9}{faces:>9}  read {rc:6.2f} {vs_r}", end="")
-            print(f"  write {wc:6.2f} {vs_w}")
+            print(f"  write {wc:6.2f} {vs_w}" if wc is not None else "")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6
     print(f"peak memory of this process {peak:.1f} GB")
 
