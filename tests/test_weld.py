@@ -310,3 +310,61 @@ def test_few_cells_pair_up_as_the_offset_lookups_do(bins):
     pairs = {frozenset(p) for p in zip(*(a.tolist() for a in few))}
     assert len(pairs) == few[0].size  # each pair once
     assert pairs == {frozenset(p) for p in zip(*(a.tolist() for a in looked_up))}
+
+
+@given(
+    st.integers(2, 300),
+    st.sampled_from([0.3, 0.55, 1.0, 1.5, 2.0]),
+    st.sampled_from([0.0, 1e-9, 2e-7]),
+    st.sampled_from([0.0, 6e6]),
+    st.integers(0, 2**32 - 1),
+)
+def test_points_on_shared_grid_planes_weld_as_the_reference(
+    n, step, jitter, offset, seed
+):
+    # Marching-cubes vertices: two coordinates of each on the sampling
+    # grid, so many points share a rounded x (and y); the lone-point test on
+    # rounded values must look within those ties, one unit apart or equal.
+    rng = np.random.default_rng(seed)
+    unit = 1e-6
+    grid = rng.integers(0, 4, (n, 3)) * step * unit
+    free = rng.integers(0, 3, n)
+    grid[np.arange(n), free] += rng.uniform(0, 4 * step * unit, n)
+    pts = offset + grid + jitter * rng.standard_normal((n, 3))
+    group, first = weld_groups(pts, 6)
+    ref_group, ref_first = weld_groups_reference(pts, 6)
+    np.testing.assert_array_equal(group, ref_group)
+    np.testing.assert_array_equal(first, ref_first)
+
+
+def test_ties_too_wide_to_pack_still_find_their_neighbours():
+    # One rounded x for all, y spread over 1e7 m at 6 decimals (2**43 units):
+    # the tie-breaking keys fall back to ranks, which say nothing of which
+    # points are one unit apart, so all of them take the exact path.
+    rng = np.random.default_rng(7)
+    y = np.sort(rng.uniform(-5e6, 5e6, 2000))
+    y[1::2] = y[::2] + rng.choice([3e-7, 8e-7], 1000)  # pairs, within h or not
+    pts = np.column_stack([np.full(2000, 12.5), y, np.zeros(2000)])
+    group, first = weld_groups(pts, 6)
+    ref_group, ref_first = weld_groups_reference(pts, 6)
+    np.testing.assert_array_equal(group, ref_group)
+    np.testing.assert_array_equal(first, ref_first)
+    assert 1000 < len(first) < 2000
+
+
+@pytest.mark.parametrize("axis", [1, 2])
+def test_copies_across_a_boundary_within_a_tie_of_rounded_x_weld(axis):
+    # All points share x (and, for z, y): each pair's copies straddle a
+    # rounding boundary of the tied-run's next coordinate, one unit apart
+    # rounded and 2e-8 apart in fact; the pairs are three units apart.
+    k = np.arange(0, 300, 3)
+    value = (k + 0.5) * 1e-6
+    pts = np.zeros((2 * k.size, 3)) + [6e6, 6e6, 1e3]
+    pts[0::2, axis] += value - 1e-8
+    pts[1::2, axis] += value + 1e-8
+    group, first = weld_groups(pts, 6)
+    assert len(first) == k.size
+    np.testing.assert_array_equal(group[0::2], group[1::2])
+    ref_group, ref_first = weld_groups_reference(pts, 6)
+    np.testing.assert_array_equal(group, ref_group)
+    np.testing.assert_array_equal(first, ref_first)

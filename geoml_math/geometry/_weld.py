@@ -48,6 +48,7 @@ from geoml_math.geometry._weld_order import (
     rounded_order,
     rounding_fits,
     scaled_rint,
+    touching,
     x_keys,
 )
 from geoml_math.geometry._weld_reference import weld_groups_reference
@@ -144,11 +145,14 @@ def weld_representatives(points: np.ndarray, precision: int = DEFAULT_PRECISION)
 def _weld_groups_one_sort(points, lo, hi, h, anchor, precision):
     """weld_groups for points that are mostly vertices of their own.
 
-    The sort by rounded x that numbers the groups also finds most lone
-    points: a point whose rounded x is two or more units from both of its
-    neighbours in that order is at least one unit (two bins) from every
-    other point in x, so nothing welds to it. Only the rest go through the
-    block test and the exact path. None when the keys do not pack.
+    The sorts by rounded value that number the groups also find most lone
+    points: a point whose rounded x is two or more units from every other
+    point's is at least one unit (two bins) from every other point in x, so
+    nothing welds to it; where rounded x ties (the vertices of a marching-
+    cubes surface share grid values), the same test on rounded y within the
+    tie, then z (``_weld_order.break_ties`` with ``near``). Only the rest go
+    through the block test and the exact path. None when the keys do not
+    pack.
     """
     n = points.shape[0]
     fits = rounding_fits(lo, hi, n, precision)
@@ -156,11 +160,10 @@ def _weld_groups_one_sort(points, lo, hi, h, anchor, precision):
         return None
     qlo, ib = fits
     order, key = x_keys(points, None, qlo[0], ib, precision)
-    gap = key[1:] - key[:-1] >= 2
-    near = np.zeros(n, dtype=bool)
-    near[1:] |= ~gap
-    near[:-1] |= ~gap
-    cand = np.sort(order[near])
+    near = touching(key)
+    order = break_ties(order, key, points, None, qlo, precision, near)
+    rank = inverse_permutation(order)
+    cand = np.flatnonzero(near[rank])
     rep_rest = None
     if cand.size > 1:
         sub = crowded_points(np.take(points, cand, axis=0), anchor, h)
@@ -172,14 +175,11 @@ def _weld_groups_one_sort(points, lo, hi, h, anchor, precision):
             if (rep_rest == rest).all():
                 rep_rest = None
     if rep_rest is None:  # every point a vertex of its own
-        order = break_ties(order, key, points, None, qlo, precision)
-        return inverse_permutation(order), order
+        return rank, order
     rep = np.arange(n, dtype=INDEX)
     rep[rest] = rep_rest
     is_first, first, compact = group_heads(rep)
-    keep = np.take(is_first, order)
-    gorder = np.take(compact, order[keep])  # groups, stably by x
-    gorder = break_ties(gorder, key[keep], points, first, qlo, precision)
+    gorder = np.take(compact, order[np.take(is_first, order)])  # heads, in order
     return _numbered(rep, first, compact, gorder)
 
 

@@ -40,10 +40,13 @@ def _refine(order: np.ndarray, skey: np.ndarray, values):
     """Break ties of a stable order by one more key, stably, in place.
 
     ``order`` lists items by ``skey`` (its sorted keys, non-negative int64);
-    ``values(items)`` gives the next key of those items. Only the tied runs
-    are touched: each is reordered by the dense rank of the new key, with one
-    packed sort of (run, rank). Returns the refined sorted keys of the tied
-    positions and those positions, or None when nothing was tied.
+    ``values(items)`` gives the next key of those items (non-negative int64).
+    Only the tied runs are touched: each is reordered by the new key, with
+    one packed sort of (run, value), or of (run, dense rank of the value)
+    when the values are too wide to pack. Returns the tied positions, their
+    refined sorted keys and whether those hold the values themselves (a
+    difference of 1 is then a difference of one unit), or None when nothing
+    was tied.
     """
     tie = np.flatnonzero(skey[1:] == skey[:-1])
     if tie.size == 0:
@@ -54,11 +57,18 @@ def _refine(order: np.ndarray, skey: np.ndarray, values):
     pos = np.flatnonzero(in_tie)
     sub = order[pos]
     run = np.cumsum(run_starts(skey[pos]), dtype=INDEX) - 1
-    rank = _dense_rank(values(sub))
-    rb = bits_for(int(rank.max()) + 1)
-    perm, k2 = packed_order((run << rb) | rank, bits_for(int(run[-1]) + 1) + rb)
+    runb = bits_for(int(run[-1]) + 1)
+    v = values(sub)
+    vb = bits_for(int(v.max()) + 1)
+    exact = runb + vb + bits_for(pos.size) <= 63
+    if not exact:
+        v = _dense_rank(v)
+        vb = bits_for(int(v.max()) + 1)
+    run <<= vb
+    run |= v
+    perm, k2 = packed_order(run, runb + vb)
     order[pos] = sub[perm]
-    return pos, k2
+    return pos, k2, exact
 
 
 def x_keys(points, first, qlo0, ib, precision):
@@ -78,11 +88,39 @@ def x_keys(points, first, qlo0, ib, precision):
     return order, key
 
 
-def break_ties(order, key, points, first, qlo, precision):
+def touching(skey: np.ndarray) -> np.ndarray:
+    """Over sorted keys: in a run of equal keys next to a run one unit away.
+
+    A point whose rounded x (the key) is alone in its run and two or more
+    units from its neighbours' is at least one unit from every other point
+    in x: nothing welds to it. So are the points of a run that touches no
+    other and that the next coordinate separates likewise (``break_ties``
+    with ``near``). Conservative where a key packs a run above its value: a
+    difference of 1 across runs also counts.
+    """
+    start = run_starts(skey)
+    run = np.cumsum(start, dtype=INDEX) - 1
+    step = np.flatnonzero(skey[1:] - skey[:-1] == 1)
+    touched = np.zeros(int(run[-1]) + 1 if run.size else 0, dtype=bool)
+    touched[run[step]] = True
+    touched[run[step + 1]] = True
+    return touched[run]
+
+
+def break_ties(order, key, points, first, qlo, precision, near=None):
     """MSD: break ties in rounded x by y, then the remaining ties by z.
 
     Only tied runs are touched, so distinct x costs nothing more. ``order``
     (items sorted by x, stably) is refined in place and returned.
+
+    ``near``, when given, is a bool over the sorted positions, True for the
+    items whose run of equal rounded x touches another (:func:`touching`);
+    it is extended in place to every item that may have another within one
+    unit in every rounded coordinate: in a run of equal rounded (x, y) that
+    touches another run of its x, and so on, and the items whose rounded
+    values are equal. The rest are vertices of their own. (Refining only
+    permutes items within a run, and the marks are per run, so they stay
+    with their items.)
     """
     d = points.shape[1]
     positions = None  # the tied positions being refined (None: all)
@@ -97,12 +135,18 @@ def break_ties(order, key, points, first, qlo, precision):
 
         refined = _refine(cur_order, cur_key, values)
         if refined is None:
-            break
+            return order
         if positions is not None:
             order[positions] = cur_order
-        p, k2 = refined
+        p, k2, exact = refined
         positions = p if positions is None else positions[p]
         cur_order, cur_key = order[positions], k2
+        if near is not None:
+            near[positions] |= touching(k2) if exact else True
+    if near is not None and positions is not None:  # equal rounded values
+        tie = np.flatnonzero(cur_key[1:] == cur_key[:-1])
+        near[positions[tie]] = True
+        near[positions[tie + 1]] = True
     return order
 
 
