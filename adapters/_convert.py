@@ -195,13 +195,18 @@ def mesh_pair(
     return as_mesh(points, triangles, allow_empty=allow_empty)
 
 
-def to_trimesh(points: ArrayLike, triangles: ArrayLike) -> Any:
+def to_trimesh(
+    points: ArrayLike | MeshLike, triangles: ArrayLike | None = None
+) -> Any:
     """Build a ``trimesh.Trimesh`` that holds exactly these arrays.
 
     Parameters
     ----------
-    points : (n, 3) array_like
-    triangles : (m, 3) array_like of int
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
 
     Returns
     -------
@@ -215,18 +220,23 @@ def to_trimesh(points: ArrayLike, triangles: ArrayLike) -> Any:
     >>> m.vertices.shape, m.faces.shape
     ((3, 3), (1, 3))
     """
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     trimesh = require("trimesh", "to_trimesh")
     return trimesh.Trimesh(vertices=pts, faces=tri, process=False, validate=False)
 
 
-def to_polydata(points: ArrayLike, triangles: ArrayLike) -> Any:
+def to_polydata(
+    points: ArrayLike | MeshLike, triangles: ArrayLike | None = None
+) -> Any:
     """Build a ``pyvista.PolyData`` of these triangles.
 
     Parameters
     ----------
-    points : (n, 3) array_like
-    triangles : (m, 3) array_like of int
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
 
     Returns
     -------
@@ -239,7 +249,7 @@ def to_polydata(points: ArrayLike, triangles: ArrayLike) -> Any:
     >>> m.n_points, m.n_cells
     (3, 1)
     """
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     pv = require("pyvista", "to_polydata", "vtk")
     if tri.shape[0] == 0:
         return pv.PolyData(pts.copy())
