@@ -44,6 +44,7 @@ _OBJECT = re.compile(
     r"\s+([\w.]+)",
     re.M,
 )
+_ROW = re.compile(r"^   \* - :(?:py:)?\w+:`~?([\w.]+)`$", re.M)
 _TABLE = re.compile(r"^\.\. autosummary::\n((?:[ \t]*\n|   .*\n)+)", re.M)
 
 
@@ -57,13 +58,15 @@ def _all(path: Path) -> list[str]:
 
 
 def _tabled(text: str) -> list[str]:
-    """Every name the page's ``autosummary`` tables list, in order."""
+    """Every name the page's tables list: ``autosummary`` entries, then the
+    first cell of hand-made ``list-table`` rows (a cross-reference)."""
     names = []
     for block in _TABLE.findall(text):
         for line in block.splitlines():
             line = line.strip()
             if line and not line.startswith(":"):
                 names.append(line)
+    names += _ROW.findall(text)
     return names
 
 
@@ -107,7 +110,9 @@ def test_the_page_tables_and_documents_every_public_name(module):
     assert set(public) - set(tabled) == set(), "missing from the summary tables"
     assert set(public) - set(documented) == set(), "tabled but not documented"
     # Opening with the tables: the first entry comes after the first table.
-    assert text.index(".. autosummary::") < _OBJECT.search(text).start()
+    starts = [text.find(t) for t in (".. autosummary::", ".. list-table::")]
+    first_table = min(i for i in starts if i >= 0)
+    assert first_table < _OBJECT.search(text).start()
 
 
 @pytest.mark.parametrize("module", sorted(PAGES))
