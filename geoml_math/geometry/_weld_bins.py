@@ -99,14 +99,14 @@ def _cells(bins: np.ndarray):
     hb = 63 - bits_for(n)
     order, skey = packed_order(_top_bits(_hash(bins), hb), hb)
     start = run_starts(skey)
-    sbins = np.take(bins, order, axis=0)
-    differ = sbins[1:, 0] != sbins[:-1, 0]
-    for a in range(1, bins.shape[1]):
-        differ |= sbins[1:, a] != sbins[:-1, a]
-    mixed = differ
+    mixed = np.zeros(n - 1, dtype=bool)
+    for a in range(bins.shape[1]):  # column by column: 1-D gathers
+        c = np.take(bins[:, a], order)
+        mixed |= c[1:] != c[:-1]
     mixed &= ~start[1:]
     if mixed.any():
         # Hash collision: split the runs concerned by their exact bins.
+        sbins = np.take(bins, order, axis=0)
         run = np.cumsum(start) - 1
         bad_run = np.zeros(int(run[-1]) + 1, dtype=bool)
         bad_run[run[1:][mixed]] = True
@@ -168,7 +168,7 @@ def _neighbour_pairs(cand_bins: np.ndarray):
         gap = np.abs(cand_bins[:, None, :] - cand_bins[None, :, :]).max(axis=2)
         rows, cols = np.nonzero(np.triu(gap <= 1, 1))
         return rows.astype(INDEX, copy=False), cols.astype(INDEX, copy=False)
-    h = _hash(np.ascontiguousarray(cand_bins)).view(INDEX)
+    h = _hash(np.ascontiguousarray(cand_bins))
     order = np.argsort(h)
     sh = h[order]
     if k > 1 and (sh[1:] == sh[:-1]).any():
@@ -177,21 +177,33 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     offsets = offsets[(offsets != 0).any(axis=1)]
     # The hash is linear (wrapping): the hash of bins + offset is the hash of
     # the bins plus the hash of the offset, so the targets' hashes are the
-    # sorted hashes shifted (still sorted but for one wrap, which keeps the
-    # binary searches cache-friendly); the bins are compared on hits only.
-    shift = _hash(offsets).view(INDEX)
+    # sorted hashes shifted (still sorted but for one wrap). They are looked
+    # up in buckets by their top bits (about two buckets per cell, ``start``
+    # the first sorted cell of each), a few gathers in nearly sorted order
+    # rather than a binary search; the bins are compared on hits only.
+    top = np.uint64(64 - (bits_for(k) + 1))
+    slots = (sh >> top).astype(INDEX)
+    start = np.zeros((1 << (bits_for(k) + 1)) + 1, dtype=INDEX)
+    np.cumsum(np.bincount(slots, minlength=start.size - 1), out=start[1:])
     rows, cols = [], []
     target = np.empty_like(sh)
-    for off, step in zip(offsets, shift):
+    for off, step in zip(offsets, _hash(offsets)):
         np.add(sh, step, out=target)  # wraps like the hash
-        pos = np.searchsorted(sh, target)
-        np.minimum(pos, k - 1, out=pos)
-        hit = np.flatnonzero(sh[pos] == target)
-        if hit.size:
-            a, b = order[hit], order[pos[hit]]
-            ok = (cand_bins[b] == cand_bins[a] + off).all(axis=1)
-            rows.append(a[ok])
-            cols.append(b[ok])
+        np.right_shift(target, top, out=slots, casting="unsafe")
+        first = start[slots]
+        left = start[slots + 1] - first
+        item = np.flatnonzero(left)  # sorted cells whose bucket is occupied
+        pos, left, want = first[item], left[item], target[item]
+        while item.size:
+            hit = sh[pos] == want
+            if hit.any():
+                a, b = order[item[hit]], order[pos[hit]]
+                ok = (cand_bins[b] == cand_bins[a] + off).all(axis=1)
+                rows.append(a[ok])
+                cols.append(b[ok])
+            more = np.flatnonzero((left > 1) & ~hit)  # probe the next slot
+            item, want = item[more], want[more]
+            pos, left = pos[more] + 1, left[more] - 1
     if not rows:
         return np.zeros(0, INDEX), np.zeros(0, INDEX)
     return np.concatenate(rows), np.concatenate(cols)
@@ -222,16 +234,19 @@ def _within_reach(points, by_cell, a, b, cell_bins, h):
     order, cell_sorted = by_cell
     keep = involved[cell_sorted]
     rows, cells = order[keep], cell_sorted[keep]  # grouped by cell
-    pts = np.take(points, rows, axis=0)
     start = np.flatnonzero(run_starts(cells))
     count = np.diff(np.append(start, rows.size))
     slot = np.empty(g, dtype=INDEX)
     slot[cells[start]] = np.arange(start.size, dtype=INDEX)
-    lo = np.minimum.reduceat(pts, start, axis=0)
-    hi = np.maximum.reduceat(pts, start, axis=0)
     sa, sb = slot[a], slot[b]
-    gap = np.maximum(lo[sa] - hi[sb], lo[sb] - hi[sa])
-    ok = (gap <= h).all(axis=1)
+    ok = np.ones(a.size, dtype=bool)
+    columns = []
+    for axis in range(points.shape[1]):  # column by column: 1-D gathers
+        c = np.take(points[:, axis], rows)
+        columns.append(c)
+        lo = np.minimum.reduceat(c, start)
+        hi = np.maximum.reduceat(c, start)
+        ok &= np.maximum(lo[sa] - hi[sb], lo[sb] - hi[sa]) <= h
     axes = (cell_bins[a] != cell_bins[b]).sum(axis=1)
     unsure = np.flatnonzero(ok & (axes > 1) & ((count[sa] > 1) | (count[sb] > 1)))
     if unsure.size:
@@ -243,6 +258,7 @@ def _within_reach(points, by_cell, a, b, cell_bins, h):
         _, comp = linked_components(sa[sure], sb[sure], k)
         rest = unsure[comp[sa[unsure]] != comp[sb[unsure]]]
         if rest.size:
+            pts = np.column_stack(columns)
             ok[rest] = _any_pair_within(pts, start, count, sa[rest], sb[rest], h)
     return ok
 
