@@ -33,16 +33,18 @@ from __future__ import annotations
 import os
 import re
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple, overload
 
 import numpy as np
 
 from geoml_math._numeric import INDEX
 from geoml_math._triangles import fan_faces, fan_rows
-from geoml_math._validation import as_mesh, check_choice
+from geoml_math._typing import ArrayLike, MeshLike, PathArg, ProgressCallback
+from geoml_math._validation import check_choice
 
+from ._convert import mesh_pair
 from ._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED, gather_meshes
 from ._dxf_fast import file_handles, read_tags
 from ._dxf_raw import parse_dxf, sniff_dxf
@@ -74,7 +76,7 @@ WRITE_ENTITIES = ("3dface", "mesh", "polyface")
 POLYFACE_MAX_VERTICES = 32767
 
 
-class Faces(Sequence):
+class Faces(Sequence[tuple[int, ...]]):
     """Faces of any length, stored flat: ``indices`` cut at ``offsets``.
 
     Behaves as a sequence of tuples of vertex indices (what
@@ -96,7 +98,7 @@ class Faces(Sequence):
 
     __slots__ = ("indices", "offsets")
 
-    def __init__(self, indices, offsets):
+    def __init__(self, indices: ArrayLike, offsets: ArrayLike) -> None:
         self.indices = np.asarray(indices, dtype=INDEX)
         self.offsets = np.asarray(offsets, dtype=INDEX)
 
@@ -108,7 +110,13 @@ class Faces(Sequence):
     def __len__(self) -> int:
         return len(self.offsets) - 1
 
-    def __getitem__(self, i):
+    @overload
+    def __getitem__(self, i: int) -> tuple[int, ...]: ...
+
+    @overload
+    def __getitem__(self, i: slice) -> list[tuple[int, ...]]: ...
+
+    def __getitem__(self, i: int | slice) -> tuple[int, ...] | list[tuple[int, ...]]:
         if isinstance(i, slice):
             return [self[j] for j in range(*i.indices(len(self)))]
         n = len(self)
@@ -118,7 +126,7 @@ class Faces(Sequence):
             raise IndexError(f"face {i} out of range for {n} faces")
         return tuple(self.indices[self.offsets[i] : self.offsets[i + 1]].tolist())
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[tuple[int, ...]]:
         flat = self.indices.tolist()
         off = self.offsets.tolist()
         for a, b in zip(off[:-1], off[1:]):
@@ -234,13 +242,13 @@ def _read_bytes(path: Path, progress, chunk: int = 1 << 25) -> bytes:
 
 
 def read_dxf(
-    path,
+    path: PathArg,
     *,
-    layers=None,
-    inserts=True,
-    progress=None,
-    max_insert_depth=MAX_INSERT_DEPTH,
-    max_inserted=MAX_INSERTED,
+    layers: str | Sequence[str] | None = None,
+    inserts: bool = True,
+    progress: ProgressCallback | None = None,
+    max_insert_depth: int = MAX_INSERT_DEPTH,
+    max_inserted: int = MAX_INSERTED,
 ) -> DxfMesh:
     """Read the mesh entities of a DXF file.
 
@@ -446,7 +454,7 @@ def _labels(value, m: int, name: str, lower: bool = False):
         rank[order] = np.arange(len(order))
         names, codes = [str(u) for u in uniq[order].tolist()], rank[codes.ravel()]
     else:
-        seen = {}
+        seen: dict[Any, int] = {}
         codes = np.array([seen.setdefault(v, len(seen)) for v in arr.tolist()])
         names = list(seen)
     if lower and codes is None:
@@ -460,14 +468,14 @@ def _labels(value, m: int, name: str, lower: bool = False):
 
 
 def write_dxf(
-    path,
-    points,
-    triangles,
+    path: PathArg,
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
     *,
-    entity="3dface",
-    layers="0",
-    source=None,
-    dxfversion="R2013",
+    entity: str | Sequence[str] = "3dface",
+    layers: str | Sequence[str] = "0",
+    source: PathArg | None = None,
+    dxfversion: str = "R2013",
 ) -> Path:
     """Write triangles to a DXF file, atomically.
 
@@ -475,10 +483,11 @@ def write_dxf(
     ----------
     path : str or os.PathLike
         The destination, replaced only once the whole file is written.
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     entity : str or (m,) sequence of str
         ``"3dface"``, ``"mesh"`` or ``"polyface"`` (case ignored), for all the
         triangles or one per triangle.
@@ -525,7 +534,7 @@ def write_dxf(
     >>> back.points.shape, back.layers.tolist(), back.entity_types.tolist()
     ((4, 3), ['ore'], ['MESH'])
     """
-    points, triangles = as_mesh(points, triangles)
+    points, triangles = mesh_pair(points, triangles)
     m = triangles.shape[0]
     if isinstance(entity, str):
         check_choice(entity.lower(), "entity", WRITE_ENTITIES)

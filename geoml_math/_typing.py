@@ -10,6 +10,7 @@ library:
 * :data:`FloatArray`, :data:`IntArray`, :data:`BoolArray` for the float64,
   int64 and boolean arrays the library returns;
 * :data:`PathArg` for a file name: ``str``, ``bytes`` or ``os.PathLike``;
+* :data:`ProgressCallback` for a ``progress(stage, done, total)`` callable;
 * :data:`MeshLike` for a whole surface given as one argument: a
   ``trimesh.Trimesh``, a ``pyvista.PolyData``, a
   :class:`~geoml_math.adapters.DxfMesh`-like result of :func:`read_dxf` or a
@@ -20,6 +21,7 @@ library:
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from typing import Any, Protocol, TypeAlias
 
 import numpy as np
@@ -31,6 +33,7 @@ __all__ = [
     "IntArray",
     "BoolArray",
     "PathArg",
+    "ProgressCallback",
     "TrimeshLike",
     "PolyDataLike",
     "ReadMeshLike",
@@ -41,6 +44,8 @@ FloatArray: TypeAlias = NDArray[np.float64]
 IntArray: TypeAlias = NDArray[np.int64]
 BoolArray: TypeAlias = NDArray[np.bool_]
 PathArg: TypeAlias = str | bytes | os.PathLike[str] | os.PathLike[bytes]
+#: ``progress(stage, done, total)``, as the readers and ``validate`` call it.
+ProgressCallback: TypeAlias = Callable[[str, int, int], object]
 
 
 class TrimeshLike(Protocol):

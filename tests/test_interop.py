@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from geoml_math.adapters import read_dxf, read_mesh, write_mesh
+from geoml_math.adapters import read_dxf, read_mesh, write_dxf, write_mesh
 
 from geoml_math import GeomlWarning
 from geoml_math.geometry import sheet_elevation
@@ -342,3 +342,14 @@ def test_write_mesh_writes_a_trimesh_as_its_arrays(tmp_path):
     assert np.array_equal(pts, mesh.points) and np.array_equal(tri, mesh.triangles)
     with pytest.raises(TypeError, match="triangles"):
         write_mesh(tmp_path / "bad.ply", tm, mesh.triangles)
+
+
+def test_write_dxf_writes_a_dxf_mesh_as_its_arrays(tmp_path):
+    mesh = read_dxf(BODY)
+    write_dxf(tmp_path / "arrays.dxf", mesh.points, mesh.triangles)
+    write_dxf(tmp_path / "mesh.dxf", mesh)
+    again = read_dxf(tmp_path / "mesh.dxf")
+    assert np.array_equal(again.triangles, read_dxf(tmp_path / "arrays.dxf").triangles)
+    assert np.array_equal(again.points, read_dxf(tmp_path / "arrays.dxf").points)
+    with pytest.raises(TypeError, match="triangles must be left out"):
+        write_dxf(tmp_path / "bad.dxf", mesh, mesh.triangles)

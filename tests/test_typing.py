@@ -37,7 +37,6 @@ SUMMARY = re.compile(r"^(Success: no issues found|Found \d+ errors? in \d+ files
 _FIXING = "mypy errors in a file another helper owns, fixed in this round"
 OTHERS = dict.fromkeys(
     [
-        "adapters/_dxf.py",
         "adapters/_dxf_blocks.py",
         "adapters/_dxf_entities.py",
         "adapters/_dxf_fast.py",
