@@ -2,13 +2,19 @@
 
 Plain text for people (``--json`` prints the reports themselves): one row a
 count with a note on what a non-zero count means, numbers to three decimals
-with thousands separators so that mine-grid coordinates show in full.
+with thousands separators so that mine-grid coordinates show in full, and
+counts with thousands separators too.  Every column is as wide as what it
+holds (a value never runs into its note, a count into the next column).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 __all__ = [
     "format_number",
+    "format_count",
+    "columns",
     "check_table",
     "report_lines",
     "print_clean",
@@ -25,6 +31,66 @@ def format_number(x: float) -> str:
     return f"{x:,.3f}"
 
 
+def format_count(n: int) -> str:
+    """A count with thousands separators, like the coordinates."""
+    return f"{n:,}"
+
+
+def columns(
+    header: Sequence[str],
+    rows: Sequence[Sequence[str]],
+    left: Sequence[bool],
+    minimum: Sequence[int] | None = None,
+) -> list[str]:
+    """``header`` and ``rows`` as lines of columns two spaces apart, each as
+    wide as its widest cell (and at least ``minimum[k]``); ``left[k]``:
+    column ``k`` is aligned left (else right, for numbers).  Trailing spaces
+    are dropped.
+
+    Examples
+    --------
+    >>> columns(["name", "n"], [["a", "1"], ["bb", "1,000"]], [True, False])
+    ['name      n', 'a         1', 'bb    1,000']
+    """
+    widths = [max(len(c) for c in col) for col in zip(header, *rows, strict=True)]
+    if minimum is not None:
+        widths = [max(w, m) for w, m in zip(widths, minimum, strict=True)]
+    return [
+        "  ".join(
+            f"{c:<{w}}" if is_left else f"{c:>{w}}"
+            for c, w, is_left in zip(row, widths, left, strict=True)
+        ).rstrip()
+        for row in (header, *rows)
+    ]
+
+
+#: The per-layer table's columns: (header, aligned left, cell of a report).
+_LAYER_COLUMNS = (
+    ("triangles", False, lambda q: format_count(q["triangles"])),
+    ("open", False, lambda q: format_count(q["open_edges"])),
+    ("reversed", False, lambda q: format_count(q["reversed_edges"])),
+    ("degen", False, lambda q: format_count(q["degenerate_faces"])),
+    ("sliver", False, lambda q: format_count(q["sliver_faces"])),
+    ("twins", False, lambda q: format_count(q["twinned_face_groups"])),
+    ("on 3", False, lambda q: format_count(q["edge_valence"]["3"])),
+    ("on 4", False, lambda q: format_count(q["edge_valence"]["4"])),
+    ("on 5+", False, lambda q: format_count(q["edge_valence"]["5+"])),
+    ("cross", False, lambda q: _crossing_cell(q)),
+    ("pieces", False, lambda q: format_count(q["components"])),
+    ("closed", True, lambda q: "yes" if q["closed"] else "no"),
+    ("area", False, lambda q: format_number(q["area"])),
+    ("volume", False, lambda q: _volume_cell(q)),
+)
+
+
+def _crossing_cell(q: dict) -> str:
+    """The crossing pairs of a layer: ``-`` not looked for, ``N+`` at least."""
+    n = q["self_intersections"]
+    if n is None:
+        return "-"
+    return format_count(n) + ("+" if q.get("crossing_search_complete") is False else "")
+
+
 def check_table(entry: dict) -> str:
     """One ``check`` entry as text: the file, its report, a table per layer."""
     r = entry["report"]
@@ -32,38 +98,28 @@ def check_table(entry: dict) -> str:
     what = entry["format"].upper()
     if entry.get("entities"):
         kinds = ", ".join(
-            f"{c['entities']} {k}"
-            + (f" ({c['faces']} faces)" if c["faces"] != c["entities"] else "")
+            f"{format_count(c['entities'])} {k}"
+            + (
+                f" ({format_count(c['faces'])} faces)"
+                if c["faces"] != c["entities"]
+                else ""
+            )
             for k, c in entry["entities"].items()
         )
         n_layers = len(entry.get("layers", {}))
-        what += f": {kinds} on {n_layers} layer{'s' * (n_layers != 1)}"
+        what += f": {kinds} on {format_count(n_layers)} layer{'s' * (n_layers != 1)}"
     lines.append(f"{entry['file']}  ({what})")
     lines.extend(report_lines(r, entry["defects"], indent="  "))
     layers = entry.get("layers", {})
     if len(layers) > 1:
         lines.append("  per layer:")
-        width = max(len(n) for n in layers)
-        lines.append(
-            f"    {'layer':<{width}}  {'triangles':>9}  {'open':>6}  "
-            f"{'reversed':>8}  {'degen':>5}  {'sliver':>6}  {'twins':>5}  "
-            f"{'on 3':>5}  {'on 4':>5}  {'on 5+':>5}  {'cross':>5}  {'pieces':>6}  "
-            f"closed  {'area':>12}  {'volume':>12}"
-        )
-        for name, item in layers.items():
-            q = item["report"]
-            v, cross = q["edge_valence"], q["self_intersections"]
-            if cross is not None and q.get("crossing_search_complete") is False:
-                cross = f"{cross}+"  # at least
-            lines.append(
-                f"    {name:<{width}}  {q['triangles']:>9}  {q['open_edges']:>6}  "
-                f"{q['reversed_edges']:>8}  {q['degenerate_faces']:>5}  "
-                f"{q['sliver_faces']:>6}  {q['twinned_face_groups']:>5}  "
-                f"{v['3']:>5}  {v['4']:>5}  {v['5+']:>5}  "
-                f"{'-' if cross is None else cross:>5}  {q['components']:>6}  "
-                f"{'yes' if q['closed'] else 'no':<6}  "
-                f"{format_number(q['area']):>12}  {_volume_cell(q):>12}"
-            )
+        header = ["layer", *(c[0] for c in _LAYER_COLUMNS)]
+        rows = [
+            [name, *(cell(item["report"]) for _, _, cell in _LAYER_COLUMNS)]
+            for name, item in layers.items()
+        ]
+        left = [True, *(c[1] for c in _LAYER_COLUMNS)]
+        lines.extend("    " + line for line in columns(header, rows, left))
     return "\n".join(lines)
 
 
@@ -91,16 +147,30 @@ def _no_volume(reasons: list[str]) -> str:
 LISTED_COMPONENTS = 10
 
 
+#: The narrowest the value column of a report is (its look with small
+#: numbers); a wider value widens it for every row.
+VALUE_WIDTH = 14
+
+
 def report_lines(r: dict, found: list[dict], indent: str) -> list[str]:
-    """The lines of one surface report, its defects (``found``) last."""
+    """The lines of one surface report, its defects (``found``) last.
+
+    Three columns: the name, the value and a note; the value column is as
+    wide as the widest value that has a note beside it (at least
+    :data:`VALUE_WIDTH`), so no value runs into its note.
+    """
+    counts, shape = _defect_rows(r), _shape_rows(r)
+    box = _box_rows(r["bounding_box"])
+    noted = [line[1] for line in (*counts, *shape) if len(line) > 2 and line[2]]
+    width = max([VALUE_WIDTH, *map(len, noted)]) + 2
 
     def row(name, value, note=""):
-        return f"{indent}{name:<21}{value:<16}{note}".rstrip()
+        return f"{indent}{name:<21}{value:<{width}}{note}".rstrip()
 
-    out = [row(*line) for line in _defect_rows(r)]
-    out += [row(*line) for line in _shape_rows(r)]
+    out = [row(*line) for line in counts]
+    out += [row(*line) for line in shape]
     out += _component_lines(r, indent)
-    out += [row(*line) for line in _box_rows(r["bounding_box"])]
+    out += [row(*line) for line in box]
     if found:
         out.append(f"{indent}DEFECTS: " + "; ".join(d["message"] for d in found))
         out.append(f"{indent}  (geoml-math clean IN -o OUT repairs what can be)")
@@ -115,7 +185,10 @@ def _component_lines(r: dict, indent: str) -> list[str]:
     if len(comps) < 2:
         return []
     out = [f"{indent}per component:"]
-    for c in comps[:LISTED_COMPONENTS]:
+    listed = comps[:LISTED_COMPONENTS]
+    index_width = max(4, *(len(format_count(c["index"])) for c in listed))
+    count_width = max(8, *(len(format_count(c["triangles"])) for c in listed))
+    for c in listed:
         n = c["triangles"]
         what = (
             f"volume {format_number(c['volume'])}"
@@ -124,18 +197,20 @@ def _component_lines(r: dict, indent: str) -> list[str]:
             else _no_volume(c["no_volume"])
         )
         out.append(
-            f"{indent}  {c['index']:>4}  {n:>8} triangle{'s' * (n != 1):<1}  "
+            f"{indent}  {format_count(c['index']):>{index_width}}  "
+            f"{format_count(n):>{count_width}} triangle{'s' * (n != 1):<1}  "
             f"area {format_number(c['area'])}, {what}"
         )
     if len(comps) > LISTED_COMPONENTS:
-        out.append(f"{indent}  ... and {len(comps) - LISTED_COMPONENTS} more")
+        more = format_count(len(comps) - LISTED_COMPONENTS)
+        out.append(f"{indent}  ... and {more} more")
     return out
 
 
 def _defect_rows(r: dict) -> list[tuple[str, ...]]:
     """(name, value, note) of the counts, a note where a count is not zero."""
     v = r["edge_valence"]
-    twins = f"{r['twinned_faces']} triangles lying on one another"
+    twins = f"{format_count(r['twinned_faces'])} triangles lying on one another"
     counts = [
         ("open edges", r["open_edges"], "outline of a sheet, or holes in a body"),
         ("reversed edges", r["reversed_edges"], "some triangles face the wrong way"),
@@ -145,29 +220,22 @@ def _defect_rows(r: dict) -> list[tuple[str, ...]]:
         ("edges on 3 faces", v["3"], "a flap or fin on an edge"),
         ("touching edges", v["4"], "on 4 faces: two pieces meet along a line"),
         ("edges on 5+ faces", v["5+"], "three or more pieces meet along a line"),
-        (
-            "self-intersections",
-            r["self_intersections"],
-            "pairs of triangles that cross",
-        ),
     ]
     comps = r["components"]
     return [
         (
             "vertices",
-            str(r["vertices"]),
-            f"{r['welded_vertices']} distinct once welded",
+            format_count(r["vertices"]),
+            f"{format_count(r['welded_vertices'])} distinct once welded",
         ),
-        ("triangles", str(r["triangles"])),
-        *(
-            (name, "not looked for" if n is None else str(n), note if n else "")
-            for name, n, note in counts[:-1]
-        ),
+        ("triangles", format_count(r["triangles"])),
+        *((name, format_count(n), note if n else "") for name, n, note in counts),
         _crossing_row(r),
         (
             "components",
-            str(comps),
-            f"{r['closed_components']} closed, {r['inward_components']} wound inward"
+            format_count(comps),
+            f"{format_count(r['closed_components'])} closed, "
+            f"{format_count(r['inward_components'])} wound inward"
             if r["closed_components"]
             else "",
         ),
@@ -183,11 +251,12 @@ def _crossing_row(r: dict) -> tuple[str, str, str]:
     if r.get("crossing_search_complete") is False:
         return (
             "self-intersections",
-            f"at least {n}",
+            f"at least {format_count(n)}",
             "pairs of triangles that cross; the search stopped there "
             "(--max-crossing-pairs)",
         )
-    return ("self-intersections", str(n), "pairs of triangles that cross" if n else "")
+    note = "pairs of triangles that cross" if n else ""
+    return ("self-intersections", format_count(n), note)
 
 
 def _shape_rows(r: dict) -> list[tuple[str, ...]]:
@@ -248,30 +317,34 @@ def print_clean(src, out, before, after, steps, remaining) -> None:
         ("components", "components"),
         ("inward_components", "inward components"),
     ]
-    print(f"cleaned {src} -> {out}")
-    print(f"  {'':<21}{'before':>20}{'after':>20}")
-    for key, label in keys:
-        print(f"  {label:<21}{before[key]:>20}{after[key]:>20}")
+    rows = [
+        [label, format_count(before[key]), format_count(after[key])]
+        for key, label in keys
+    ]
     for key, label in (
         ("3", "edges on 3 faces"),
         ("4", "touching edges"),
         ("5+", "edges on 5+ faces"),
     ):
         was, now = before["edge_valence"][key], after["edge_valence"][key]
-        print(f"  {label:<21}{was:>20}{now:>20}")
+        rows.append([label, format_count(was), format_count(now)])
     for label, cell in (
         ("area", lambda r: format_number(r["area"])),
         ("volume", _volume_cell),
     ):
-        print(f"  {label:<21}{cell(before):>20}{cell(after):>20}")
+        rows.append([label, cell(before), cell(after)])
+    print(f"cleaned {src} -> {out}")
+    header = ["", "before", "after"]
+    for line in columns(header, rows, [True, False, False], [19, 20, 18]):
+        print(f"  {line}")
     print(
-        "  steps: dropped {dropped_degenerate_or_twinned} degenerate or twinned "
-        "triangles; copied {split_vertices} vertices to split touching edges; "
-        "flipped {flipped_triangles} triangles in {flipped_components} "
-        "piece{s}; dropped {dropped_small_triangles} triangles in "
-        "{dropped_small_components} small components; slivers: split "
-        "{split_sliver_caps} caps into their neighbours, collapsed "
-        "{collapsed_sliver_edges} short edges, dropped {dropped_slivers} "
+        "  steps: dropped {dropped_degenerate_or_twinned:,} degenerate or twinned "
+        "triangles; copied {split_vertices:,} vertices to split touching edges; "
+        "flipped {flipped_triangles:,} triangles in {flipped_components:,} "
+        "piece{s}; dropped {dropped_small_triangles:,} triangles in "
+        "{dropped_small_components:,} small components; slivers: split "
+        "{split_sliver_caps:,} caps into their neighbours, collapsed "
+        "{collapsed_sliver_edges:,} short edges, dropped {dropped_slivers:,} "
         "triangles".format(s="s" * (steps["flipped_components"] != 1), **steps)
     )
     if remaining:
@@ -287,19 +360,38 @@ def print_compare(args, result) -> None:
     a, b = result["new"], result["reference"]
     print(f"new        {args.new}")
     print(f"reference  {args.reference}")
-    print(f"  {'':<21}{'new':>16}{'reference':>16}")
-    for key in ("vertices", "triangles", "open_edges", "reversed_edges", "components"):
-        print(f"  {key.replace('_', ' '):<21}{a[key]:>16}{b[key]:>16}")
-    print(f"  {'area':<21}{format_number(a['area']):>16}{format_number(b['area']):>16}")
-    print(f"  {'volume':<21}{_volume_cell(a):>16}{_volume_cell(b):>16}")
-    print(f"  {'distance':<21}{'mean':>16}{'95%':>16}{'max':>16}")
-    for key, label in (
-        ("new_to_reference", "new -> reference"),
-        ("reference_to_new", "reference -> new"),
+    rows = [
+        [key.replace("_", " "), format_count(a[key]), format_count(b[key])]
+        for key in (
+            "vertices",
+            "triangles",
+            "open_edges",
+            "reversed_edges",
+            "components",
+        )
+    ]
+    rows.append(["area", format_number(a["area"]), format_number(b["area"])])
+    rows.append(["volume", _volume_cell(a), _volume_cell(b)])
+    for line in columns(
+        ["", "new", "reference"], rows, [True, False, False], [19, 14, 14]
     ):
-        d = result["deviation"][key]
-        cells = "".join(f"{format_number(d[k]):>16}" for k in ("mean", "p95", "max"))
-        print(f"  {label:<21}{cells}")
+        print(f"  {line}")
+    rows = [
+        [
+            label,
+            *(
+                format_number(result["deviation"][key][k])
+                for k in ("mean", "p95", "max")
+            ),
+        ]
+        for key, label in (
+            ("new_to_reference", "new -> reference"),
+            ("reference_to_new", "reference -> new"),
+        )
+    ]
+    header = ["distance", "mean", "95%", "max"]
+    for line in columns(header, rows, [True, False, False, False], [19, 14, 14, 14]):
+        print(f"  {line}")
     at = ", ".join(
         format_number(x) for x in result["deviation"]["reference_to_new"]["max_at"]
     )

@@ -133,17 +133,17 @@ NO_VOLUME_REASONS = {
 
 
 def counted(count: int, code: str, *, at_least: bool = False) -> str:
-    """``count`` things of kind ``code`` (of :data:`LABELS`), as a phrase;
-    ``at_least``: the count is a lower bound.
+    """``count`` things of kind ``code`` (of :data:`LABELS`), as a phrase,
+    the count with thousands separators; ``at_least``: it is a lower bound.
 
     Examples
     --------
     >>> counted(1, "open_edges"), counted(3, "open_edges")
     ('1 open edge', '3 open edges')
     >>> counted(100001, "self_intersections", at_least=True)
-    'at least 100001 pairs of crossing triangles'
+    'at least 100,001 pairs of crossing triangles'
     """
-    return f"{'at least ' * at_least}{count} {LABELS[code][count != 1]}"
+    return f"{'at least ' * at_least}{count:,} {LABELS[code][count != 1]}"
 
 
 class Defect(NamedTuple):

@@ -1222,3 +1222,74 @@ def test_an_output_through_a_symlink_is_written_to_its_target(capsys, tmp_path):
     )
     assert status == 0 and (tmp_path / "link.obj").is_symlink()
     assert read_mesh(tmp_path / "target.obj")[1].shape == (44, 3)
+
+
+# --- the check table sized to its content (issue 19) ---------------------------
+
+MINE_GRID = np.array([588200.0, 6641870.0, 300.0])
+
+
+def _huge_inward_body_dxf(tmp_path):
+    """A sphere of radius 1,600 m wound inward at mine-grid coordinates (1,280
+    triangles, 17 billion cubic metres: a value wider than the old 16-column
+    field) on layer "ore", and a unit box on layer "waste"."""
+    sphere, faces = icosphere(3, radius=1600.0, centre=MINE_GRID)
+    cube, cube_faces = box(MINE_GRID + 3000, MINE_GRID + 3001)
+    points = np.vstack([sphere, cube])
+    triangles = np.vstack([faces[:, ::-1], cube_faces + len(sphere)])
+    layers = ["ore"] * len(faces) + ["waste"] * len(cube_faces)
+    return write_dxf(tmp_path / "huge.dxf", points, triangles, layers=layers)
+
+
+def _cells(line):
+    """(start, end, text) of each cell of a table line (cells are two or
+    more spaces apart)."""
+    import re
+
+    return [(m.start(), m.end(), m.group()) for m in re.finditer(r"\S+(?: \S+)*", line)]
+
+
+def test_check_table_columns_hold_a_huge_volume_apart_from_its_note(capsys, tmp_path):
+    path = _huge_inward_body_dxf(tmp_path)
+    status, out, _ = run(capsys, "check", path)
+    lines = out.splitlines()
+    rows = lines[1 : lines.index("  per component:")]
+    noted = {}
+    for line in rows:
+        name, rest = line[:23], line[23:]
+        value, _, note = rest.partition("  ")
+        if note.strip():  # two spaces at least between a value and its note
+            noted[name.strip()] = (value, len(line) - len(note.lstrip()))
+    assert len({start for _, start in noted.values()}) == 1  # one note column
+    import trimesh
+
+    volume, _ = noted["volume"]
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=1600.0)
+    assert volume == f"{sphere.volume + 1:,.3f}"  # the sphere's and the box's
+    assert len(volume) > 16  # wider than the old field
+    assert noted["vertices"][1] == noted["volume"][1]
+    assert rows[0].split() == ["vertices", "3,876", "650", "distinct", "once", "welded"]
+    (triangles,) = [line for line in rows if line.startswith("  triangles ")]
+    assert triangles.split() == ["triangles", "1,292"]
+    assert any("1,280 triangles" in line for line in lines)  # per component
+    assert status == 1  # wound inward
+
+
+def test_check_per_layer_table_columns_line_up(capsys, tmp_path):
+    path = _huge_inward_body_dxf(tmp_path)
+    _, out, _ = run(capsys, "check", path)
+    lines = out.splitlines()
+    table = lines[lines.index("  per layer:") + 1 :]
+    table = table[: next(i for i, line in enumerate(table) if not line.strip())]
+    header, *rows = (_cells(line) for line in table)
+    assert [c[2] for c in header][:2] == ["layer", "triangles"]
+    assert [len(r) for r in rows] == [len(header)] * 2
+    left = {"layer", "closed"}
+    for k, (start, end, name) in enumerate(header):
+        for row in rows:
+            edge = (row[k][0] == start) if name in left else (row[k][1] == end)
+            assert edge, (name, row[k])
+    ore = {h[2]: c[2] for h, c in zip(header, rows[0], strict=True)}
+    assert ore["triangles"] == "1,280"
+    assert ore["volume"] == "17,009,626,386.813"  # the sphere: 17 billion m3
+    assert [c[2] for c in rows[1]][-3:] == ["yes", "6.000", "1.000"]  # the box
