@@ -24,6 +24,7 @@ except ImportError:  # pragma: no cover - the vtk extra is optional
 ENGINES = [
     "auto",
     "embree",
+    "exact_ray",
     "fast_winding_number",
     "winding_number",
     pytest.param(
@@ -275,12 +276,118 @@ def test_queries_on_the_lattice_of_an_axis_aligned_grid_body_are_exact():
     np.testing.assert_array_equal(inside_solid((points, triangles), q), want)
 
 
+# --- the exact ray: exact, and chosen for a few locations --------------------
+
+
+def test_exact_rays_through_vertices_and_edges_give_exact_answers():
+    """Below and above every corner, edge midpoint and face centre of two
+    cubes: each upward ray runs exactly through a vertex or along an edge."""
+    up = np.array([0.0, 0.0, 1.0])
+    q = np.concatenate(
+        [grazing_targets() + d * up for d in (-2.5, -1.5, -0.7, -0.3, 0.3, 0.7)]
+    )
+    q = np.concatenate([q, q + [0.5, 0.0, 0.0], q + [0.0, 0.5, 0.0]])
+    q = q[surface_distance(*two_cubes(), q) > 1e-9]  # on a side wall: either
+    assert len(q) > 200 and in_two_cubes(q).sum() >= 20
+    np.testing.assert_array_equal(
+        inside_solid(two_cubes(), q, method="exact_ray"), in_two_cubes(q)
+    )
+
+
+@pytest.mark.parametrize("shift", [np.zeros(3), MINE], ids=["origin", "mine-grid"])
+def test_exact_rays_under_every_vertex_and_edge_of_a_rotated_body(shift):
+    """Locations sharing x and y with a vertex or an edge's midpoint, at
+    heights away from the surface: the exact winding number's answer."""
+    points, triangles = icosphere(2)
+    rotation, _ = np.linalg.qr(np.random.default_rng(11).normal(size=(3, 3)))
+    points = points @ rotation
+    sites = np.concatenate([points, points[triangles[:, :2]].mean(axis=1)])
+    heights = np.linspace(-1.25, 1.25, 11)
+    q = np.repeat(sites, len(heights), axis=0)
+    q[:, 2] = np.tile(heights, len(sites))
+    q = q[surface_distance(points, triangles, q) > 1e-6]
+    want = exact(points, triangles, q)
+    assert 0 < want.sum() < len(q)
+    got = inside_solid((points + shift, triangles), q + shift, method="exact_ray")
+    np.testing.assert_array_equal(got, want)
+
+
+def test_exact_rays_on_an_unwelded_soup_give_the_welded_answer():
+    points, triangles = icosphere(2)
+    q = np.random.default_rng(12).uniform(-1.2, 1.2, (400, 3))
+    q = np.concatenate([q, points[::3] * [1, 1, 0.5]])  # under vertices too
+    q = q[surface_distance(points, triangles, q) > 1e-6]
+    got = inside_solid(soup(points, triangles), q, method="exact_ray")
+    np.testing.assert_array_equal(got, exact(points, triangles, q))
+
+
+def test_exact_rays_decline_triangles_too_large_to_bin(monkeypatch):
+    """Past the binning's entry limit the checked winding number answers."""
+    from geoml_math import _parity
+    from geoml_math.geometry import _inside
+
+    asked = []
+    winding = _inside._inside_by_checked_winding
+
+    def counting(p, t, x):
+        asked.append(x.shape[0])
+        return winding(p, t, x)
+
+    monkeypatch.setattr(_parity, "ENTRY_LIMIT", 0)
+    monkeypatch.setattr(_inside, "_inside_by_checked_winding", counting)
+    q = cube_queries()
+    got = inside_solid(box(), q, method="exact_ray")
+    np.testing.assert_array_equal(got, in_unit_cube(q))
+    in_box = ((q >= 0) & (q <= 1)).all(axis=1)
+    assert asked == [int(in_box.sum())]
+
+
+def engines_built(monkeypatch):
+    from geoml_math.geometry import _inside
+
+    built = []
+    engine = _inside._engine
+
+    def counting(method, *args):
+        built.append(method)
+        return engine(method, *args)
+
+    monkeypatch.setattr(_inside, "_engine", counting)
+    return built
+
+
+def test_auto_takes_the_exact_ray_for_a_few_locations_on_a_large_body(
+    monkeypatch,
+):
+    points, triangles = icosphere(4)  # 5120 triangles
+    few = np.random.default_rng(13).uniform(-1.2, 1.2, (1000, 3))
+    many = np.random.default_rng(14).uniform(-1.2, 1.2, (6000, 3))
+    built = engines_built(monkeypatch)
+    got_few = inside_solid((points, triangles), few)
+    got_many = inside_solid((points, triangles), many)
+    assert built == ["exact_ray", "embree"]
+    for q, got in ((few, got_few), (many, got_many)):
+        keep = surface_distance(points, triangles, q) > 1e-6
+        np.testing.assert_array_equal(got[keep], exact(points, triangles, q[keep]))
+
+
+def test_auto_keeps_embree_when_embree_is_asked_for_or_reused(monkeypatch):
+    from geoml_math.geometry._inside import _Body
+
+    points, triangles = icosphere(4)
+    q = np.random.default_rng(15).uniform(-1.2, 1.2, (100, 3))
+    built = engines_built(monkeypatch)
+    inside_solid((points, triangles), q, method="embree")
+    _Body(points, triangles, "auto", 1000).inside(q)  # a payload reuses its engine
+    assert built == ["embree", "embree"]
+
+
 # --- engines agree with the exact winding number -----------------------------
 
 
 @given(
     seed=st.integers(0, 2**32 - 1),
-    method=st.sampled_from(["embree", "fast_winding_number"]),
+    method=st.sampled_from(["embree", "exact_ray", "fast_winding_number"]),
     flip=st.booleans(),
     shift=st.sampled_from([np.zeros(3), MINE]),
     scale=st.sampled_from([1.0, 250.0]),

@@ -14,12 +14,20 @@ from geoml_math._blockwise import (
 )
 from geoml_math._cores import usable_cores
 from geoml_math._numeric import DEFAULT_PRECISION, box_spread, frame_scale
+from geoml_math._parity import exact_parity
 from geoml_math._validation import as_int, as_points, check_choice
 
 __all__ = ["inside_solid"]
 
 #: Engines ``inside_solid(method=...)`` accepts.
-METHODS = ("auto", "embree", "fast_winding_number", "winding_number", "vtk")
+METHODS = (
+    "auto",
+    "embree",
+    "fast_winding_number",
+    "winding_number",
+    "vtk",
+    "exact_ray",
+)
 
 #: The default engine where embreex does not import (it has no wheel for
 #: Linux on ARM, say): libigl's fast winding number, and its exact one wherever
@@ -30,6 +38,14 @@ FALLBACK = "libigl"
 #: a fast (Barnes-Hut, single-precision) value farther than this from one is
 #: an approximation error near the surface, and is computed again exactly.
 WINDING_DOUBT = 0.1
+
+#: ``method="auto"`` with embree: up to this many locations (in the body's
+#: box) per triangle, one call is answered by ``"exact_ray"`` instead, which
+#: builds nothing.  Embree's scene costs more to build than to cast into for
+#: few locations (embreex copies the arrays in a Python-level loop); the two
+#: cost the same at about half a location per triangle, on the
+#: 81,920-triangle body of ``bench_inside.py`` and on a 5,120-triangle sphere.
+SMALL_QUERY_SHARE = 0.4
 
 #: Query points handed to an engine at a time.
 DEFAULT_CHUNK = 2**18
@@ -63,6 +79,8 @@ def _engine(method, points, triangles):
         return cast, usable_cores()
     if method == FALLBACK:
         return lambda q: _inside_by_checked_winding(points, triangles, q), 1
+    if method == "exact_ray":
+        return lambda q: _inside_by_exact_ray(points, triangles, q), 1
     if method in ("fast_winding_number", "winding_number"):
         from geoml_math.adapters._winding import inside_by_winding
 
@@ -84,6 +102,15 @@ def _inside_by_checked_winding(points, triangles, queries):
         exact = winding_number(points, triangles, queries[doubtful])
         turns[doubtful] = np.rint(np.abs(exact))
     return np.fmod(turns, 2.0) == 1.0
+
+
+def _inside_by_exact_ray(points, triangles, queries):
+    """Exact parity of one ray each; the checked winding number where the
+    triangles are too unevenly sized to bin (``exact_parity`` declines)."""
+    odd = exact_parity(points, triangles, queries)
+    if odd is None:
+        return _inside_by_checked_winding(points, triangles, queries)
+    return odd
 
 
 def default_method():
@@ -117,9 +144,14 @@ def inside_solid(
         The locations.  A dask array (chunked along the locations) gives a
         lazy dask array back, mapped block by block with the mesh in the
         graph once (needs the ``dask`` extra).
-    method : {"auto", "embree", "fast_winding_number", "winding_number", "vtk"}
+    method : {"auto", "embree", "fast_winding_number", "winding_number", \
+"vtk", "exact_ray"}
         The engine.  ``"auto"`` (the default) is ``"embree"``, the fastest of
-        the exact ones, where embreex imports; where it does not (it has no
+        the exact ones on many locations, where embreex imports (and
+        ``"exact_ray"`` when there are at most ``SMALL_QUERY_SHARE``
+        (0.4) locations in the body's box per triangle on the NumPy path,
+        where Embree's scene would cost more to build than the casts; the
+        two give the same answers off the surface); where it does not (it has no
         wheel for Linux on ARM, Alpine or macOS before 13 on Apple silicon;
         the ``embree`` extra installs it elsewhere) it is
         libigl's fast winding number, computed again exactly wherever the
@@ -127,8 +159,14 @@ def inside_solid(
         number, which gives the same answers off the surface, silently (the
         answer does not change, only the speed: embree is several times
         faster on large queries).  ``"embree"``: ray-crossing parity, robust to rays
-        grazing edges and vertices.  ``"fast_winding_number"``: libigl's
-        Barnes-Hut winding number, approximate near the surface.
+        grazing edges and vertices.  ``"exact_ray"``: the parity of one
+        ray per location, in a fixed direction tilted off the axes, decided
+        with exact orientation signs (a ray through an edge or vertex is
+        perturbed symbolically), so exact for every location not within
+        rounding (about 1e-16 of the body's size) of the surface; NumPy
+        only, nothing to build, fastest for a few thousand locations.
+        ``"fast_winding_number"``: libigl's Barnes-Hut winding number,
+        approximate near the surface.
         ``"winding_number"``: libigl's exact winding number, O(n m), the
         reference.  ``"vtk"``: VTK's vtkSelectEnclosedPoints (needs the
         ``vtk`` extra, pyvista).
@@ -274,7 +312,7 @@ def inside_solid(
     if lazy:
         feature = "inside_solid on a dask array"
         return map_points(_inside_block, query, body, dtype=bool, feature=feature)
-    return body.inside(query)
+    return body.inside(query, once=True)
 
 
 class _Body(PerProcess):
@@ -290,7 +328,8 @@ class _Body(PerProcess):
         super().__init__()
         self.points = points
         self.triangles = triangles
-        self.method = default_method() if method == "auto" else method
+        self.auto = method == "auto"
+        self.method = default_method() if self.auto else method
         self.chunk_size = chunk_size
         self.lo, self.hi, self.centre, spread = _extent(points, triangles)
         self.scale = frame_scale(spread, _ENGINE_EXPONENT)
@@ -298,21 +337,39 @@ class _Body(PerProcess):
     def local(self, xyz):
         """Coordinates as the engine sees them: less the centre, scaled."""
         with np.errstate(over="ignore", invalid="ignore"):
-            local = (xyz - self.centre) * self.scale
+            local = xyz - self.centre
+            if self.scale != 1.0:
+                local *= self.scale
         # Only vertices no triangle uses lie outside the box and can
         # overflow: they are moved to the centre, where they are harmless.
-        bad = ~np.isfinite(local).all(axis=1)
-        if bad.any():
-            local[bad] = 0.0
+        if not np.isfinite(local).all():  # (one flat pass when all are)
+            local[~np.isfinite(local).all(axis=1)] = 0.0
         return local
 
     def make(self):
         """``(queries -> inside, threads)``: the engine on the centred mesh."""
         return _engine(self.method, self.local(self.points), self.triangles)
 
-    def inside(self, query):
-        """Inside flags of a checked ``(k, 3)`` float64 query."""
-        return _classify(query, self, self.built, self.chunk_size)
+    def inside(self, query, *, once=False):
+        """Inside flags of a checked ``(k, 3)`` float64 query.
+
+        ``once``: this is the body's only query (the NumPy path), so with
+        ``method="auto"`` a few locations on a large body are answered by
+        the vertical rays, which build nothing, rather than by an Embree
+        scene made for them alone (``SMALL_QUERY_SHARE``).
+        """
+
+        def engine(count):
+            if (
+                once
+                and self.auto
+                and self.method == "embree"
+                and count <= SMALL_QUERY_SHARE * self.triangles.shape[0]
+            ):
+                return _engine("exact_ray", self.local(self.points), self.triangles)
+            return self.built()
+
+        return _classify(query, self, engine, self.chunk_size)
 
 
 class _CrossCheckedBody:
@@ -332,8 +389,9 @@ class _CrossCheckedBody:
         half = (rays.hi * 0.5 - rays.lo * 0.5) * rays.scale
         self.tolerance = CROSS_CHECK_TOLERANCE * 2.0 * float(np.linalg.norm(half))
 
-    def inside(self, query):
-        """Inside flags of a checked ``(k, 3)`` float64 query, cross-checked."""
+    def inside(self, query, *, once=False):
+        """Inside flags of a checked ``(k, 3)`` float64 query, cross-checked
+        (``once`` changes nothing: both engines always answer)."""
         from geoml_math.adapters._distance import point_mesh_distance
         from geoml_math.adapters._winding import inside_by_winding
 
@@ -398,17 +456,21 @@ def _extent(points, triangles):
     """The box of the vertices the triangles use, its centre and spread."""
     used = np.zeros(points.shape[0], dtype=bool)
     used[triangles.reshape(-1)] = True
-    corners = points[used]
-    centre, spread = box_spread(corners)
-    return corners.min(axis=0), corners.max(axis=0), centre, spread
+    corners = points if used.all() else points[used]  # no copy when all are
+    # Column by column: NumPy's min(axis=0) of (n, 3) is some 15 times slower.
+    lo = np.array([corners[:, j].min() for j in range(corners.shape[1])])
+    hi = np.array([corners[:, j].max() for j in range(corners.shape[1])])
+    centre, spread = box_spread(np.stack([lo, hi]))  # the box's, from lo and hi
+    return lo, hi, centre, spread
 
 
 def _classify(query, body, get_engine, chunk_size):
     """Inside flags of ``query``: False outside the body's box, the engine's
     answer (on the body's ``local`` coordinates) for the rest.
 
-    ``get_engine()`` gives ``(engine, threads)`` and is called only when some
-    row is in the box, so a query that misses the body builds no engine.
+    ``get_engine(count)`` gives ``(engine, threads)`` for ``count`` rows in
+    the box, and is called only when there are some, so a query that misses
+    the body builds no engine.
     The candidates go in chunks of at most ``chunk_size``, at least one per
     thread.
     """
@@ -417,7 +479,7 @@ def _classify(query, body, get_engine, chunk_size):
     candidates = np.flatnonzero(box.all(axis=1))
     if not candidates.size:
         return inside
-    engine, threads = get_engine()
+    engine, threads = get_engine(candidates.size)
     size = min(chunk_size, -(-candidates.size // threads))
     pieces = [candidates[i : i + size] for i in range(0, candidates.size, size)]
 

@@ -4,14 +4,17 @@ Run:  .venv/bin/python tests/benchmarks/bench_inside.py [--quick]
 
 The body is a bumpy closed sphere of 81,920 triangles (icosphere, 6
 subdivisions, radius 100 m modulated by 15 %), the queries uniform random
-points in a box 30 % larger than the body.  Each engine gets the same arrays;
+points in a box 30 % larger than the body: 2e3 of them (where the default
+answers with its exact ray, building no Embree scene: issue 18), 1e5 and
+1e6.  Each engine gets the same arrays;
 peers pay their own conversions (building a trimesh.Trimesh or pyvista
 PolyData) inside the timer, as inside_solid pays its validation, centring and
 scene building.
 
-Times are wall-clock medians of several runs in this process, the engines
-taking turns (round robin) so that load on the shared machine hits all alike;
-the VTK engines run fewer times (tens of seconds each at 1e6 points).  Ratios
+Times are wall-clock and CPU (process_time, summed over threads) medians
+of several runs in this process, the engines taking turns (round robin) so
+that load on the shared machine hits all alike; the VTK engines run fewer
+times (tens of seconds each at 1e6 points).  Ratios
 are engine time / our default's time (above 1: we are faster).  Embree's
 casts run on a thread per core (it releases the GIL); libigl threads itself.
 
@@ -63,14 +66,17 @@ def interleaved(engines, repeats):
     whichever engine happened to run first.
     """
     times = {name: [] for name in engines}
+    cpu = {name: [] for name in engines}
     answers = {}
     for r in range(max(repeats.values())):
         for name, fn in engines.items():
             if r < repeats[name]:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 answers[name] = fn()
+                cpu[name].append(time.process_time() - c0)
                 times[name].append(time.perf_counter() - t0)
-    return {name: float(np.median(t)) for name, t in times.items()}, answers
+    med = {name: float(np.median(t)) for name, t in times.items()}
+    return med, {name: float(np.median(c)) for name, c in cpu.items()}, answers
 
 
 def peers(points, triangles, queries):
@@ -106,11 +112,17 @@ def ours(points, triangles, queries):
     def run(method):
         return lambda: inside_solid((points, triangles), queries, method=method)
 
-    return {
-        "inside_solid (auto = embree)": run("auto"),
+    from geoml_math.geometry._inside import METHODS
+
+    engines = {
+        "inside_solid (auto)": run("auto"),
+        "inside_solid exact_ray": run("exact_ray"),
         "inside_solid fast_winding_number": run("fast_winding_number"),
         "inside_solid vtk": run("vtk"),
     }
+    if "exact_ray" not in METHODS:  # a checkout from before issue 18
+        del engines["inside_solid exact_ray"]
+    return engines
 
 
 def uncentred_embree(points, triangles, queries):
@@ -135,11 +147,16 @@ def reference(points, triangles, queries, answers, rng, sample=2000):
 
 def table(title, rows):
     print(f"\n{title}")
-    print(f"{'engine':40s} {'median s':>10s} {'ratio':>8s} {'wrong':>8s}")
-    for name, (t, ratio, wrong) in rows.items():
-        ts = f"{t:10.3f}" if t is not None else f"{'-':>10s}"
+    print(
+        f"{'engine':40s} {'median s':>10s} {'ratio':>8s} {'cpu s':>10s} "
+        f"{'cpu ratio':>9s} {'wrong':>8s}"
+    )
+    for name, (t, ratio, c, cratio, wrong) in rows.items():
+        ts = f"{t:10.4f}" if t is not None else f"{'-':>10s}"
         rs = f"{ratio:8.2f}" if ratio is not None else f"{'-':>8s}"
-        print(f"{name:40s} {ts} {rs} {wrong:>8}")
+        cs = f"{c:10.4f}" if c is not None else f"{'-':>10s}"
+        crs = f"{cratio:9.2f}" if cratio is not None else f"{'-':>9s}"
+        print(f"{name:40s} {ts} {rs} {cs} {crs} {wrong:>8}")
 
 
 def run(n, points, triangles, rng, repeat, slow_repeat, frame):
@@ -153,18 +170,22 @@ def run(n, points, triangles, rng, repeat, slow_repeat, frame):
         name: slow_repeat if ("vtk" in name or "pyvista" in name) else repeat
         for name in engines
     }
-    times, answers = interleaved(engines, repeats)
+    times, cpu, answers = interleaved(engines, repeats)
     if frame == "mine grid":
-        (
-            times["uncentred embree (ours, demo)"],
-            answers["uncentred embree (ours, demo)"],
-        ) = median_time(lambda: uncentred_embree(points, triangles, queries), 1)
+        demo = "uncentred embree (ours, demo)"
+        times[demo], answers[demo] = median_time(
+            lambda: uncentred_embree(points, triangles, queries), 1
+        )
+        cpu[demo] = None
     rows, truth = reference(points, triangles, queries, answers, rng)
-    base = times["inside_solid (auto = embree)"]
+    base = times["inside_solid (auto)"]
+    base_cpu = cpu["inside_solid (auto)"]
     out = {}
     for name in answers:
         wrong = int((answers[name][rows] != truth).sum())
-        out[name] = (times[name], times[name] / base, wrong)
+        c = cpu[name]
+        out[name] = (times[name], times[name] / base, c,
+                     None if c is None else c / base_cpu, wrong)  # fmt: skip
     table(
         f"{n:.0e} points, {len(triangles)} triangles, {frame} "
         f"(ratio = time / inside_solid default; wrong of {rows.size} checked "
@@ -176,15 +197,16 @@ def run(n, points, triangles, rng, repeat, slow_repeat, frame):
 
 def main(argv=None):
     parser = argparse.ArgumentParser()
-    parser.add_argument("--quick", action="store_true", help="1e5 points only")
+    parser.add_argument("--quick", action="store_true", help="2e3 and 1e5 points")
     args = parser.parse_args(argv)
     rng = np.random.default_rng(20261213)
     points, triangles = bumpy_body()
-    sizes = [100_000] if args.quick else [100_000, 1_000_000]
+    sizes = [2_000, 100_000] if args.quick else [2_000, 100_000, 1_000_000]
     for n in sizes:
         for frame in ("local", "mine grid"):
-            repeat = 5 if n <= 100_000 else 3
-            run(n, points, triangles, rng, repeat, 1 if n > 100_000 else 3, frame)
+            repeat = 15 if n <= 2_000 else 5 if n <= 100_000 else 3
+            slow = 15 if n <= 2_000 else 3 if n <= 100_000 else 1
+            run(n, points, triangles, rng, repeat, slow, frame)
     return 0
 
 
