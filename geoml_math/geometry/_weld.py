@@ -227,19 +227,20 @@ def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
     return _weld_groups(points, precision)
 
 
-def _weld_groups(points, precision, dedupe=True):
-    """weld_groups; ``dedupe=False`` for points known to hold no exact copies."""
+def _weld_groups(points, precision, span=None):
+    """weld_groups; ``span``, ``check_span`` of the points, for the distinct
+    points of a soup (the same corners): no exact copies among them."""
     n = points.shape[0]
     if n == 0:
         return np.zeros(0, dtype=INDEX), np.zeros(0, dtype=INDEX)
-    lo, hi, h, anchor = check_span(points, precision)
+    lo, hi, h, anchor = check_span(points, precision) if span is None else span
     soup, exact = soup_kind(points, anchor, h) if n > 1 else (False, False)
-    if exact and dedupe:
+    if exact and span is None:
         # Most points have exact copies (an STL file): weld the distinct ones.
         distinct, inv = exact_copies(np.ascontiguousarray(points))
         if distinct.size < n:
             group, first = _weld_groups(
-                np.take(points, distinct, axis=0), precision, dedupe=False
+                np.take(points, distinct, axis=0), precision, (lo, hi, h, anchor)
             )
             return np.take(group, inv), np.take(distinct, first)
     if n > 1 and points.shape[1] > 1 and not soup:

@@ -419,9 +419,10 @@ def soup_kind(points: np.ndarray, lo: np.ndarray, h: float) -> tuple[bool, bool]
     if head.shape[0] < 64:
         return False, False
     b = ((head - lo) / h).astype(INDEX)
-    k = _hash(b)
-    order = np.argsort(k)
-    k = k[order]
+    ib = bits_for(head.shape[0])
+    k = _top_bits(_hash(b), 63 - ib) << ib
+    k |= np.arange(head.shape[0], dtype=INDEX)
+    order, k = sort_packed(k, ib)  # a collision only miscounts: a speed choice
     same = np.flatnonzero(k[1:] == k[:-1])
     if same.size * 4 < head.shape[0]:
         return False, False
