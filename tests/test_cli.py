@@ -844,7 +844,7 @@ def test_crossing_pairs_budget_check_says_at_least_and_lists_the_first(
     assert message.startswith("at least ") and message.endswith("crossing triangles")
     status, out, _ = run(capsys, "check", "--max-crossing-pairs", "100", path)
     (row,) = [line for line in out.splitlines() if "self-intersections" in line]
-    assert f"at least {report['self_intersections']}" in row
+    assert f"at least {report['self_intersections']:,}" in row
     assert "--max-crossing-pairs" in row
 
 

@@ -364,7 +364,7 @@ def test_crossing_pairs_budget_stopped_is_at_least_and_takes_every_volume():
     assert r.volume is None and "crossing_search_stopped" in r.no_volume
     (d,) = [d for d in r.defects() if d.code == "self_intersections"]
     assert d.count == r.self_intersections
-    assert d.message == f"at least {r.self_intersections} pairs of crossing triangles"
+    assert d.message == f"at least {r.self_intersections:,} pairs of crossing triangles"
     data = json.loads(json.dumps(r.to_json()))
     check_schema(data, load_schema()["$defs"]["report"], load_schema())
     assert data["crossing_search_complete"] is False
