@@ -192,12 +192,10 @@ def mesh_pair(
             "(a further argument given by position lands there: pass it by "
             "keyword)"
         )
-    return as_mesh(points, triangles, allow_empty=allow_empty)
+    return as_mesh(cast("ArrayLike", points), triangles, allow_empty=allow_empty)
 
 
-def to_trimesh(
-    points: ArrayLike | MeshLike, triangles: ArrayLike | None = None
-) -> Any:
+def to_trimesh(points: ArrayLike | MeshLike, triangles: ArrayLike | None = None) -> Any:
     """Build a ``trimesh.Trimesh`` that holds exactly these arrays.
 
     Parameters

@@ -33,6 +33,8 @@ from __future__ import annotations
 import re
 import sys
 import threading
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -62,7 +64,7 @@ class PerProcess:
     a worker receives the arrays and makes its own.
     """
 
-    def __init__(self):
+    def __init__(self) -> None:
         self._built = None
         self._lock = threading.Lock()
 
@@ -76,11 +78,11 @@ class PerProcess:
         self.__dict__.update(state)
         self._lock = threading.Lock()
 
-    def make(self):
+    def make(self) -> Any:
         """The costly part; subclasses define it."""
         raise NotImplementedError
 
-    def built(self):
+    def built(self) -> Any:
         """What ``make()`` returns, made on this process's first call."""
         if self._built is None:
             with self._lock:
@@ -89,7 +91,7 @@ class PerProcess:
         return self._built
 
 
-def is_dask_array(x) -> bool:
+def is_dask_array(x: object) -> bool:
     """Whether ``x`` is a dask array, without importing dask.
 
     A dask array can only exist once ``dask.array`` has been imported, so
@@ -101,14 +103,14 @@ def is_dask_array(x) -> bool:
     return isinstance(x, module.Array)
 
 
-def dask_modules(feature):
+def dask_modules(feature: str) -> tuple[Any, Any]:
     """``(dask, dask.array)``, or an ImportError naming ``feature``."""
     dask = require("dask", feature, _EXTRA)
     da = require("dask.array", feature, _EXTRA)
     return dask, da
 
 
-def check_coordinates(coords, name, dims):
+def check_coordinates(coords: Any, name: str, dims: tuple[int, ...]) -> Any:
     """A dask (n, d) array of real numbers, rechunked to whole rows."""
     if coords.ndim != 2 or int(coords.shape[1]) not in dims:
         want = " or ".join(f"(n, {d})" for d in dims)
@@ -208,8 +210,14 @@ def _in_array_terms(message, block_shape, layout, index):
 
 
 def map_points(
-    kernel, coordinates, payload, *, dtype, columns=None, feature="map_points"
-):
+    kernel: Callable[[Any, np.ndarray], np.ndarray],
+    coordinates: Any,
+    payload: Any,
+    *,
+    dtype: Any,
+    columns: int | None = None,
+    feature: str = "map_points",
+) -> Any:
     """Map ``kernel(payload, block)`` over the row blocks of ``coordinates``.
 
     Parameters

@@ -9,11 +9,14 @@ DXF surface into its layers.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from geoml_math._typing import ArrayLike, ProgressCallback
 from geoml_math.adapters._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED
 
 __all__ = [
@@ -50,8 +53,16 @@ class Loaded:
     """
 
     def __init__(
-        self, path, fmt, points, triangles, layers, entities, counts, version=None
-    ):
+        self,
+        path: str | os.PathLike[str],
+        fmt: str,
+        points: np.ndarray,
+        triangles: np.ndarray,
+        layers: np.ndarray | None,
+        entities: np.ndarray | None,
+        counts: dict[str, dict[str, int]] | None,
+        version: str | None = None,
+    ) -> None:
         self.path = path
         self.dxf_version = version
         self.format = fmt
@@ -62,7 +73,7 @@ class Loaded:
         self.entity_counts = counts
 
 
-def entity_counts(mesh) -> dict:
+def entity_counts(mesh: Any) -> dict[str, dict[str, int]]:
     """{type: {entities, faces}} of a DxfMesh, types in file order."""
     counts = {}
     for kind in dict.fromkeys(mesh.entity_types.tolist()):  # file order
@@ -77,12 +88,12 @@ def entity_counts(mesh) -> dict:
 
 
 def load_surface(
-    path,
+    path: str | os.PathLike[str],
     *,
-    layers=None,
-    progress=None,
-    max_insert_depth=MAX_INSERT_DEPTH,
-    max_inserted=MAX_INSERTED,
+    layers: str | Sequence[str] | None = None,
+    progress: ProgressCallback | None = None,
+    max_insert_depth: int = MAX_INSERT_DEPTH,
+    max_inserted: int = MAX_INSERTED,
 ) -> Loaded:
     """Read a surface from a DXF, OBJ, PLY, STL or OFF file (by its suffix).
 
@@ -141,7 +152,7 @@ def load_surface(
     return Loaded(path, fmt, points, triangles, None, None, None)
 
 
-def layer_names(layers: np.ndarray):
+def layer_names(layers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(names, layer of each triangle): the layers in order of their first
     triangle, and each triangle's number among them.
 
@@ -175,7 +186,9 @@ class LayerArrays(NamedTuple):
     tri_starts: np.ndarray
 
 
-def layer_arrays(points, triangles, layers) -> LayerArrays:
+def layer_arrays(
+    points: np.ndarray, triangles: np.ndarray, layers: ArrayLike
+) -> LayerArrays:
     """The layers of a surface, each compacted, in two arrays.
 
     Parameters
@@ -183,7 +196,7 @@ def layer_arrays(points, triangles, layers) -> LayerArrays:
     points : (n, 3) ndarray of float64
     triangles : (m, 3) ndarray of int64
         Indices into ``points``.
-    layers : (m,) ndarray
+    layers : (m,) array_like
         The layer of each triangle (names, or any sortable labels).
 
     Returns
@@ -220,7 +233,7 @@ def layer_arrays(points, triangles, layers) -> LayerArrays:
     )
 
 
-def layer_meshes(loaded: Loaded):
+def layer_meshes(loaded: Loaded) -> Iterator[tuple[str, np.ndarray, np.ndarray]]:
     """(layer, points, triangles) per layer, vertices compacted, file order.
 
     Each layer's points are those its triangles use, in the file's order,
@@ -234,6 +247,7 @@ def layer_meshes(loaded: Loaded):
     >>> [(n, p[:, 0].tolist(), t.tolist()) for n, p, t in layer_meshes(m)]
     [('b', [3.0, 6.0, 9.0], [[0, 1, 2]]), ('a', [0.0, 3.0, 6.0], [[0, 1, 2]])]
     """
+    assert loaded.layers is not None, "layer_meshes needs a DXF's layers"
     found = layer_arrays(loaded.points, loaded.triangles, loaded.layers)
     ps, ts = found.point_starts, found.tri_starts
     for k, name in enumerate(found.names):

@@ -11,6 +11,8 @@ only when a function is called.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 __all__ = [
@@ -24,13 +26,15 @@ __all__ = [
 ]
 
 
-def check_title(title) -> None:
+def check_title(title: object) -> None:
     """Refuse a title that is neither None nor a string."""
     if title is not None and not isinstance(title, str):
         raise TypeError(f"title must be a string, got {type(title).__name__}")
 
 
-def new_axes(ax, *, three_d: bool, figsize):
+def new_axes(
+    ax: Any, *, three_d: bool, figsize: tuple[float, float]
+) -> tuple[Any, Any]:
     """The axes to draw into: the caller's (checked) or a new figure's."""
     if ax is None:
         from matplotlib.figure import Figure
@@ -82,7 +86,9 @@ def offset_text(shift: float) -> str:
     return f"{sign} {abs(shift):,.12g} m"
 
 
-def axis_labels(ax, origin: np.ndarray, names=("x", "y", "z")) -> None:
+def axis_labels(
+    ax: Any, origin: np.ndarray, names: tuple[str, ...] = ("x", "y", "z")
+) -> None:
     """Name each axis; under the name, what its ticks are drawn less of.
 
     An axis drawn from a round origin (mine-grid coordinates) reads
@@ -101,7 +107,7 @@ def axis_labels(ax, origin: np.ndarray, names=("x", "y", "z")) -> None:
 MIN_BOX_SIDE = 1.0 / 6.0
 
 
-def equal_box(ax, pts: np.ndarray) -> None:
+def equal_box(ax: Any, pts: np.ndarray) -> None:
     """Limits around the points and a box aspect true to their spans."""
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     span = hi - lo
@@ -128,7 +134,7 @@ SETTLE_ROUNDS = 12
 _GAP = 2.0
 
 
-def settle(fig) -> None:
+def settle(fig: Any) -> None:
     """Lay the figure's texts out so that none is clipped or overlaps another.
 
     Each round draws the figure without rendering (its collections hidden,
@@ -172,7 +178,7 @@ def _axes_of(ax):
     return [a for a in (ax.xaxis, ax.yaxis, getattr(ax, "zaxis", None)) if a]
 
 
-def drawn_tick_labels(axis):
+def drawn_tick_labels(axis: Any) -> list[Any]:
     """The tick labels the axis draws: visible, non-empty, within its view."""
     lo, hi = sorted(axis.get_view_interval())
     slack = (hi - lo) * 1e-9
@@ -374,7 +380,7 @@ def _widen_margins(fig, renderer) -> bool:
     return True
 
 
-def visible_texts(fig):
+def visible_texts(fig: Any) -> list[Any]:
     """Every text the figure draws: titles, axis and tick labels, legends."""
     out = [t for t in (fig._suptitle, fig._supxlabel, fig._supylabel) if t]
     for ax in fig.axes:

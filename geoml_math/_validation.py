@@ -19,10 +19,12 @@ from __future__ import annotations
 
 import numbers
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
 from geoml_math._numeric import FLOAT, FLOAT_MAX, INDEX, box_spread, reach
+from geoml_math._typing import ArrayLike
 from geoml_math._warnings import warn_caller
 
 __all__ = [
@@ -73,7 +75,7 @@ def _check_numeric(arr: np.ndarray, name: str) -> None:
 
 
 def as_points(
-    points,
+    points: ArrayLike,
     name: str = "points",
     *,
     dims: Iterable[int] = (3,),
@@ -141,7 +143,7 @@ def _warn_if_rounded(arr: np.ndarray, dtype: np.dtype, name: str) -> None:
 
 
 def as_triangles(
-    triangles,
+    triangles: ArrayLike,
     n_points: int,
     name: str = "triangles",
     *,
@@ -194,8 +196,8 @@ def as_triangles(
 
 
 def as_mesh(
-    points,
-    triangles,
+    points: ArrayLike,
+    triangles: ArrayLike,
     *,
     points_name: str = "points",
     triangles_name: str = "triangles",
@@ -225,7 +227,7 @@ def as_mesh(
     return pts, tri
 
 
-def as_vector(x, name: str, *, size: int | None = None) -> np.ndarray:
+def as_vector(x: Any, name: str, *, size: int | None = None) -> np.ndarray:
     """Check a 1-D float vector, optionally of a given length."""
     arr = _to_array(x, name)
     _check_numeric(arr, name)
@@ -239,7 +241,7 @@ def as_vector(x, name: str, *, size: int | None = None) -> np.ndarray:
 
 
 def as_int(
-    x, name: str, *, minimum: int | None = None, maximum: int | None = None
+    x: Any, name: str, *, minimum: int | None = None, maximum: int | None = None
 ) -> int:
     """Check an integer scalar (bools refused) and return it as ``int``."""
     if isinstance(x, bool) or not isinstance(x, numbers.Integral):
@@ -253,7 +255,7 @@ def as_int(
 
 
 def as_float(
-    x,
+    x: Any,
     name: str,
     *,
     positive: bool = False,
@@ -272,7 +274,7 @@ def as_float(
     return x
 
 
-def as_bool_mask(x, name: str, *, size: int | None = None) -> np.ndarray:
+def as_bool_mask(x: Any, name: str, *, size: int | None = None) -> np.ndarray:
     """Check a 1-D boolean mask."""
     arr = _to_array(x, name)
     if arr.dtype != bool:
@@ -283,7 +285,7 @@ def as_bool_mask(x, name: str, *, size: int | None = None) -> np.ndarray:
     return arr
 
 
-def check_choice(value, name: str, choices: Iterable[str]) -> str:
+def check_choice(value: Any, name: str, choices: Iterable[str]) -> str:
     """Check a string option against a closed set; the error lists the set."""
     choices = tuple(choices)
     if not isinstance(value, str) or value not in choices:
@@ -329,7 +331,9 @@ def check_spread(points: np.ndarray, name: str, *, power: int, what: str) -> Non
         )
 
 
-def check_representable(value, points: np.ndarray, name: str, *, what: str):
+def check_representable(
+    value: float, points: np.ndarray, name: str, *, what: str
+) -> float:
     """Refuse a computed measure that overflowed float64; return it otherwise.
 
     Parameters

@@ -7,6 +7,7 @@ table, the pieces, and per piece its flags, area and centred volume.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -76,7 +77,11 @@ class DefectLocations(NamedTuple):
 
 
 def defect_locations(
-    points: np.ndarray, triangles: np.ndarray, precision: int, *, progress=None
+    points: np.ndarray,
+    triangles: np.ndarray,
+    precision: int,
+    *,
+    progress: Callable[[str], object] | None = None,
 ) -> DefectLocations:
     """Every defect of a validated mesh, located on one welding.
 

@@ -81,7 +81,9 @@ COUNTS = (
 )
 
 
-def layers_fit_blocks(points, point_starts, precision) -> np.ndarray:
+def layers_fit_blocks(
+    points: np.ndarray, point_starts: np.ndarray, precision: int
+) -> np.ndarray:
     """(L,) bool: the layers (blocks of points) welded in the one pass."""
     lo = np.minimum.reduceat(points, point_starts[:-1], axis=0)
     hi = np.maximum.reduceat(points, point_starts[:-1], axis=0)
@@ -93,16 +95,16 @@ def _per_layer(layer_of: np.ndarray, n_layers: int) -> np.ndarray:
 
 
 def layer_defects(
-    points,
-    triangles,
-    point_starts,
-    tri_starts,
+    points: np.ndarray,
+    triangles: np.ndarray,
+    point_starts: np.ndarray,
+    tri_starts: np.ndarray,
     *,
-    precision,
-    area_ratio,
-    min_angle,
-    min_edge,
-    intersections,
+    precision: int,
+    area_ratio: float,
+    min_angle: float,
+    min_edge: float | None,
+    intersections: bool,
 ) -> LayerDefects:
     """The defects of each layer of a surface, as if it stood alone.
 
@@ -221,7 +223,13 @@ def _single_valued(points, triangles, point_starts, tri_starts) -> np.ndarray:
     return out
 
 
-def select_layers(points, triangles, point_starts, tri_starts, keep):
+def select_layers(
+    points: np.ndarray,
+    triangles: np.ndarray,
+    point_starts: np.ndarray,
+    tri_starts: np.ndarray,
+    keep: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(points, triangles, point_starts, tri_starts) of the layers ``keep``
     ((L,) bool) alone, packed as the input is."""
     point_keep = np.repeat(keep, np.diff(point_starts))
