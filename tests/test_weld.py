@@ -368,3 +368,16 @@ def test_copies_across_a_boundary_within_a_tie_of_rounded_x_weld(axis):
     ref_group, ref_first = weld_groups_reference(pts, 6)
     np.testing.assert_array_equal(group, ref_group)
     np.testing.assert_array_equal(first, ref_first)
+
+
+def test_a_soup_survives_hash_collisions(monkeypatch):
+    """Every hash equal (exact copies, cells, blocks): same answer."""
+    p, t = icosphere(2)
+    sp, _ = soup(p, t)
+    expected = weld_groups_reference(sp, 6)
+    monkeypatch.setattr(weld_bins, "_MIX", np.zeros(3, dtype=np.uint64))
+    distinct, inv = weld_bins.exact_copies(sp)
+    np.testing.assert_array_equal(sp[distinct[inv]], sp)
+    group, first = weld_groups(sp, 6)
+    np.testing.assert_array_equal(group, expected[0])
+    np.testing.assert_array_equal(first, expected[1])

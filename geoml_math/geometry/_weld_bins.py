@@ -104,34 +104,47 @@ def _cells(bins: np.ndarray):
         c = np.take(bins[:, a], order)
         mixed |= c[1:] != c[:-1]
     mixed &= ~start[1:]
-    if mixed.any():
-        # Hash collision: split the runs concerned by their exact bins.
-        sbins = np.take(bins, order, axis=0)
-        run = np.cumsum(start) - 1
-        bad_run = np.zeros(int(run[-1]) + 1, dtype=bool)
-        bad_run[run[1:][mixed]] = True
-        pos = np.flatnonzero(bad_run[run])
-        sub = np.lexsort(tuple(sbins[pos].T[::-1]) + (run[pos],))
-        pos = pos[sub]
-        fresh = np.ones(pos.size, dtype=bool)
-        fresh[1:] = (run[pos][1:] != run[pos][:-1]) | (
-            sbins[pos][1:] != sbins[pos][:-1]
-        ).any(axis=1)
-        # Reorder the sorted sequence so that each exact cell is contiguous.
-        keep = np.ones(n, dtype=bool)
-        keep[pos] = False
-        new_order = np.concatenate([order[keep], order[pos]])
-        new_start = np.concatenate([start[keep], fresh])
-        # A kept position whose run lost its head now starts itself.
-        kept_pos = np.flatnonzero(keep)
-        head = np.ones(kept_pos.size, dtype=bool)
-        head[1:] = run[kept_pos][1:] != run[kept_pos][:-1]
-        new_start[: kept_pos.size] = head
-        order, start = new_order, new_start
+    if mixed.any():  # a hash collision
+        order, start = split_mixed_runs(order, start, bins, mixed)
     cell_sorted = np.cumsum(start, dtype=INDEX) - 1
     cell = np.empty(n, dtype=INDEX)
     cell[order] = cell_sorted
     return cell, int(cell_sorted[-1]) + 1, order[start], (order, cell_sorted)
+
+
+def split_mixed_runs(order, start, rows, mixed):
+    """Split runs of equal hashes whose rows differ: ``(order, start)``.
+
+    ``order`` lists the items in runs (``start`` True where a run begins,
+    items ascending within a run); ``mixed[i]`` says that sorted items ``i``
+    and ``i + 1`` lie in one run but their ``rows`` (``(n, d)``, in item
+    order) differ: a hash collision. Each run concerned is sorted by its
+    exact rows, stably, so that every run of the result holds equal rows,
+    items still ascending within it (the runs split off go to the end).
+    """
+    n = order.shape[0]
+    run = np.cumsum(start) - 1
+    bad_run = np.zeros(int(run[-1]) + 1, dtype=bool)
+    bad_run[run[1:][mixed]] = True
+    pos = np.flatnonzero(bad_run[run])
+    sub_rows = np.take(rows, order[pos], axis=0)
+    sub = np.lexsort(tuple(sub_rows.T[::-1]) + (run[pos],))
+    pos, sub_rows = pos[sub], sub_rows[sub]
+    fresh = np.ones(pos.size, dtype=bool)
+    fresh[1:] = (run[pos][1:] != run[pos][:-1]) | (sub_rows[1:] != sub_rows[:-1]).any(
+        axis=1
+    )
+    # Reorder the sorted sequence so that each exact run is contiguous.
+    keep = np.ones(n, dtype=bool)
+    keep[pos] = False
+    new_order = np.concatenate([order[keep], order[pos]])
+    new_start = np.concatenate([start[keep], fresh])
+    # A kept position whose run lost its head now starts itself.
+    kept_pos = np.flatnonzero(keep)
+    head = np.ones(kept_pos.size, dtype=bool)
+    head[1:] = run[kept_pos][1:] != run[kept_pos][:-1]
+    new_start[: kept_pos.size] = head
+    return new_order, new_start
 
 
 def _candidates(cell_bins: np.ndarray) -> np.ndarray:
