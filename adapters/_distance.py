@@ -15,7 +15,9 @@ from geoml_math._lazy import foreign_errors, require
 __all__ = ["point_mesh_distance"]
 
 
-def point_mesh_distance(queries, points, triangles) -> np.ndarray:
+def point_mesh_distance(
+    queries: np.ndarray, points: np.ndarray, triangles: np.ndarray
+) -> np.ndarray:
     """Distance from each query to the nearest point of the triangles.
 
     Parameters

@@ -15,6 +15,8 @@ time.  The tags are those ezdxf writes for the same entity and DXF version
 from __future__ import annotations
 
 import io
+from collections.abc import Iterable, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -44,7 +46,7 @@ VERSIONS = {
 }
 
 
-def check_version(dxfversion, kinds) -> str:
+def check_version(dxfversion: str, kinds: Iterable[str]) -> str:
     """``dxfversion`` as a name ezdxf takes; ValueError naming it if it is
     none of :data:`VERSIONS` (or their ``AC10xx`` codes), or R12 with MESH."""
     codes = {v: k for k, v in VERSIONS.items()}
@@ -64,7 +66,7 @@ def check_version(dxfversion, kinds) -> str:
     return name
 
 
-def check_layer_names(names) -> None:
+def check_layer_names(names: Iterable[object]) -> None:
     """ValueError for a layer name that is not a non-empty string of
     printable characters ezdxf takes (a line break would inject tags)."""
     from ._ezdxf import ezdxf_module
@@ -87,7 +89,9 @@ def check_layer_names(names) -> None:
             )
 
 
-def skeleton(dxfversion: str, layers, handles: int):
+def skeleton(
+    dxfversion: str, layers: Iterable[str], handles: int
+) -> tuple[str, str, int, str, str]:
     """ezdxf's text of an empty document holding ``layers`` whose handle
     seed is ``handles`` past its own; returns ``(head, tail, first handle,
     modelspace owner handle, encoding)``, the entities going between head
@@ -218,7 +222,7 @@ def _decimal_digits(v: np.ndarray, width: int) -> np.ndarray:
     return got[:, got.shape[1] - width :]
 
 
-def int_column(v, base: int = 10) -> np.ndarray:
+def int_column(v: np.ndarray, base: int = 10) -> np.ndarray:
     """Unsigned integers (below 10**18) as a text column (n, w): decimal,
     or upper-case hex for ``base=16``."""
     v = np.asarray(v).astype(np.uint64)
@@ -287,7 +291,7 @@ def _matrix(n: int, parts) -> np.ndarray:
     return np.concatenate(mats, axis=1)
 
 
-def records(n: int, parts) -> bytes:
+def records(n: int, parts: Sequence[Any]) -> bytes:
     """``n`` records, each the concatenation of ``parts`` (bytes the same in
     every record, text columns (n, w), or lists of them), zero bytes left
     out."""
@@ -319,7 +323,16 @@ def handles_needed(kind: str, n_points: int, n_tri: int) -> int:
     return n_points + n_tri + 2  # POLYLINE, its VERTEXes, SEQEND
 
 
-def entities(kind, points, tris, layer, r12, owner, handle, encoding="utf8"):
+def entities(
+    kind: str,
+    points: np.ndarray,
+    tris: np.ndarray,
+    layer: str,
+    r12: bool,
+    owner: str,
+    handle: int,
+    encoding: str = "utf8",
+) -> Iterator[bytes]:
     """The ENTITIES text of one group, as chunks of bytes: ``tris`` (m, 3)
     indexing ``points``, as 3DFACEs, one MESH or one POLYFACE, handles from
     ``handle`` on."""

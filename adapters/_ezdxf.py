@@ -24,6 +24,7 @@ import os
 import sys
 import tempfile
 import threading
+from typing import Any
 
 from geoml_math._lazy import require
 
@@ -34,7 +35,7 @@ _LOCK = threading.Lock()
 logging.getLogger("ezdxf").addHandler(logging.NullHandler())
 
 
-def ezdxf_module():
+def ezdxf_module() -> Any:
     """The ezdxf package, first imported away from the working directory.
 
     Returns

@@ -16,7 +16,7 @@ from geoml_math._lazy import foreign_errors, require
 __all__ = ["manifold_status"]
 
 
-def manifold_status(points, triangles):
+def manifold_status(points: np.ndarray, triangles: np.ndarray) -> tuple[bool, str]:
     """Whether the triangles bound a closed manifold, and manifold3d's reason.
 
     Parameters

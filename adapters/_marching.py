@@ -19,7 +19,12 @@ def _measure(feature: str):
     return require("skimage.measure", feature, "tf")
 
 
-def marching_cubes(volume, *, spacing=None, feature="marching_cubes"):
+def marching_cubes(
+    volume: np.ndarray,
+    *,
+    spacing: tuple[float, float, float] | None = None,
+    feature: str = "marching_cubes",
+) -> tuple[np.ndarray, np.ndarray]:
     """Triangles of the zero level set of a 3-D field (Lewiner's marching cubes).
 
     Parameters
@@ -50,7 +55,9 @@ def marching_cubes(volume, *, spacing=None, feature="marching_cubes"):
     return np.asarray(verts, dtype=np.float64), np.asarray(faces, dtype=np.int64)
 
 
-def find_contours(volume, *, feature="find_contours"):
+def find_contours(
+    volume: np.ndarray, *, feature: str = "find_contours"
+) -> list[np.ndarray]:
     """The zero contour lines of a 2-D field, in grid-index units.
 
     Parameters

@@ -17,6 +17,7 @@ import re
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -423,7 +424,7 @@ def _fan(path, corners, counts, above, f_lines, n_points) -> np.ndarray:
     return index[fan_rows(counts)]
 
 
-def write_obj(stream, points: np.ndarray, triangles: np.ndarray) -> None:
+def write_obj(stream: BinaryIO, points: np.ndarray, triangles: np.ndarray) -> None:
     """OBJ ``v`` lines with every digit and ``f`` lines counting from 1."""
     stream.write(b"# written by geoml-math\n")
     stream.writelines(encoded_lines("v ", points))

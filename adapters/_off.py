@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -183,7 +184,7 @@ class _OffLines:
         )
 
 
-def write_off(stream, points: np.ndarray, triangles: np.ndarray) -> None:
+def write_off(stream: BinaryIO, points: np.ndarray, triangles: np.ndarray) -> None:
     """OFF with every digit (trimesh writes ten decimals)."""
     stream.write(f"OFF\n{points.shape[0]} {triangles.shape[0]} 0\n".encode("ascii"))
     stream.writelines(encoded_lines("", points))

@@ -30,6 +30,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from geoml_math._typing import PathArg
+
 __all__ = [
     "atomic_output",
     "check_not_source",
@@ -42,7 +44,7 @@ __all__ = [
 ]
 
 
-def checked_path(path, name: str = "path") -> Path:
+def checked_path(path: PathArg, name: str = "path") -> Path:
     """``path`` as a :class:`pathlib.Path`, refused early if no file can have it.
 
     Parameters
@@ -89,7 +91,7 @@ def checked_path(path, name: str = "path") -> Path:
     return Path(text)
 
 
-def checked_input(path, name: str = "path") -> Path:
+def checked_input(path: PathArg, name: str = "path") -> Path:
     """``path`` as a :class:`pathlib.Path` naming an existing regular file.
 
     Parameters
@@ -159,7 +161,7 @@ def named_os_error(exc: OSError, message: str) -> OSError:
     return error
 
 
-def output_target(path) -> Path:
+def output_target(path: PathArg) -> Path:
     """The file a write to ``path`` replaces: ``path``, or what its link names.
 
     A symbolic link (or a chain of them) is followed to its end, so the link
@@ -210,7 +212,7 @@ def output_target(path) -> Path:
     return target
 
 
-def check_not_source(path, source) -> None:
+def check_not_source(path: PathArg, source: PathArg | None) -> None:
     """Refuse to write ``path`` when it is the file ``source`` was read from.
 
     The same file is the same path after resolving symbolic links and ``.``
@@ -290,7 +292,7 @@ def _signals_deferred() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def atomic_output(path, *, source=None) -> Iterator[Path]:
+def atomic_output(path: PathArg, *, source: PathArg | None = None) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it over ``path`` on success.
 
     Every file the package writes (meshes, DXF, pictures) goes through here.

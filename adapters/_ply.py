@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Literal
+from typing import BinaryIO, Literal
 
 import numpy as np
 
@@ -552,7 +552,7 @@ class _PlyAscii(_PlyData):
         return values, pos, lengths
 
 
-def write_ply(stream, points: np.ndarray, triangles: np.ndarray) -> None:
+def write_ply(stream: BinaryIO, points: np.ndarray, triangles: np.ndarray) -> None:
     """Binary little-endian PLY with float64 vertices (trimesh writes float32)."""
     header = (
         "ply\nformat binary_little_endian 1.0\ncomment written by geoml-math\n"

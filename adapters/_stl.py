@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -367,7 +368,7 @@ def _expected(pos: int, seen: str | None) -> str:
     return message
 
 
-def write_stl(stream, points: np.ndarray, triangles: np.ndarray) -> None:
+def write_stl(stream: BinaryIO, points: np.ndarray, triangles: np.ndarray) -> None:
     """Binary STL when float32 holds every coordinate exactly, else ASCII.
 
     Parameters

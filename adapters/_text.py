@@ -15,6 +15,7 @@ from __future__ import annotations
 import re
 import warnings
 from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -91,7 +92,9 @@ def blank_comments(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def parse_numbers(text, count: int, dtype) -> np.ndarray | None:
+def parse_numbers(
+    text: bytes | np.ndarray, count: int, dtype: Any
+) -> np.ndarray | None:
     """The ``count`` whitespace-separated numbers of ``text`` as ``dtype``,
     or None if it holds anything else or another count of them."""
     if count == 0:  # fromstring reads whitespace alone as [-1]
@@ -139,7 +142,11 @@ def first_not_count(values: np.ndarray) -> int:
 
 
 def fan_polygons(
-    path, counts: np.ndarray, corners: np.ndarray, n_points: int, where: Callable
+    path: object,
+    counts: np.ndarray,
+    corners: np.ndarray,
+    n_points: int,
+    where: Callable,
 ) -> np.ndarray:
     """Faces of ``counts`` corners (0-based, all in one array) as fans, in
     order; a face with fewer than three corners or a corner with no vertex
@@ -174,7 +181,7 @@ def list_items(pos: np.ndarray, k: np.ndarray, step: int) -> np.ndarray:
     return np.repeat(pos, k) + step * within
 
 
-def as_written(x) -> str:
+def as_written(x: float) -> str:
     """A number as the file would write it: ``3``, ``1.5``."""
     x = float(x)
     return str(int(x)) if x.is_integer() and abs(x) < 1e16 else repr(x)

@@ -43,7 +43,13 @@ _O2_BOUND = (3.0 + 16.0 * _EPS) * _EPS  # Shewchuk's ccwerrboundA
 _NEXT = np.array([[1, 2, 0], [2, 0, 1]])
 
 
-def flat_stars(points, triangles, cross, perms, axis) -> np.ndarray:
+def flat_stars(
+    points: np.ndarray,
+    triangles: np.ndarray,
+    cross: np.ndarray,
+    perms: np.ndarray,
+    axis: np.ndarray,
+) -> np.ndarray:
     """(n,) bool: the vertex's star projects one to one (module docstring).
 
     Parameters

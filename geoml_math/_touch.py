@@ -24,7 +24,9 @@ __all__ = ["boxes_and_faces", "touch_apart"]
 _BLOCK = 1 << 14  # triangles per block of boxes_and_faces (in cache)
 
 
-def boxes_and_faces(corners: np.ndarray):
+def boxes_and_faces(
+    corners: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The triangles' boxes and the corners on each face of them.
 
     Parameters
@@ -67,7 +69,14 @@ def boxes_and_faces(corners: np.ndarray):
     return lo, hi, faces
 
 
-def touch_apart(lo, hi, faces, triangles, i, j) -> np.ndarray:
+def touch_apart(
+    lo: np.ndarray,
+    hi: np.ndarray,
+    faces: np.ndarray,
+    triangles: np.ndarray,
+    i: np.ndarray,
+    j: np.ndarray,
+) -> np.ndarray:
     """(k,) bool: the boxes of ``i`` and ``j`` (which overlap) only touch
     where the triangles cannot meet other than in a shared vertex (module
     docstring).

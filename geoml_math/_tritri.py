@@ -163,7 +163,7 @@ def _keep(k):
 _FRAME_CHUNK = 1 << 14  # triangles per block of triangle_frames (in cache)
 
 
-def triangle_frames(corners: np.ndarray):
+def triangle_frames(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """What every pair test needs of each triangle, and which have no area.
 
     Parameters
@@ -376,7 +376,15 @@ def _separated(corners, gi, gj, j, free):
     return (above == free) | (below == free)
 
 
-def may_cross(corners, frames, lo, hi, triangles, i, j) -> np.ndarray:
+def may_cross(
+    corners: np.ndarray,
+    frames: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    triangles: np.ndarray,
+    i: np.ndarray,
+    j: np.ndarray,
+) -> np.ndarray:
     """(k,) bool: a cheap certified rejection fails, so the pair needs
     :func:`pairs_cross`.
 
@@ -403,7 +411,13 @@ def may_cross(corners, frames, lo, hi, triangles, i, j) -> np.ndarray:
     return keep
 
 
-def pairs_cross(points, triangles, frames, i, j) -> np.ndarray:
+def pairs_cross(
+    points: np.ndarray,
+    triangles: np.ndarray,
+    frames: np.ndarray,
+    i: np.ndarray,
+    j: np.ndarray,
+) -> np.ndarray:
     """(k,) bool: triangles ``i[r]`` and ``j[r]`` cross.
 
     Parameters
