@@ -381,3 +381,24 @@ def test_a_soup_survives_hash_collisions(monkeypatch):
     group, first = weld_groups(sp, 6)
     np.testing.assert_array_equal(group, expected[0])
     np.testing.assert_array_equal(first, expected[1])
+
+
+def test_weld_takes_a_whole_mesh():
+    trimesh = pytest.importorskip("trimesh")
+    p, t = icosphere(2)
+    sp, st_ = soup(p, t)
+    expected = weld(sp, st_)
+    for mesh in ((sp, st_), trimesh.Trimesh(sp, st_, process=False)):
+        wp, wt = weld(mesh)
+        np.testing.assert_array_equal(wp, expected[0])
+        np.testing.assert_array_equal(wt, expected[1])
+    wp, _ = weld((sp, st_), precision=0)
+    assert len(wp) < len(expected[0])
+
+
+def test_weld_of_a_mesh_with_precision_by_position_is_refused():
+    trimesh = pytest.importorskip("trimesh")
+    with pytest.raises(TypeError, match="by keyword"):
+        weld(trimesh.Trimesh(*box(), process=False), 6)
+    with pytest.raises(TypeError, match="triangles is missing"):
+        weld(np.zeros((3, 3)))

@@ -31,7 +31,9 @@ from __future__ import annotations
 import numpy as np
 
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX, MAX_PRECISION, weld_radius
-from geoml_math._validation import as_int, as_mesh
+from geoml_math._typing import ArrayLike, FloatArray, IntArray, MeshLike
+from geoml_math._validation import as_int
+from geoml_math.adapters._convert import mesh_pair
 from geoml_math.geometry._sorting import inverse_permutation
 from geoml_math.geometry._weld_bins import (
     check_span,
@@ -56,7 +58,7 @@ from geoml_math.geometry._weld_reference import weld_groups_reference
 __all__ = ["weld", "weld_groups"]
 
 
-def check_precision(precision) -> int:
+def check_precision(precision: object) -> int:
     precision = as_int(precision, "precision")
     if abs(precision) > MAX_PRECISION:
         raise ValueError(
@@ -110,7 +112,9 @@ def _representatives_of(points, anchor, h, precision, soup):
     return rep
 
 
-def weld_representatives(points: np.ndarray, precision: int = DEFAULT_PRECISION):
+def weld_representatives(
+    points: np.ndarray, precision: int = DEFAULT_PRECISION
+) -> IntArray:
     """The first point of each point's welded vertex: the unordered weld.
 
     Private, for code that only needs to know which points are one vertex
@@ -190,7 +194,9 @@ def _numbered(rep, first, compact, order):
     return group, np.take(first, order)
 
 
-def weld_groups(points: np.ndarray, precision: int = DEFAULT_PRECISION):
+def weld_groups(
+    points: np.ndarray, precision: int = DEFAULT_PRECISION
+) -> tuple[IntArray, IntArray]:
     """Group validated points into welded vertices.
 
     Parameters
@@ -256,7 +262,11 @@ def _weld_groups(points, precision, span=None):
     return _numbered(rep, first, compact, order)
 
 
-def weld(points, triangles, precision=DEFAULT_PRECISION):
+def weld(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    precision: int = DEFAULT_PRECISION,
+) -> tuple[FloatArray, IntArray]:
     """Merges vertices sitting at the same place, remapping the triangles.
 
     Whether a surface is closed is a question about its edges, and an edge is
@@ -267,12 +277,14 @@ def weld(points, triangles, precision=DEFAULT_PRECISION):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int, default 6
-        Decimal places the coordinates are matched to.
+        Decimal places the coordinates are matched to (by keyword when
+        ``points`` is a whole mesh).
 
     Returns
     -------
@@ -311,7 +323,7 @@ def weld(points, triangles, precision=DEFAULT_PRECISION):
     (4, [[0, 3, 1], [2, 3, 1], [2, 3, 1]])
     """
     precision = check_precision(precision)
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     group, first = weld_groups(pts, precision)
     return np.take(pts, first, axis=0), np.take(group, tri)
 

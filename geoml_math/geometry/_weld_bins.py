@@ -179,8 +179,8 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     k, d = cand_bins.shape
     if k <= _FEW_CELLS:  # every pair compared: cheaper than 13 lookups
         gap = np.abs(cand_bins[:, None, :] - cand_bins[None, :, :]).max(axis=2)
-        rows, cols = np.nonzero(np.triu(gap <= 1, 1))
-        return rows.astype(INDEX, copy=False), cols.astype(INDEX, copy=False)
+        i, j = np.nonzero(np.triu(gap <= 1, 1))
+        return i.astype(INDEX, copy=False), j.astype(INDEX, copy=False)
     h = _hash(np.ascontiguousarray(cand_bins))
     order = np.argsort(h)
     sh = h[order]
@@ -198,7 +198,8 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     slots = (sh >> top).astype(INDEX)
     start = np.zeros((1 << (bits_for(k) + 1)) + 1, dtype=INDEX)
     np.cumsum(np.bincount(slots, minlength=start.size - 1), out=start[1:])
-    rows, cols = [], []
+    rows: list[np.ndarray] = []
+    cols: list[np.ndarray] = []
     target = np.empty_like(sh)
     for off, step in zip(offsets, _hash(offsets)):
         np.add(sh, step, out=target)  # wraps like the hash
@@ -441,11 +442,12 @@ def soup_kind(points: np.ndarray, lo: np.ndarray, h: float) -> tuple[bool, bool]
         return False, False
     a, c = order[same], order[same + 1]
     exact = np.count_nonzero((head[a] == head[c]).all(axis=1))
-    return True, exact * 2 >= same.size
+    return True, bool(exact * 2 >= same.size)
 
 
-def first_of_rest(points, rest, lo, h) -> np.ndarray:
-    """For the points ``rest``, the lowest input index of their welded vertex."""
+def first_of_rest(points, rest, lo, h) -> np.ndarray | None:
+    """For the points ``rest``, the lowest input index of their welded vertex
+    (None on a hash collision, see :func:`first_of_bins`)."""
     sel = points if rest.size == points.shape[0] else np.take(points, rest, axis=0)
     bins = sel - lo
     bins /= h
