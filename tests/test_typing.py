@@ -16,6 +16,8 @@ Each file is a test of its own: a file with errors fails by name.
 from __future__ import annotations
 
 import hashlib
+import importlib
+import inspect
 import os
 import re
 import subprocess
@@ -45,7 +47,6 @@ OTHERS = dict.fromkeys(
         "geoml_math/_cli_progress.py",
         "geoml_math/_report.py",
         "geoml_math/geometry/_edges.py",
-        "geoml_math/geometry/_weld_bins.py",
         "geoml_math/rbf/_tf_system.py",
         "geoml_math/validate.py",
     ],
@@ -162,3 +163,67 @@ def test_every_source_is_checked_under_its_installed_name():
     }
     assert seen == set(_sources())
     assert (package / "adapters" / "_convert.py").resolve() == ADAPTERS / "_convert.py"
+
+
+# --- every public callable annotated -----------------------------------------
+
+PUBLIC_MODULES = [
+    "geoml_math",
+    "geoml_math.geometry",
+    "geoml_math.validate",
+    "geoml_math.plot",
+    "geoml_math.testing",
+    "geoml_math.adapters",
+    "geoml_math.tf",
+    "geoml_math.interpolate",
+    "geoml_math.rbf",
+]
+#: Public names still unannotated, each annotated by another helper in this
+#: round (issue 19); the test fails until an entry that is done leaves here.
+UNANNOTATED = {
+    "geoml_math.geometry": {"inside_solid", "ConcaveHull", "concave_hull"},
+    "geoml_math.interpolate": {"CubicSpline", "MonotonicCubicSpline"},
+    "geoml_math.rbf": {"HermiteRBF", "solve_hermite", "field"},
+}
+
+
+def _unannotated(fn) -> list[str]:
+    """The parameters (and ``->``) of ``fn`` that carry no annotation."""
+    params = list(inspect.signature(fn).parameters.values())
+    if params and params[0].name in ("self", "cls"):
+        params = params[1:]
+    out = [p.name for p in params if p.annotation is inspect.Parameter.empty]
+    returns = inspect.signature(fn).return_annotation
+    if returns is inspect.Signature.empty and fn.__name__ != "__init__":
+        out.append("->")
+    return out
+
+
+def _own_callables(obj):
+    """``obj`` itself if a function; a class's own public methods and properties."""
+    if inspect.isfunction(obj):
+        yield obj.__name__, obj
+    elif inspect.isclass(obj) and obj.__module__.startswith("geoml_math"):
+        for name, member in inspect.getmembers(obj):
+            if name.startswith("_") and name not in ("__init__", "__call__"):
+                continue
+            fn = member.fget if isinstance(member, property) else member
+            if inspect.isfunction(fn) and fn.__module__.startswith("geoml_math"):
+                yield f"{obj.__name__}.{name}", fn
+
+
+@pytest.mark.parametrize("modname", PUBLIC_MODULES)
+def test_every_public_callable_is_annotated(modname):
+    try:
+        mod = importlib.import_module(modname)
+    except ImportError as exc:  # the TensorFlow modules without the extra
+        pytest.skip(str(exc))
+    bare, missing = set(), []
+    for name in mod.__all__:
+        for label, fn in _own_callables(getattr(mod, name)):
+            if gaps := _unannotated(fn):
+                bare.add(name)
+                missing.append(f"{label}: {', '.join(gaps)}")
+    known = UNANNOTATED.get(modname, set())
+    assert bare - known == set(), "\n".join(missing)
+    assert known - bare == set(), f"annotated now: drop {sorted(known - bare)}"
