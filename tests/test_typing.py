@@ -227,3 +227,14 @@ def test_every_public_callable_is_annotated(modname):
     known = UNANNOTATED.get(modname, set())
     assert bare - known == set(), "\n".join(missing)
     assert known - bare == set(), f"annotated now: drop {sorted(known - bare)}"
+
+
+def test_the_package_says_it_is_typed():
+    """PEP 561: ``py.typed`` in the package and in the wheel's package data."""
+    import tomllib
+    from importlib.resources import files
+
+    assert files("geoml_math").joinpath("py.typed").is_file()
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    data = config["tool"]["setuptools"]["package-data"]["geoml_math"]
+    assert "py.typed" in data
