@@ -49,19 +49,17 @@ class Decline(Exception):
     """The fast path leaves the file to ezdxf."""
 
 
-class _Stub:
-    """A block's mesh entity as :class:`InsertCounts` sees it: a type."""
+class _Run:
+    """A run of a block's mesh entities as :class:`InsertCounts` counts
+    them: ``run`` entities of a mesh type (any counts alike)."""
 
-    __slots__ = ("kind",)
+    __slots__ = ("run",)
 
-    def __init__(self, kind: str):
-        self.kind = kind
+    def __init__(self, run: int):
+        self.run = run
 
     def dxftype(self) -> str:
-        return self.kind
-
-
-_MESH = _Stub("3DFACE")  # any mesh type counts alike
+        return "3DFACE"
 
 
 class Block:
@@ -85,13 +83,13 @@ class Block:
 
     def merged(self, inserts: list) -> list:
         """The block's entities for :class:`InsertCounts`: ezdxf's INSERTs
-        and a stub per mesh entity, in file order."""
+        and a :class:`_Run` per run of mesh entities, in file order."""
         out, it = [], iter(inserts)
         for what, k in self.order:
             if what == "insert":
                 out.append(next(it))
             else:
-                out.extend([_MESH] * len(self.segments[k]))
+                out.append(_Run(len(self.segments[k])))
         return out
 
 
@@ -149,8 +147,10 @@ def rest_of_file(tags, drop_lo: np.ndarray, drop_hi: np.ndarray) -> bytes:
     before = _line_after(tags, drop_lo - 1)
     keep_lo = np.concatenate([[0], after])
     keep_hi = np.concatenate([before, [len(buf)]])
+    some = keep_hi > keep_lo  # between two dropped entities in a row: nothing
+    keep_lo, keep_hi = keep_lo[some].tolist(), keep_hi[some].tolist()
     view = memoryview(buf)
-    return b"".join(view[lo:hi] for lo, hi in zip(keep_lo.tolist(), keep_hi.tolist()))
+    return b"".join(view[lo:hi] for lo, hi in zip(keep_lo, keep_hi))
 
 
 def _line_after(tags, rows: np.ndarray) -> np.ndarray:
@@ -279,15 +279,16 @@ def transform_points(
     """
     p = np.asarray(points, dtype=FLOAT)
     m = np.asarray(matrices, dtype=FLOAT)
-    x, y, z = p[None, :, 0], p[None, :, 1], p[None, :, 2]
-    out = np.empty((m.shape[0], p.shape[0], 3), dtype=FLOAT)
+    x, y, z = (np.ascontiguousarray(p[None, :, c]) for c in range(3))
+    out = np.empty((3, m.shape[0], p.shape[0]), dtype=FLOAT)
+    tmp = np.empty(out.shape[1:], dtype=FLOAT)
     for c in range(3):
-        acc = x * m[:, c, None]
-        acc += y * m[:, 4 + c, None]
-        acc += z * m[:, 8 + c, None]
+        acc = out[c]
+        np.multiply(x, m[:, c, None], out=acc)
+        acc += np.multiply(y, m[:, 4 + c, None], out=tmp)
+        acc += np.multiply(z, m[:, 8 + c, None], out=tmp)
         acc += m[:, 12 + c, None]
-        out[:, :, c] = acc
-    return out
+    return np.moveaxis(out, 0, 2)
 
 
 class _Segment:
@@ -330,11 +331,23 @@ class _Segment:
         self.sizes = np.concatenate(sizes) if sizes else np.zeros(0, dtype=INDEX)
         self.owner = np.concatenate(owner) if owner else np.zeros(0, dtype=INDEX)
         self.kinds = np.concatenate(kinds) if kinds else np.zeros(0, dtype=np.int8)
-        self.fourth = fourth  # the rows of 3DFACE fourth corners
-        self.fourth_face = np.flatnonzero(self.kinds == 0)
-        # the flat entry of each fourth corner: a 3DFACE's last of four
-        ends = np.cumsum(self.sizes)
-        self.fourth_entry = ends[self.fourth_face] - 1
+        faces3 = np.flatnonzero(self.kinds == 0)
+        entries = np.cumsum(self.sizes)[faces3] - 1  # a 3DFACE's fourth corner
+        # a fourth corner equal to the third in the file stays equal under
+        # any matrix (the same operations on equal numbers; -0.0 == 0.0):
+        # those 3DFACEs are triangles in every copy, the others are looked at
+        same = (self.points[fourth] == self.points[fourth - 1]).all(axis=1)
+        rows = np.ones(len(self.points), dtype=bool)
+        rows[fourth[same]] = False
+        entry = np.ones(len(self.flat), dtype=bool)
+        entry[entries[same]] = False
+        self.sizes[faces3[same]] = 3
+        local, at = np.cumsum(rows) - 1, np.cumsum(entry) - 1
+        self.points = self.points[rows]
+        self.flat = local[self.flat[entry]]
+        self.fourth = local[fourth[~same]]  # the rows of fourth corners left
+        self.fourth_face = faces3[~same]
+        self.fourth_entry = at[entries[~same]]
 
     def under(self, mats: np.ndarray):
         """The segment under each of ``mats`` (k, 16): the kept points
@@ -344,8 +357,26 @@ class _Segment:
         t = transform_points(self.points, mats)
         if not np.isfinite(t).all():
             raise Decline  # the ezdxf path names the corner
+        if not self.fourth.size:  # no 3DFACE left whose corners may meet
+            n = len(self.points)
+            return (
+                t.reshape(-1, 3),
+                np.tile(self.flat, k),
+                np.tile(self.sizes, k),
+                np.full(k, n, dtype=INDEX),
+                np.full(k, len(self.flat), dtype=INDEX),
+            )
         # a 3DFACE whose fourth corner now equals its third is a triangle
         quad = ~(t[:, self.fourth] == t[:, self.fourth - 1]).all(axis=2)
+        if not quad.any():  # every 3DFACE a triangle in every copy
+            rows, flat, sizes = self._triangles()
+            return (
+                t[:, rows].reshape(-1, 3),
+                np.tile(flat, k),
+                np.tile(sizes, k),
+                np.full(k, len(rows), dtype=INDEX),
+                np.full(k, len(flat), dtype=INDEX),
+            )
         keep = np.ones(t.shape[:2], dtype=bool)
         keep[:, self.fourth] = quad
         local = np.cumsum(keep, axis=1) - 1
@@ -361,6 +392,18 @@ class _Segment:
             keep.sum(axis=1),
             entry.sum(axis=1),
         )
+
+    def _triangles(self):
+        """The rows kept, flat indices and sizes when every 3DFACE of the
+        segment is a triangle: what :meth:`under` gives each copy then."""
+        keep = np.ones(len(self.points), dtype=bool)
+        keep[self.fourth] = False
+        entry = np.ones(len(self.flat), dtype=bool)
+        entry[self.fourth_entry] = False
+        sizes = self.sizes.copy()
+        sizes[self.fourth_face] = 3
+        local = np.cumsum(keep) - 1
+        return np.flatnonzero(keep), local[self.flat[entry]], sizes
 
 
 def ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
@@ -443,20 +486,32 @@ class _Copies:
         self.count = np.concatenate(counts)
         self.start = np.cumsum(self.count, axis=0) - self.count
         self.tmpl = np.concatenate(tmpl)  # each copy's faces in the templates
-        self.pts, self.flat = np.concatenate(pts), np.concatenate(flats)
-        self.sizes, self.owner = np.concatenate(sizes), np.concatenate(owners)
-        self.kinds = np.concatenate(kinds)
+        self.pts, self.flat = _joined(pts), _joined(flats)
+        self.sizes, self.owner = _joined(sizes), _joined(owners)
+        self.kinds = _joined(kinds)
 
     def gather(self, sel: np.ndarray) -> tuple:
         """The copies ``sel``, in that order, as one piece."""
         c, s = self.count[sel], self.start[sel]
         point_base = np.cumsum(c[:, 0]) - c[:, 0]
-        flat = self.flat[ranges(s[:, 1], c[:, 1])] + np.repeat(point_base, c[:, 1])
+        flat = _pick(self.flat, s[:, 1], c[:, 1]) + np.repeat(point_base, c[:, 1])
         faces = ranges(self.tmpl[sel], c[:, 2])
         return (
-            self.pts[ranges(s[:, 0], c[:, 0])],
-            self.sizes[ranges(s[:, 2], c[:, 2])],
+            _pick(self.pts, s[:, 0], c[:, 0]),
+            _pick(self.sizes, s[:, 2], c[:, 2]),
             flat,
             self.kinds[faces],
             self.owner[faces],
         )
+
+
+def _joined(parts: list) -> np.ndarray:
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
+
+def _pick(values: np.ndarray, starts: np.ndarray, lengths: np.ndarray):
+    """``values[ranges(starts, lengths)]``: a slice where the ranges follow
+    one another."""
+    if (starts[1:] == starts[:-1] + lengths[:-1]).all():
+        return values[starts[0] : starts[-1] + lengths[-1]]
+    return values[ranges(starts, lengths)]

@@ -148,8 +148,8 @@ class InsertCounts:
                 count, h = self._block(e, chain)
                 total += copies_of(e) * count
                 height = max(height, h + 1)
-            elif kind in MESH_TYPES:
-                total += 1
+            elif kind in MESH_TYPES:  # a run of them, for the fast reader
+                total += getattr(e, "run", 1)
         self.memo[name] = (total, height)
         return total, height
 

@@ -455,7 +455,15 @@ _KINDS = ("3DFACE", "MESH", "POLYFACE", "POLYMESH")
 
 
 def _strings(keys: np.ndarray) -> np.ndarray:
-    """``S`` values as the ``str`` array ``np.asarray(list, dtype=str)``
-    gives: as wide as the longest."""
-    width = max(int(np.char.str_len(keys).max()) if keys.size else 1, 1)
-    return keys.astype(f"S{width}").astype(f"U{width}")
+    """``S`` values (printable ASCII) as the ``str`` array
+    ``np.asarray(list, dtype=str)`` gives: as wide as the longest.  Each
+    byte widened to its UCS-4 code point in one cast, not a decode per
+    value."""
+    size = keys.dtype.itemsize
+    if keys.size == 0 or size == 0:
+        return keys.astype("U1")
+    m = np.ascontiguousarray(keys).view(np.uint8).reshape(len(keys), size)
+    used = np.flatnonzero((m != 0).any(axis=0))
+    width = int(used[-1]) + 1 if used.size else 1
+    wide = np.ascontiguousarray(m[:, :width], dtype=np.uint32)
+    return wide.view(f"U{width}").reshape(len(keys))
