@@ -32,7 +32,7 @@ it.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -83,7 +83,9 @@ class Slivers(NamedTuple):
     cap: np.ndarray
 
 
-def check_sliver_thresholds(area_ratio, min_angle, min_edge, precision):
+def check_sliver_thresholds(
+    area_ratio: Any, min_angle: Any, min_edge: Any, precision: Any
+) -> tuple[float, float, float, int | None]:
     """(area_ratio, min_angle, min_edge, precision) checked, ``min_edge``
     defaulted to ten units of the weld's last place; ValueError naming the
     argument otherwise."""
