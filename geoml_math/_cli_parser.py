@@ -54,6 +54,9 @@ last of --precision decimals are one vertex):
   single valued        one height over each (x, y): what a surface grid needs
   volume               only of closed, manifold, consistently wound pieces
                        that cross nothing; else "none" and why
+warnings are printed but are not defects (exit 0 on them; --strict counts
+them): a triangle soup, more than half of the components single triangles
+(and at least 10 of them), a surface that lost its connectivity.
 --json prints the report as JSON (schema: geoml_math/schema/report-1.json).
 exit status: 0 no defect, 1 defects found, 2 error (a file unreadable: it
 is reported and skipped, and the others checked).
@@ -380,6 +383,11 @@ def _add_check(sub) -> None:
         "--require-closed",
         action="store_true",
         help="count open edges as defects (for bodies, not sheets)",
+    )
+    check.add_argument(
+        "--strict",
+        action="store_true",
+        help="count warnings (a triangle soup) as defects: exit 1 on them",
     )
     check.add_argument(
         "-j",

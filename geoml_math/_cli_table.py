@@ -109,7 +109,9 @@ def check_table(entry: dict) -> str:
         n_layers = len(entry.get("layers", {}))
         what += f": {kinds} on {format_count(n_layers)} layer{'s' * (n_layers != 1)}"
     lines.append(f"{entry['file']}  ({what})")
-    lines.extend(report_lines(r, entry["defects"], indent="  "))
+    lines.extend(
+        report_lines(r, entry["defects"], indent="  ", warned=entry.get("warnings"))
+    )
     layers = entry.get("layers", {})
     if len(layers) > 1:
         lines.append("  per layer:")
@@ -152,8 +154,11 @@ LISTED_COMPONENTS = 10
 VALUE_WIDTH = 14
 
 
-def report_lines(r: dict, found: list[dict], indent: str) -> list[str]:
-    """The lines of one surface report, its defects (``found``) last.
+def report_lines(
+    r: dict, found: list[dict], indent: str, warned: list[dict] | None = None
+) -> list[str]:
+    """The lines of one surface report, its defects (``found``) and then
+    its warnings (``warned``) last; "no defects found" only without either.
 
     Three columns: the name, the value and a note; the value column is as
     wide as the widest value that has a note beside it (at least
@@ -174,9 +179,21 @@ def report_lines(r: dict, found: list[dict], indent: str) -> list[str]:
     if found:
         out.append(f"{indent}DEFECTS: " + "; ".join(d["message"] for d in found))
         out.append(f"{indent}  (geoml-math clean IN -o OUT repairs what can be)")
-    else:
+    elif not warned:
         out.append(f"{indent}no defects found")
+    counted = {d["code"] for d in found}  # --strict: a warning is a defect
+    for w in warned or ():
+        if w["code"] not in counted:
+            out.append(f"{indent}WARNING: {w['message']}")
+            out.append(f"{indent}  ({WARNING_ADVICE[w['code']]})")
     return out
+
+
+#: What the table says under each warning.
+WARNING_ADVICE = {
+    "triangle_soup": "a coarser --precision may weld them; a warning, not a "
+    "defect: exit 0 unless --strict",
+}
 
 
 def _component_lines(r: dict, indent: str) -> list[str]:
@@ -231,15 +248,23 @@ def _defect_rows(r: dict) -> list[tuple[str, ...]]:
         ("triangles", format_count(r["triangles"])),
         *((name, format_count(n), note if n else "") for name, n, note in counts),
         _crossing_row(r),
-        (
-            "components",
-            format_count(comps),
+        ("components", format_count(comps), _components_note(r)),
+    ]
+
+
+def _components_note(r: dict) -> str:
+    """How many components are closed and wound inward, and a soup's single
+    triangles."""
+    notes = []
+    if r["closed_components"]:
+        notes.append(
             f"{format_count(r['closed_components'])} closed, "
             f"{format_count(r['inward_components'])} wound inward"
-            if r["closed_components"]
-            else "",
-        ),
-    ]
+        )
+    if r.get("soup"):
+        singles = format_count(r["single_triangle_components"])
+        notes.append(f"{singles} single triangles: a triangle soup")
+    return "; ".join(notes)
 
 
 def _crossing_row(r: dict) -> tuple[str, str, str]:

@@ -29,6 +29,7 @@ from geoml_math.validate import SurfaceReport, validate
 __all__ = [
     "surface_report",
     "defects",
+    "warnings",
     "clean_surface",
     "deviations",
     "compare_surfaces",
@@ -49,9 +50,18 @@ def surface_report(points, triangles, *, precision=DEFAULT_PRECISION) -> dict:
     return validate(points, triangles, precision=precision).to_json()
 
 
-def defects(report: SurfaceReport, *, require_closed: bool = False) -> list[dict]:
-    """The defects of a report as JSON: ``code``, ``count``, ``message``."""
-    return [d._asdict() for d in report.defects(require_closed=require_closed)]
+def defects(
+    report: SurfaceReport, *, require_closed: bool = False, strict: bool = False
+) -> list[dict]:
+    """The defects of a report as JSON: ``code``, ``count``, ``message``
+    (with ``strict``, its warnings too)."""
+    found = report.defects(require_closed=require_closed, strict=strict)
+    return [d._asdict() for d in found]
+
+
+def warnings(report: SurfaceReport) -> list[dict]:
+    """The warnings of a report as JSON: ``code``, ``count``, ``message``."""
+    return [d._asdict() for d in report.warnings()]
 
 
 def _keep_vertex_order(pts, split_pts, split_tri, precision):

@@ -95,7 +95,7 @@ def envelope(command: str, **fields) -> dict:
 def _check_one(path, args, progress) -> dict:
     """One file's JSON entry: :func:`geoml_math.validate.validate_file`'s
     report, its defects and, with ``--plot``, the picture drawn."""
-    from geoml_math._report import defects
+    from geoml_math._report import defects, warnings
     from geoml_math.validate import validate_file
 
     options = {
@@ -111,18 +111,21 @@ def _check_one(path, args, progress) -> dict:
         **crossing_budget(args),
         **insert_limits(args),
     )
+    judged = {"require_closed": args.require_closed, "strict": args.strict}
     entry = {
         "file": found.file,
         "format": found.format,
         "entities": found.entities,
         "report": found.report.to_json(),
-        "defects": defects(found.report, require_closed=args.require_closed),
+        "defects": defects(found.report, **judged),
+        "warnings": warnings(found.report),
     }
     if found.layers is not None:
         entry["layers"] = {
             name: {
                 "report": r.to_json(),
-                "defects": defects(r, require_closed=args.require_closed),
+                "defects": defects(r, **judged),
+                "warnings": warnings(r),
             }
             for name, r in found.layers.items()
         }
@@ -143,19 +146,33 @@ def _check_one(path, args, progress) -> dict:
 
 
 def check_summary(entries: list[dict]) -> dict:
-    """How many files were checked, had defects, could not be read."""
+    """How many files were checked, had defects, could not be read, had
+    warnings (a file's or a layer's)."""
     bad = [e for e in entries if "error" in e]
     found = [e for e in entries if e.get("defects")]
-    return {"files": len(entries), "with_defects": len(found), "unreadable": len(bad)}
+    warned = [
+        e
+        for e in entries
+        if e.get("warnings")
+        or any(x["warnings"] for x in (e.get("layers") or {}).values())
+    ]
+    return {
+        "files": len(entries),
+        "with_defects": len(found),
+        "unreadable": len(bad),
+        "with_warnings": len(warned),
+    }
 
 
 def summary_line(summary: dict) -> str:
     """The one line ``check`` ends with."""
     n = summary["files"]
+    warned = summary.get("with_warnings", 0)
     return (
-        f"{n} file{'s' * (n != 1)} checked: {summary['with_defects']} with "
-        f"defects, {n - summary['with_defects'] - summary['unreadable']} without, "
-        f"{summary['unreadable']} unreadable"
+        f"{n:,} file{'s' * (n != 1)} checked: {summary['with_defects']:,} with "
+        f"defects, {n - summary['with_defects'] - summary['unreadable']:,} "
+        f"without, {summary['unreadable']:,} unreadable"
+        + (f"; {warned:,} with warnings" if warned else "")
     )
 
 

@@ -63,6 +63,9 @@ __all__ = [
     "SCHEMA_VERSION",
     "DEFECT_CODES",
     "NO_VOLUME_REASONS",
+    "WARNING_CODES",
+    "SOUP_SHARE",
+    "SOUP_MIN_SINGLES",
     "MAX_CROSSING_PAIRS",
     "LISTED_CROSSING_PAIRS",
     "Defect",
@@ -114,6 +117,21 @@ MAX_CROSSING_PAIRS = 100_000
 #: ``(i, j)`` order (:func:`validate`'s ``listed_crossing_pairs``); the
 #: count of them all is kept beside.
 LISTED_CROSSING_PAIRS = 1_000
+
+#: Stable warning codes: what is suspicious but not a defect (``check``
+#: exits 0 on it unless ``--strict``) -> what it means.
+WARNING_CODES = {
+    "triangle_soup": "most components are single triangles sharing no welded "
+    "vertex: a surface that lost its connectivity (copies of a vertex further "
+    "apart than the weld's precision, or triangles never joined)",
+}
+
+#: A surface is a *triangle soup* (:attr:`SurfaceReport.soup`) when more
+#: than this share of its components are single triangles ...
+SOUP_SHARE = 0.5
+#: ... and there are at least this many of them (three loose triangles
+#: beside a body are a defect's business, not a soup).
+SOUP_MIN_SINGLES = 10
 
 #: (one, many) of every count :func:`counted` phrases: the defects and
 #: the twinned faces (the triangles of the twinned face groups).
@@ -287,12 +305,41 @@ class SurfaceReport:
         """Components with a volume whose triangles face inward."""
         return sum(c.outward is False for c in self.components)
 
-    def defects(self, *, require_closed: bool = False) -> tuple[Defect, ...]:
+    @property
+    def single_triangle_components(self) -> int:
+        """Components of one triangle (sharing no welded vertex with any
+        other triangle)."""
+        return sum(c.triangles == 1 for c in self.components)
+
+    @property
+    def soup(self) -> bool:
+        """A triangle soup: more than :data:`SOUP_SHARE` of the components
+        are single triangles, and at least :data:`SOUP_MIN_SINGLES` of them."""
+        k = self.single_triangle_components
+        return k >= SOUP_MIN_SINGLES and k > SOUP_SHARE * len(self.components)
+
+    def warnings(self) -> tuple[Defect, ...]:
+        """What is suspicious but not a defect, in :data:`WARNING_CODES`
+        order (empty: nothing): ``triangle_soup``, counting the single
+        triangles."""
+        if not self.soup:
+            return ()
+        k, n = self.single_triangle_components, len(self.components)
+        message = (
+            f"a triangle soup: {k:,} of {n:,} components are single "
+            "triangles, sharing no vertex once welded"
+        )
+        return (Defect("triangle_soup", k, message),)
+
+    def defects(
+        self, *, require_closed: bool = False, strict: bool = False
+    ) -> tuple[Defect, ...]:
         """The defects found, in :data:`DEFECT_CODES` order (empty: none).
 
         Open edges are a defect only with ``require_closed``: a fault or a
         topographic sheet has them by nature.  A surface without triangles
-        is the defect ``no_triangles``.
+        is the defect ``no_triangles``.  With ``strict``, the
+        :meth:`warnings` are defects too, last.
         """
         counts = {
             "open_edges": self.open_edges if require_closed else 0,
@@ -314,7 +361,7 @@ class SurfaceReport:
         ]
         if self.triangles == 0:
             found.insert(0, Defect("no_triangles", 1, "no triangles"))
-        return tuple(found)
+        return tuple(found) + (self.warnings() if strict else ())
 
     def to_json(self) -> dict[str, Any]:
         """The report as JSON-ready plain values: the ``report`` of one file
@@ -339,6 +386,8 @@ class SurfaceReport:
                 None if self.crossing_pairs is None else self.crossing_pairs.tolist()
             ),
             "components": len(self.components),
+            "single_triangle_components": self.single_triangle_components,
+            "soup": self.soup,
             "closed_components": sum(c.closed for c in self.components),
             "inward_components": self.inward_components,
             "closed": self.closed,

@@ -601,7 +601,12 @@ def test_check_json_is_valid_against_the_shipped_schema(capsys, tmp_path):
     schema = load_schema()
     check_schema(data, schema, schema)
     assert data["schema_version"] == 1 and data["command"] == "check"
-    assert data["summary"] == {"files": 3, "with_defects": 2, "unreadable": 1}
+    assert data["summary"] == {
+        "files": 3,
+        "with_defects": 2,
+        "unreadable": 1,
+        "with_warnings": 0,  # a field added (the soup warning's)
+    }
 
 
 def test_compare_json_is_valid_against_the_shipped_schema(capsys):
@@ -1293,3 +1298,63 @@ def test_check_per_layer_table_columns_line_up(capsys, tmp_path):
     assert ore["triangles"] == "1,280"
     assert ore["volume"] == "17,009,626,386.813"  # the sphere: 17 billion m3
     assert [c[2] for c in rows[1]][-3:] == ["yes", "6.000", "1.000"]  # the box
+
+
+# --- a triangle soup: a warning, exit 0 unless --strict (issue 19) -------------
+
+
+def _soup_stl(tmp_path, n=100):
+    """``n`` separate triangles, 2 units apart: they share and cross nothing."""
+    base = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    pts = np.vstack([base + [2.0 * k, 0, 0] for k in range(n)])
+    path = tmp_path / "soup.stl"
+    write_mesh(path, pts, np.arange(3 * n).reshape(n, 3))
+    return path
+
+
+def test_a_soup_check_warns_exits_0_and_never_says_no_defects(capsys, tmp_path):
+    path = _soup_stl(tmp_path)
+    status, out, _ = run(capsys, "check", path)
+    assert status == 0
+    assert "no defects found" not in out
+    assert "WARNING: a triangle soup: 100 of 100 components are single triangles" in out
+    (row,) = [line for line in out.splitlines() if line.startswith("  components ")]
+    assert row.split()[:2] == ["components", "100"]
+    assert row.endswith("100 single triangles: a triangle soup")
+    assert out.splitlines()[-1].endswith("; 1 with warnings")
+    status, data = check_json(capsys, path)
+    entry = data["files"][0]
+    assert status == 0 and entry["defects"] == [] and not data["defects_found"]
+    assert entry["warnings"] == [
+        {
+            "code": "triangle_soup",
+            "count": 100,
+            "message": "a triangle soup: 100 of 100 components are single "
+            "triangles, sharing no vertex once welded",
+        }
+    ]
+    assert entry["report"]["soup"] is True
+    assert data["summary"]["with_warnings"] == 1
+
+
+def test_a_soup_check_with_strict_is_a_defect(capsys, tmp_path):
+    path = _soup_stl(tmp_path)
+    status, data = check_json(capsys, "--strict", path)
+    entry = data["files"][0]
+    assert status == 1 and data["defects_found"]
+    assert [d["code"] for d in entry["defects"]] == ["triangle_soup"]
+    status, out, _ = run(capsys, "check", "--strict", path)
+    assert status == 1
+    assert "DEFECTS: a triangle soup: 100 of 100" in out
+    assert "WARNING" not in out  # said once, as a defect
+
+
+def test_a_closed_body_has_no_soup_warning(capsys, tmp_path):
+    path = tmp_path / "box.stl"
+    write_mesh(path, *box())
+    for extra in ([], ["--strict"]):
+        status, out, _ = run(capsys, "check", *extra, path)
+        assert status == 0 and "no defects found" in out and "WARNING" not in out
+    status, data = check_json(capsys, path)
+    assert data["files"][0]["warnings"] == [] and not data["files"][0]["report"]["soup"]
+    assert data["summary"]["with_warnings"] == 0

@@ -20,6 +20,7 @@ from geoml_math.validate import (
     DEFECT_CODES,
     NO_VOLUME_REASONS,
     SCHEMA_VERSION,
+    WARNING_CODES,
     SurfaceReport,
     validate,
 )
@@ -183,7 +184,7 @@ def test_a_triangle_index_out_of_range_is_refused():
 def test_every_defect_code_and_reason_is_in_the_schema():
     schema = load_schema()
     codes = schema["$defs"]["defect"]["properties"]["code"]["enum"]
-    assert codes == [*DEFECT_CODES, "no_triangles"]
+    assert codes == [*DEFECT_CODES, "no_triangles", *WARNING_CODES]
     reasons = schema["$defs"]["no_volume"]["items"]["enum"]
     assert reasons == [*NO_VOLUME_REASONS, "no_triangles"]
     assert schema["properties"]["schema_version"]["const"] == SCHEMA_VERSION
@@ -415,3 +416,65 @@ def test_crossing_pairs_budget_refuses_what_is_not_a_count(kwargs, error):
         validate(*box(), **kwargs)
     with pytest.raises(error, match=name):  # before reading
         validate_file(FIXTURES / "no_such_file.dxf", **kwargs)
+
+
+# --- a triangle soup: a warning (issue 19) ------------------------------------
+
+
+def _loose_triangles(n, offset=0.0):
+    """``n`` separate triangles, 2 units apart along x: they share nothing
+    and cross nothing."""
+    base = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    pts = np.vstack([base + [2.0 * k, 0, 0] for k in range(n)]) + offset
+    return pts, np.arange(3 * n).reshape(n, 3)
+
+
+def _with_boxes(pts, tri, boxes):
+    for k in range(boxes):
+        b_pts, b_tri = box(lo=(0, 5 + 2 * k, 0), hi=(1, 6 + 2 * k, 1))
+        tri = np.vstack([tri, b_tri + len(pts)])
+        pts = np.vstack([pts, b_pts])
+    return pts, tri
+
+
+@pytest.mark.parametrize("offset", [0.0, MINE], ids=["origin", "mine-grid"])
+def test_a_soup_of_100_separate_triangles_is_a_warning_not_a_defect(offset):
+    r = validate(*_loose_triangles(100, offset))
+    assert r.single_triangle_components == 100 and r.soup
+    assert r.defects() == ()  # no defect: no crossing, nothing non-manifold
+    (w,) = r.warnings()
+    assert (w.code, w.count) == ("triangle_soup", 100)
+    assert w.message == (
+        "a triangle soup: 100 of 100 components are single triangles, "
+        "sharing no vertex once welded"
+    )
+    assert r.defects(strict=True) == (w,)
+    data = json.loads(json.dumps(r.to_json()))
+    assert data["soup"] is True and data["single_triangle_components"] == 100
+    check_schema(data, load_schema()["$defs"]["report"], load_schema())
+
+
+def test_a_closed_body_or_a_sheet_of_pairs_is_no_soup():
+    r = validate(*box())
+    assert not r.soup and r.single_triangle_components == 0 and r.warnings() == ()
+    pts, tri = _loose_triangles(40)  # 20 two-triangle pieces: 3dface.dxf's kind
+    tri = tri.reshape(20, 6)[:, [0, 1, 2, 1, 3, 2]].reshape(40, 3)
+    r = validate(pts, tri)
+    assert len(r.components) == 20 and r.single_triangle_components == 0
+    assert not r.soup
+
+
+@pytest.mark.parametrize(
+    ("singles", "boxes", "soup"),
+    [(10, 9, True), (10, 10, False), (9, 0, False), (11, 10, True)],
+    ids=["10-of-19", "10-of-20", "9-alone", "11-of-21"],
+)
+def test_a_soup_is_more_than_half_single_triangles_and_at_least_10(
+    singles, boxes, soup
+):
+    from geoml_math.validate import SOUP_MIN_SINGLES, SOUP_SHARE
+
+    assert (SOUP_SHARE, SOUP_MIN_SINGLES) == (0.5, 10)
+    r = validate(*_with_boxes(*_loose_triangles(singles), boxes))
+    assert len(r.components) == singles + boxes
+    assert r.soup is soup and bool(r.warnings()) is soup

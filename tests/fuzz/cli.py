@@ -73,6 +73,7 @@ CHECK_OPTIONS = (
     ("--json", None),
     ("-q", None),
     ("--require-closed", None),
+    ("--strict", None),
     ("--no-intersections", None),
     ("--layer", ("A", "C", "nope", "\x1b[31m")),
     ("--precision", ("6", "-100", "100", "101", "-101", "nan", "3.5", "99999999999")),
