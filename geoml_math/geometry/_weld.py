@@ -166,8 +166,7 @@ def _weld_groups_one_sort(points, lo, hi, h, anchor, precision):
     order, key = x_keys(points, None, qlo[0], ib, precision)
     near = touching(key)
     order = break_ties(order, key, points, None, qlo, precision, near)
-    rank = inverse_permutation(order)
-    cand = np.flatnonzero(near[rank])
+    cand = np.sort(order[near])
     rep_rest = None
     if cand.size > 1:
         sub = crowded_points(np.take(points, cand, axis=0), anchor, h)
@@ -179,7 +178,7 @@ def _weld_groups_one_sort(points, lo, hi, h, anchor, precision):
             if (rep_rest == rest).all():
                 rep_rest = None
     if rep_rest is None:  # every point a vertex of its own
-        return rank, order
+        return inverse_permutation(order), order
     rep = np.arange(n, dtype=INDEX)
     rep[rest] = rep_rest
     is_first, first, compact = group_heads(rep)

@@ -21,11 +21,17 @@ from geoml_math.geometry._sorting import (
 from geoml_math.geometry._weld_bins import POINT_CHUNK
 
 
-def scaled_rint(x: np.ndarray, precision: int) -> np.ndarray:
-    """``rint`` of the coordinates in units of the last place (as np.round)."""
+def scaled_rint(x: np.ndarray, precision: int, shift=None) -> np.ndarray:
+    """``rint`` of the coordinates in units of the last place (as np.round),
+    minus ``shift`` (the minimum's) when given; in one new array."""
     if precision >= 0:
-        return np.rint(x * 10.0**precision)
-    return np.rint(x / 10.0 ** (-precision))
+        out = np.multiply(x, 10.0**precision)
+    else:
+        out = np.divide(x, 10.0 ** (-precision))
+    np.rint(out, out=out)
+    if shift is not None:
+        out -= shift
+    return out
 
 
 def _dense_rank(values: np.ndarray) -> np.ndarray:
@@ -48,12 +54,13 @@ def _refine(order: np.ndarray, skey: np.ndarray, values):
     difference of 1 is then a difference of one unit), or None when nothing
     was tied.
     """
-    tie = np.flatnonzero(skey[1:] == skey[:-1])
-    if tie.size == 0:
+    eq = skey[1:] == skey[:-1]
+    if not eq.any():
         return None
-    in_tie = np.zeros(skey.shape[0], dtype=bool)
-    in_tie[tie] = True
-    in_tie[tie + 1] = True
+    in_tie = np.empty(skey.shape[0], dtype=bool)
+    in_tie[:-1] = eq
+    in_tie[-1] = False
+    in_tie[1:] |= eq
     pos = np.flatnonzero(in_tie)
     sub = order[pos]
     run = np.cumsum(run_starts(skey[pos]), dtype=INDEX) - 1
@@ -78,9 +85,7 @@ def x_keys(points, first, qlo0, ib, precision):
     for s in range(0, ng, POINT_CHUNK):
         e = min(ng, s + POINT_CHUNK)
         x = points[s:e, 0] if first is None else np.take(points[:, 0], first[s:e])
-        k = scaled_rint(x, precision)
-        k -= qlo0
-        k = k.astype(INDEX)
+        k = scaled_rint(x, precision, qlo0).astype(INDEX)
         k <<= ib
         k |= np.arange(s, e, dtype=INDEX)
         key[s:e] = k
@@ -98,10 +103,11 @@ def touching(skey: np.ndarray) -> np.ndarray:
     with ``near``). Conservative where a key packs a run above its value: a
     difference of 1 across runs also counts.
     """
-    start = run_starts(skey)
-    run = np.cumsum(start, dtype=INDEX) - 1
     step = np.flatnonzero(skey[1:] - skey[:-1] == 1)
-    touched = np.zeros(int(run[-1]) + 1 if run.size else 0, dtype=bool)
+    if step.size == 0:  # the usual case: nothing one unit away
+        return np.zeros(skey.shape[0], dtype=bool)
+    run = np.cumsum(run_starts(skey), dtype=INDEX) - 1
+    touched = np.zeros(int(run[-1]) + 1, dtype=bool)
     touched[run[step]] = True
     touched[run[step + 1]] = True
     return touched[run]
@@ -129,9 +135,8 @@ def break_ties(order, key, points, first, qlo, precision, near=None):
 
         def values(items, a=a):
             rows = items if first is None else np.take(first, items)
-            return (
-                scaled_rint(np.take(points[:, a], rows), precision) - qlo[a]
-            ).astype(INDEX)
+            v = scaled_rint(np.take(points[:, a], rows), precision, qlo[a])
+            return v.astype(INDEX)
 
         refined = _refine(cur_order, cur_key, values)
         if refined is None:
@@ -141,8 +146,12 @@ def break_ties(order, key, points, first, qlo, precision, near=None):
         p, k2, exact = refined
         positions = p if positions is None else positions[p]
         cur_order, cur_key = order[positions], k2
-        if near is not None:
-            near[positions] |= touching(k2) if exact else True
+        if near is not None and not exact:
+            near[positions] = True
+        elif near is not None:
+            t = touching(k2)
+            if t.any():
+                near[positions[t]] = True
     if near is not None and positions is not None:  # equal rounded values
         tie = np.flatnonzero(cur_key[1:] == cur_key[:-1])
         near[positions[tie]] = True
