@@ -38,7 +38,7 @@ or diagonal, so lattice-aligned meshes and queries do not line up with them.
 from __future__ import annotations
 
 import importlib
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -134,7 +134,9 @@ def _scene(points, triangles):
     return scene
 
 
-def ray_parity(scene, queries, directions, step):
+def ray_parity(
+    scene: Any, queries: np.ndarray, directions: np.ndarray, step: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Crossing parity of rays from each query.
 
     Parameters
@@ -210,7 +212,13 @@ def _exit_distances(queries, lo, hi):
     return out
 
 
-def inside_by_rays(points, triangles, queries, *, scene=None):
+def inside_by_rays(
+    points: np.ndarray,
+    triangles: np.ndarray,
+    queries: np.ndarray,
+    *,
+    scene: Scene | None = None,
+) -> np.ndarray:
     """Whether each query is inside the closed surface, by ray parity.
 
     Each query casts first along whichever of the six fixed directions
@@ -277,7 +285,7 @@ def _first_rays(queries, lo, hi):
     return np.argmin(shortest, axis=1), np.where(forward, 1.0, -1.0)
 
 
-def first_directions(queries, scene):
+def first_directions(queries: np.ndarray, scene: Scene) -> np.ndarray:
     """The direction each query's first ray is cast in, (k, 3).
 
     Parameters
@@ -311,7 +319,7 @@ class Scene(NamedTuple):
     hi: np.ndarray
 
 
-def build_scene(points, triangles):
+def build_scene(points: np.ndarray, triangles: np.ndarray) -> Scene:
     """Build the Embree scene once, for :func:`inside_by_rays` to reuse.
 
     Parameters

@@ -18,7 +18,9 @@ __all__ = ["inside_by_vtk"]
 TOLERANCE = 1e-6
 
 
-def inside_by_vtk(points, triangles, queries):
+def inside_by_vtk(
+    points: np.ndarray, triangles: np.ndarray, queries: np.ndarray
+) -> np.ndarray:
     """Whether each query is inside the closed surface, asking VTK.
 
     Parameters

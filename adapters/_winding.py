@@ -39,7 +39,9 @@ def _args(points, triangles, queries):
     )
 
 
-def fast_winding_number(points, triangles, queries):
+def fast_winding_number(
+    points: np.ndarray, triangles: np.ndarray, queries: np.ndarray
+) -> np.ndarray:
     """libigl's fast (approximate, single-precision) winding number.
 
     Parameters
@@ -60,7 +62,9 @@ def fast_winding_number(points, triangles, queries):
     return np.asarray(w)
 
 
-def winding_number(points, triangles, queries):
+def winding_number(
+    points: np.ndarray, triangles: np.ndarray, queries: np.ndarray
+) -> np.ndarray:
     """libigl's exact winding number, in double precision.
 
     Parameters
@@ -81,7 +85,13 @@ def winding_number(points, triangles, queries):
     return np.asarray(w)
 
 
-def inside_by_winding(points, triangles, queries, *, exact=False):
+def inside_by_winding(
+    points: np.ndarray,
+    triangles: np.ndarray,
+    queries: np.ndarray,
+    *,
+    exact: bool = False,
+) -> np.ndarray:
     """Whether the winding number at each query rounds to an odd number.
 
     On a closed surface that is the parity of the crossings of any ray from

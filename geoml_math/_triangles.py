@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from geoml_math._numeric import FLOAT, INDEX
+from geoml_math._typing import ArrayLike
 
 __all__ = [
     "fan_rows",
@@ -37,7 +38,7 @@ __all__ = [
 # ---------------------------------------------------------------------------
 
 
-def fan_rows(counts) -> np.ndarray:
+def fan_rows(counts: ArrayLike) -> np.ndarray:
     """Positions of the fan triangles of faces given by their corner counts.
 
     Parameters
@@ -77,7 +78,7 @@ def fan_rows(counts) -> np.ndarray:
     return np.column_stack([first, first + step, first + step + 1])
 
 
-def fan_faces(counts) -> np.ndarray:
+def fan_faces(counts: ArrayLike) -> np.ndarray:
     """The face each triangle of :func:`fan_rows` (same ``counts``) comes from.
 
     Examples

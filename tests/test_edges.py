@@ -400,3 +400,25 @@ def test_a_long_chain_of_few_triangles_is_one_piece():
     tri = (np.arange(250)[:, None] + np.array([0, 1, 2]))[::-1]
     count, labels = components(np.random.default_rng(0).random((252, 3)), tri, None)
     assert count == 1 and not labels.any()
+
+
+# --- a whole mesh as one argument (issue 19) ---------------------------------
+
+
+@pytest.mark.parametrize(
+    "fn", [edge_defects, open_edges, reversed_edges, components, edge_valence_counts]
+)
+def test_a_trimesh_or_a_pair_gives_the_arrays_answer(fn):
+    import trimesh
+
+    points, triangles = soup(*box())  # welded by each, whatever the form
+    want = fn(points, triangles)
+    tm = trimesh.Trimesh(points, triangles, process=False)
+    for mesh in (tm, (points, triangles)):
+        got = fn(mesh)
+        assert repr(got) == repr(want)
+
+
+def test_plain_points_without_triangles_is_a_type_error_naming_them():
+    with pytest.raises(TypeError, match="triangles is missing"):
+        edge_defects(box()[0])

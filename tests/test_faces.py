@@ -446,3 +446,32 @@ def test_read_only_inputs_are_left_alone(func):
     bounding_box(p)
     fan_triangulation(t)
     np.testing.assert_array_equal(p, before[0])
+
+
+# --- a whole mesh as one argument (issue 19) ---------------------------------
+
+
+@pytest.mark.parametrize("name", ["vertex_normals", "single_valued", "signed_volume"])
+def test_a_trimesh_or_a_pair_gives_the_arrays_answer(name):
+    import trimesh
+
+    import geoml_math.geometry as g
+
+    fn = getattr(g, name)
+    points, triangles = icosphere(2)
+    want = fn(points, triangles)
+    tm = trimesh.Trimesh(points, triangles, process=False)
+    for mesh in (tm, (points, triangles)):
+        np.testing.assert_array_equal(fn(mesh), want)
+
+
+def test_a_mesh_and_triangles_together_is_a_type_error_saying_so():
+    import trimesh
+
+    from geoml_math.geometry import single_valued
+
+    points, triangles = grid_sheet(3, 3)
+    mesh = trimesh.Trimesh(points, triangles, process=False)
+    with pytest.raises(TypeError, match="pass it by keyword"):
+        single_valued(mesh, 1e-6)  # the tolerance landed in triangles
+    assert single_valued(mesh, tolerance=1e-6)

@@ -15,11 +15,11 @@ from geoml_math.geometry._edges import (
 from geoml_math.geometry._faces import (
     area,
     bounding_box,
-    fan_triangulation,
     signed_volume,
     single_valued,
     vertex_normals,
 )
+from geoml_math.geometry._fans import fan_triangulation
 from geoml_math.geometry._hull import ConcaveHull, concave_hull
 from geoml_math.geometry._inside import inside_solid
 from geoml_math.geometry._lattice import (

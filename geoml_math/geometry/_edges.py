@@ -20,7 +20,8 @@ import numpy as np
 
 from geoml_math._numeric import DEFAULT_PRECISION, INDEX
 from geoml_math._triangles import half_edge_keys, half_edges, pieces
-from geoml_math._validation import as_mesh
+from geoml_math._typing import ArrayLike, IntArray, MeshLike
+from geoml_math.adapters._convert import mesh_pair
 from geoml_math.geometry._sorting import packed_order
 from geoml_math.geometry._weld import check_precision, representatives
 
@@ -213,7 +214,11 @@ def count_edge_defects(triangles: np.ndarray, n_vertices: int) -> tuple[int, int
     return n_open, n_reversed
 
 
-def edge_defects(points, triangles, precision=DEFAULT_PRECISION):
+def edge_defects(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    precision: int | None = DEFAULT_PRECISION,
+) -> tuple[int, int]:
     """Both edge counts a mesh is judged on, from one welding.
 
     :func:`open_edges` and :func:`reversed_edges` ask two questions of the
@@ -223,10 +228,11 @@ def edge_defects(points, triangles, precision=DEFAULT_PRECISION):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
         None reads the indices as given, without welding: how to judge the
@@ -279,7 +285,11 @@ def edge_defects(points, triangles, precision=DEFAULT_PRECISION):
     return count_edge_defects(tri, n)
 
 
-def open_edges(points, triangles, precision=DEFAULT_PRECISION):
+def open_edges(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    precision: int | None = DEFAULT_PRECISION,
+) -> int:
     """How many of a surface's edges belong to a single triangle.
 
     None on a closed body, where every edge is shared by two faces; at least
@@ -291,10 +301,11 @@ def open_edges(points, triangles, precision=DEFAULT_PRECISION):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
         None reads the indices as given, without welding: how to judge the
@@ -327,7 +338,11 @@ def open_edges(points, triangles, precision=DEFAULT_PRECISION):
     return edge_defects(points, triangles, precision)[0]
 
 
-def reversed_edges(points, triangles, precision=DEFAULT_PRECISION):
+def reversed_edges(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    precision: int | None = DEFAULT_PRECISION,
+) -> int:
     """How many edges the triangles sharing them walk the same way round.
 
     None where the winding is consistent: two triangles meeting along an
@@ -338,10 +353,11 @@ def reversed_edges(points, triangles, precision=DEFAULT_PRECISION):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
         None reads the indices as given, without welding: how to judge the
@@ -379,7 +395,11 @@ def reversed_edges(points, triangles, precision=DEFAULT_PRECISION):
     return edge_defects(points, triangles, precision)[1]
 
 
-def components(points, triangles, precision=DEFAULT_PRECISION):
+def components(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    precision: int | None = DEFAULT_PRECISION,
+) -> tuple[int, IntArray]:
     """Labels the triangles by the connected piece of surface they belong to.
 
     A boolean operation readily answers with a surface in several pieces
@@ -389,10 +409,11 @@ def components(points, triangles, precision=DEFAULT_PRECISION):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`.
         None reads the indices as given, without welding: how to judge the
@@ -467,15 +488,21 @@ class EdgeValence(NamedTuple):
         return {"3": int(self.on_3), "4": int(self.on_4), "5+": int(self.on_5_or_more)}
 
 
-def edge_valence_counts(points, triangles, *, precision=DEFAULT_PRECISION):
+def edge_valence_counts(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    *,
+    precision: int | None = DEFAULT_PRECISION,
+) -> EdgeValence:
     """The edges shared by more than two triangles, by how many share them.
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int or None, default 6
         Decimal places the coordinates are welded to, as in :func:`weld`;
         None reads the indices as given.
@@ -532,17 +559,21 @@ def valence_of_table(table: EdgeTable) -> EdgeValence:
     )
 
 
-def _welded_for_counting(points, triangles, precision):
+def _welded_for_counting(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None,
+    precision: int | None,
+) -> tuple[np.ndarray, int]:
     """Validate and weld once: (welded triangles, vertex count to pack with).
 
     The triangles index each welded vertex by its first point, so they
     address ``n`` (not the welded count) vertices; counts do not care.
     """
     if precision is None:  # trust the caller's indices: no welding
-        pts, tri = as_mesh(points, triangles)
+        pts, tri = mesh_pair(points, triangles)
         return tri, pts.shape[0]
     precision = check_precision(precision)
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     if pts.shape[0] == 0:
         return tri, 0
     rep, _, _ = representatives(pts, precision)

@@ -1,27 +1,25 @@
 """Measures of a triangulation's faces: normals, area, volume, projection.
 
 None of these weld: they read the triangles as indexed.  Every one is a
-handful of vectorized passes over the corners.
+handful of vectorized passes over the corners.  (Splitting faces of more
+corners into triangles is ``_fans``.)
 """
 
 from __future__ import annotations
 
-import numbers
-from itertools import chain
+from collections.abc import Callable
 
 import numpy as np
 
 from geoml_math._numeric import FLOAT, INDEX, SINGLE_VALUED_TOLERANCE, unit_frame
 from geoml_math._triangles import (
-    fan_rows,
     triangle_areas,
     triangle_cross,
     volume_determinants,
 )
-from geoml_math._typing import ArrayLike, MeshLike
+from geoml_math._typing import ArrayLike, FloatArray, MeshLike
 from geoml_math._validation import (
     as_float,
-    as_mesh,
     as_points,
     check_representable,
     check_spread,
@@ -29,7 +27,6 @@ from geoml_math._validation import (
 from geoml_math.adapters._convert import mesh_pair
 
 __all__ = [
-    "fan_triangulation",
     "vertex_normals",
     "area",
     "single_valued",
@@ -38,201 +35,9 @@ __all__ = [
 ]
 
 
-def _check_index_dtype(arr: np.ndarray, name: str) -> None:
-    if arr.dtype == bool or not np.issubdtype(arr.dtype, np.integer):
-        raise TypeError(
-            f"{name} must hold integer vertex indices, got dtype {arr.dtype}"
-        )
-
-
-_INDEX_MAX = int(np.iinfo(INDEX).max)
-
-
-def _too_large(face: int, value) -> ValueError:
-    return ValueError(
-        f"faces hold an index too large for int64 (first at face {face}: {int(value)})"
-    )
-
-
-def _flatten_faces(faces):
-    """Ragged faces as (flat int64 indices, (f,) lengths)."""
-    lengths = []
-    for i, face in enumerate(faces):
-        if isinstance(face, (str, bytes)) or not hasattr(face, "__len__"):
-            raise TypeError(
-                f"faces[{i}] must be a sequence of vertex indices, "
-                f"got {type(face).__name__}"
-            )
-        lengths.append(len(face))
-    lengths = np.asarray(lengths, dtype=INDEX)
-    if lengths.size == 0:
-        return np.zeros(0, dtype=INDEX), lengths
-    items = list(chain.from_iterable(faces))
-    try:
-        flat = np.asarray(items)
-    except (ValueError, TypeError) as exc:
-        raise ValueError(f"faces could not be read as vertex indices: {exc}") from None
-    if flat.ndim != 1:
-        raise ValueError(
-            "faces must be sequences of single vertex indices, got nested "
-            f"entries of shape {flat.shape[1:]}"
-        )
-    ends = np.cumsum(lengths)
-    if flat.size and (flat.dtype == bool or not np.issubdtype(flat.dtype, np.integer)):
-        bad = next(
-            (
-                i
-                for i, v in enumerate(items)
-                if isinstance(v, (bool, np.bool_))
-                or not isinstance(v, (numbers.Integral, np.integer))
-            ),
-            None,
-        )
-        if bad is not None:
-            face = int(np.searchsorted(ends, bad, side="right"))
-            raise TypeError(
-                f"faces must hold integer vertex indices, but faces[{face}] holds "
-                f"{items[bad]!r}"
-            )
-        # All integers, yet no integer dtype holds them all: some lie beyond
-        # int64 (NumPy then falls back to float64 or object).
-        big = next((i for i, v in enumerate(items) if int(v) > _INDEX_MAX), None)
-        if big is not None:
-            face = int(np.searchsorted(ends, big, side="right"))
-            raise _too_large(face, items[big])
-        neg = next((i for i, v in enumerate(items) if int(v) < 0), None)
-        if neg is not None:
-            face = int(np.searchsorted(ends, neg, side="right"))
-            raise ValueError(f"faces hold a negative index (first at face {face})")
-        raise TypeError(  # not expected: integers NumPy could not type
-            f"faces must hold integer vertex indices, got dtype {flat.dtype}"
-        )
-    if flat.size and flat.dtype.kind == "u" and flat.max() > _INDEX_MAX:
-        big = int(np.argmax(flat > _INDEX_MAX))
-        face = int(np.searchsorted(ends, big, side="right"))
-        raise _too_large(face, flat[big])
-    return flat.astype(INDEX, copy=False), lengths
-
-
-def fan_triangulation(faces):
-    """Splits faces, given as vertex indices, into triangles.
-
-    A DXF 3DFACE has four corners and a MESH face may have more, neither of
-    which a triangulated surface has room for. A fan from the first corner
-    is the standard split, and is exact for the convex faces a triangulated
-    surface is made of.
-
-    Parameters
-    ----------
-    faces : (f, k) array_like of int, or iterable of sequences of int
-        One sequence of vertex indices per face, of any length of at least 3;
-        a ragged list of lists is accepted, and so is a generator of faces
-        (read once).
-
-    Returns
-    -------
-    triangles : (n, 3) ndarray of int64
-        Face ``(f0, f1, ..., fk)`` becomes ``(f0, f1, f2), (f0, f2, f3), ...,
-        (f0, fk-1, fk)``; the triangles of each face are consecutive and the
-        faces keep their order. Triangle input comes back as an (n, 3) copy;
-        no faces (zero rows) give a (0, 3) array.
-
-    Raises
-    ------
-    ValueError
-        A face with fewer than three indices (none at all included), a
-        negative index, or one too large for int64.
-    TypeError
-        Indices that are not integers.
-
-    See Also
-    --------
-    weld
-
-    Notes
-    -----
-    Repeated corners are kept as given (a DXF 3DFACE whose fourth corner
-    repeats its third gives one degenerate triangle): dropping those is
-    ``drop_degenerate_faces``' business.
-
-    Examples
-    --------
-    >>> from geoml_math.geometry import fan_triangulation
-    >>> fan_triangulation([[0, 1, 2, 3], [4, 5, 6]]).tolist()
-    [[0, 1, 2], [0, 2, 3], [4, 5, 6]]
-    """
-    if isinstance(faces, (str, bytes)) or faces is None:
-        raise TypeError(
-            f"faces must be a sequence of faces, got {type(faces).__name__}"
-        )
-    if (
-        not isinstance(faces, np.ndarray)
-        and not hasattr(faces, "__array__")
-        and not hasattr(faces, "__len__")
-        and hasattr(faces, "__iter__")
-    ):
-        faces = list(faces)  # a generator or iterator: read it once
-    arr = None
-    if isinstance(faces, np.ndarray) and faces.dtype != object:
-        arr = faces
-    else:
-        try:
-            arr = np.asarray(faces)
-        except ValueError:  # ragged: NumPy refuses to build the array
-            arr = None
-        if arr is not None and (
-            arr.dtype == object
-            # Lists of non-integers, or of integers beyond int64 (which NumPy
-            # reads as float64): the face-by-face reading says which.
-            or (arr.ndim == 2 and arr.size and arr.dtype.kind not in "iu")
-        ):
-            arr = None
-    if arr is not None and arr.ndim >= 1 and arr.shape[0] == 0:
-        return np.zeros((0, 3), dtype=INDEX)
-    if arr is not None:
-        if arr.ndim != 2:
-            raise ValueError(
-                "faces must be an (f, k) array or a list of faces, "
-                f"got shape {arr.shape}"
-            )
-        if arr.size:  # with no indices at all the dtype says nothing
-            _check_index_dtype(arr, "faces")
-        if arr.shape[1] < 3:
-            raise ValueError(
-                f"faces must have at least 3 indices each, but faces[0] has "
-                f"{arr.shape[1]} (faces has shape {arr.shape})"
-            )
-        if arr.dtype.kind == "u" and arr.max() > _INDEX_MAX:
-            row = int(np.flatnonzero((arr > _INDEX_MAX).any(axis=1))[0])
-            raise _too_large(row, arr[row].max())
-        arr = arr.astype(INDEX, copy=False)
-        if arr.size and arr.min() < 0:
-            row = int(np.flatnonzero((arr < 0).any(axis=1))[0])
-            raise ValueError(f"faces hold a negative index (first at face {row})")
-        f, k = arr.shape
-        if k == 3:
-            return np.array(arr, dtype=INDEX)
-        return arr.reshape(-1)[fan_rows(np.full(f, k, dtype=INDEX))]
-
-    flat, lengths = _flatten_faces(faces)
-    if lengths.size == 0:
-        return np.zeros((0, 3), dtype=INDEX)
-    short = np.flatnonzero(lengths < 3)
-    if short.size:
-        i = int(short[0])
-        raise ValueError(
-            f"faces must have at least 3 indices each, but faces[{i}] has "
-            f"{int(lengths[i])}"
-        )
-    if flat.size and flat.min() < 0:
-        face = int(
-            np.searchsorted(np.cumsum(lengths), np.argmax(flat < 0), side="right")
-        )
-        raise ValueError(f"faces hold a negative index (first at face {face})")
-    return flat[fan_rows(lengths)]
-
-
-def _in_frame(points: np.ndarray, triangles: np.ndarray):
+def _in_frame(
+    points: np.ndarray, triangles: np.ndarray
+) -> tuple[np.ndarray, float, np.ndarray]:
     """``(frame, scale, corners)``: the points in ``unit_frame``'s units (the
     points themselves when ordinary) and those to check the spread on.  Only
     the vertices used set a frame (and are checked): one no triangle uses,
@@ -251,14 +56,22 @@ def _in_frame(points: np.ndarray, triangles: np.ndarray):
     return frame, scale, corners
 
 
-def _corners(points: np.ndarray, triangles: np.ndarray):
-    return tuple(np.take(points, triangles[:, k], axis=0) for k in range(3))
+def _corners(
+    points: np.ndarray, triangles: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return (
+        np.take(points, triangles[:, 0], axis=0),
+        np.take(points, triangles[:, 1], axis=0),
+        np.take(points, triangles[:, 2], axis=0),
+    )
 
 
 _CHUNK = 1 << 14  # vertices per block of vertex_normals' normalization
 
 
-def vertex_normals(points, triangles):
+def vertex_normals(
+    points: ArrayLike | MeshLike, triangles: ArrayLike | None = None
+) -> FloatArray:
     """The unit normal at each vertex, from the triangles meeting there.
 
     A DXF file carries no normals and a surface keeps one per vertex, as
@@ -269,10 +82,11 @@ def vertex_normals(points, triangles):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
 
     Returns
     -------
@@ -315,7 +129,7 @@ def vertex_normals(points, triangles):
     """
     from scipy.sparse import csc_matrix
 
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     n, m = pts.shape[0], tri.shape[0]
     cross = triangle_cross(_in_frame(pts, tri)[0], tri)
     # Vertex-by-triangle incidence (column t holds t's three corners) times
@@ -406,7 +220,11 @@ def area(points: ArrayLike | MeshLike, triangles: ArrayLike | None = None) -> fl
     )
 
 
-def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
+def single_valued(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    tolerance: float = SINGLE_VALUED_TOLERANCE,
+) -> bool:
     """Whether a surface stands at one height over each (x, y).
 
     True where every triangle projects onto the ground the same way round.
@@ -417,10 +235,11 @@ def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     tolerance : float, default 1e-9
         Projected areas this much smaller than the largest count as nothing.
 
@@ -469,7 +288,7 @@ def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
     False
     """
     tolerance = as_float(tolerance, "tolerance", nonnegative=True)
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     if tri.shape[0] == 0:
         return True
     p0, p1, p2 = _corners(_in_frame(pts[:, :2], tri)[0], tri)
@@ -480,7 +299,9 @@ def single_valued(points, triangles, tolerance=SINGLE_VALUED_TOLERANCE):
     return not (bool((signed > limit).any()) and bool((signed < -limit).any()))
 
 
-def signed_volume(points, triangles):
+def signed_volume(
+    points: ArrayLike | MeshLike, triangles: ArrayLike | None = None
+) -> float:
     """The volume a closed surface encloses, negative if it is wound inwards.
 
     Each triangle forms a tetrahedron with a fixed point, whose signed
@@ -493,10 +314,12 @@ def signed_volume(points, triangles):
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices, of a closed surface.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices, of a closed surface; left out when ``points`` is a
+        whole mesh.
 
     Returns
     -------
@@ -548,7 +371,13 @@ def _volume(points: np.ndarray, triangles: np.ndarray) -> float:
     return float(det.sum() / 6.0)
 
 
-def _measure(points, triangles, power: int, what: str, kernel) -> float:
+def _measure(
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None,
+    power: int,
+    what: str,
+    kernel: Callable[[np.ndarray, np.ndarray], float],
+) -> float:
     """``kernel(points, triangles)``, a sum over the triangles growing with
     the points' spread to ``power``, in ``_in_frame``'s units and checked:
     0.0 with no triangles."""
@@ -563,7 +392,7 @@ def _measure(points, triangles, power: int, what: str, kernel) -> float:
     return check_representable(value, corners, "points", what=what)
 
 
-def bounding_box(points):
+def bounding_box(points: ArrayLike) -> tuple[FloatArray, float]:
     """Computes a point set's bounding box and its diagonal.
 
     Parameters

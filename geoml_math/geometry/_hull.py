@@ -23,6 +23,7 @@ import numbers
 import numpy as np
 
 from geoml_math._numeric import FLOAT, INDEX, rounding_singular_values, unit_frame
+from geoml_math._typing import ArrayLike, BoolArray
 from geoml_math._validation import as_float, as_points
 
 __all__ = ["ConcaveHull", "concave_hull"]
@@ -51,7 +52,7 @@ _FLAT_ULPS = 16.0
 _SAFE_EXPONENT = 50
 
 
-def _check_length(length) -> float:
+def _check_length(length: object) -> float:
     """``length`` as a float: positive, or +inf for the convex hull."""
     if isinstance(length, numbers.Real) and not isinstance(length, bool):
         x = float(length)
@@ -403,7 +404,7 @@ class ConcaveHull:
     (False, 48)
     """
 
-    def __init__(self, points, length):
+    def __init__(self, points: ArrayLike, length: float) -> None:
         from scipy.spatial import Delaunay, QhullError
 
         pts = as_points(points, "points", dims=(2, 3))
@@ -453,7 +454,7 @@ class ConcaveHull:
         )
         self.boundary = _boundary(centred, oriented, neighbours, self.kept, flat)
 
-    def contains(self, coordinates):
+    def contains(self, coordinates: ArrayLike) -> BoolArray:
         """Whether each location lies inside a kept simplex.
 
         Parameters
@@ -502,7 +503,7 @@ class ConcaveHull:
         )
 
 
-def concave_hull(points, length):
+def concave_hull(points: ArrayLike, length: float) -> ConcaveHull:
     """The concave hull of a point set at a length scale: an alpha shape.
 
     Parameters

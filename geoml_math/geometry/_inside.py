@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
+from typing import Literal, TypeAlias
 
 import numpy as np
 
@@ -15,9 +16,15 @@ from geoml_math._blockwise import (
 from geoml_math._cores import usable_cores
 from geoml_math._numeric import DEFAULT_PRECISION, box_spread, frame_scale
 from geoml_math._parity import exact_parity
+from geoml_math._typing import ArrayLike, BoolArray, MeshLike
 from geoml_math._validation import as_int, as_points, check_choice
 
 __all__ = ["inside_solid"]
+
+#: The engine names, for the signature (``METHODS`` is what is checked).
+Method: TypeAlias = Literal[
+    "auto", "embree", "fast_winding_number", "winding_number", "vtk", "exact_ray"
+]
 
 #: Engines ``inside_solid(method=...)`` accepts.
 METHODS = (
@@ -113,7 +120,7 @@ def _inside_by_exact_ray(points, triangles, queries):
     return odd
 
 
-def default_method():
+def default_method() -> str:
     """The engine ``method="auto"`` means here: embree if embreex imports."""
     from geoml_math.adapters._embree import available
 
@@ -121,19 +128,19 @@ def default_method():
 
 
 def inside_solid(
-    mesh,
-    coordinates,
+    mesh: MeshLike,
+    coordinates: ArrayLike,
     *,
-    method="auto",
-    check=False,
-    chunk_size=DEFAULT_CHUNK,
-    cross_check=False,
-):
+    method: Method = "auto",
+    check: bool = False,
+    chunk_size: int = DEFAULT_CHUNK,
+    cross_check: bool = False,
+) -> BoolArray:
     """Whether each location falls within a closed body.
 
     Parameters
     ----------
-    mesh : pyvista.PolyData or trimesh.Trimesh or (points, triangles) pair
+    mesh : pyvista.PolyData, trimesh.Trimesh, a read_dxf result or a pair
         The body; a pair is ``(points, triangles)``, ``(v, 3)`` coordinates
         and ``(m, 3)`` vertex indices.  It must be watertight: checking that
         is the caller's business (``open_edges`` tells, or pass
@@ -288,27 +295,28 @@ def inside_solid(
             chunk_size = DEFAULT_CHUNK
     else:
         query = as_points(coordinates, "coordinates")
-    method = check_choice(method, "method", METHODS)
+    engine = check_choice(method, "method", METHODS)
     for name, flag in (("check", check), ("cross_check", cross_check)):
         if not isinstance(flag, (bool, np.bool_)):
             raise TypeError(f"{name} must be True or False, got {flag!r}")
-    if cross_check and method != "auto":
+    if cross_check and engine != "auto":
         raise ValueError(
             "cross_check=True runs embree and libigl's winding number itself; "
-            f"leave method at 'auto' (got {method!r})"
+            f"leave method at 'auto' (got {engine!r})"
         )
     chunk_size = as_int(chunk_size, "chunk_size", minimum=1)
-    if method == "embree" or cross_check:  # before any early answer
+    if engine == "embree" or cross_check:  # before any early answer
         from geoml_math.adapters._embree import require_embree
 
         feature = "inside_solid(cross_check=True)" if cross_check else None
         require_embree(feature or "inside_solid(method='embree')")
     if check:
         _check_closed(points, triangles)
+    body: _Body | _CrossCheckedBody
     if cross_check:
         body = _CrossCheckedBody(points, triangles, chunk_size)
     else:
-        body = _Body(points, triangles, method, chunk_size)
+        body = _Body(points, triangles, engine, chunk_size)
     if lazy:
         feature = "inside_solid on a dask array"
         return map_points(_inside_block, query, body, dtype=bool, feature=feature)
