@@ -50,6 +50,8 @@ SLOW_MODULES = {
 }
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_a_tutorial_file_is_written_shown_and_run_by_a_tutorial_shell",
+    "test_a_tutorial_shell_exiting_otherwise_fails_the_build",
     "test_generated_layers_are_each_their_own_report",
     "test_many_one_face_layers",
     "test_the_block_weld_is_each_blocks_weld",
