@@ -260,23 +260,30 @@ def _add_common(p) -> None:
     )
 
 
+def _add_count(p, flag: str, default: int, top: int, help: str) -> None:
+    """A whole-number option ``N`` from 0 to ``top`` (else a usage error)."""
+    p.add_argument(
+        flag, type=_whole(flag, 0, top), default=default, metavar="N", help=help
+    )
+
+
 def _add_reading(p) -> None:
     """The limits on what a DXF's INSERTs may expand to (read_dxf's)."""
-    p.add_argument(
+    _add_count(
+        p,
         "--max-insert-depth",
-        type=_whole("--max-insert-depth", 0, MAX_INSERT_DEPTH_LIMIT),
-        default=MAX_INSERT_DEPTH,
-        metavar="N",
-        help=f"follow DXF INSERTs nested at most N deep (default "
+        MAX_INSERT_DEPTH,
+        MAX_INSERT_DEPTH_LIMIT,
+        f"follow DXF INSERTs nested at most N deep (default "
         f"{MAX_INSERT_DEPTH}; a deeper chain is an error; at most "
         f"{MAX_INSERT_DEPTH_LIMIT})",
     )
-    p.add_argument(
+    _add_count(
+        p,
         "--max-inserted",
-        type=_whole("--max-inserted", 0, MAX_INSERTED_LIMIT),
-        default=MAX_INSERTED,
-        metavar="N",
-        help=f"let DXF INSERTs bring in at most N mesh entities (default "
+        MAX_INSERTED,
+        MAX_INSERTED_LIMIT,
+        f"let DXF INSERTs bring in at most N mesh entities (default "
         f"{MAX_INSERTED}; more is an error, so that a small file cannot "
         f"expand without bound; at most {MAX_INSERTED_LIMIT})",
     )
@@ -287,21 +294,21 @@ def _add_crossing_budget(p) -> None:
     from geoml_math.validate import LISTED_CROSSING_PAIRS, MAX_CROSSING_PAIRS
 
     top = MAX_CROSSING_PAIRS_LIMIT
-    p.add_argument(
+    _add_count(
+        p,
         "--max-crossing-pairs",
-        type=_whole("--max-crossing-pairs", 0, top),
-        default=MAX_CROSSING_PAIRS,
-        metavar="N",
-        help=f"stop looking for crossing triangles once more than N pairs are "
+        MAX_CROSSING_PAIRS,
+        top,
+        f"stop looking for crossing triangles once more than N pairs are "
         f"found (default {MAX_CROSSING_PAIRS:,}; the count is then 'at least', "
         f"and no piece gets a volume unchecked; at most {top:,})",
     )
-    p.add_argument(
+    _add_count(
+        p,
         "--list-crossing-pairs",
-        type=_whole("--list-crossing-pairs", 0, top),
-        default=LISTED_CROSSING_PAIRS,
-        metavar="N",
-        help=f"--json lists the first N crossing pairs (default "
+        LISTED_CROSSING_PAIRS,
+        top,
+        f"--json lists the first N crossing pairs (default "
         f"{LISTED_CROSSING_PAIRS:,}; self_intersections counts them all)",
     )
 
@@ -333,7 +340,7 @@ def _add_slivers(p) -> None:
     )
 
 
-def insert_limits(args) -> dict:
+def insert_limits(args: argparse.Namespace) -> dict:
     """The keyword arguments of read_dxf's INSERT limits from ``args``."""
     return {
         "max_insert_depth": args.max_insert_depth,
@@ -341,7 +348,7 @@ def insert_limits(args) -> dict:
     }
 
 
-def crossing_budget(args) -> dict:
+def crossing_budget(args: argparse.Namespace) -> dict:
     """The keyword arguments of validate's crossing budgets from ``args``."""
     return {
         "max_crossing_pairs": args.max_crossing_pairs,
@@ -349,7 +356,7 @@ def crossing_budget(args) -> dict:
     }
 
 
-def sliver_thresholds(args) -> dict:
+def sliver_thresholds(args: argparse.Namespace) -> dict:
     """The keyword arguments of sliver_faces / drop_slivers from ``args``."""
     return {
         "area_ratio": args.sliver_area_ratio,

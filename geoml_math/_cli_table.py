@@ -9,6 +9,7 @@ holds (a value never runs into its note, a count into the next column).
 
 from __future__ import annotations
 
+import argparse
 from collections.abc import Sequence
 
 __all__ = [
@@ -327,7 +328,14 @@ def _box_rows(box: dict) -> list[tuple[str, ...]]:
     ]
 
 
-def print_clean(src, out, before, after, steps, remaining) -> None:
+def print_clean(
+    src: object,
+    out: object,
+    before: dict,
+    after: dict,
+    steps: dict[str, int],
+    remaining: list[dict],
+) -> None:
     """What ``clean`` did: the counts before and after, the steps' tallies,
     and each defect left with why (``remaining``, dicts with ``message``
     and ``why``)."""
@@ -380,7 +388,7 @@ def print_clean(src, out, before, after, steps, remaining) -> None:
         print("  no defects left")
 
 
-def print_compare(args, result) -> None:
+def print_compare(args: argparse.Namespace, result: dict) -> None:
     """What ``compare`` found: both surfaces' counts and the distances."""
     a, b = result["new"], result["reference"]
     print(f"new        {args.new}")

@@ -84,7 +84,10 @@ def _sliver_options(thresholds: dict, precision: int) -> tuple:
     if unknown:
         raise TypeError(f"unexpected keyword argument {sorted(unknown)[0]!r}")
     given.update(thresholds)
-    return check_sliver_thresholds(*given.values(), precision)[:3]
+    checked = check_sliver_thresholds(
+        given["area_ratio"], given["min_angle"], given["min_edge"], precision
+    )
+    return checked[:3]
 
 
 #: What clean_surface counts, in the order its summary gives them.

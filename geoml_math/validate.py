@@ -168,7 +168,8 @@ class Defect(NamedTuple):
     """One kind of defect found: its stable ``code``, ``count`` and message."""
 
     code: str
-    count: int
+    # A field named as tuple's method (the JSON's "count"): mypy objects.
+    count: int  # type: ignore[assignment]
     message: str
 
 
@@ -202,7 +203,9 @@ class ComponentReport:
     @property
     def outward(self) -> bool | None:
         """True when it has a volume and faces outward, None without one."""
-        return None if self.volume is None else self.signed_volume > 0
+        if self.volume is None or self.signed_volume is None:
+            return None
+        return self.signed_volume > 0
 
     def to_json(self) -> dict[str, Any]:
         """The component as JSON-ready plain values."""
@@ -282,14 +285,17 @@ class SurfaceReport:
     def volume(self) -> float | None:
         """The components' volumes added, None unless every one has one."""
         vols = [c.volume for c in self.components]
-        return None if not vols or None in vols else float(sum(vols))
+        known = [v for v in vols if v is not None]
+        return float(sum(known)) if vols and len(known) == len(vols) else None
 
     @property
     def signed_volume(self) -> float | None:
         """The components' signed volumes added, None as :attr:`volume`."""
         if self.volume is None:
             return None
-        return float(sum(c.signed_volume for c in self.components))
+        return float(
+            sum(c.signed_volume for c in self.components if c.signed_volume is not None)
+        )
 
     @property
     def no_volume(self) -> tuple[str, ...]:
@@ -470,12 +476,13 @@ def check_crossing_budget(
 ) -> tuple[int | None, int | None]:
     """The two budgets of the crossing search, checked: whole numbers >= 0,
     or None (no bound)."""
-    return tuple(
-        None if value is None else as_int(value, name, minimum=0)
-        for value, name in (
-            (max_crossing_pairs, "max_crossing_pairs"),
-            (listed_crossing_pairs, "listed_crossing_pairs"),
-        )
+
+    def count(value: int | None, name: str) -> int | None:
+        return None if value is None else as_int(value, name, minimum=0)
+
+    return (
+        count(max_crossing_pairs, "max_crossing_pairs"),
+        count(listed_crossing_pairs, "listed_crossing_pairs"),
     )
 
 
@@ -598,7 +605,8 @@ def validate(
     step = _phases(progress)
     found = defect_locations(pts, tri, precision, progress=step)
     m = tri.shape[0]
-    box, diagonal, used = None, 0.0, ()
+    box: NDArray[np.float64] | None = None
+    diagonal, used = 0.0, np.zeros(0, dtype=INDEX)
     if m:
         used = used_vertices(found.welded, found.vertices.shape[0])
         box, diagonal = bounding_box(found.vertices[used])
@@ -608,7 +616,7 @@ def validate(
     step("intersections")
     cross = _crossings(pts, tri, precision, *budget) if intersections else None
     step("components")
-    comps = ()
+    comps: tuple[ComponentReport, ...] = ()
     if m:
         comps = component_reports(
             piece_measures(
@@ -740,11 +748,12 @@ def validate_file(
     ['0']
     """
     # The options checked before a large file is read, not after.
-    area_ratio, min_angle, min_edge, precision = check_sliver_thresholds(
-        area_ratio, min_angle, min_edge, check_precision(precision)
+    precision = check_precision(precision)
+    area_ratio, min_angle, min_edge, _ = check_sliver_thresholds(
+        area_ratio, min_angle, min_edge, precision
     )
     max_pairs, listed = check_crossing_budget(max_crossing_pairs, listed_crossing_pairs)
-    options = {
+    options: dict[str, Any] = {
         "precision": precision,
         "intersections": bool(intersections),
         "area_ratio": area_ratio,
@@ -791,9 +800,9 @@ def _one_layer_on_every_point(loaded) -> bool:
 
 
 def layer_reports(
-    points: ArrayLike,
-    triangles: ArrayLike,
-    layers: ArrayLike,
+    points: NDArray[np.float64],
+    triangles: NDArray[np.int64],
+    layers: NDArray[Any],
     *,
     progress: Progress | None = None,
     max_crossing_pairs: int | None = MAX_CROSSING_PAIRS,
@@ -814,12 +823,12 @@ def layer_reports(
     if progress is not None:
         progress("layers", 0, names.size)
     fit = layers_fit_blocks(pts, ps, options["precision"])
-    reports = [None] * names.size
-    budget = {
+    reports: list[SurfaceReport | None] = [None] * names.size
+    budget: dict[str, Any] = {
         "max_crossing_pairs": max_crossing_pairs,
         "listed_crossing_pairs": listed_crossing_pairs,
     }
-    for k in np.flatnonzero(~fit):  # beyond the batch's lattice: alone
+    for k in np.flatnonzero(~fit).tolist():  # beyond the batch's lattice: alone
         reports[k] = validate(pts[ps[k] : ps[k + 1]], tri[ts[k] : ts[k + 1]] - ps[k],
                               **options, **budget)  # fmt: skip
     if fit.any():
@@ -830,7 +839,7 @@ def layer_reports(
             )
     if progress is not None:
         progress("layers", names.size, names.size)
-    return dict(zip(map(str, names.tolist()), reports))
+    return {str(n): r for n, r in zip(names.tolist(), reports) if r is not None}
 
 
 def _layer_report(
@@ -854,7 +863,9 @@ def _layer_report(
         twinned_faces=c[7],
         sliver_faces=found.slivers[lo:hi] - found.tri_starts[j],
         **_crossing_fields(
-            crossings_of(found.crossing[j], True, listed) if looked else None
+            None
+            if not looked or found.crossing is None
+            else crossings_of(found.crossing[j], True, listed)
         ),
         edge_valence={"3": c[8], "4": c[9], "5+": c[10]},
         components=comps,
