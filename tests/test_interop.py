@@ -61,18 +61,7 @@ PICTURES = {"plot_defects"}
 #: Functions another helper converts in this round; strict, so each leaves
 #: this list once it takes a mesh.
 NOT_YET: dict[str, str] = dict.fromkeys(
-    [
-        "components",
-        "edge_defects",
-        "layer_reports",
-        "open_edges",
-        "reversed_edges",
-        "signed_volume",
-        "single_valued",
-        "validate",
-        "vertex_normals",
-        "weld",
-    ],
+    ["layer_reports", "validate"],
     "converted by another helper",
 )
 
@@ -169,13 +158,13 @@ def _forms(mesh) -> dict:
     return forms
 
 
-def _params(names, passing=()):
-    """One parameter per name; strict xfails for NOT_YET but ``passing``."""
+def _params(names):
+    """One parameter per name; strict xfails for NOT_YET."""
     return [
         pytest.param(
             n,
             marks=pytest.mark.xfail(strict=True, reason=NOT_YET[n])
-            if n in NOT_YET and n not in passing
+            if n in NOT_YET
             else (),
         )
         for n in sorted(names)
@@ -231,11 +220,7 @@ def test_a_picture_of_a_mesh_is_the_picture_of_its_arrays(name):
     _same_from_every_form(name, kinds=("DxfMesh", "PolyData"))
 
 
-# signed_volume shares area's door already, though its signature does not yet
-# leave triangles out.
-@pytest.mark.parametrize(
-    "name", _params(set(FUNCTIONS) - PICTURES, passing={"signed_volume"})
-)
+@pytest.mark.parametrize("name", FAST)
 def test_a_mesh_with_triangles_too_is_a_type_error(name):
     fn = FUNCTIONS[name]
     mesh = read_dxf(_fixture_of(name))

@@ -45,10 +45,8 @@ OTHERS = dict.fromkeys(
         "adapters/_dxf_raw.py",
         "adapters/_dxf_tags.py",
         "geoml_math/_cli_progress.py",
-        "geoml_math/_report.py",
         "geoml_math/geometry/_edges.py",
         "geoml_math/rbf/_tf_system.py",
-        "geoml_math/validate.py",
     ],
     _FIXING,
 )
@@ -181,7 +179,6 @@ PUBLIC_MODULES = [
 #: Public names still unannotated, each annotated by another helper in this
 #: round (issue 19); the test fails until an entry that is done leaves here.
 UNANNOTATED = {
-    "geoml_math.geometry": {"inside_solid", "ConcaveHull", "concave_hull"},
     "geoml_math.interpolate": {"CubicSpline", "MonotonicCubicSpline"},
     "geoml_math.rbf": {"HermiteRBF", "solve_hermite", "field"},
 }
