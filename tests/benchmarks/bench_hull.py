@@ -18,7 +18,15 @@ length is 4x the mean spacing, so the notch of the C stays open.
    too, so no hull built on SciPy's Delaunay (the triangulation
    CONVENTIONS.md pins) can beat alphashape by more than
    alphashape / Delaunay alone; that ratio is printed on the same subset.
-4. For scale only, when importable (neither is a dependency, and neither
+4. 3-D only, when pyvista imports: VTK's ``vtkDelaunay3D`` with the same
+   alpha (``pyvista.PolyData.delaunay_3d(alpha=length)``), as issue 18 timed
+   it, and with its point-merging tolerance at 1e-9 instead of 1e-3 of the
+   diagonal.  The note says whether its tetrahedra are the kept simplices
+   (as vertex sets): at the default tolerance they are not (VTK's
+   triangulation is not Qhull's Delaunay there), at 1e-9 they are.  Only
+   the tetrahedra: VTK gives no boundary, no flat regions, no ``contains``,
+   and adds the triangles, edges and vertices its alpha test keeps.
+5. For scale only, when importable (neither is a dependency, and neither
    licence suits this library: Triangle forbids commercial use without the
    author's permission, CGAL's triangulations are GPL): Shewchuk's Triangle
    (``triangle`` package, 2-D) and CGAL's ``Delaunay_triangulation_3``
@@ -83,6 +91,30 @@ def cgal_run(points):
     return tri.number_of_finite_cells()
 
 
+def pyvista_run(points, length, tol=None):
+    import pyvista as pv
+
+    cloud = pv.PolyData(points)
+    if tol is None:
+        return cloud.delaunay_3d(alpha=length)
+    return cloud.delaunay_3d(alpha=length, tol=tol)
+
+
+def same_tetrahedra(hull, grid):
+    """How VTK's tetrahedra compare with the kept simplices, as vertex sets."""
+    import pyvista as pv
+
+    ours = {tuple(s) for s in np.sort(hull.simplices, axis=1).tolist()}
+    tets = grid.cells_dict.get(pv.CellType.TETRA, np.zeros((0, 4), int))
+    theirs = {tuple(s) for s in np.sort(tets, axis=1).tolist()}
+    if ours == theirs:
+        return f"the same {len(ours)} tetrahedra"
+    return (
+        f"not the same: {len(theirs - ours)} tetrahedra not kept by the "
+        f"contract, {len(ours - theirs)} kept ones missing"
+    )
+
+
 def other_triangulator(d):
     """(name, callable) of a non-SciPy triangulator if one is importable."""
     try:
@@ -124,6 +156,30 @@ def main(argv=None):
                      f"{hull.kept.sum()} kept"))  # fmt: skip
         rows.append((f"{d}-D scipy Delaunay alone, n={n}", wall[1], cpu[1],
                      wall[1] / wall[0], cpu[1] / cpu[0], ""))  # fmt: skip
+        if d == 3:
+            try:
+                import pyvista  # noqa: F401
+            except ImportError:
+                print("pyvista not importable: its rows skipped")
+            else:
+                wall, cpu, (hull, _, grid, grid9) = interleaved(
+                    [
+                        functools.partial(concave_hull, points, length),
+                        functools.partial(Delaunay, points),
+                        functools.partial(pyvista_run, points, length),
+                        functools.partial(pyvista_run, points, length, 1e-9),
+                    ],
+                    args.repeat,
+                )
+                for name, j, grid_j in (
+                    ("concave_hull (with pyvista)", 0, None),
+                    ("scipy Delaunay alone (with pyvista)", 1, None),
+                    ("pyvista delaunay_3d(alpha)", 2, grid),
+                    ("pyvista delaunay_3d(alpha, tol=1e-9)", 3, grid9),
+                ):
+                    note = "" if grid_j is None else same_tetrahedra(hull, grid_j)
+                    rows.append((f"3-D {name}, n={n}", wall[j], cpu[j],
+                                 wall[j] / wall[0], cpu[j] / cpu[0], note))  # fmt: skip
         other = other_triangulator(d)
         if other is not None:
             name, fn = other
@@ -156,9 +212,9 @@ def main(argv=None):
                      wall[1] / wall[0], cpu[1] / cpu[0], ""))  # fmt: skip
         ceilings.append((d, n_alpha, wall[2] / wall[1], cpu[2] / cpu[1]))
 
-    print(f"{'case':<38} {'wall s':>8} {'cpu s':>8} {'wall x':>7} {'cpu x':>7}  note")
+    print(f"{'case':<52} {'wall s':>8} {'cpu s':>8} {'wall x':>7} {'cpu x':>7}  note")
     for name, w, c, rw, rc, note in rows:
-        print(f"{name:<38} {w:>8.4f} {c:>8.4f} {rw:>7.2f} {rc:>7.2f}  {note}")
+        print(f"{name:<52} {w:>8.4f} {c:>8.4f} {rw:>7.2f} {rc:>7.2f}  {note}")
     for d, n, rw, rc in ceilings:
         print(
             f"{d}-D ceiling on the alphashape ratio of a hull built on SciPy's "

@@ -9,8 +9,16 @@ the grid so coordinates are irregular), ``m`` triangles, given two ways:
 * ``indexed``: shared vertices, as a welded mesh or an OBJ file has them;
 * ``soup``: every corner its own vertex, as an STL file or pyvista.Cylinder.
 
-Every timing is the median of ``--repeats`` runs in this one process, peers
-on the same arrays, each paying its own conversions (building a Trimesh or a
+``components`` welds first, so its libigl peer is ``remove_duplicate_vertices``
+(at 1e-6, the same rounding) then ``vertex_components``; ``vertex_components``
+alone answers ``components(precision=None)``, the indices as given (row
+``components_as_indexed``: the same answer on the indexed mesh, not on the
+soup, where every triangle is its own piece for both).
+
+Every timing is the median of ``--repeats`` runs in this one process, ours
+and the peers taking turns (round robin), wall-clock and CPU
+(``process_time``) seconds, peers on the same arrays, each paying its own
+conversions (building a Trimesh or a
 PolyData, merging its vertices) inside its timer. Ratios are ours / peer:
 below 1 is faster. The plain NumPy baselines are what a user would write
 without the library: the edge keys of the same, already welded triangles,
@@ -25,12 +33,11 @@ process's peak RSS growth.
 from __future__ import annotations
 
 import argparse
-import statistics
 import subprocess
 import sys
-import time
 
 import numpy as np
+from _timing import interleaved
 
 from geoml_math.geometry import components, edge_defects, vertex_normals, weld
 
@@ -59,15 +66,6 @@ def soup(points, triangles):
     ).reshape(-1, 3)
 
 
-def median_time(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
-
-
 def plain_edge_keys(tri, n):
     e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
     e.sort(axis=1)
@@ -82,7 +80,13 @@ def numpy_sort_and_count(tri, n):
 
 def peers(points, tri, welded_tri, n_welded):
     """{operation: {peer: callable}} for what the installed peers answer."""
-    out = {"weld": {}, "edge_defects": {}, "components": {}, "vertex_normals": {}}
+    out = {
+        "weld": {},
+        "edge_defects": {},
+        "components": {},
+        "components_as_indexed": {},
+        "vertex_normals": {},
+    }
     keys = plain_edge_keys(welded_tri, n_welded)
     out["edge_defects"]["numpy sort-and-count"] = lambda: numpy_sort_and_count(
         welded_tri, n_welded
@@ -140,6 +144,10 @@ def peers(points, tri, welded_tri, n_welded):
             return igl.facet_components(f)
 
         out["components"]["libigl facet_components"] = igl_facets
+        # The same question without welding: components(precision=None).
+        out["components_as_indexed"]["libigl vertex_components"] = lambda: (
+            igl.vertex_components(tri)[tri[:, 0]]
+        )
         out["vertex_normals"]["libigl per_vertex_normals"] = lambda: (
             igl.per_vertex_normals(
                 points, tri, igl.PER_VERTEX_NORMALS_WEIGHTING_TYPE_AREA
@@ -175,8 +183,11 @@ def peers(points, tri, welded_tri, n_welded):
     return out
 
 
-def run(sizes, repeats):
-    print(f"{'mesh':>8} {'m':>8} {'operation':>15} {'ours s':>9}  peer: s (ours/peer)")
+def run(sizes, repeats, only=()):
+    print(
+        f"{'mesh':>8} {'m':>8} {'operation':>15} {'ours s':>9}  "
+        "peer: s (ours/peer wall, cpu)"
+    )
     for m in sizes:
         base_points, base_tri = terrain(m)
         for kind in ("indexed", "soup"):
@@ -189,23 +200,35 @@ def run(sizes, repeats):
                 "weld": lambda p=points, t=tri: weld(p, t),
                 "edge_defects": lambda p=points, t=tri: edge_defects(p, t),
                 "components": lambda p=points, t=tri: components(p, t),
+                "components_as_indexed": lambda p=points, t=tri: components(
+                    p, t, precision=None
+                ),
                 "vertex_normals": lambda p=points, t=tri: vertex_normals(p, t),
             }
             table = peers(points, tri, wt, len(wp))
             for op, fn in ours.items():
-                fn()  # warm up
-                t_ours = median_time(fn, repeats)
+                if only and op not in only:
+                    continue
+                working = {}
                 cells = []
                 for name, peer in table[op].items():
                     try:
-                        peer()
-                        t_peer = median_time(peer, repeats)
+                        peer()  # warm up
                     except Exception as exc:  # report, do not hide
                         cells.append(f"{name}: failed ({type(exc).__name__})")
                         continue
-                    cells.append(f"{name}: {t_peer:.4f} ({t_ours / t_peer:.2f})")
+                    working[name] = peer
+                fn()  # warm up
+                # Ours and the peers round-robin, so the machine's load hits
+                # all alike; CPU seconds are the steadier figure.
+                wall, cpu, _ = interleaved([fn, *working.values()], repeats)
+                for j, name in enumerate(working, start=1):
+                    cells.append(
+                        f"{name}: {wall[j]:.4f} ({wall[0] / wall[j]:.2f}, "
+                        f"cpu {cpu[0] / cpu[j]:.2f})"
+                    )
                 print(
-                    f"{kind:>8} {len(tri):>8d} {op:>15} {t_ours:9.4f}  "
+                    f"{kind:>8} {len(tri):>8d} {op:>15} {wall[0]:9.4f}  "
                     + "; ".join(cells),
                     flush=True,
                 )
@@ -249,8 +272,11 @@ def main():
     parser.add_argument("--sizes", type=float, nargs="+", default=[1e4, 1e5, 1e6])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--memory", action="store_true")
+    parser.add_argument(
+        "--only", nargs="+", default=(), help="operations to run (all by default)"
+    )
     args = parser.parse_args()
-    run([int(s) for s in args.sizes], args.repeats)
+    run([int(s) for s in args.sizes], args.repeats, args.only)
     if args.memory:
         memory()
 
