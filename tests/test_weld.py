@@ -307,9 +307,12 @@ def test_few_cells_pair_up_as_the_offset_lookups_do(bins):
         looked_up = weld_bins._neighbour_pairs(cells)
     finally:
         weld_bins._FEW_CELLS = saved
-    pairs = {frozenset(p) for p in zip(*(a.tolist() for a in few))}
+    pairs = {frozenset(p) for p in zip(*(a.tolist() for a in few[:2]))}
     assert len(pairs) == few[0].size  # each pair once
-    assert pairs == {frozenset(p) for p in zip(*(a.tolist() for a in looked_up))}
+    assert pairs == {frozenset(p) for p in zip(*(a.tolist() for a in looked_up[:2]))}
+    # and the same count of axes along which each pair's bins differ
+    for i, j, axes in (few, looked_up):
+        np.testing.assert_array_equal(axes, (cells[i] != cells[j]).sum(axis=1))
 
 
 @given(

@@ -12,7 +12,7 @@ below the points' minimum corner.  Two points in one bin are within ``h`` in
 every coordinate, so they weld; two points within ``h`` of each other fall in
 the same or in neighbouring bins (26-neighbourhood).  Neighbouring bins are
 united only where some point of one is within ``h`` of some point of the
-other (``_weld_bins._within_reach``): points in neighbouring bins can be nearly ``2h``
+other (``_weld_bins._welded_cells``): points in neighbouring bins can be nearly ``2h``
 apart, and uniting every occupied neighbour would chain points 0.51 units
 apart into one vertex however far the chain runs.  So the welded vertices
 are exactly the connected components of "within ``h`` in every coordinate",

@@ -17,7 +17,7 @@ side ``h``, organised around packed-key sorts (``_sorting.py``):
    forward neighbours among themselves only: a neighbour of a candidate is a
    candidate, since a lone interior cell's neighbours all lie in its block.
    Neighbouring cells are linked only where a point of each is within ``h``
-   of the other (:func:`_within_reach`).
+   of the other (:func:`_welded_cells`).
 
 Numbering the groups (step 4) is ``_weld_order.py``'s business.
 """
@@ -171,7 +171,8 @@ _FEW_CELLS = 48
 
 
 def _neighbour_pairs(cand_bins: np.ndarray):
-    """Pairs (i, j) of candidate rows whose bins are neighbours, or None.
+    """Pairs (i, j) of candidate rows whose bins are neighbours, and along
+    how many axes their bins differ; or None.
 
     None if two candidates' 64-bit hashes collide (never seen; the caller
     then falls back to the reference).
@@ -180,7 +181,8 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     if k <= _FEW_CELLS:  # every pair compared: cheaper than 13 lookups
         gap = np.abs(cand_bins[:, None, :] - cand_bins[None, :, :]).max(axis=2)
         i, j = np.nonzero(np.triu(gap <= 1, 1))
-        return i.astype(INDEX, copy=False), j.astype(INDEX, copy=False)
+        axes = (cand_bins[i] != cand_bins[j]).sum(axis=1)
+        return i.astype(INDEX, copy=False), j.astype(INDEX, copy=False), axes
     h = _hash(np.ascontiguousarray(cand_bins))
     order = np.argsort(h)
     sh = h[order]
@@ -200,6 +202,7 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     np.cumsum(np.bincount(slots, minlength=start.size - 1), out=start[1:])
     rows: list[np.ndarray] = []
     cols: list[np.ndarray] = []
+    axes: list[np.ndarray] = []
     target = np.empty_like(sh)
     for off, step in zip(offsets, _hash(offsets)):
         np.add(sh, step, out=target)  # wraps like the hash
@@ -215,12 +218,13 @@ def _neighbour_pairs(cand_bins: np.ndarray):
                 ok = (cand_bins[b] == cand_bins[a] + off).all(axis=1)
                 rows.append(a[ok])
                 cols.append(b[ok])
+                axes.append(np.full(rows[-1].size, np.count_nonzero(off)))
             more = np.flatnonzero((left > 1) & ~hit)  # probe the next slot
             item, want = item[more], want[more]
             pos, left = pos[more] + 1, left[more] - 1
     if not rows:
-        return np.zeros(0, INDEX), np.zeros(0, INDEX)
-    return np.concatenate(rows), np.concatenate(cols)
+        return np.zeros(0, INDEX), np.zeros(0, INDEX), np.zeros(0, INDEX)
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(axes)
 
 
 _PAIR_BLOCK = 1 << 20  # point pairs compared at once
@@ -228,9 +232,11 @@ _PAIR_BLOCK = 1 << 20  # point pairs compared at once
 _TREE_WORK = 1 << 12  # above this many point pairs, a k-d tree per cell pair
 
 
-def _within_reach(points, by_cell, a, b, cell_bins, h):
-    """Which neighbouring cells ``a[i]``, ``b[i]`` hold a point each within
-    ``h`` of the other in every coordinate: the pairs that weld.
+def _welded_cells(points, by_cell, a, b, axes, h):
+    """The components of the neighbouring cells ``a[i]``, ``b[i]`` (bins
+    differing along ``axes[i]`` axes) that hold a point each within ``h`` of
+    the other in every coordinate: ``(cells, label)``, the cells concerned
+    (ascending) and a component number for each.
 
     Neighbouring bins alone do not decide it: their points can be up to
     ``2h`` apart, and uniting such bins would chain points that are never
@@ -239,18 +245,17 @@ def _within_reach(points, by_cell, a, b, cell_bins, h):
     bins differ along one axis only, or both cells hold one point, that test
     is exact (along an axis where the bins agree every pair is within ``h``).
     The rest (diagonal neighbours with several points in a cell) compare
-    their point pairs.
+    their point pairs, unless the sure links already join them.
     """
-    g = cell_bins.shape[0]
-    involved = np.zeros(g, dtype=bool)
+    order, cell_sorted = by_cell
+    involved = np.zeros(int(cell_sorted[-1]) + 1, dtype=bool)
     involved[a] = True
     involved[b] = True
-    order, cell_sorted = by_cell
     keep = involved[cell_sorted]
     rows, cells = order[keep], cell_sorted[keep]  # grouped by cell
     start = np.flatnonzero(run_starts(cells))
     count = np.diff(np.append(start, rows.size))
-    slot = np.empty(g, dtype=INDEX)
+    slot = np.empty(involved.size, dtype=INDEX)
     slot[cells[start]] = np.arange(start.size, dtype=INDEX)
     sa, sb = slot[a], slot[b]
     ok = np.ones(a.size, dtype=bool)
@@ -261,20 +266,22 @@ def _within_reach(points, by_cell, a, b, cell_bins, h):
         lo = np.minimum.reduceat(c, start)
         hi = np.maximum.reduceat(c, start)
         ok &= np.maximum(lo[sa] - hi[sb], lo[sb] - hi[sa]) <= h
-    axes = (cell_bins[a] != cell_bins[b]).sum(axis=1)
     unsure = np.flatnonzero(ok & (axes > 1) & ((count[sa] > 1) | (count[sb] > 1)))
+    sure = ok
     if unsure.size:
-        # Cells the sure links already join need no point pairs (in a dense
-        # cloud that is nearly all of them): leave those unsure links in.
         sure = ok.copy()
         sure[unsure] = False
-        k = start.size
-        _, comp = linked_components(sa[sure], sb[sure], k)
-        rest = unsure[comp[sa[unsure]] != comp[sb[unsure]]]
-        if rest.size:
-            pts = np.column_stack(columns)
-            ok[rest] = _any_pair_within(pts, start, count, sa[rest], sb[rest], h)
-    return ok
+    _, comp = linked_components(sa[sure], sb[sure], start.size)
+    # Unsure links between cells the sure links already join need no point
+    # pairs (in a dense cloud that is nearly all of them).
+    rest = unsure[comp[sa[unsure]] != comp[sb[unsure]]]
+    if rest.size:
+        pts = np.column_stack(columns)
+        rest = rest[_any_pair_within(pts, start, count, sa[rest], sb[rest], h)]
+    if rest.size:  # join the components these links bridge
+        _, join = linked_components(comp[sa[rest]], comp[sb[rest]], int(comp.max()) + 1)
+        comp = join[comp]
+    return cells[start], comp
 
 
 def _any_pair_within(pts, start, count, sa, sb, h):
@@ -466,17 +473,13 @@ def first_of_bins(sel, bins, rest, h) -> np.ndarray | None:
         pairs = _neighbour_pairs(cell_bins[cand])
         if pairs is None:  # pragma: no cover - a 64-bit hash collision
             return None
-        r, c = pairs
+        r, c, axes = pairs
         if r.size:
-            reach = _within_reach(sel, by_cell, cand[r], cand[c], cell_bins, h)
-            r, c = r[reach], c[reach]
-        if r.size:
-            k = cand.size
-            _, lab = linked_components(r, c, k)
-            # Each candidate joins its component's lowest-numbered cell.
+            cells, lab = _welded_cells(sel, by_cell, cand[r], cand[c], axes, h)
+            # Each cell joins its component's lowest-numbered cell.
             low = np.full(int(lab.max()) + 1, g, dtype=INDEX)
-            np.minimum.at(low, lab, cand)
-            comp[cand] = low[lab]
+            np.minimum.at(low, lab, cells)
+            comp[cells] = low[lab]
     grp = comp[cell]
     # Lowest input index per group: the last write of a reversed scatter wins.
     first = np.empty(g, dtype=INDEX)
