@@ -75,10 +75,12 @@ def _turned(xyz: np.ndarray) -> np.ndarray:
 #: triangles per layer of the surface above and below it.
 _TRIANGLES_PER_CELL = 2.0
 
-#: Most (triangle, cell) entries per location the binning may make before
-#: :func:`candidate_pairs` gives up (triangles far larger than the cells,
-#: e.g. a few huge faces among many small ones, over many locations).
-ENTRY_LIMIT = 64
+#: Most candidate pairs per location (beyond four per triangle) before
+#: :func:`candidate_pairs` gives up: triangles far larger than the cells (a
+#: few huge faces among many small ones) over many locations.  A closed body
+#: gives a few per layer of surface above and below a location; the limit
+#: bounds the pairs' memory (16 bytes each).
+ENTRY_LIMIT = 32
 
 
 def _cell_index(v: np.ndarray, origin: float, width: float, cells: int) -> np.ndarray:

@@ -279,9 +279,22 @@ def test_queries_on_the_lattice_of_an_axis_aligned_grid_body_are_exact():
 # --- the exact ray: exact, and chosen for a few locations --------------------
 
 
-def test_exact_rays_through_vertices_and_edges_give_exact_answers():
+@pytest.fixture(params=["tilted", "straight up"])
+def turn(request, monkeypatch):
+    """The exact ray's direction: its own, or +z, where rays through the
+    locations below a vertex or an edge meet it exactly (the ties the
+    symbolic perturbation decides)."""
+    if request.param == "straight up":
+        from geoml_math import _parity
+
+        monkeypatch.setattr(_parity, "_TURN", np.eye(3))
+    return request.param
+
+
+def test_exact_rays_through_vertices_and_edges_give_exact_answers(turn):
     """Below and above every corner, edge midpoint and face centre of two
-    cubes: each upward ray runs exactly through a vertex or along an edge."""
+    cubes: straight up, each ray runs exactly through a vertex or along an
+    edge (or a face's diagonal)."""
     up = np.array([0.0, 0.0, 1.0])
     q = np.concatenate(
         [grazing_targets() + d * up for d in (-2.5, -1.5, -0.7, -0.3, 0.3, 0.7)]
@@ -295,7 +308,7 @@ def test_exact_rays_through_vertices_and_edges_give_exact_answers():
 
 
 @pytest.mark.parametrize("shift", [np.zeros(3), MINE], ids=["origin", "mine-grid"])
-def test_exact_rays_under_every_vertex_and_edge_of_a_rotated_body(shift):
+def test_exact_rays_under_every_vertex_and_edge_of_a_rotated_body(shift, turn):
     """Locations sharing x and y with a vertex or an edge's midpoint, at
     heights away from the surface: the exact winding number's answer."""
     points, triangles = icosphere(2)
@@ -319,6 +332,19 @@ def test_exact_rays_on_an_unwelded_soup_give_the_welded_answer():
     q = q[surface_distance(points, triangles, q) > 1e-6]
     got = inside_solid(soup(points, triangles), q, method="exact_ray")
     np.testing.assert_array_equal(got, exact(points, triangles, q))
+
+
+def test_exact_rays_on_one_location_and_on_one_line_of_locations():
+    """The grid over the locations' box has no width, or none in one axis."""
+    points, triangles = icosphere(3)
+    line = np.zeros((41, 3))
+    line[:, 2] = np.linspace(-1.2, 1.2, 41) + 0.01
+    along = np.zeros((41, 3))
+    along[:, 0] = np.linspace(-1.2, 1.2, 41) + 0.01
+    for q in (line, along, line[20:21], np.array([[0.3, -0.2, 0.1]] * 3)):
+        q = q[surface_distance(points, triangles, q) > 1e-6]
+        got = inside_solid((points, triangles), q, method="exact_ray")
+        np.testing.assert_array_equal(got, exact(points, triangles, q))
 
 
 def test_exact_rays_decline_triangles_too_large_to_bin(monkeypatch):
