@@ -235,3 +235,51 @@ def test_the_package_says_it_is_typed():
     config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
     data = config["tool"]["setuptools"]["package-data"]["geoml_math"]
     assert "py.typed" in data
+
+
+USER_SCRIPT = """\
+from geoml_math.adapters import read_dxf
+from geoml_math.geometry import area, drop_degenerate_faces
+
+mesh = read_dxf("wireframe.dxf")
+reveal_type(mesh)
+reveal_type(area(mesh))
+points, triangles = drop_degenerate_faces(mesh.points, mesh.triangles)
+reveal_type(triangles)
+read_dxf("wireframe.dxf", layers=3)
+"""
+
+
+def test_a_users_script_is_checked_through_the_package(tmp_path):
+    """What an editor learns: read_dxf's DxfMesh, area's float, the arrays
+    back, and a wrong argument named, across geoml_math and its adapters."""
+    base = _installed_layout()
+    script = tmp_path / "script.py"
+    script.write_text(USER_SCRIPT, encoding="utf-8")
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mypy",
+            "--config-file",
+            str(ROOT / "pyproject.toml"),
+            "--cache-dir",
+            str(base / "cache-script"),
+            # the package as an installed one is: read, its own errors silent
+            "--follow-imports=silent",
+            "--no-pretty",
+            "--no-color-output",
+            str(script),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env={**os.environ, "MYPYPATH": str(base / "tree")},
+        timeout=900,
+    )
+    out = run.stdout
+    assert "fallback=geoml_math.adapters._dxf.DxfMesh]" in out, out  # NamedTuple
+    assert re.search(r':6: note: Revealed type is "(builtins\.)?float"', out), out
+    assert re.search(r':8: note: Revealed type is "numpy\.ndarray\[.*_64Bit', out), out
+    assert re.search(r':9: error: .*"layers".*\[arg-type\]', out), out
+    assert "Found 1 error" in out, out
