@@ -308,7 +308,9 @@ def _read_inserts(path, tags, zeros, names, fval, sec, take, wanted, limits):
     flags = entity_ints(tags, blk.sub, blk.eid, blk.a, (70,), n, blk.kind == b"BLOCK")
     if name is None or flags is None:
         return None
-    okay = ~blk.mine | (blk.lay_ok & ((blk.kind != b"POLYLINE") | blk.is_poly))
+    # a mesh kind must have parsed as a mesh (a 2D POLYLINE is none), on a
+    # layer the reader takes
+    okay = ~np.isin(blk.kind, _MESH_KINDS) | (blk.mine & blk.lay_ok)
     blocked = np.zeros(n, dtype=bool)
     blocked[blk.eid[np.isin(blk.sub, (67, 410))]] = True
     blocks = blocks_of(blk.kind, name[0], name[1], flags[:, 0], okay, blocked)
@@ -352,6 +354,8 @@ def _read_inserts(path, tags, zeros, names, fval, sec, take, wanted, limits):
     return _assemble(take, sec, parts, lay_keys, han_keys)
 
 
+#: The entity types that are mesh entities if they parse as one.
+_MESH_KINDS = (b"3DFACE", b"MESH", b"POLYLINE")
 #: The entity types cut out of the BLOCKS section for ezdxf's look at the rest.
 _BLOCK_MESH = (b"3DFACE", b"MESH", b"POLYLINE", b"VERTEX", b"SEQEND")
 

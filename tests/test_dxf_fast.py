@@ -428,7 +428,9 @@ PLACEMENTS = {
 }
 
 
-def _write_inserts(path, version, kinds, *, depth=1, place="rotated", grid=None):
+def _write_inserts(
+    path, version, kinds, *, depth=1, place="rotated", grid=None, spacing=(7.25, 11.5)
+):
     """A file whose modelspace INSERTs blocks of mesh entities: ``depth``
     blocks nested (each inserting the next, plus its own entities), a
     MINSERT grid ``(rows, cols)`` at the top if asked, a block base point,
@@ -451,7 +453,7 @@ def _write_inserts(path, version, kinds, *, depth=1, place="rotated", grid=None)
     attribs = dict(PLACEMENTS[place])
     ref = msp.add_blockref(names[0], (5.9e5, 6.6e6, 120.5), dxfattribs=attribs)
     if grid is not None:
-        ref.grid(size=grid, spacing=(7.25, 11.5))
+        ref.grid(size=grid, spacing=spacing)
     msp.add_line((0, 0), (1, 1))
     msp.add_blockref(names[-1], (-10.0, 3.0, 0.0), dxfattribs={"zscale": 4.0})
     _block_content(msp, kinds[-1], rng, "top")
@@ -486,15 +488,48 @@ def test_nested_and_placed_inserts_read_as_ezdxf_expands_them(tmp_path, depth, p
     assert got == ("declined" if place == "skewed" and depth > 1 else "fast")
 
 
-@pytest.mark.parametrize("place", ["plain", "rotated", "extruded"])
-def test_minsert_grids_read_fast(tmp_path, place):
+@pytest.mark.parametrize(
+    "place,spacing",
+    [("plain", (7.25, 11.5)), ("rotated", (7.25, 11.5)), ("extruded", (-3.0, 0.5))],
+)
+def test_minsert_grids_read_fast(tmp_path, place, spacing):
     kinds = ("3dface", "polymesh")
     path = _write_inserts(
-        tmp_path / "i.dxf", "R2000", kinds, depth=2, place=place, grid=(3, 4)
+        tmp_path / "i.dxf",
+        "R2000",
+        kinds,
+        depth=2,
+        place=place,
+        grid=(3, 4),
+        spacing=spacing,
     )
     assert compare(path) == "fast"
     mesh = _dxf.read_dxf(path)
     assert (mesh.handles == "").sum() > 12 * len(kinds)
+
+
+@pytest.mark.parametrize("spacing", [(0.0, 5.0), (4.0, 0.0), (0.0, 0.0)])
+def test_minsert_grids_with_a_zero_spacing_agree(tmp_path, spacing):
+    path = _write_inserts(
+        tmp_path / "i.dxf", "R2000", ("3dface",), grid=(3, 2), spacing=spacing
+    )
+    assert compare(path) == "fast"
+
+
+@pytest.mark.parametrize("scale", [0.0, 1e-300, 1e300])
+def test_degenerate_and_huge_scales_agree_or_decline(tmp_path, scale):
+    import ezdxf
+
+    doc = ezdxf.new("R2000")
+    inner, outer = doc.blocks.new("IN"), doc.blocks.new("OUT")
+    _block_content(inner, "3dface", np.random.default_rng(6), "0")
+    _block_content(outer, "polyface", np.random.default_rng(7), "0")
+    outer.add_blockref("IN", (1, 2, 3), dxfattribs={"rotation": 45.0})
+    attribs = {"xscale": scale, "yscale": 1.0, "zscale": scale}
+    doc.modelspace().add_blockref("OUT", (5, 6, 7), dxfattribs=attribs)
+    path = tmp_path / "s.dxf"
+    doc.saveas(path)
+    compare(path)
 
 
 def test_inserts_on_wanted_layers_and_inserts_false(tmp_path):
@@ -540,7 +575,8 @@ def test_a_block_inserting_itself_gives_the_ezdxf_paths_error(tmp_path):
     assert "inserts the block into itself" in _errors_agree(path)
 
 
-DECLINED = ["attrib", "anonymous", "line", "missing", "xref", "twin", "Twin"]
+DECLINED = ["attrib", "anonymous", "line", "polyline", "missing", "xref", "twin"]
+DECLINED.append("Twin")
 
 
 @pytest.mark.parametrize("what", DECLINED)
@@ -553,6 +589,8 @@ def test_what_the_fast_path_does_not_model_declines(tmp_path, what):
     _block_content(block, "3dface", np.random.default_rng(2), "0")
     if what == "line":
         block.add_line((0, 0), (1, 1))
+    if what == "polyline":  # a POLYLINE, but no mesh
+        block.add_polyline2d([(0, 0), (1, 1), (2, 0)])
     if what.lower() == "twin":  # a second block of the same name, but for case
         _block_content(doc.blocks.new("TWIN"), "mesh", np.random.default_rng(4), "0")
     if what == "xref":
