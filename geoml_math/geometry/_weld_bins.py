@@ -198,8 +198,9 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     # rather than a binary search; the bins are compared on hits only.
     top = np.uint64(64 - (bits_for(k) + 1))
     slots = (sh >> top).astype(INDEX)
-    start = np.zeros((1 << (bits_for(k) + 1)) + 1, dtype=INDEX)
-    np.cumsum(np.bincount(slots, minlength=start.size - 1), out=start[1:])
+    fill = np.bincount(slots, minlength=1 << (bits_for(k) + 1))
+    start = np.cumsum(fill) - fill
+    columns = [np.ascontiguousarray(cand_bins[:, a]) for a in range(d)]
     rows: list[np.ndarray] = []
     cols: list[np.ndarray] = []
     axes: list[np.ndarray] = []
@@ -207,15 +208,16 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     for off, step in zip(offsets, _hash(offsets)):
         np.add(sh, step, out=target)  # wraps like the hash
         np.right_shift(target, top, out=slots, casting="unsafe")
-        first = start[slots]
-        left = start[slots + 1] - first
+        left = fill[slots]
         item = np.flatnonzero(left)  # sorted cells whose bucket is occupied
-        pos, left, want = first[item], left[item], target[item]
+        pos, left, want = start[slots[item]], left[item], target[item]
         while item.size:
             hit = sh[pos] == want
             if hit.any():
                 a, b = order[item[hit]], order[pos[hit]]
-                ok = (cand_bins[b] == cand_bins[a] + off).all(axis=1)
+                ok = columns[0][b] == columns[0][a] + off[0]
+                for c, o in zip(columns[1:], off[1:]):
+                    ok &= c[b] == c[a] + o
                 rows.append(a[ok])
                 cols.append(b[ok])
                 axes.append(np.full(rows[-1].size, np.count_nonzero(off)))
