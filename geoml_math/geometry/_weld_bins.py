@@ -181,8 +181,8 @@ def _neighbour_pairs(cand_bins: np.ndarray):
     if k <= _FEW_CELLS:  # every pair compared: cheaper than 13 lookups
         gap = np.abs(cand_bins[:, None, :] - cand_bins[None, :, :]).max(axis=2)
         i, j = np.nonzero(np.triu(gap <= 1, 1))
-        axes = (cand_bins[i] != cand_bins[j]).sum(axis=1)
-        return i.astype(INDEX, copy=False), j.astype(INDEX, copy=False), axes
+        differ = (cand_bins[i] != cand_bins[j]).sum(axis=1)
+        return i.astype(INDEX, copy=False), j.astype(INDEX, copy=False), differ
     h = _hash(np.ascontiguousarray(cand_bins))
     order = np.argsort(h)
     sh = h[order]
@@ -323,20 +323,24 @@ def _any_pair_within(pts, start, count, sa, sb, h):
 def _column_range(points: np.ndarray, block: int = 1024):
     """Per-column minimum and maximum of an (n, d) array.
 
-    ``points.min(axis=0)`` runs an inner loop of length d per row; viewing
-    whole blocks of rows as one long row lets NumPy vectorize instead.
+    ``points.min(axis=0)`` runs an inner loop of length d per row (a
+    millisecond for 30,000 points); viewing whole blocks of rows as one long
+    row lets NumPy vectorize instead, and the rest goes column by column.
     """
     n, d = points.shape
-    m = (n // block) * block
-    if m == 0 or not points.flags.c_contiguous:
-        return points.min(axis=0), points.max(axis=0)
-    wide = points[:m].reshape(-1, block * d)
-    lo = wide.min(axis=0).reshape(block, d).min(axis=0)
-    hi = wide.max(axis=0).reshape(block, d).max(axis=0)
+    m = (n // block) * block if points.flags.c_contiguous else 0
     if m < n:
-        lo = np.minimum(lo, points[m:].min(axis=0))
-        hi = np.maximum(hi, points[m:].max(axis=0))
-    return lo, hi
+        rest = points[m:]
+        lo = np.array([rest[:, a].min() for a in range(d)])
+        hi = np.array([rest[:, a].max() for a in range(d)])
+    if m == 0:
+        return lo, hi
+    wide = points[:m].reshape(-1, block * d)
+    wlo = wide.min(axis=0).reshape(block, d).min(axis=0)
+    whi = wide.max(axis=0).reshape(block, d).max(axis=0)
+    if m == n:
+        return wlo, whi
+    return np.minimum(lo, wlo), np.maximum(hi, whi)
 
 
 def check_span(points: np.ndarray, precision: int):
@@ -450,8 +454,10 @@ def soup_kind(points: np.ndarray, lo: np.ndarray, h: float) -> tuple[bool, bool]
     if same.size * 4 < head.shape[0]:
         return False, False
     a, c = order[same], order[same + 1]
-    exact = np.count_nonzero((head[a] == head[c]).all(axis=1))
-    return True, bool(exact * 2 >= same.size)
+    equal = head[a, 0] == head[c, 0]  # column by column: (k, 3).all(axis=1)
+    for axis in range(1, head.shape[1]):  # is slow in NumPy
+        equal &= head[a, axis] == head[c, axis]
+    return True, bool(np.count_nonzero(equal) * 2 >= same.size)
 
 
 def first_of_rest(points, rest, lo, h) -> np.ndarray | None:
