@@ -33,6 +33,7 @@ from geoml_math.rbf._contour import (
     grid_axes,
 )
 from geoml_math.rbf._dense import assemble, solve_dense, solve_min_norm_drift
+from geoml_math.rbf._np_field import CubicField
 from geoml_math.rbf._partition import fit_partition
 from geoml_math.rbf._tf_system import compiled_field
 from geoml_math.rbf._transform import Transform
@@ -313,7 +314,7 @@ class HermiteRBF:
                 None if grads is None else b[len(centres) : -(d + 1)].reshape(-1, d),
                 self._basis,
             )
-            self._alpha = self._beta = self._drift = self._tf = None
+            self._alpha = self._beta = self._drift = self._tf = self._np = None
             return
         self._pu = None
         if drift_basis is None:
@@ -335,6 +336,13 @@ class HermiteRBF:
             None if gcentres is None else x[n_c : n_c + gcentres.size].reshape(-1, d)
         )
         self._drift = x[-(d + 1) :]
+        self._np = (
+            CubicField(
+                centres, self._alpha, gcentres, self._beta, self._drift, self._same
+            )
+            if self._basis == "cubic"
+            else None
+        )
         self._tf = (
             tf.constant(self._centres, _DT),
             tf.constant(self._alpha, _DT),
@@ -385,8 +393,15 @@ class HermiteRBF:
         return value, grad
 
     def _eval_dense(self, w, need_gradient, memory_budget):
-        """The dense fit's value and gradient, in TensorFlow, chunk by chunk."""
+        """The dense fit's value and gradient: NumPy (cubic) or TensorFlow.
+
+        The cubic kernel (:class:`~geoml_math.rbf._np_field.CubicField`)
+        works in slabs far below any memory budget; the other bases run the
+        traced field chunk by chunk, ``memory_budget`` bytes a chunk.
+        """
         rows = self._rows_per_chunk(memory_budget)
+        if self._np is not None:
+            return self._np.in_threads(w, need_gradient)
         q = len(w)
         value = np.empty(q)
         grad = np.empty((q, self._d)) if need_gradient else None

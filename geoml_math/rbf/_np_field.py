@@ -29,11 +29,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from geoml_math._cores import usable_cores
+from geoml_math.rbf._dense import one_blas_thread
+
 __all__ = ["CubicField"]
 
-# Elements of one (rows x centres) slab: 2**17 float64 (1 MiB), a few such
-# arrays live at once, in L2/L3 cache rather than memory.
-_SLAB_ELEMENTS = 2**17
+# Elements of one (rows x centres) slab: 2**15 float64 (256 KiB), the few
+# such arrays that live at once in L2 cache; measured against 2**13-2**17 on
+# a partition (whose patches' last slabs are padded: smaller is better) and
+# on a dense fit of 333 points (no difference beyond the noise).
+_SLAB_ELEMENTS = 2**15
 # Added to every squared distance: above the expansion's rounding error in a
 # frame of size about 1 (at most ~7e-15 there), so that none is negative and
 # r >= 1e-7 can divide; it moves a distance r by at most 5e-15 / r, and puts
@@ -42,6 +47,8 @@ _R2_FLOOR = 1e-14
 # Pairs closer than this (in the frame's units) are recomputed from the
 # differences in the gradient pass (see CubicField._near_centres).
 _CLOSE = 1e-3
+# The fewest rows a thread of CubicField.in_threads takes.
+_THREAD_ROWS = 4096
 
 
 class CubicField:
@@ -62,6 +69,15 @@ class CubicField:
     same : bool
         True when the gradient centres are the value centres, row for row,
         so that each carries both weights (K = n columns, not n + m).
+    slab_elements : int
+        About how many (row, centre) pairs one slab holds (see
+        :meth:`slab_rows`).
+    row_stable : bool
+        Pad the last slab to the slab's rows, so that a point's answer does
+        not depend on the points asked with it, to the last bit (BLAS treats
+        a product's last rows apart). False where the caller's own blocking
+        already decides the rounding, and many short calls would pay the
+        padding (the partition's patches).
     """
 
     def __init__(
@@ -72,6 +88,9 @@ class CubicField:
         beta: NDArray[np.float64] | None,
         drift: NDArray[np.float64],
         same: bool = False,
+        *,
+        slab_elements: int = _SLAB_ELEMENTS,
+        row_stable: bool = True,
     ) -> None:
         x = np.asarray(centres, dtype=np.float64)
         d = x.shape[1]
@@ -94,6 +113,8 @@ class CubicField:
         t3 = np.vstack([3.0 * b.T, np.zeros(k), -3.0 * np.einsum("ij,ij->i", z, b)])
         lin = np.concatenate([drift[1:], [0.0], drift[:1]])[:, None]
         self.d, self.k = d, k
+        self._slab_elements = int(slab_elements)
+        self._row_stable = bool(row_stable)
         # value: [r^2 | C | drift]; value and gradient: [r^2 | C | D | drift]
         self._value_cols = np.ascontiguousarray(np.hstack([r2, a * r2 - t3, lin]))
         self._both_cols = np.ascontiguousarray(
@@ -109,24 +130,78 @@ class CubicField:
         self._z, self._a, self._b = z, a, b
 
     def slab_rows(self) -> int:
-        """Query rows per slab: about 2**17 (rows x centres) elements."""
-        return max(64, _SLAB_ELEMENTS // max(self.k, 1))
+        """Query rows per slab: a multiple of 64, about 2**15 / K of them.
+
+        Every slab has exactly this many rows (the last one padded), so that
+        BLAS computes each row the same way wherever it falls: a point's
+        answer does not depend on the others asked with it (a dask block,
+        a thread's part) to the last bit.
+        """
+        return 64 * max(1, self._slab_elements // (64 * max(self.k, 1)))
 
     def __call__(
         self, u: NDArray[np.float64], need_gradient: bool = True
     ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
         """Value (q,) and gradient (q, d) (None without need_gradient) at u (q, d)."""
         u = np.asarray(u, dtype=np.float64)
+        # a query too far for float64 gives inf or NaN, which callers check
+        with np.errstate(over="ignore", invalid="ignore"):
+            return self._slabs(u, need_gradient)
+
+    def _slabs(self, u, need_gradient):
         rows = self.slab_rows()
-        if len(u) <= rows:
-            return self._slab(u, need_gradient)
-        value = np.empty(len(u))
+        q = len(u)
+        value = np.empty(q)
         grad = np.empty_like(u) if need_gradient else None
-        for s in range(0, len(u), rows):
-            v, g = self._slab(u[s : s + rows], need_gradient)
-            value[s : s + rows] = v
+        for s in range(0, q, rows):
+            e = min(s + rows, q)
+            part = u[s:e]
+            if e - s < rows and self._row_stable:  # padded to the slab's size
+                part = np.zeros((rows, u.shape[1]))
+                part[: e - s] = u[s:e]
+            v, g = self._slab(part, need_gradient)
+            value[s:e] = v[: e - s]
             if grad is not None:
-                grad[s : s + rows] = g
+                grad[s:e] = g[: e - s]
+        return value, grad
+
+    def in_threads(
+        self,
+        u: NDArray[np.float64],
+        need_gradient: bool = True,
+        n_threads: int | None = None,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        """:meth:`__call__` over ``n_threads`` contiguous parts of u, at once.
+
+        The usable cores by default; parts of at least 4096 rows; BLAS held
+        to one thread meanwhile (the parts are the parallelism). The split
+        depends on ``len(u)`` only, so the answer does not depend on it.
+        """
+        u = np.asarray(u, dtype=np.float64)
+        q = len(u)
+        if n_threads is None:
+            n_threads = usable_cores()
+        parts = max(1, min(n_threads, q // _THREAD_ROWS))
+        if q < _THREAD_ROWS:
+            return self(u, need_gradient)
+        value = np.empty(q)
+        grad = np.empty_like(u) if need_gradient else None
+        cuts = np.linspace(0, q, parts + 1).astype(np.int64)
+
+        def run(s, e):
+            v, g = self(u[s:e], need_gradient)
+            value[s:e] = v
+            if grad is not None:
+                grad[s:e] = g
+
+        with one_blas_thread():
+            if parts == 1:
+                run(0, q)
+            else:
+                from concurrent.futures import ThreadPoolExecutor
+
+                with ThreadPoolExecutor(parts) as pool:
+                    list(pool.map(run, cuts[:-1], cuts[1:]))
         return value, grad
 
     def _slab(self, u, need_gradient):

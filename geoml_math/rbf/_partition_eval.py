@@ -353,7 +353,8 @@ class PartitionFit:
         """The patches' cubic kernels (CubicField), built at the first call."""
         fields = self.__dict__.get("_kernels")
         if fields is None:
-            fields = [CubicField(*patch) for patch in self.patches]
+            # many short calls: the last slab unpadded (the blocks decide the bits)
+            fields = [CubicField(*patch, row_stable=False) for patch in self.patches]
             self._kernels = fields
         return fields
 

@@ -1,7 +1,7 @@
 """Benchmark geoml_math.rbf beside SciPy's RBFInterpolator and LAPACK.
 
 Run: .venv/bin/python tests/benchmarks/bench_rbf.py [--quick] [fit] [eval]
-[max_error] [contour] [solve [--busy] [--large] [--once]] (all sections by
+[eval_small] [max_error] [contour] [solve [--busy] [--large] [--once]] (all sections by
 default; --large: only 10,004 unknowns, --once: one run each, not three)
 
 Prints medians (seconds) of several runs and ratios, all in this process on
@@ -13,6 +13,9 @@ the same inputs:
    limited to one thread (threadpoolctl) and with the default;
 2. evaluation of 1e6 points in chunks vs computing the kernel-matrix rows
    for those points (NumPy, the same chunks), and RBFInterpolator's call;
+   2b (eval_small). issue 18's row: evaluate at 1e5 queries with 333 points
+   with normals beside a plain NumPy Hermite evaluation (and the traced
+   TensorFlow field the class used before), round-robin medians;
 3. max_error fits on a smooth surface (2e4 points in 3-D with normals, 1e5
    height values in 2-D), each in a fresh subprocess to read its peak memory;
 4. contour on a 128^3 grid: field evaluation vs marching cubes vs the rest;
@@ -175,6 +178,90 @@ def bench_eval():
     a = rbf.evaluate(q[:20000], memory_budget=2**20)[0]
     b = rbf.evaluate(q[:20000], memory_budget=2**31)[0]
     print(f"  chunked vs unchunked max |difference|: {np.abs(a - b).max():.2e}")
+
+
+# --------------------------------------------------------------------------
+def plain_hermite(q, centres, alpha, beta, drift, rows=4096):
+    """A plain NumPy Hermite evaluation (same centres for values and
+    gradients), written for speed: distances by cdist once, ``3 (u - x) . b``
+    by one matrix product, the cubic kernel's sums as row dots and products
+    with the centres (the patch kernel geoml_math used before CubicField);
+    value (q,) and gradient (q, d), in chunks of rows."""
+    from scipy.spatial.distance import cdist
+
+    value = np.empty(len(q))
+    grad = np.empty_like(q)
+    b3 = 3.0 * beta
+    lift = np.column_stack([b3, -np.einsum("ij,ij->i", centres, b3)])
+    for s in range(0, len(q), rows):
+        u = q[s : s + rows]
+        r = cdist(u, centres)
+        t3 = np.column_stack([u, np.ones(len(u))]) @ lift.T
+        tmp = r * r
+        tmp *= alpha
+        tmp -= t3
+        value[s : s + rows] = np.einsum("ij,ij->i", r, tmp) + drift[0] + u @ drift[1:]
+        k = np.multiply(r, 3.0 * alpha, out=tmp)
+        np.divide(t3, np.maximum(r, 1e-7), out=t3)
+        k -= t3
+        g = k.sum(axis=1)[:, None] * u - k @ centres - r @ b3 + drift[1:]
+        grad[s : s + rows] = g
+    return value, grad
+
+
+def bench_eval_small():
+    """Issue 18's row: HermiteRBF evaluate, 333 points with normals, 1e5
+    queries, beside a plain NumPy Hermite evaluation of the same weights
+    (in the working frame, no frame changes: the peer pays nothing else),
+    and the traced TensorFlow field the class evaluated with before."""
+    from _timing import interleaved
+    from scipy.interpolate import RBFInterpolator
+
+    from geoml_math.rbf import HermiteRBF
+
+    n, m = 333, 10**4 if QUICK else 10**5
+    u = fibonacci_sphere(n)
+    rbf = HermiteRBF(MINE + 50.0 * u, normals=u)
+    q = MINE + np.random.default_rng(2).uniform(-60, 60, size=(m, 3))
+    qw = rbf.to_working(q).numpy()
+    c, a, b, p = rbf._centres, rbf._alpha, rbf._beta, rbf._drift
+    scipy_rbf = RBFInterpolator(MINE + 50.0 * u, np.sin(u[:, 0]), kernel="cubic")
+    keep = rbf._np
+
+    def traced(fn):  # the TensorFlow path, as before
+        def run():
+            rbf._np = None
+            try:
+                return fn()
+            finally:
+                rbf._np = keep
+
+        return run
+
+    fns = {
+        "plain NumPy Hermite, value + gradient (peer)": lambda: plain_hermite(
+            qw, c, a, b, p
+        ),
+        "HermiteRBF evaluate (value + gradient)": lambda: rbf.evaluate(q),
+        "HermiteRBF __call__ (value)": lambda: rbf(q),
+        "HermiteRBF evaluate, TensorFlow field (before)": traced(
+            lambda: rbf.evaluate(q)
+        ),
+        f"RBFInterpolator cubic, {n} centres, values": lambda: scipy_rbf(q),
+    }
+    for fn in fns.values():
+        fn()  # warm up (traces, thread pools)
+    wall, cpu, out = interleaved(list(fns.values()), 3 if QUICK else 7)
+    print(f"\n2b. Evaluate {m:.0e} queries, Hermite fit on {n} points with normals")
+    for name, w, cp in zip(fns, wall, cpu):
+        row(name, (w, cp), (wall[0], cpu[0]))
+    ours, peer = out[1], out[0]
+    unit = rbf._vscale  # the fit's data scale, a power of two
+    gw = ours[1] * rbf.scale  # the peer's gradient is the working frame's
+    print(
+        f"  ours - peer: value {np.abs(ours[0] - unit * peer[0]).max():.1e}, "
+        f"gradient {np.abs(gw - unit * peer[1]).max():.1e} (field scale ~1)"
+    )
 
 
 # --------------------------------------------------------------------------
@@ -347,6 +434,7 @@ if __name__ == "__main__":
     sections = {
         "fit": bench_fit,
         "eval": bench_eval,
+        "eval_small": bench_eval_small,
         "max_error": bench_max_error,
         "contour": bench_contour,
         "solve": bench_solve,
