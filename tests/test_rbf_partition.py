@@ -347,3 +347,58 @@ def test_an_unknown_solver_is_a_value_error_naming_it(bad):
     pts, nrm = sphere(20)
     with pytest.raises(ValueError, match="solver must be one of"):
         HermiteRBF(pts, normals=nrm, solver=bad)
+
+
+def _lens_at_mine_grid():
+    """A lens (two spherical caps) of 300 x 200 x 60 m at mine-grid coordinates."""
+    p, _ = sphere(1600)
+    top = p[p[:, 2] > 0.6] - [0, 0, 0.6]
+    lens = np.vstack([top, top * [1, 1, -1]]) * [300.0, 200.0, 60.0]
+    nrm = np.vstack([p[p[:, 2] > 0.6], p[p[:, 2] > 0.6] * [1, 1, -1]])
+    nrm = nrm / [300.0, 200.0, 60.0]
+    return lens + MINE, nrm / np.linalg.norm(nrm, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("shape", ["torus", "lens"])
+def test_chunked_contour_uses_the_patches_of_each_block_and_is_closed(shape):
+    from geoml_math.geometry import edge_defects
+    from geoml_math.rbf import HermiteRBF
+
+    if shape == "torus":
+        pts, nrm = torus(1500, seed=4)
+        pts = pts * 100.0 + MINE
+    else:
+        pts, nrm = _lens_at_mine_grid()
+    model = HermiteRBF(pts, normals=nrm, solver="partition")
+    pu = model._pu
+    assert pu.n_patches >= 8
+    touched, calls = [], []
+    patch = pu._patch
+
+    def spy(u, i, need_gradient):
+        calls[-1].add(i)
+        return patch(u, i, need_gradient)
+
+    evaluate = pu.evaluate_with_gradient
+
+    def per_call(x, need_gradient=True, n_threads=None):
+        calls.append(set())
+        out = evaluate(x, need_gradient, n_threads)
+        touched.append(calls[-1])
+        return out
+
+    pu._patch, pu.evaluate_with_gradient = spy, per_call
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.08 * (hi - lo).max()
+    axes = [np.linspace(a - pad, b + pad, 40) for a, b in zip(lo, hi)]
+    surface = model.contour(axes, chunk=13)  # 3 x 3 x 3 blocks, seams inside
+    del pu._patch, pu.evaluate_with_gradient
+    blocks = touched[:27]  # the node values, block by block, then normals
+    assert len(blocks) == 27
+    # each block asks only the patches whose supports reach it
+    assert max(len(b) for b in blocks) < pu.n_patches
+    assert len(set().union(*blocks)) > max(len(b) for b in blocks)
+    assert surface.closed and len(surface.triangles) > 1000
+    assert edge_defects(surface.points, surface.triangles) == (0, 0)
+    one = model.contour(axes)  # one piece: the same surface
+    assert len(one.triangles) == len(surface.triangles)

@@ -556,7 +556,8 @@ class HermiteRBF:
             grid never has to fit in memory; the pieces weld into the same
             surface as one piece gives. By default grids of more than
             ``2**22`` nodes are done in blocks of 128 cells, smaller ones in
-            one piece. At most 65536 blocks.
+            one piece. At most 65536 blocks. With the partition solver each
+            block asks only the patches whose supports reach it.
         max_nodes : int
             The work budget, in field evaluations: a grid of more nodes is a
             ValueError saying how many it has. ``2**27`` by default (a
