@@ -261,3 +261,36 @@ def test_what_ezdxf_logs_while_recovering_is_not_printed_beside_the_error():
     ezdxf_module()
     handlers = logging.getLogger("ezdxf").handlers
     assert any(isinstance(h, logging.NullHandler) for h in handlers)
+
+
+# --- the fast reader on the same files ---------------------------------------------
+
+
+def test_the_fast_path_declines_a_fan_out_before_expanding_anything(
+    tmp_path, monkeypatch
+):
+    from geoml_math.adapters import _dxf_fast
+    from geoml_math.adapters._dxf_fast import read_fast
+
+    def never(*args, **kwargs):
+        raise AssertionError("expanded")
+
+    monkeypatch.setattr(_dxf_fast, "expand", never)
+    wide = _fan(tmp_path / "wide.dxf", 100, 4)
+    assert read_fast(wide, wide.read_bytes(), max_inserted=1_000_000) is None
+    doc = ezdxf.new("R2000")
+    _tri_block(doc, "T")
+    ref = doc.modelspace().add_blockref("T", (0, 0))
+    ref.grid(size=(10_000, 10_000), spacing=(1, 1))
+    grid = tmp_path / "grid.dxf"
+    doc.saveas(grid)
+    assert read_fast(grid, grid.read_bytes()) is None
+
+
+def test_the_fast_path_reads_a_fan_out_within_the_limit_as_ezdxf_does(tmp_path):
+    from tests.test_dxf_fast import compare
+
+    path = _fan(tmp_path / "fan.dxf", 3, 3)
+    assert compare(path) == "fast"
+    assert compare(path, max_inserted=39) == "declined"
+    assert compare(path, max_inserted=40) == "fast"
