@@ -27,6 +27,8 @@ ezdxf's pure-Python matrices (whose MESH transform is a BLAS product).
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import numpy.typing as npt
 
@@ -34,6 +36,7 @@ from geoml_math._numeric import FLOAT, INDEX
 
 from ._dxf_entities import InsertCounts, InsertError, check_chain
 from ._dxf_raw import parse_dxf
+from ._dxf_tags import Tags
 
 __all__ = ["Decline", "Block", "blocks_of", "rest_of_file", "insert_plan", "expand"]
 
@@ -93,7 +96,14 @@ class Block:
         return out
 
 
-def blocks_of(kind, names, name_ok, flags, sec_ok, blocked) -> dict | None:
+def blocks_of(
+    kind: np.ndarray,
+    names: np.ndarray,
+    name_ok: np.ndarray,
+    flags: np.ndarray,
+    sec_ok: np.ndarray,
+    blocked: np.ndarray,
+) -> dict[str, Block] | None:
     """The block definitions of a BLOCKS section, by exact name, or None.
 
     ``kind`` holds each entity's type (``BLOCK`` ... ``ENDBLK``, the
@@ -136,7 +146,7 @@ def blocks_of(kind, names, name_ok, flags, sec_ok, blocked) -> dict | None:
     return out
 
 
-def rest_of_file(tags, drop_lo: np.ndarray, drop_hi: np.ndarray) -> bytes:
+def rest_of_file(tags: Tags, drop_lo: np.ndarray, drop_hi: np.ndarray) -> bytes:
     """The file's bytes without the entities whose tags are
     ``[drop_lo[i], drop_hi[i])`` (each from its ``0`` code line to its last
     value line, line breaks included), ascending and disjoint."""
@@ -153,7 +163,7 @@ def rest_of_file(tags, drop_lo: np.ndarray, drop_hi: np.ndarray) -> bytes:
     return b"".join(view[lo:hi] for lo, hi in zip(keep_lo, keep_hi))
 
 
-def _line_after(tags, rows: np.ndarray) -> np.ndarray:
+def _line_after(tags: Tags, rows: np.ndarray) -> np.ndarray:
     """The byte offset after tag ``rows``' value line and its line break."""
     end = tags.start[rows].astype(np.int64) + tags.width[rows]
     cr = tags.buf[np.minimum(end, len(tags.buf) - 1)] == 13
@@ -197,8 +207,13 @@ class _Table:
 
 
 def insert_plan(
-    path, rest: bytes, blocks: dict[str, Block], n_top: int, depth: int, most: int
-) -> tuple[list[list], object]:
+    path: os.PathLike | str,
+    rest: bytes,
+    blocks: dict[str, Block],
+    n_top: int,
+    depth: int,
+    most: int,
+) -> list[list]:
     """Per modelspace INSERT, in file order, its mesh entity runs and their
     matrices: ``[(block, segment, 16 floats), ...]``, as the ezdxf path
     expands it; Decline wherever that path would refuse or this one cannot
@@ -228,7 +243,7 @@ def insert_plan(
             plans.append(pairs)
     except InsertError:
         raise Decline from None
-    return plans, doc
+    return plans
 
 
 def _walk(insert, chain: tuple, depth: int, budget: list, table: _Table, pairs):
@@ -422,7 +437,9 @@ def ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     return np.cumsum(step)
 
 
-def expand(plans: list[list], blocks: dict[str, Block], data, keep) -> list:
+def expand(
+    plans: list[list], blocks: dict[str, Block], data, keep: np.ndarray
+) -> list[tuple | None]:
     """Per modelspace INSERT, what its expansion contributes: ``(points
     (n, 3), sizes (f,), flat (k,), kind codes (f,), owners (f,))``, the
     owners entity numbers of the BLOCKS section, or None for nothing on

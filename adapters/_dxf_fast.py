@@ -331,7 +331,7 @@ def _read_inserts(path, tags, zeros, names, fval, sec, take, wanted, limits):
     if wanted is not None:
         keep_b = _on_layers(blk.lay_keys, wanted)
     try:
-        plans, _ = insert_plan(
+        plans = insert_plan(
             path, rest, blocks, int(is_insert.sum()), limits[0], limits[1]
         )
         pieces = expand(plans, blocks, blk, keep_b)
