@@ -107,6 +107,8 @@ def _representatives_of(points, anchor, h, precision, soup):
         return first[group]
     if (rep_rest == rest).all():
         return None
+    if rest.size == n:  # every point was looked at
+        return rep_rest
     rep = np.arange(n, dtype=INDEX)
     rep[rest] = rep_rest
     return rep
@@ -257,7 +259,8 @@ def _weld_groups(points, precision, span=None):
         order = rounded_order(points, None, lo, hi, precision)
         return inverse_permutation(order), order
     _, first, compact = group_heads(rep)
-    order = rounded_order(points, first, lo, hi, precision)
+    heads = np.take(points, first, axis=0)  # one gather, not one per key
+    order = rounded_order(heads, None, lo, hi, precision)
     return _numbered(rep, first, compact, order)
 
 
