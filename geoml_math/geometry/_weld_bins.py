@@ -91,10 +91,9 @@ def _top_bits(h: np.ndarray, bits: int) -> np.ndarray:
 
 
 def _cells(bins: np.ndarray):
-    """Points sharing a bin: ``(cell, g, head, by_cell)``, the cell of each
-    point, the number of cells, each cell's first point, and ``(rows, their
-    cells)``: the points grouped by cell (cells ascending, points ascending
-    within a cell)."""
+    """Points sharing a bin: ``(g, head, by_cell)``, the number of cells,
+    each cell's first point, and ``(rows, their cells)``: the points grouped
+    by cell (cells ascending, points ascending within a cell)."""
     n = bins.shape[0]
     hb = 63 - bits_for(n)
     order, skey = packed_order(_top_bits(_hash(bins), hb), hb)
@@ -107,9 +106,7 @@ def _cells(bins: np.ndarray):
     if mixed.any():  # a hash collision
         order, start = split_mixed_runs(order, start, bins, mixed)
     cell_sorted = np.cumsum(start, dtype=INDEX) - 1
-    cell = np.empty(n, dtype=INDEX)
-    cell[order] = cell_sorted
-    return cell, int(cell_sorted[-1]) + 1, order[start], (order, cell_sorted)
+    return int(cell_sorted[-1]) + 1, order[start], (order, cell_sorted)
 
 
 def split_mixed_runs(order, start, rows, mixed):
@@ -473,7 +470,7 @@ def first_of_rest(points, rest, lo, h) -> np.ndarray | None:
 def first_of_bins(sel, bins, rest, h) -> np.ndarray | None:
     """:func:`first_of_rest` of the points ``sel`` (rows ``rest`` of the
     input) in their ``bins`` ((k, d) int64); None on a hash collision."""
-    cell, g, head, by_cell = _cells(bins)
+    g, head, by_cell = _cells(bins)
     cell_bins = np.take(bins, head, axis=0)
     comp = np.arange(g, dtype=INDEX)
     cand = _candidates(cell_bins)
@@ -488,11 +485,13 @@ def first_of_bins(sel, bins, rest, h) -> np.ndarray | None:
             low = np.full(int(lab.max()) + 1, g, dtype=INDEX)
             np.minimum.at(low, lab, cells)
             comp[cells] = low[lab]
-    grp = comp[cell]
-    # Lowest input index per group: the last write of a reversed scatter wins.
-    first = np.empty(g, dtype=INDEX)
-    first[grp[::-1]] = rest[::-1]
-    return first[grp]
+    # Lowest input index per group: a cell's first point is its lowest.
+    low = np.full(g, np.iinfo(INDEX).max, dtype=INDEX)
+    np.minimum.at(low, comp, np.take(rest, head))
+    order, cell_sorted = by_cell
+    first = np.empty(rest.size, dtype=INDEX)
+    first[order] = np.take(low, np.take(comp, cell_sorted))
+    return first
 
 
 def exact_copies(points: np.ndarray):
