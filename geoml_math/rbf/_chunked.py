@@ -16,12 +16,16 @@ from __future__ import annotations
 
 import itertools
 import numbers
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from geoml_math._grid import mean_step
 from geoml_math.rbf._contour import (
     MAX_CONTOUR_NODES,
+    Contour,
     check_node_budget,
     empty_contour,
     finish_contour,
@@ -62,14 +66,14 @@ def _starts(n_nodes, cells):
 
 
 def chunked_contour(
-    evaluate,
-    grid,
+    evaluate: Callable[[NDArray[np.float64]], ArrayLike],
+    grid: Any,
     *,
-    chunk=DEFAULT_BLOCK_CELLS,
-    gradient=None,
-    name="implicit",
-    max_nodes=MAX_CONTOUR_NODES,
-):
+    chunk: int | tuple[int, int, int] = DEFAULT_BLOCK_CELLS,
+    gradient: Callable[[NDArray[np.float64]], ArrayLike] | None = None,
+    name: str = "implicit",
+    max_nodes: int = MAX_CONTOUR_NODES,
+) -> Contour:
     """The zero level set of a field over a 3-D grid, evaluated block by block.
 
     The same surface as :meth:`HermiteRBF.contour` gives in one piece (up

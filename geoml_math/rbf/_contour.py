@@ -9,9 +9,10 @@ normals the field's unit gradients.
 
 from __future__ import annotations
 
-import collections
+from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import NDArray
 
 from geoml_math._grid import mean_step, uneven_step
 from geoml_math._validation import as_vector
@@ -27,18 +28,23 @@ __all__ = [
     "weld_exact",
 ]
 
-Contour = collections.namedtuple(
-    "Contour", ["points", "triangles", "normals", "closed", "name"]
-)
-Contour.__doc__ = """The zero level set of a HermiteRBF over a grid.
 
-points : (v, 3) ndarray of float64, in the caller's coordinates.
-triangles : (t, 3) ndarray of int64, wound so that each triangle's normal
-    (right-hand rule) points toward increasing field.
-normals : (v, 3) ndarray of float64, the field's unit gradient at the points.
-closed : bool, True when no edge is open (a solid), else a surface.
-name : str, the variable's name.
-"""
+class Contour(NamedTuple):
+    """The zero level set of a HermiteRBF over a grid.
+
+    points : (v, 3) ndarray of float64, in the caller's coordinates.
+    triangles : (t, 3) ndarray of int64, wound so that each triangle's normal
+        (right-hand rule) points toward increasing field.
+    normals : (v, 3) ndarray of float64, the field's unit gradient at the points.
+    closed : bool, True when no edge is open (a solid), else a surface.
+    name : str, the variable's name.
+    """
+
+    points: NDArray[np.float64]
+    triangles: NDArray[np.int64]
+    normals: NDArray[np.float64]
+    closed: bool
+    name: str
 
 
 #: The most grid nodes a contour evaluates the field at unless asked for

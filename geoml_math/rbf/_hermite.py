@@ -11,8 +11,12 @@ evaluation in :mod:`~geoml_math.rbf._tf_system`, the anisotropy in
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any
+
 import numpy as np
 import tensorflow as tf
+from numpy.typing import ArrayLike, NDArray
 
 from geoml_math._blockwise import check_coordinates, is_dask_array, map_points
 from geoml_math._numeric import FLOAT, frame_scale
@@ -28,6 +32,7 @@ from geoml_math.rbf._constraints import (
 )
 from geoml_math.rbf._contour import (
     MAX_CONTOUR_NODES,
+    Contour,
     check_node_budget,
     contour_in_one_piece,
     grid_axes,
@@ -222,19 +227,19 @@ class HermiteRBF:
 
     def __init__(
         self,
-        points,
-        values=None,
-        normals=None,
-        basis="cubic",
-        transform=None,
-        max_error=None,
-        offset=None,
-        k=12,
+        points: ArrayLike,
+        values: ArrayLike | None = None,
+        normals: ArrayLike | tuple[ArrayLike, ArrayLike] | bool | None = None,
+        basis: str = "cubic",
+        transform: ArrayLike | Callable[[Any], Any] | None = None,
+        max_error: float | None = None,
+        offset: float | None = None,
+        k: int = 12,
         *,
-        seed=None,
-        memory_budget=DEFAULT_MEMORY_BUDGET,
-        solver="auto",
-    ):
+        seed: int | np.random.Generator | None = None,
+        memory_budget: int = DEFAULT_MEMORY_BUDGET,
+        solver: str = "auto",
+    ) -> None:
         pts = as_points(points, "points", dims=(2, 3), min_rows=1)
         n, d = pts.shape
         self._d = d
@@ -423,7 +428,7 @@ class HermiteRBF:
         x = as_points(x, "x", dims=(self._d,))
         return x, (self._tr.forward(x) - self._mean) / self._scale
 
-    def to_working(self, x):
+    def to_working(self, x: ArrayLike) -> tf.Tensor:
         """Coordinates of the caller's frame into the fitted frame, as a tensor.
 
         Parameters
@@ -437,7 +442,9 @@ class HermiteRBF:
         """
         return tf.constant(self._working(x)[1], _DT)
 
-    def evaluate(self, x, *, memory_budget=None):
+    def evaluate(
+        self, x: ArrayLike, *, memory_budget: int | None = None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The field and its gradient at x, in the original coordinates.
 
         Parameters
@@ -465,13 +472,17 @@ class HermiteRBF:
         gt = gw / self._scale  # per unit of the transformed frame
         return value, self._tr.covector_out(x, gt)
 
-    def gradient(self, x, *, memory_budget=None):
+    def gradient(
+        self, x: ArrayLike, *, memory_budget: int | None = None
+    ) -> NDArray[np.float64]:
         """The field's gradient at x, (q, d), in the original coordinates."""
         if is_dask_array(x):
             return self._map_blocks(x, "gradient", memory_budget)
         return self.evaluate(x, memory_budget=memory_budget)[1]
 
-    def __call__(self, x, *, memory_budget=None):
+    def __call__(
+        self, x: ArrayLike, *, memory_budget: int | None = None
+    ) -> NDArray[np.float64]:
         """The field's value at x, (q,)."""
         if is_dask_array(x):
             return self._map_blocks(x, "value", memory_budget)
@@ -499,12 +510,12 @@ class HermiteRBF:
 
     # ------------------------------------------------------------- properties
     @property
-    def n_centres(self):
+    def n_centres(self) -> int:
         """How many points carry the field."""
         return int(len(self._kept))
 
     @property
-    def kept(self):
+    def kept(self) -> NDArray[np.int64]:
         """Indices of the points that carry the field, into the points given.
 
         Sorted and unique: all of them without max_error (less merged
@@ -513,7 +524,7 @@ class HermiteRBF:
         return self._kept.copy()
 
     @property
-    def max_residual(self):
+    def max_residual(self) -> float:
         """The largest value residual over all points after the fit."""
         if self._residuals is None:
             self._residuals = self._point_residuals()
@@ -521,27 +532,34 @@ class HermiteRBF:
         return self._max_residual
 
     @property
-    def gradient_points(self):
+    def gradient_points(self) -> NDArray[np.float64]:
         """Where the gradient constraints sit, (m, d) in the caller's frame."""
         return self._data.gloc[self._gsel].copy()
 
     @property
-    def working_gradients(self):
+    def working_gradients(
+        self,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
         """The gradient constraints in the fitted frame, a pair of (m, d), or None."""
         if len(self._gsel) == 0:
             return None
         return self._data.wloc[self._gsel].copy(), self._data.wgrad[self._gsel].copy()
 
     @property
-    def scale(self):
+    def scale(self) -> float:
         """The factor a gradient in the fitted frame is divided by to be one in
         the caller's (transformed) frame."""
         return self._scale
 
     # ---------------------------------------------------------------- contour
     def contour(
-        self, grid, name="implicit", *, chunk=None, max_nodes=MAX_CONTOUR_NODES
-    ):
+        self,
+        grid: Any,
+        name: str = "implicit",
+        *,
+        chunk: int | tuple[int, int, int] | None = None,
+        max_nodes: int = MAX_CONTOUR_NODES,
+    ) -> Contour | list[NDArray[np.float64]]:
         """The zero level set of the field over a grid, as a mesh.
 
         Parameters
@@ -594,7 +612,7 @@ class HermiteRBF:
                 )
         return contour_in_one_piece(self, self.gradient, ax, name)
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return (
             f"HermiteRBF(n={len(self._data.points)}, d={self._d}, "
             f"basis={self._basis!r}, n_centres={self.n_centres})"

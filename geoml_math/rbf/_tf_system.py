@@ -25,8 +25,11 @@ The drift is ``[1, x, y(, z)]``; the system is symmetric and indefinite.
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
+from typing import Any, TypeAlias
 
 import tensorflow as tf
+from numpy.typing import ArrayLike
 
 from geoml_math._warnings import GeomlWarning
 from geoml_math.rbf._tf_door import (
@@ -44,6 +47,8 @@ from geoml_math.tf._tensors import as_float64, finite_checked, no_autograph
 __all__ = ["solve_hermite", "field", "compiled_field"]
 
 _DT = tf.float64
+#: What the functional core takes: float64 tensors (or arrays, converted).
+TensorLike: TypeAlias = tf.Tensor | ArrayLike
 
 
 # --------------------------------------------------------------------------
@@ -118,7 +123,15 @@ def _field(u, centres, alpha, gradient_centres, beta, drift, basis, need_gradien
 
 
 @no_autograph
-def field(u, centres, alpha, gradient_centres, beta, drift, basis="cubic"):
+def field(
+    u: TensorLike,
+    centres: TensorLike,
+    alpha: TensorLike,
+    gradient_centres: TensorLike | None,
+    beta: TensorLike | None,
+    drift: TensorLike,
+    basis: str = "cubic",
+) -> tuple[tf.Tensor, tf.Tensor]:
     """Value and gradient of an interpolant at u, given its weights.
 
     The functional core :class:`HermiteRBF` evaluates through, exposed for a
@@ -256,8 +269,12 @@ def _tf_matrix(centres, gradient_centres, basis):
 
 @no_autograph
 def solve_hermite(
-    centres, values, gradient_centres=None, gradients=None, basis="cubic"
-):
+    centres: TensorLike,
+    values: TensorLike,
+    gradient_centres: TensorLike | None = None,
+    gradients: TensorLike | None = None,
+    basis: str = "cubic",
+) -> tuple[tf.Tensor, tf.Tensor | None, tf.Tensor]:
     """The interpolant's weights, as tensors, for centres given as tensors.
 
     The same symmetric system :class:`HermiteRBF` solves, assembled and solved
@@ -486,10 +503,12 @@ def _tf_solve(a, b):
     return tf.cond(ok, lambda: x, fallback)
 
 
-_COMPILED = {}
+_COMPILED: dict[tuple[str, bool | str, bool, int], Callable[..., Any]] = {}
 
 
-def compiled_field(basis, has_grad, need_gradient, d):
+def compiled_field(
+    basis: str, has_grad: bool | str, need_gradient: bool, d: int
+) -> Callable[..., Any]:
     """One traced evaluator per (basis, gradients?, need_gradient, d).
 
     ``has_grad`` is False, True, or "same" when the gradient centres are the
@@ -498,9 +517,9 @@ def compiled_field(basis, has_grad, need_gradient, d):
     returns ``(value, gradient)``, the gradient (0, d) when not asked for.
     """
     key = (basis, has_grad, need_gradient, d)
-    fn = _COMPILED.get(key)
-    if fn is not None:
-        return fn
+    known = _COMPILED.get(key)
+    if known is not None:
+        return known
     spec = [
         tf.TensorSpec([None, d], _DT),
         tf.TensorSpec([None, d], _DT),
