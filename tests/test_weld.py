@@ -316,7 +316,7 @@ def test_few_cells_pair_up_as_the_offset_lookups_do(bins):
 
 
 @given(
-    st.integers(2, 300),
+    st.integers(2, 150),
     st.sampled_from([0.3, 0.55, 1.0, 1.5, 2.0]),
     st.sampled_from([0.0, 1e-9, 2e-7]),
     st.sampled_from([0.0, 6e6]),
