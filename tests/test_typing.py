@@ -46,7 +46,6 @@ OTHERS = dict.fromkeys(
         "adapters/_dxf_tags.py",
         "geoml_math/_cli_progress.py",
         "geoml_math/geometry/_edges.py",
-        "geoml_math/rbf/_tf_system.py",
     ],
     _FIXING,
 )
@@ -180,7 +179,6 @@ PUBLIC_MODULES = [
 #: round (issue 19); the test fails until an entry that is done leaves here.
 UNANNOTATED = {
     "geoml_math.interpolate": {"CubicSpline", "MonotonicCubicSpline"},
-    "geoml_math.rbf": {"HermiteRBF", "solve_hermite", "field"},
 }
 
 
