@@ -551,11 +551,17 @@ def valence_of_table(table: EdgeTable) -> EdgeValence:
     its vertex pairs)."""
     count = table.edge_count
     count = np.where(table.vertices[:, 0] == table.vertices[:, 1], 0, count)
-    kinds = [table.vertices[count == 3], table.vertices[count == 4]]
+    on_3, on_4 = table.vertices[count == 3], table.vertices[count == 4]
     more = count >= 5
-    kinds.append(table.vertices[more])
+    on_more = table.vertices[more]
     return EdgeValence(
-        *(len(k) for k in kinds), *kinds, count[more].astype(INDEX, copy=False)
+        len(on_3),
+        len(on_4),
+        len(on_more),
+        on_3,
+        on_4,
+        on_more,
+        count[more].astype(INDEX, copy=False),
     )
 
 
