@@ -191,8 +191,16 @@ class HermiteRBF:
     octree of overlapping patches of at most 1,000 constraints, fitted in
     parallel processes (on Dask with an active Client) and joined by C2
     weights, so that the field and its gradient are continuous; it passes
-    through the points, and is the dense field to about 1e-3 of the extent
-    near them (:mod:`geoml_math.rbf._partition`).
+    through the points. Against the dense field of the same 1e3-2e3 points
+    (a torus, extent 1): within 6e-4 of the extent up to one data spacing
+    from the points, 3e-3 to 8e-3 at two to three spacings, 1e-2 to 5e-2 at
+    0.1 of the extent, of the same sign everywhere within 0.1 of it; larger
+    patches or overlaps do not change this much
+    (:mod:`geoml_math.rbf._partition`).
+
+    The cubic field is evaluated in NumPy (:mod:`geoml_math.rbf._np_field`:
+    distances from ``|u|^2 - 2 u.x + |x|^2``, so that one matrix product
+    gives every term) in two threads; the other bases in TensorFlow.
 
     References
     ----------

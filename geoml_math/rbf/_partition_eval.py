@@ -1,11 +1,19 @@
 """The field of a partition-of-unity Hermite fit: patches blended, value and gradient.
 
-What :func:`geoml_math.rbf._partition.fit_partition` returns. A query block
-asks only the patches whose supports hold some of its points (a Chebyshev
-KD-tree of the block finds them), and each patch answers its points at once,
-value and gradient together: the distances to its centres once, then matrix
-products (the kernels of :mod:`geoml_math.rbf._tf_system`'s notes, written
-out for NumPy).
+What :func:`geoml_math.rbf._partition.fit_partition` returns. Queries are
+taken in Morton order, in blocks of ``2**16``; a block's points are
+counting-sorted into cells of about 16, so a patch finds the points inside
+its support as runs of cells (no tree, no Python lists), and answers them at
+once, value and gradient together, with its
+:class:`~geoml_math.rbf._np_field.CubicField`. A block asks only the patches
+whose supports reach its bounding box.
+
+Where the time goes (1e4-point torus, 400 patches of 25-242 points with
+normals, the 128^3 grid over it: 3.9 patches and 190 patch centres per
+node): the patch kernels about two thirds, the cells, weights and sums the
+rest. The gradient costs about twice the value (a division, a second
+product and the near-centre check on top of the value's product, square
+root and row dot): NumPy's passes, not Python, set that ratio.
 """
 
 from __future__ import annotations
