@@ -28,6 +28,7 @@ ezdxf's pure-Python matrices (whose MESH transform is a BLAS product).
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -175,7 +176,8 @@ class _Table:
     base point, name lookup) beside the fast reader's :class:`Block`."""
 
     def __init__(self, doc, blocks: dict[str, Block]):
-        self.doc, self.blocks, self.seen = doc, blocks, {}
+        self.doc, self.blocks = doc, blocks
+        self.seen: dict[int, tuple[Block, list]] = {}
 
     def mine(self, layout) -> tuple[Block, list]:
         """The fast reader's block for ezdxf's ``layout`` and the layout's
@@ -224,7 +226,7 @@ def insert_plan(
     if not Matrix44.__module__.startswith("ezdxf.acc"):
         raise Decline  # the pure-Python MESH transform is a BLAS product
     try:
-        doc = parse_dxf(path, rest, False, None)
+        doc = parse_dxf(Path(path), rest, False, None)
     except ValueError:
         raise Decline from None
     top = list(doc.modelspace())
@@ -322,14 +324,14 @@ class _Segment:
         base = 0
         for h, t in zip(heads[:-1], heads[1:]):
             if face[h]:  # a run of 3DFACEs at once, four corners each
-                e = ents[h:t]
-                n = len(e)
-                pts.append(data.corners[data.face_no[e]].reshape(-1, 3))
+                run = ents[h:t]
+                n = len(run)
+                pts.append(data.corners[data.face_no[run]].reshape(-1, 3))
                 flat.append(np.arange(base, base + 4 * n, dtype=INDEX))
                 sizes.append(np.full(n, 4, dtype=INDEX))
                 fourth.append(np.arange(base + 3, base + 4 * n, 4, dtype=INDEX))
                 kinds.append(np.zeros(n, dtype=np.int8))
-                owner.append(e)
+                owner.append(run)
                 base += 4 * n
                 continue
             e = int(ents[h])
@@ -340,7 +342,7 @@ class _Segment:
             kinds.append(np.full(len(sz), KIND_CODES[name], dtype=np.int8))
             owner.append(np.full(len(sz), e, dtype=INDEX))
             base += len(v)
-        fourth = np.concatenate(fourth) if fourth else np.zeros(0, dtype=INDEX)
+        rows4 = np.concatenate(fourth) if fourth else np.zeros(0, dtype=INDEX)
         self.points = np.concatenate(pts) if pts else np.zeros((0, 3), dtype=FLOAT)
         self.flat = np.concatenate(flat) if flat else np.zeros(0, dtype=INDEX)
         self.sizes = np.concatenate(sizes) if sizes else np.zeros(0, dtype=INDEX)
@@ -351,16 +353,16 @@ class _Segment:
         # a fourth corner equal to the third in the file stays equal under
         # any matrix (the same operations on equal numbers; -0.0 == 0.0):
         # those 3DFACEs are triangles in every copy, the others are looked at
-        same = (self.points[fourth] == self.points[fourth - 1]).all(axis=1)
+        same = (self.points[rows4] == self.points[rows4 - 1]).all(axis=1)
         rows = np.ones(len(self.points), dtype=bool)
-        rows[fourth[same]] = False
+        rows[rows4[same]] = False
         entry = np.ones(len(self.flat), dtype=bool)
         entry[entries[same]] = False
         self.sizes[faces3[same]] = 3
         local, at = np.cumsum(rows) - 1, np.cumsum(entry) - 1
         self.points = self.points[rows]
         self.flat = local[self.flat[entry]]
-        self.fourth = local[fourth[~same]]  # the rows of fourth corners left
+        self.fourth = local[rows4[~same]]  # the rows of fourth corners left
         self.fourth_face = faces3[~same]
         self.fourth_entry = at[entries[~same]]
 

@@ -282,8 +282,8 @@ def polymesh_quads(m: int, n: int, m_closed: bool, n_closed: bool) -> np.ndarray
         return np.zeros((0, 4), dtype=INDEX)
     rows = m if m_closed else m - 1
     cols = n if n_closed else n - 1
-    i, j = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
-    i, j = i.ravel(), j.ravel()
+    gi, gj = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+    i, j = gi.ravel(), gj.ravel()
     i1, j1 = (i + 1) % m, (j + 1) % n
     return np.column_stack([i * n + j, i * n + j1, i1 * n + j1, i1 * n + j])
 
@@ -382,12 +382,13 @@ class _VertexClaims:
     """Per MESH handle, its claimed and listed vertex counts, scanned once."""
 
     def __init__(self, content: bytes, binary: bool):
-        self.content, self.binary, self.claims = content, binary, None
+        self.content, self.binary = content, binary
+        self.claims: dict[str, tuple] | None = None
 
     def get(self, handle: str):
         if self.claims is None:
             self.claims = mesh_vertex_claims(self.content) if not self.binary else {}
-        return self.claims.get(handle.upper())
+        return self.claims.get(handle.upper()) if self.claims is not None else None
 
 
 def gather_meshes(
@@ -408,7 +409,7 @@ def gather_meshes(
     are on any layer.  ``progress("entities", done, total)`` is called every
     20000 entities.
     """
-    found, seen = MeshAccumulator(path), Counter()
+    found, seen = MeshAccumulator(path), Counter[str]()
     claims = _VertexClaims(content, binary)
     total = len(msp)
     entities = _entities(msp, inserts, max_insert_depth, max_inserted)

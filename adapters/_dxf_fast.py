@@ -61,8 +61,8 @@ _Read = tuple[
 # --------------------------------------------------------------------------
 
 
-_SECTIONS = (b"HEADER", b"CLASSES", b"TABLES", b"BLOCKS", b"ENTITIES", b"OBJECTS")
-_SECTIONS += (b"THUMBNAILIMAGE", b"ACDSDATA")
+_SECTIONS: tuple[bytes, ...] = (b"HEADER", b"CLASSES", b"TABLES", b"BLOCKS")
+_SECTIONS += (b"ENTITIES", b"OBJECTS", b"THUMBNAILIMAGE", b"ACDSDATA")
 
 
 def _section(tags: Tags, zeros: np.ndarray, names: np.ndarray, name: bytes):

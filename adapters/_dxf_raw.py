@@ -211,7 +211,8 @@ def _raw_faces(lines: list[bytes], k: int, n: int, count: bytes):
             k += 2
     except ValueError:  # not an integer: the loader said so
         pass
-    faces, at, problem = [], 0, None
+    faces: list[list[int]] = []
+    at, problem = 0, None
     while at < len(values):
         size, left = values[at], len(values) - at - 1
         if size > left:

@@ -283,14 +283,14 @@ def parse_floats(tags: Tags, rows: np.ndarray, out: np.ndarray | None = None):
     """
     values = np.empty(len(rows), dtype=FLOAT) if out is None else out
     at = np.arange(len(rows)) if out is None else rows  # where row i goes
-    slow = []
+    parts: list[np.ndarray] = []
     step = 1 << 20
     chunk = np.empty(min(step, len(rows)), dtype=FLOAT)
     for lo in range(0, len(rows), step):
         hi = min(lo + step, len(rows))
-        slow.append(lo + _parse_chunk(tags, rows[lo:hi], chunk[: hi - lo]))
+        parts.append(lo + _parse_chunk(tags, rows[lo:hi], chunk[: hi - lo]))
         values[at[lo:hi]] = chunk[: hi - lo]
-    slow = np.concatenate(slow) if slow else np.zeros(0, dtype=INDEX)
+    slow = np.concatenate(parts) if parts else np.zeros(0, dtype=INDEX)
     nonfinite, bad = False, -1
     for i in slow.tolist():
         text = tags.text(int(rows[i]))
