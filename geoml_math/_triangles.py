@@ -12,6 +12,8 @@ Half-edge ``3 t + k`` of triangle ``t`` runs from corner ``k`` to corner
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from geoml_math._numeric import FLOAT, INDEX
@@ -26,6 +28,7 @@ __all__ = [
     "HALF_EDGE_PACK_LIMIT",
     "degenerate_triangles",
     "triangle_cross",
+    "vertex_cross_sums",
     "triangle_areas",
     "volume_determinants",
     "pieces",
@@ -222,24 +225,147 @@ def triangle_cross(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     >>> triangle_cross(pts, np.array([[0, 1, 2]])).tolist()
     [[0.0, 0.0, 6.0]]
     """
+    rows = _point_rows(points)
     m = triangles.shape[0]
     out = np.empty((m, 3), dtype=FLOAT)
+    scratch = _Scratch(min(m, _CROSS_CHUNK))
     for s in range(0, m, _CROSS_CHUNK):
         e = min(m, s + _CROSS_CHUNK)
-        t = triangles[s:e]
-        p0 = np.take(points, t[:, 0], axis=0)
-        u = np.take(points, t[:, 1], axis=0)
-        u -= p0
-        v = np.take(points, t[:, 2], axis=0)
-        v -= p0
-        o = out[s:e]
-        np.multiply(u[:, 1], v[:, 2], out=o[:, 0])
-        o[:, 0] -= u[:, 2] * v[:, 1]
-        np.multiply(u[:, 2], v[:, 0], out=o[:, 1])
-        o[:, 1] -= u[:, 0] * v[:, 2]
-        np.multiply(u[:, 0], v[:, 1], out=o[:, 2])
-        o[:, 2] -= u[:, 1] * v[:, 0]
+        _cross_block(rows, triangles[s:e], out[s:e], scratch)
     return out
+
+
+def vertex_cross_sums(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(n, 3) sum of :func:`triangle_cross` over each vertex's corners.
+
+    Vertex ``i`` gets ``cross[t]`` once for every corner of triangle ``t``
+    on ``i``, added in triangle order (the sums of the vertex-by-triangle
+    incidence product, bit for bit); a vertex no triangle uses gets zeros.
+
+    The triangles MUST be checked (every index in ``0 .. n - 1``): the
+    blocks go straight to SciPy's compiled CSC product, which does not
+    bound-check.  Each block's cross products are summed while still in
+    cache, so neither the ``(m, 3)`` products nor a ``3 m`` incidence
+    matrix is ever built (where SciPy lacks that kernel, they are).
+
+    Examples
+    --------
+    >>> pts = np.array([[0, 0, 0], [2, 0, 0], [0, 3, 0], [9, 9, 9]], float)
+    >>> vertex_cross_sums(pts, np.array([[0, 1, 2], [0, 2, 1]])).tolist()[0]
+    [0.0, 0.0, 0.0]
+    >>> vertex_cross_sums(pts, np.array([[0, 1, 2]]))[:, 2].tolist()
+    [6.0, 6.0, 6.0, 0.0]
+    """
+    n, m = points.shape[0], triangles.shape[0]
+    matvecs = _csc_matvecs()
+    if matvecs is None:  # tests force this path too
+        return _incidence_sums(triangle_cross(points, triangles), triangles, n)
+    rows = _point_rows(points)
+    tri = np.ascontiguousarray(triangles, dtype=INDEX)
+    sums = np.zeros((n, 3), dtype=FLOAT)
+    k = min(m, _CROSS_CHUNK)
+    # One block's incidence: column j holds its triangle's three corners.
+    ones = np.ones(3 * k, dtype=FLOAT)
+    starts = np.arange(0, 3 * k + 1, 3, dtype=INDEX)
+    cross = np.empty((k, 3), dtype=FLOAT)
+    scratch = _Scratch(k)
+    flat = sums.reshape(-1)
+    for s in range(0, m, _CROSS_CHUNK):
+        e = min(m, s + _CROSS_CHUNK)
+        j = e - s
+        t = tri[s:e]
+        _cross_block(rows, t, cross[:j], scratch)
+        # sums += incidence(t) @ cross, accumulated in place.
+        matvecs(
+            n,
+            j,
+            3,
+            starts[: j + 1],
+            t.reshape(-1),
+            ones[: 3 * j],
+            cross[:j].reshape(-1),
+            flat,
+        )
+    return sums
+
+
+def _csc_matvecs() -> Callable[..., None] | None:
+    """SciPy's ``csc_matvecs(n_row, n_col, n_vecs, Ap, Ai, Ax, Xx, Yx)``
+    (``Yx += A @ Xx``, no checks), or None where this SciPy has none."""
+    try:
+        from scipy.sparse._sparsetools import csc_matvecs
+    except ImportError:  # pragma: no cover - a SciPy that moved it
+        return None
+    return csc_matvecs
+
+
+def _incidence_sums(cross: np.ndarray, triangles: np.ndarray, n: int) -> np.ndarray:
+    """:func:`vertex_cross_sums` through SciPy's public sparse product."""
+    from scipy.sparse import csc_matrix
+
+    m = triangles.shape[0]
+    # 32-bit indices when they fit, as SciPy would store them anyway.
+    idx = np.int32 if max(n, 3 * m + 1) < 2**31 else INDEX
+    incidence = csc_matrix(
+        (
+            np.ones(3 * m, dtype=FLOAT),
+            triangles.reshape(-1).astype(idx),
+            np.arange(0, 3 * m + 1, 3, dtype=idx),
+        ),
+        shape=(n, m),
+    )
+    return np.asarray(incidence @ cross, dtype=FLOAT)
+
+
+def _cross_block(
+    rows: np.ndarray, t: np.ndarray, out: np.ndarray, scratch: _Scratch
+) -> None:
+    """``out[:] = triangle_cross`` of the block ``t`` of triangles, with
+    ``scratch`` the block-sized buffers (no temporaries per product)."""
+    k = t.shape[0]
+    corner = scratch.corner[:, :k]
+    # One contiguous row of indices per corner: np.take of the points runs
+    # twice as fast on contiguous indices as on the strided column t[:, j].
+    np.copyto(corner, t.T)
+    tmp = scratch.tmp[:k]
+    p0 = _gather(rows, corner[0])
+    u = _gather(rows, corner[1])
+    u -= p0
+    v = _gather(rows, corner[2])
+    v -= p0
+    np.multiply(u[:, 1], v[:, 2], out=out[:, 0])
+    np.multiply(u[:, 2], v[:, 1], out=tmp)
+    out[:, 0] -= tmp
+    np.multiply(u[:, 2], v[:, 0], out=out[:, 1])
+    np.multiply(u[:, 0], v[:, 2], out=tmp)
+    out[:, 1] -= tmp
+    np.multiply(u[:, 0], v[:, 1], out=out[:, 2])
+    np.multiply(u[:, 1], v[:, 0], out=tmp)
+    out[:, 2] -= tmp
+
+
+class _Scratch:
+    """Buffers for :func:`_cross_block` on blocks of up to ``k`` triangles."""
+
+    def __init__(self, k: int) -> None:
+        self.corner = np.empty((3, k), dtype=INDEX)
+        self.tmp = np.empty(k, dtype=FLOAT)
+
+
+def _point_rows(points: np.ndarray) -> np.ndarray:
+    """(n,) one opaque 24-byte item per row of ``(n, 3)`` float64 ``points``.
+
+    ``np.take`` of these rows copies one item per index, about twice as fast
+    as ``np.take(points, index, axis=0)``; :func:`_gather` views the result
+    as coordinates again.  A view when ``points`` is C-contiguous float64.
+    """
+    points = np.ascontiguousarray(points, dtype=FLOAT)
+    return points.view(np.dtype((np.void, 3 * np.dtype(FLOAT).itemsize))).reshape(-1)
+
+
+def _gather(rows: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``points[index]`` as a fresh (k, 3) float64 array, from :func:`_point_rows`."""
+    return np.take(rows, index).view(FLOAT).reshape(-1, 3)
 
 
 def triangle_areas(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:

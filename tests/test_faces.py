@@ -228,6 +228,50 @@ def test_unwelded_corners_get_their_own_face_normal():
     np.testing.assert_allclose(n[t[:, 0]], face)
 
 
+def _mine_terrain(side=130, seed=0):
+    """A jittered sheet on the mine grid, over two blocks of triangles, with
+    its triangles shuffled (each vertex's triangles in several blocks) and
+    one unused vertex."""
+    rng = np.random.default_rng(seed)
+    p, t = grid_sheet(side, side, z=lambda x, y: 20 * np.sin(x / 37) * np.cos(y / 23))
+    p = p + rng.uniform(-0.3, 0.3, p.shape) + MINE
+    return np.vstack([p, MINE]), t[rng.permutation(len(t))]
+
+
+def test_per_vertex_sums_are_the_incidence_product_bit_for_bit():
+    from geoml_math import _triangles
+
+    p, t = _mine_terrain()
+    assert len(t) > 2 * _triangles._CROSS_CHUNK
+    cross = _triangles.triangle_cross(p, t)
+    sums = _triangles.vertex_cross_sums(p, t)
+    np.testing.assert_array_equal(sums, _triangles._incidence_sums(cross, t, len(p)))
+    # ... which is the plain per-corner accumulation, in triangle order.
+    plain = np.zeros_like(sums)
+    np.add.at(plain, t.reshape(-1), np.repeat(cross, 3, axis=0))
+    np.testing.assert_array_equal(sums, plain)
+    np.testing.assert_array_equal(sums[-1], 0.0)
+
+
+def test_normals_without_scipys_kernel_are_the_same(monkeypatch):
+    from geoml_math import _triangles
+
+    p, t = _mine_terrain(40, seed=1)
+    fast = vertex_normals(p, t)
+    monkeypatch.setattr(_triangles, "_csc_matvecs", lambda: None)
+    np.testing.assert_array_equal(vertex_normals(p, t), fast)
+
+
+def test_normals_of_strided_and_fortran_inputs_are_the_same():
+    p, t = _mine_terrain(40, seed=2)
+    n = vertex_normals(p, t)
+    np.testing.assert_array_equal(vertex_normals(np.asfortranarray(p), t), n)
+    wide = np.zeros((len(p), 5))
+    wide[:, 1:4] = p
+    np.testing.assert_array_equal(vertex_normals(wide[:, 1:4], t), n)
+    np.testing.assert_array_equal(vertex_normals(p, np.asfortranarray(t)), n)
+
+
 # ---------------------------------------------------------------- area
 
 

@@ -11,10 +11,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from geoml_math._numeric import FLOAT, INDEX, SINGLE_VALUED_TOLERANCE, unit_frame
+from geoml_math._numeric import FLOAT, SINGLE_VALUED_TOLERANCE, unit_frame
 from geoml_math._triangles import (
     triangle_areas,
-    triangle_cross,
+    vertex_cross_sums,
     volume_determinants,
 )
 from geoml_math._typing import ArrayLike, FloatArray, MeshLike
@@ -64,9 +64,6 @@ def _corners(
         np.take(points, triangles[:, 1], axis=0),
         np.take(points, triangles[:, 2], axis=0),
     )
-
-
-_CHUNK = 1 << 14  # vertices per block of vertex_normals' normalization
 
 
 def vertex_normals(
@@ -127,38 +124,20 @@ def vertex_normals(
     >>> n.tolist()[0], n.tolist()[4]
     ([0.0, 0.0, 1.0], [0.0, 0.0, 0.0])
     """
-    from scipy.sparse import csc_matrix
-
     pts, tri = mesh_pair(points, triangles)
-    n, m = pts.shape[0], tri.shape[0]
-    cross = triangle_cross(_in_frame(pts, tri)[0], tri)
-    # Vertex-by-triangle incidence (column t holds t's three corners) times
-    # the cross products: the per-vertex sums in one compiled pass.
-    # 32-bit indices when they fit, as SciPy would store them anyway: built
-    # here, SciPy need not convert (copy) them.
-    idx = np.int32 if max(n, 3 * m + 1) < 2**31 else INDEX
-    incidence = csc_matrix(
-        (
-            np.ones(3 * m, dtype=FLOAT),
-            tri.reshape(-1).astype(idx),
-            np.arange(0, 3 * m + 1, 3, dtype=idx),
-        ),
-        shape=(n, m),
-    )
-    normals = np.asarray(incidence @ cross, dtype=FLOAT)
-    # Normalize in cache-sized blocks, dividing in place (no boolean
-    # gathers): several times cheaper than whole-array masked division.
-    for s in range(0, n, _CHUNK):
-        o = normals[s : s + _CHUNK]
-        length = np.einsum("ij,ij->i", o, o)
-        np.sqrt(length, out=length)
-        ok = length > 0
-        if ok.all():
-            o /= length[:, None]
-        else:  # unused, or the squares underflowed
-            length[~ok] = 1.0
-            o /= length[:, None]
-            o[~ok] = _rescaled_units(o[~ok])
+    # The triangles are checked (mesh_pair): the per-vertex sums may skip it.
+    normals = vertex_cross_sums(_in_frame(pts, tri)[0], tri)
+    # Normalize in place, dividing the whole array at once (no boolean
+    # gathers unless some vertex has no normal).
+    length = np.einsum("ij,ij->i", normals, normals)
+    np.sqrt(length, out=length)
+    ok = length > 0
+    if ok.all():
+        normals /= length[:, None]
+    else:  # unused, or the squares underflowed
+        length[~ok] = 1.0
+        normals /= length[:, None]
+        normals[~ok] = _rescaled_units(normals[~ok])
     return normals
 
 
