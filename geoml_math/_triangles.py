@@ -209,6 +209,9 @@ def degenerate_triangles(triangles: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------
 
 _CROSS_CHUNK = 1 << 14  # triangles per block of triangle_cross
+# Triangles per block of vertex_cross_sums: its block's products, corners and
+# sums' rows stay in cache (8k beat 16k by some 10% on the loaded 1e5 bench).
+_SUM_CHUNK = 1 << 13
 
 
 def triangle_cross(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -263,15 +266,15 @@ def vertex_cross_sums(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     rows = _point_rows(points)
     tri = np.ascontiguousarray(triangles, dtype=INDEX)
     sums = np.zeros((n, 3), dtype=FLOAT)
-    k = min(m, _CROSS_CHUNK)
+    k = min(m, _SUM_CHUNK)
     # One block's incidence: column j holds its triangle's three corners.
     ones = np.ones(3 * k, dtype=FLOAT)
     starts = np.arange(0, 3 * k + 1, 3, dtype=INDEX)
     cross = np.empty((k, 3), dtype=FLOAT)
     scratch = _Scratch(k)
     flat = sums.reshape(-1)
-    for s in range(0, m, _CROSS_CHUNK):
-        e = min(m, s + _CROSS_CHUNK)
+    for s in range(0, m, _SUM_CHUNK):
+        e = min(m, s + _SUM_CHUNK)
         j = e - s
         t = tri[s:e]
         _cross_block(rows, t, cross[:j], scratch)

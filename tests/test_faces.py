@@ -242,7 +242,7 @@ def test_per_vertex_sums_are_the_incidence_product_bit_for_bit():
     from geoml_math import _triangles
 
     p, t = _mine_terrain()
-    assert len(t) > 2 * _triangles._CROSS_CHUNK
+    assert len(t) > 2 * max(_triangles._CROSS_CHUNK, _triangles._SUM_CHUNK)
     cross = _triangles.triangle_cross(p, t)
     sums = _triangles.vertex_cross_sums(p, t)
     np.testing.assert_array_equal(sums, _triangles._incidence_sums(cross, t, len(p)))
