@@ -7,6 +7,8 @@ dense NumPy / LAPACK solve in :mod:`~geoml_math.rbf._dense`, the traced
 evaluation in :mod:`~geoml_math.rbf._tf_system`, the anisotropy in
 :mod:`~geoml_math.rbf._transform`, and the contouring in
 :mod:`~geoml_math.rbf._contour` and :mod:`~geoml_math.rbf._chunked`.
+The module is long because the class's docstrings are its manual (about a
+third of the lines); the code is the glue between those modules.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from geoml_math.rbf._contour import (
 from geoml_math.rbf._dense import assemble, solve_dense, solve_min_norm_drift
 from geoml_math.rbf._np_field import CubicField
 from geoml_math.rbf._partition import fit_partition
-from geoml_math.rbf._tf_system import compiled_field
+from geoml_math.rbf._tf_system import compiled_field, field_in_chunks
 from geoml_math.rbf._transform import Transform
 
 # Grids larger than this many nodes are contoured in blocks by default.
@@ -191,16 +193,11 @@ class HermiteRBF:
     octree of overlapping patches of at most 1,000 constraints, fitted in
     parallel processes (on Dask with an active Client) and joined by C2
     weights, so that the field and its gradient are continuous; it passes
-    through the points. Against the dense field of the same 1e3-2e3 points
-    (a torus, extent 1): within 6e-4 of the extent up to one data spacing
-    from the points, 3e-3 to 8e-3 at two to three spacings, 1e-2 to 5e-2 at
-    0.1 of the extent, of the same sign everywhere within 0.1 of it; larger
-    patches or overlaps do not change this much
-    (:mod:`geoml_math.rbf._partition`).
-
-    The cubic field is evaluated in NumPy (:mod:`geoml_math.rbf._np_field`:
-    distances from ``|u|^2 - 2 u.x + |x|^2``, so that one matrix product
-    gives every term) in two threads; the other bases in TensorFlow.
+    through the points, and is the dense field (1e3-2e3 points on a torus)
+    to 6e-4 of the extent within a data spacing of them, 3e-3 to 8e-3 at
+    two or three, of the same sign within 0.1 of the extent
+    (:mod:`geoml_math.rbf._partition`). The cubic field is evaluated in
+    NumPy (:mod:`geoml_math.rbf._np_field`), the others in TensorFlow.
 
     References
     ----------
@@ -406,30 +403,15 @@ class HermiteRBF:
         return value, grad
 
     def _eval_dense(self, w, need_gradient, memory_budget):
-        """The dense fit's value and gradient: NumPy (cubic) or TensorFlow.
-
-        The cubic kernel (:class:`~geoml_math.rbf._np_field.CubicField`)
-        works in slabs far below any memory budget; the other bases run the
-        traced field chunk by chunk, ``memory_budget`` bytes a chunk.
-        """
-        rows = self._rows_per_chunk(memory_budget)
+        """The dense fit's value and gradient: NumPy (cubic, in slabs far
+        below any budget) or the traced field, ``memory_budget`` a chunk."""
         if self._np is not None:
             return self._np.in_threads(w, need_gradient)
-        q = len(w)
-        value = np.empty(q)
-        grad = np.empty((q, self._d)) if need_gradient else None
-        fn = compiled_field(
-            self._basis,
-            "same" if self._same else self._gcentres is not None,
-            need_gradient,
-            self._d,
+        has_grad = "same" if self._same else self._gcentres is not None
+        fn = compiled_field(self._basis, has_grad, need_gradient, self._d)
+        return field_in_chunks(
+            fn, w, self._tf, self._rows_per_chunk(memory_budget), need_gradient
         )
-        for s in range(0, q, rows):
-            v, g = fn(tf.constant(w[s : s + rows], _DT), *self._tf)
-            value[s : s + rows] = v.numpy()
-            if need_gradient:
-                grad[s : s + rows] = g.numpy()
-        return value, grad
 
     def _working(self, x):
         """x checked, (q, d) float64, and in the working frame."""

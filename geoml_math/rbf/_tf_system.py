@@ -28,8 +28,9 @@ import warnings
 from collections.abc import Callable
 from typing import Any, TypeAlias
 
+import numpy as np
 import tensorflow as tf
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from geoml_math._warnings import GeomlWarning
 from geoml_math.rbf._tf_door import (
@@ -44,7 +45,7 @@ from geoml_math.rbf._tf_door import (
 )
 from geoml_math.tf._tensors import as_float64, finite_checked, no_autograph
 
-__all__ = ["solve_hermite", "field", "compiled_field"]
+__all__ = ["solve_hermite", "field", "compiled_field", "field_in_chunks"]
 
 _DT = tf.float64
 #: What the functional core takes: float64 tensors (or arrays, converted).
@@ -549,3 +550,26 @@ def compiled_field(
 
     _COMPILED[key] = fn
     return fn
+
+
+def field_in_chunks(
+    fn: Callable[..., Any],
+    w: NDArray[np.float64],
+    tensors: tuple[Any, ...],
+    rows: int,
+    need_gradient: bool,
+) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """A :func:`compiled_field` evaluator over working points w, ``rows`` a chunk.
+
+    ``tensors`` are its ``(centres, alpha, gradient_centres, beta, drift)``;
+    returns the value (q,) and the gradient (q, d), or None without it.
+    """
+    q, d = w.shape
+    value = np.empty(q)
+    grad = np.empty((q, d)) if need_gradient else None
+    for s in range(0, q, rows):
+        v, g = fn(tf.constant(w[s : s + rows], _DT), *tensors)
+        value[s : s + rows] = v.numpy()
+        if grad is not None:
+            grad[s : s + rows] = g.numpy()
+    return value, grad
