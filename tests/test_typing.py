@@ -39,13 +39,7 @@ SUMMARY = re.compile(r"^(Success: no issues found|Found \d+ errors? in \d+ files
 _FIXING = "mypy errors in a file another helper owns, fixed in this round"
 OTHERS = dict.fromkeys(
     [
-        "adapters/_dxf_blocks.py",
-        "adapters/_dxf_entities.py",
-        "adapters/_dxf_fast.py",
-        "adapters/_dxf_raw.py",
-        "adapters/_dxf_tags.py",
         "geoml_math/_cli_progress.py",
-        "geoml_math/geometry/_edges.py",
     ],
     _FIXING,
 )
