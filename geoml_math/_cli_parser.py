@@ -308,7 +308,7 @@ def _add_crossing_budget(p) -> None:
         "--list-crossing-pairs",
         LISTED_CROSSING_PAIRS,
         top,
-        f"--json lists the first N crossing pairs (default "
+        f"list the first N crossing pairs in the JSON (default "
         f"{LISTED_CROSSING_PAIRS:,}; self_intersections counts them all)",
     )
 
