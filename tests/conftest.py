@@ -50,6 +50,9 @@ SLOW_MODULES = {
 }
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_mutated_insert_files_never_read_differently",
+    "test_inserts_on_wanted_layers_and_inserts_false",
+    "test_insert_limits_give_the_ezdxf_paths_errors",
     "test_a_tutorial_file_is_written_shown_and_run_by_a_tutorial_shell",
     "test_a_tutorial_shell_exiting_otherwise_fails_the_build",
     "test_generated_layers_are_each_their_own_report",
