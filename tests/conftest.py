@@ -50,6 +50,7 @@ SLOW_MODULES = {
 }
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_chunked_contour_uses_the_patches_of_each_block_and_is_closed",
     "test_mutated_insert_files_never_read_differently",
     "test_inserts_on_wanted_layers_and_inserts_false",
     "test_insert_limits_give_the_ezdxf_paths_errors",
