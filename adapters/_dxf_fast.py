@@ -198,6 +198,21 @@ class _Section:
         self.__dict__.update(kw)
 
 
+_HEX = np.zeros(256, dtype=bool)
+_HEX[list(b"0123456789ABCDEFabcdef")] = True
+_HEX[0] = True  # the padding of a shorter handle
+
+
+def _kept_handles(keys: np.ndarray) -> np.ndarray:
+    """Whether ezdxf keeps each handle as the file writes it: hex digits
+    only, and not ``0`` (ezdxf makes up a new handle for one that is no hex
+    number, ``420.0`` say, and refuses the file for ``0``)."""
+    if keys.size == 0:
+        return np.ones(0, dtype=bool)
+    digits = keys.view(np.uint8).reshape(len(keys), keys.dtype.itemsize)
+    return _HEX[digits].all(axis=1) & (keys != b"0")
+
+
 def _parse_section(tags, zeros, names, a: int, b: int, fval):
     """The entities of the tag range ``[a, b)`` (``fval`` each tag's
     float), or None for what the reader does not take."""
@@ -221,6 +236,7 @@ def _parse_section(tags, zeros, names, a: int, b: int, fval):
     handle = one_per_entity(tags, sub, eid, a, 5, len(ent))
     if layer is None or handle is None:
         return None
+    handle = handle[0], handle[1] & _kept_handles(handle[0])
     pieces = faces_3d(sub, eid, fval, is_face)
     if pieces is None:
         return None
@@ -310,7 +326,7 @@ def _read_inserts(path, tags, zeros, names, fval, sec, take, wanted, limits):
         return None
     # a mesh kind must have parsed as a mesh (a 2D POLYLINE is none), on a
     # layer the reader takes
-    okay = ~np.isin(blk.kind, _MESH_KINDS) | (blk.mine & blk.lay_ok)
+    okay = ~np.isin(blk.kind, _MESH_KINDS) | (blk.mine & blk.lay_ok & blk.han_ok)
     blocked = np.zeros(n, dtype=bool)
     blocked[blk.eid[np.isin(blk.sub, (67, 410))]] = True
     blocks = blocks_of(blk.kind, name[0], name[1], flags[:, 0], okay, blocked)

@@ -365,6 +365,32 @@ def test_damage_outside_the_entities_declines(tmp_path, old, new):
     assert compare(path) == "declined"
 
 
+@pytest.mark.parametrize(
+    ("handle", "fast"),
+    [
+        (b"420.0", False),  # no hex number: ezdxf makes up another handle
+        (b"g1", False),
+        (b"0", False),  # ezdxf refuses the file
+        (b"-1", False),  # int(..., 16) takes it; this reader does not guess
+        (b"0x1f", False),
+        (b"00", True),
+        (b"1f", True),
+        (b"FFFFFFFFFFFFFFFF", True),
+    ],
+)
+@pytest.mark.parametrize("kind", ["3dface", "mesh", "polyface"])
+def test_a_handle_ezdxf_would_not_keep_declines(tmp_path, kind, handle, fast):
+    """Fuzz seed 4, read.dxf.mutated[51]: a 3DFACE whose handle line was
+    swapped with a coordinate (``5 / 420.0``) read as handle ``420.0`` on the
+    fast path and ``38`` (made up) through ezdxf."""
+    data = _write(tmp_path / "a.dxf", kind, "R2000", seed=2).read_bytes()
+    at = data.index(b"\n  5\n", data.index(b"ENTITIES")) + 5
+    end = data.index(b"\n", at)
+    path = tmp_path / "b.dxf"
+    path.write_bytes(data[:at] + handle + data[end:])
+    assert compare(path) == ("fast" if fast else "declined")
+
+
 @pytest.mark.parametrize("version", ["R12", "R2013"])
 @pytest.mark.parametrize("kind", ["3dface", "mesh", "polyface"])
 def test_what_write_dxf_writes_reads_fast_and_exactly(tmp_path, kind, version):
