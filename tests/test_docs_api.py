@@ -133,14 +133,17 @@ def test_the_page_names_nothing_that_is_not_public(module):
 def test_contour_is_documented_with_the_fields_it_has():
     """What ``HermiteRBF.contour`` returns, field by field, as defined."""
     source = (ROOT / "geoml_math" / "rbf" / "_contour.py").read_text(encoding="utf-8")
-    (call,) = [
+    (cls,) = [
         n
         for n in ast.walk(ast.parse(source))
-        if isinstance(n, ast.Call)
-        and getattr(n.func, "attr", None) == "namedtuple"
-        and ast.literal_eval(n.args[0]) == "Contour"
+        if isinstance(n, ast.ClassDef) and n.name == "Contour"
     ]
-    fields = ast.literal_eval(call.args[1])
+    fields = [
+        f.target.id
+        for f in cls.body
+        if isinstance(f, ast.AnnAssign) and isinstance(f.target, ast.Name)
+    ]
+    assert fields, "Contour has no fields"
     text = PAGES["geoml_math.rbf"].read_text(encoding="utf-8")
     head = f".. py:class:: Contour({', '.join(fields)})\n"
     assert head in text
