@@ -16,6 +16,7 @@ import contextlib
 import sys
 import threading
 import time
+from typing import Any
 
 from geoml_math._cli_table import printable
 
@@ -74,9 +75,9 @@ class Progress:
         self.enabled = not quiet and is_terminal(self.stream)
         self.label = printable(str(label))
         self.delay = DELAY if delay is None else delay
-        self.phase = None
-        self.start = None
-        self.bar = None
+        self.phase: str | None = None
+        self.start: float | None = None
+        self.bar: Any = None  # a tqdm bar once drawn (tqdm ships no types)
         self.lock = threading.Lock()
 
     def __call__(self, phase: str, done: float = 0, total: float = 0) -> None:

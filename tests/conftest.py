@@ -50,6 +50,10 @@ SLOW_MODULES = {
 }
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_mypy_finds_no_error",
+    "test_every_public_callable_is_annotated",
+    "test_a_users_script_is_checked_through_the_package",
+    "test_a_picture_of_a_mesh_is_the_picture_of_its_arrays",
     "test_chunked_contour_uses_the_patches_of_each_block_and_is_closed",
     "test_mutated_insert_files_never_read_differently",
     "test_inserts_on_wanted_layers_and_inserts_false",

@@ -38,9 +38,7 @@ SUMMARY = re.compile(r"^(Success: no issues found|Found \d+ errors? in \d+ files
 # so a file that has become clean says so and leaves this list.
 _FIXING = "mypy errors in a file another helper owns, fixed in this round"
 OTHERS = dict.fromkeys(
-    [
-        "geoml_math/_cli_progress.py",
-    ],
+    [],
     _FIXING,
 )
 
@@ -171,9 +169,7 @@ PUBLIC_MODULES = [
 ]
 #: Public names still unannotated, each annotated by another helper in this
 #: round (issue 19); the test fails until an entry that is done leaves here.
-UNANNOTATED = {
-    "geoml_math.interpolate": {"CubicSpline", "MonotonicCubicSpline"},
-}
+UNANNOTATED: dict[str, set[str]] = {}
 
 
 def _unannotated(fn) -> list[str]:

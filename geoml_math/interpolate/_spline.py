@@ -5,13 +5,19 @@ Tensors are [N, B]: N knots down axis 0, B independent splines across axis 1.
 
 from __future__ import annotations
 
+from typing import TypeAlias
+
 import numpy as np
 import tensorflow as tf
 
+from geoml_math._typing import ArrayLike
 from geoml_math.tf._tensors import as_float64, finite_checked, is_eager, safe_div
 from geoml_math.tf._tensors import no_autograph as _no_autograph
 
 __all__ = ["CubicSpline", "MonotonicCubicSpline", "MAX_STEPS"]
+
+#: What the methods take: arrays or tensors, float64 inside.
+Tensorish: TypeAlias = "ArrayLike | tf.Tensor"
 
 
 def _check_knots(x, y, new, new_name: str):
@@ -236,7 +242,9 @@ class _CubicSpline:
         raise NotImplementedError  # pragma: no cover
 
     @_no_autograph
-    def interpolate(self, x, y, xnew, grad=False):
+    def interpolate(
+        self, x: Tensorish, y: Tensorish, xnew: Tensorish, grad: bool = False
+    ) -> tf.Tensor:
         """Optimized cubic spline interpolation.
 
         Parameters
@@ -291,7 +299,7 @@ class _CubicSpline:
         return (value, slope) if grad else value
 
     @_no_autograph
-    def interpolate_d1(self, x, y, xnew):
+    def interpolate_d1(self, x: Tensorish, y: Tensorish, xnew: Tensorish) -> tf.Tensor:
         """The derivative dy/dx of the spline at ``xnew``.
 
         Parameters
@@ -309,7 +317,15 @@ class _CubicSpline:
         return self.interpolate(x, y, xnew, grad=True)[1]
 
     @_no_autograph
-    def invert(self, x, y, ynew, steps=12, *, max_steps=MAX_STEPS):
+    def invert(
+        self,
+        x: Tensorish,
+        y: Tensorish,
+        ynew: Tensorish,
+        steps: int = 12,
+        *,
+        max_steps: int = MAX_STEPS,
+    ) -> tf.Tensor:
         """Solves interpolate(x, y, t) == ynew for t.
 
         Interpolating the knots the other way round, ``interpolate(y, x,
