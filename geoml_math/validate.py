@@ -36,7 +36,9 @@ from numpy.typing import ArrayLike, NDArray
 from geoml_math._loading import layer_arrays, load_surface
 from geoml_math._numeric import DEFAULT_PRECISION, FLOAT, INDEX
 from geoml_math._triangles import used_vertices
-from geoml_math._validation import as_int, as_mesh
+from geoml_math._typing import MeshLike
+from geoml_math._validation import as_int
+from geoml_math.adapters._convert import mesh_pair
 from geoml_math.adapters._dxf_entities import MAX_INSERT_DEPTH, MAX_INSERTED
 from geoml_math.geometry import bounding_box, single_valued
 from geoml_math.geometry._defects import (
@@ -516,8 +518,8 @@ def _crossings(pts, tri, precision, max_pairs, listed) -> Crossings:
 
 
 def validate(
-    points: ArrayLike,
-    triangles: ArrayLike,
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
     *,
     precision: int = DEFAULT_PRECISION,
     area_ratio: float = AREA_RATIO,
@@ -532,10 +534,11 @@ def validate(
 
     Parameters
     ----------
-    points : (n, 3) array_like
-        Vertex coordinates.
-    triangles : (m, 3) array_like of int
-        Vertex indices.
+    points : (n, 3) array_like, or a mesh
+        Vertex coordinates; or the whole surface (a Trimesh, a PolyData, a
+        ``read_dxf`` result, a ``(points, triangles)`` tuple), no triangles.
+    triangles : (m, 3) array_like of int, optional
+        Vertex indices; left out when ``points`` is a whole mesh.
     precision : int, default 6
         Decimal places vertices are welded to, as in
         :func:`geoml_math.geometry.weld`.
@@ -598,7 +601,7 @@ def validate(
     >>> r.volume, r.no_volume, [d.code for d in r.defects()]
     (None, ('inconsistent_winding',), ['reversed_edges'])
     """
-    pts, tri = as_mesh(points, triangles)
+    pts, tri = mesh_pair(points, triangles)
     precision = check_precision(precision)
     thresholds = check_sliver_thresholds(area_ratio, min_angle, min_edge, precision)
     budget = check_crossing_budget(max_crossing_pairs, listed_crossing_pairs)
@@ -800,9 +803,9 @@ def _one_layer_on_every_point(loaded) -> bool:
 
 
 def layer_reports(
-    points: NDArray[np.float64],
-    triangles: NDArray[np.int64],
-    layers: NDArray[Any],
+    points: ArrayLike | MeshLike,
+    triangles: ArrayLike | None = None,
+    layers: ArrayLike | None = None,
     *,
     progress: Progress | None = None,
     max_crossing_pairs: int | None = MAX_CROSSING_PAIRS,
@@ -812,14 +815,41 @@ def layer_reports(
     """A :class:`SurfaceReport` per layer of a surface, each :func:`validate`
     of the layer alone (its triangles and the points they use).
 
-    ``layers`` (m,) names the layer of each triangle; ``options`` are
+    ``points, triangles`` are the arrays or one whole mesh (as for
+    :func:`validate`); ``layers`` (m,) names the layer of each triangle (by
+    default a ``read_dxf`` result's own ``triangle_layers``); ``options`` are
     :func:`validate`'s, checked.  The layers go in one batch
     (:mod:`geoml_math.geometry._layered`) where their extent allows, alone
     otherwise; the dict is in order of each layer's first triangle.  The
     batch's crossing search has no budget yet (``max_crossing_pairs`` bounds
     the layers validated alone): its counts are complete.
     """
-    names, pts, tri, ps, ts = layer_arrays(points, triangles, layers)
+    if layers is None:
+        layers = getattr(points, "triangle_layers", None)
+        if layers is None:
+            raise TypeError(
+                "layers is missing: give the layer of each triangle, or a "
+                "mesh read_dxf returned (it knows its layers)"
+            )
+    pts, tri = mesh_pair(points, triangles)
+    names, pts, tri, ps, ts = layer_arrays(pts, tri, np.asarray(layers))
+    precision = check_precision(options.pop("precision", DEFAULT_PRECISION))
+    area_ratio, min_angle, min_edge, _ = check_sliver_thresholds(
+        options.pop("area_ratio", AREA_RATIO),
+        options.pop("min_angle", MIN_ANGLE),
+        options.pop("min_edge", None),
+        precision,
+    )
+    looked = bool(options.pop("intersections", True))
+    if options:
+        raise TypeError(f"layer_reports got unexpected options {sorted(options)}")
+    options = {
+        "precision": precision,
+        "area_ratio": area_ratio,
+        "min_angle": min_angle,
+        "min_edge": min_edge,
+        "intersections": looked,
+    }
     if progress is not None:
         progress("layers", 0, names.size)
     fit = layers_fit_blocks(pts, ps, options["precision"])

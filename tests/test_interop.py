@@ -60,10 +60,7 @@ PICTURES = {"plot_defects"}
 
 #: Functions another helper converts in this round; strict, so each leaves
 #: this list once it takes a mesh.
-NOT_YET: dict[str, str] = dict.fromkeys(
-    ["layer_reports", "validate"],
-    "converted by another helper",
-)
+NOT_YET: dict[str, str] = {}
 
 
 def _discover() -> dict[str, object]:
