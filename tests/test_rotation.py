@@ -444,3 +444,13 @@ def test_vector_product_does_not_write_into_its_inputs():
 def test_vector_product_rejects_bad_shapes(a, b, match):
     with pytest.raises(ValueError, match=match):
         vector_product(a, b)
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e300, 1.7e308])
+def test_dip_from_vec_near_the_top_of_float64_is_the_dip_of_the_direction(scale):
+    """Fuzz seed 4, geometry.dip_from_vec[68]: hypot overflowed (a
+    RuntimeWarning, an error under the suite's filter) on a 1.8e308 vector."""
+    vec = np.array([[1.0, 1.0, -1.0], [0.0, 1.0, -1.0], [1.0, 0.0, 0.0]]) * scale
+    assert_allclose(
+        dip_from_vec(vec), [np.degrees(np.arctan(1 / np.sqrt(2))), 45.0, 0.0]
+    )

@@ -370,6 +370,10 @@ def dip_from_vec(vec: ArrayLike) -> float | FloatArray:
     v = _as_real_array(vec, "vec")
     if not (v.shape == (3,) or (v.ndim == 2 and v.shape[1] == 3)):
         raise ValueError(f"vec must be a (3,) or (n, 3) array, got shape {v.shape}")
+    # dip is scale-free: a vector near the top of float64 is halved by a
+    # power of two (exact) so that hypot does not overflow (fuzz seed 4).
+    big = np.abs(v).max(axis=-1, keepdims=True) > 2.0**1000
+    v = np.where(big, v * 2.0**-64, v)
     horizontal = np.hypot(v[..., 0], v[..., 1])
     dip = -np.rad2deg(np.arctan2(v[..., 2], horizontal)) + 0.0
     return _scalar_or_array(dip)
