@@ -27,6 +27,7 @@ import errno
 import os
 import stat
 import tempfile
+import threading
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -271,24 +272,34 @@ def _flush_to_disk(tmp: Path) -> None:
 
 @contextlib.contextmanager
 def _signals_deferred() -> Iterator[None]:
-    """SIGINT and SIGTERM held back (POSIX) while the block runs.
+    """SIGINT and SIGTERM held back while the block runs.
 
     A Ctrl-C landing after mkstemp made the temporary but before its name
-    was bound would leave it behind (the cleanup knows no name): the signal
-    is delivered, and its exception raised, once the name is bound.
+    was bound would leave it behind (the cleanup knows no name).  Python's
+    handlers run in the main thread whichever thread the signal reached (a
+    BLAS thread may take it: blocking it in the main thread alone, as
+    pthread_sigmask does, is not enough), so for the block they are
+    replaced by one that records the signal; the handlers are put back
+    after, and what arrived is raised again then, once the name is bound.
     """
     import signal
 
-    mask = getattr(signal, "pthread_sigmask", None)
-    if mask is None:  # pragma: no cover - Windows
-        yield
+    if threading.current_thread() is not threading.main_thread():
+        yield  # handlers can only be changed from the main thread
         return
-    held = {signal.SIGINT, signal.SIGTERM}
-    before = mask(signal.SIG_BLOCK, held)
+    arrived: list[int] = []
+    saved = {}
+    for sig in (signal.SIGINT, getattr(signal, "SIGTERM", None)):
+        if sig is None or signal.getsignal(sig) is None:
+            continue  # a handler installed outside Python: left alone
+        saved[sig] = signal.signal(sig, lambda signum, _frame: arrived.append(signum))
     try:
         yield
     finally:
-        mask(signal.SIG_SETMASK, before)
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+        for sig in dict.fromkeys(arrived):
+            signal.raise_signal(sig)
 
 
 @contextlib.contextmanager
@@ -361,7 +372,7 @@ def atomic_output(path: PathArg, *, source: PathArg | None = None) -> Iterator[P
                 prefix=f".{target.name[:40]}.", suffix=".part", dir=directory
             )
             tmp = Path(name)
-        os.close(fd)
+            os.close(fd)
         os.chmod(tmp, mode)
         yield tmp
         _flush_to_disk(tmp)

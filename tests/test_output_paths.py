@@ -548,3 +548,36 @@ def test_ctrl_c_while_the_temporary_is_made_leaves_nothing(tmp_path, monkeypatch
         with atomic_output(tmp_path / "out.stl") as tmp:
             tmp.write_bytes(b"never")
     assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_ctrl_c_taken_by_another_thread_while_the_temporary_is_made_leaves_nothing(
+    tmp_path, monkeypatch
+):
+    # Fuzz seed 4, faults.kill[3]: with the signal blocked in the main thread
+    # only, another thread (OpenBLAS's) took the SIGINT and Python raised the
+    # KeyboardInterrupt inside mkstemp, before the name was bound.
+    import signal
+    import tempfile
+    import threading
+    import time
+
+    stop = threading.Event()
+    other = threading.Thread(target=stop.wait)  # a thread not blocking SIGINT
+    other.start()
+    real = tempfile.mkstemp
+
+    def interrupted_mkstemp(*args, **kwargs):
+        made = real(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)  # Python runs its handler meanwhile
+        return made
+
+    monkeypatch.setattr(tempfile, "mkstemp", interrupted_mkstemp)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with atomic_output(tmp_path / "out.stl") as tmp:
+                tmp.write_bytes(b"never")
+    finally:
+        stop.set()
+        other.join()
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
