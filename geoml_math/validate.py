@@ -820,9 +820,9 @@ def layer_reports(
     default a ``read_dxf`` result's own ``triangle_layers``); ``options`` are
     :func:`validate`'s, checked.  The layers go in one batch
     (:mod:`geoml_math.geometry._layered`) where their extent allows, alone
-    otherwise; the dict is in order of each layer's first triangle.  The
-    batch's crossing search has no budget yet (``max_crossing_pairs`` bounds
-    the layers validated alone): its counts are complete.
+    otherwise; the dict is in order of each layer's first triangle.  Each
+    layer's crossing search has the budget ``max_crossing_pairs``, as in
+    :func:`validate`.
     """
     if layers is None:
         layers = getattr(points, "triangle_layers", None)
@@ -854,18 +854,21 @@ def layer_reports(
         progress("layers", 0, names.size)
     fit = layers_fit_blocks(pts, ps, options["precision"])
     reports: list[SurfaceReport | None] = [None] * names.size
+    max_pairs, listed = check_crossing_budget(max_crossing_pairs, listed_crossing_pairs)
     budget: dict[str, Any] = {
-        "max_crossing_pairs": max_crossing_pairs,
-        "listed_crossing_pairs": listed_crossing_pairs,
+        "max_crossing_pairs": max_pairs,
+        "listed_crossing_pairs": listed,
     }
     for k in np.flatnonzero(~fit).tolist():  # beyond the batch's lattice: alone
         reports[k] = validate(pts[ps[k] : ps[k + 1]], tri[ts[k] : ts[k + 1]] - ps[k],
                               **options, **budget)  # fmt: skip
     if fit.any():
-        found = layer_defects(*select_layers(pts, tri, ps, ts, fit), **options)
+        found = layer_defects(
+            *select_layers(pts, tri, ps, ts, fit), max_pairs=max_pairs, **options
+        )
         for j, k in enumerate(np.flatnonzero(fit).tolist()):
             reports[k] = _layer_report(
-                found, j, options["intersections"], listed_crossing_pairs
+                found, j, options["intersections"], max_pairs, listed
             )
     if progress is not None:
         progress("layers", names.size, names.size)
@@ -873,12 +876,22 @@ def layer_reports(
 
 
 def _layer_report(
-    found: LayerDefects, j: int, looked: bool, listed: int | None
+    found: LayerDefects,
+    j: int,
+    looked: bool,
+    max_pairs: int | None,
+    listed: int | None,
 ) -> SurfaceReport:
     """Layer ``j``'s :class:`SurfaceReport`, as :func:`validate` builds it."""
     c = found.counts[j].tolist()
+    pairs = None if not looked or found.crossing is None else found.crossing[j]
+    complete = pairs is None or max_pairs is None or pairs.shape[0] <= max_pairs
     comps = component_reports(
-        found.pieces, looked, found.piece_starts[j], found.piece_starts[j + 1]
+        found.pieces,
+        looked,
+        found.piece_starts[j],
+        found.piece_starts[j + 1],
+        complete=complete,
     )
     lo, hi = np.searchsorted(found.slivers, found.tri_starts[j : j + 2])
     box = found.box[j].copy()
@@ -893,9 +906,7 @@ def _layer_report(
         twinned_faces=c[7],
         sliver_faces=found.slivers[lo:hi] - found.tri_starts[j],
         **_crossing_fields(
-            None
-            if not looked or found.crossing is None
-            else crossings_of(found.crossing[j], True, listed)
+            None if pairs is None else crossings_of(pairs, complete, listed)
         ),
         edge_valence={"3": c[8], "4": c[9], "5+": c[10]},
         components=comps,

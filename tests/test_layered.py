@@ -133,3 +133,26 @@ def test_the_block_weld_is_each_blocks_weld(mesh):
         g, f = weld_groups(pts[s:e], precision)
         np.testing.assert_array_equal(group[s:e] - vstarts[k], g)
         np.testing.assert_array_equal(first[vstarts[k] : vstarts[k + 1]] - s, f)
+
+
+def test_each_layers_crossing_search_has_the_budget():
+    """Issue 16: the per-layer batch searched without the budget (a layer of
+    millions of crossing pairs was found and kept whole)."""
+    twins = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
+    tetra = np.array([[5, 0, 0], [6, 0, 0], [5, 1, 0], [5, 0, 1]], dtype=float)
+    points = np.vstack([twins, tetra])
+    triangles = np.vstack(
+        [np.tile([0, 1, 2], (10, 1)), [[3, 5, 4], [3, 4, 6], [3, 6, 5], [4, 5, 6]]]
+    )
+    layers = np.array(["twins"] * 10 + ["tetra"] * 4)
+    batch = _check(
+        points, triangles, layers, max_crossing_pairs=5, listed_crossing_pairs=3
+    )
+    stopped, whole = batch["twins"], batch["tetra"]
+    assert stopped.crossing_search_complete is False
+    assert 5 < stopped.self_intersections <= 45  # a lower bound of C(10, 2)
+    assert stopped.crossing_pairs.shape == (3, 2)
+    assert all(c.volume is None for c in stopped.components)
+    assert whole.crossing_search_complete is True
+    assert whole.self_intersections == 0
+    assert whole.components[0].volume == pytest.approx(1 / 6)

@@ -105,6 +105,7 @@ def layer_defects(
     min_angle: float,
     min_edge: float | None,
     intersections: bool,
+    max_pairs: int | None = None,
 ) -> LayerDefects:
     """The defects of each layer of a surface, as if it stood alone.
 
@@ -121,6 +122,10 @@ def layer_defects(
         Where each layer's points and triangles start.
     precision, area_ratio, min_angle, min_edge, intersections
         Checked, as :func:`geoml_math.validate.validate` takes them.
+    max_pairs : int, optional
+        Each layer's crossing search stops once more than this many pairs
+        are found (:func:`crossing_pairs`'s ``max_pairs``): a layer with more
+        found than that has a lower bound.
 
     Returns
     -------
@@ -170,7 +175,7 @@ def layer_defects(
         points, triangles, np.take(first, group), area_ratio, min_angle, min_edge
     )
     crossing, flat = _per_layer_tests(
-        points, triangles, point_starts, tri_starts, precision, intersections
+        points, triangles, point_starts, tri_starts, precision, intersections, max_pairs
     )
     count, labels = pieces(welded, g)
     found = piece_measures(vertices, welded, labels, count, flat, table)
@@ -196,7 +201,9 @@ def _layer_slices(point_starts, tri_starts, several):
         yield k, slice(ps, pe), slice(int(tri_starts[k]), int(tri_starts[k + 1])), ps
 
 
-def _per_layer_tests(points, triangles, point_starts, tri_starts, precision, look):
+def _per_layer_tests(
+    points, triangles, point_starts, tri_starts, precision, look, max_pairs
+):
     """(crossing pairs per layer or None, all of them as global rows or None):
     each layer's own :func:`crossing_pairs` (none for a single triangle)."""
     if not look:
@@ -207,7 +214,9 @@ def _per_layer_tests(points, triangles, point_starts, tri_starts, precision, loo
     glob = [none]
     several = np.diff(tri_starts) >= 2
     for k, ps, ts, off in _layer_slices(point_starts, tri_starts, several):
-        pairs = crossing_pairs(points[ps], triangles[ts] - off, precision=precision)
+        pairs = crossing_pairs(
+            points[ps], triangles[ts] - off, precision=precision, max_pairs=max_pairs
+        )
         out[k] = pairs
         glob.append(pairs + ts.start)
     return out, np.concatenate(glob)
