@@ -91,14 +91,17 @@ def _located(points, triangles, precision: int, intersections: bool, slivers):
     triangles (faces) that show it, the welded ``vertices``, and the
     ``located`` :class:`~geoml_math.validate.DefectLocations` they come from.
     """
-    from geoml_math.validate import defect_locations
+    from geoml_math.validate import MAX_CROSSING_PAIRS, defect_locations
 
     found = defect_locations(points, triangles, precision)
     pairs = np.zeros((0, 2), dtype=INDEX)
     if intersections:
         from geoml_math.geometry._intersect import crossing_pairs
 
-        pairs = crossing_pairs(points, triangles, precision=precision)
+        # check's budget: past it the search stops and the count is a bound
+        pairs = crossing_pairs(
+            points, triangles, precision=precision, max_pairs=MAX_CROSSING_PAIRS
+        )
     sliver = np.zeros(triangles.shape[0], dtype=bool)
     if slivers is not None:
         from geoml_math.geometry._slivers import sliver_faces
@@ -123,6 +126,7 @@ def _located(points, triangles, precision: int, intersections: bool, slivers):
         "sliver_faces": vertices[welded[sliver]],
         "twinned_faces": vertices[welded[found.twinned]],
         "crossing_pairs": pairs,
+        "crossing_search_complete": pairs.shape[0] <= MAX_CROSSING_PAIRS,
         "self_intersections": vertices[welded[np.unique(pairs)]],
     }
     return drawn, origin
@@ -238,7 +242,11 @@ def _legend(fig, counts: dict, found, linewidth: float) -> None:
     handles.append(
         Patch(
             color=DEFECT_COLOURS["self_intersections"],
-            label=counted(counts["self_intersections"], "self_intersections"),
+            label=counted(
+                counts["self_intersections"],
+                "self_intersections",
+                at_least=not counts["crossing_search_complete"],
+            ),
         )
     )
     count = found.pieces
@@ -267,7 +275,8 @@ def _counts_line(counts: dict, count: int) -> str:
         f"{counts['degenerate_faces']} degenerate · "
         f"{counts['sliver_faces']} slivers · "
         f"{counts['twinned_faces']} twinned faces · "
-        f"{counts['self_intersections']} crossing pairs · "
+        f"{'at least ' * (not counts['crossing_search_complete'])}"
+        f"{counts['self_intersections']:,} crossing pairs · "
         f"{count} piece{'s' * (count != 1)}"
     )
 
@@ -449,6 +458,7 @@ def plot_defects(
 
     counts = {key: int(len(drawn[key])) for key in _DRAWN}
     counts["self_intersections"] = int(len(drawn["crossing_pairs"]))
+    counts["crossing_search_complete"] = bool(drawn["crossing_search_complete"])
     found = drawn["located"]
     _legend(fig, counts, found, linewidth)
     line = _counts_line(counts, found.pieces)

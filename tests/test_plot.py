@@ -8,6 +8,7 @@ exists, and none shows where it does not.
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 
 import numpy as np
@@ -706,3 +707,31 @@ def test_tutorial_code_that_fails_is_a_build_error(tmp_path):
     _, _, warnings = _sphinx(tmp_path, _TINY.replace("np.arange(5)", "np.nope(5)"))
     assert "tutorial code failed" in warnings and "np.nope" in warnings
     assert "tutorial value 'total * 2' failed" in warnings
+
+
+def test_a_stopped_crossing_search_is_drawn_as_a_lower_bound(monkeypatch):
+    """Issue 16: the picture's crossing search had no budget (``check
+    --plot`` of the 20**3 INSERT fan took ~49 s); past check's budget it
+    stops, and the title and legend say "at least"."""
+    import matplotlib.pyplot as plt
+
+    import geoml_math.validate as validate_module
+
+    monkeypatch.setattr(validate_module, "MAX_CROSSING_PAIRS", 5)
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=float)
+    fig = plot_defects(pts, np.tile([0, 1, 2], (10, 1)))  # 45 pairs of twins
+    try:
+        title = fig.axes[0].get_title()
+        found = re.search(r"at least ([\d,]+) crossing pairs", title)
+        assert found and 5 < int(found[1].replace(",", "")) <= 45
+        labels = [t.get_text() for t in fig.legends[0].get_texts()]
+        assert f"at least {found[1]} pairs of crossing triangles" in labels
+    finally:
+        plt.close(fig)
+    monkeypatch.setattr(validate_module, "MAX_CROSSING_PAIRS", 100)
+    fig = plot_defects(pts, np.tile([0, 1, 2], (10, 1)))
+    try:
+        assert "at least" not in fig.axes[0].get_title()
+        assert " 45 crossing pairs" in fig.axes[0].get_title()
+    finally:
+        plt.close(fig)
