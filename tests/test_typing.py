@@ -95,28 +95,22 @@ def _source_of(path: str, package: Path) -> str:
     return str(Path("geoml_math", rel))
 
 
+def _mypy(target: Path, cache: Path, cwd: Path, *extra: str, env=None):
+    """mypy with the project's configuration on ``target``, its cache at
+    ``cache`` (one path per checkout: the cache stores the paths it saw)."""
+    return subprocess.run(
+        [sys.executable, "-m", "mypy", "--config-file", str(ROOT / "pyproject.toml"),
+         "--cache-dir", str(cache), *extra, "--no-pretty", "--no-color-output",
+         str(target)],
+        capture_output=True, text=True, cwd=cwd, env=env, timeout=900,
+    )  # fmt: skip
+
+
 @pytest.fixture(scope="module")
 def mypy_errors() -> dict[str, list[str]]:
     base = _installed_layout()
     package = base / "tree" / "geoml_math"
-    run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mypy",
-            "--config-file",
-            str(ROOT / "pyproject.toml"),
-            "--cache-dir",
-            str(base / "cache"),
-            "--no-pretty",
-            "--no-color-output",
-            str(package),
-        ],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=900,
-    )
+    run = _mypy(package, base / "cache", ROOT)
     lines = run.stdout.splitlines()
     # 0 clean, 1 errors found; anything else (2) is mypy failing to run.
     assert run.returncode in (0, 1), run.stdout + run.stderr
@@ -256,26 +250,13 @@ def test_a_users_script_is_checked_through_the_package(tmp_path):
     base = _installed_layout()
     script = tmp_path / "script.py"
     script.write_text(USER_SCRIPT, encoding="utf-8")
-    run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "mypy",
-            "--config-file",
-            str(ROOT / "pyproject.toml"),
-            "--cache-dir",
-            str(base / "cache-script"),
-            # the package as an installed one is: read, its own errors silent
-            "--follow-imports=silent",
-            "--no-pretty",
-            "--no-color-output",
-            str(script),
-        ],
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
+    # the package as an installed one is: read, its own errors silent
+    run = _mypy(
+        script,
+        base / "cache-script",
+        tmp_path,
+        "--follow-imports=silent",
         env={**os.environ, "MYPYPATH": str(base / "tree")},
-        timeout=900,
     )
     out = run.stdout
     assert "fallback=geoml_math.adapters._dxf.DxfMesh]" in out, out  # NamedTuple
