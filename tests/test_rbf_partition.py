@@ -243,10 +243,19 @@ def test_dask_client_gives_the_local_fit():
     distributed = pytest.importorskip("distributed")
     w, g = working(*torus(500, seed=7))
     local = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300, n_jobs=1)
-    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2):
-        on_dask = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300)
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2) as cl:
+        with distributed.get_task_stream(cl) as stream:
+            on_dask = fit_partition(w, np.zeros(len(w)), w, g, patch_size=300)
+    # the patches were solved by the client's workers, not locally
+    assert any("solve_patches" in task["key"] for task in stream.data)
+    assert local.n_patches == on_dask.n_patches > 4
+    for a, b in zip(local.patches, on_dask.patches):
+        for k in (1, 3, 4):  # alpha, beta, drift: bit for bit
+            assert np.array_equal(a[k], b[k])
     q = near_and_far(w, g)
-    assert np.array_equal(local.evaluate(q), on_dask.evaluate(q))
+    v1, g1 = local.evaluate_with_gradient(q)
+    v2, g2 = on_dask.evaluate_with_gradient(q)
+    assert np.array_equal(v1, v2) and np.array_equal(g1, g2)
     with pytest.raises(ValueError, match="use_dask=True"):
         fit_partition(w, np.zeros(len(w)), w, g, use_dask=True)
 
@@ -402,3 +411,29 @@ def test_chunked_contour_uses_the_patches_of_each_block_and_is_closed(shape):
     assert edge_defects(surface.points, surface.triangles) == (0, 0)
     one = model.contour(axes)  # one piece: the same surface
     assert len(one.triangles) == len(surface.triangles)
+
+
+def test_the_partition_takes_normals_as_directions_and_refuses_a_zero_one():
+    # the unit-length and zero-normal rules hold whatever the solver
+    from geoml_math.rbf import HermiteRBF
+
+    pts, nrm = torus(400, seed=3)
+    pts = pts * 100.0 + MINE
+    unit = HermiteRBF(pts, normals=nrm, solver="partition")
+    assert unit._pu is not None and unit._pu.n_patches > 1
+    lengths = np.random.default_rng(11).uniform(0.01, 100.0, (len(pts), 1))
+    probe = pts + np.random.default_rng(12).normal(scale=15.0, size=pts.shape)
+    v0, g0 = unit.evaluate(probe)
+    for normals in (nrm * lengths, (pts, 3.0 * nrm)):
+        v, gr = HermiteRBF(pts, normals=normals, solver="partition").evaluate(probe)
+        np.testing.assert_allclose(v, v0, rtol=0, atol=1e-9 * 280.0)
+        np.testing.assert_allclose(gr, g0, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(unit.gradient(pts), nrm, atol=1e-6)
+    zero = nrm.copy()
+    zero[7] = 0.0
+    with pytest.raises(ValueError, match="normals row 7 has zero length"):
+        HermiteRBF(pts, normals=zero, solver="partition")
+    partly = nrm.copy()
+    partly[9, 1] = np.nan
+    with pytest.raises(ValueError, match="normals row 9 is partly NaN"):
+        HermiteRBF(pts, normals=partly, solver="partition")
