@@ -5,7 +5,7 @@ a triangle; invisible-edge flags change nothing), MESH (faces of any length),
 POLYFACE and POLYMESH (POLYLINE entities), from modelspace, optionally only
 some layers; INSERTs are expanded into the mesh entities of their blocks by
 default (MINSERT rows and columns too), up to ``max_insert_depth`` blocks
-deep and ``max_inserted`` mesh entities, a block inserting itself refused.
+deep and ``max_inserted`` faces, a block inserting itself refused.
 An ASCII file is read first by the vectorised reader of :mod:`._dxf_fast`,
 which declines what it does not handle (INSERTs of blocks holding more than
 mesh entities among it); ezdxf reads the rest, with the same answer.  The
@@ -270,9 +270,12 @@ def read_dxf(
         The deepest chain of INSERTs followed (default 32); a deeper one is
         a ValueError, never a silent cut.
     max_inserted : int
-        The most mesh entities INSERTs may bring in, MINSERT rows and
-        columns counted (default 1,000,000), so that a small file cannot
-        expand without bound; more is a ValueError.
+        The most faces INSERTs may bring in, MINSERT rows and columns
+        counted (default 1,000,000), so that a small file cannot expand
+        without bound; more is a ValueError, raised before anything is
+        expanded.  A 3DFACE counts one face, a MESH its faces, a POLYFACE or
+        POLYMESH its VERTEX records (its vertices and faces: a bound on its
+        faces).
 
     Returns
     -------

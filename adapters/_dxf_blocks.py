@@ -55,15 +55,15 @@ class Decline(Exception):
 
 class _Run:
     """A run of a block's mesh entities as :class:`InsertCounts` counts
-    them: ``run`` entities of a mesh type (any counts alike)."""
+    them (:func:`._dxf_entities.faces_of`): one MESH of the run's faces."""
 
-    __slots__ = ("run",)
+    __slots__ = ("faces",)
 
-    def __init__(self, run: int):
-        self.run = run
+    def __init__(self, faces: int):
+        self.faces = range(faces)  # len() is all faces_of asks of it
 
     def dxftype(self) -> str:
-        return "3DFACE"
+        return "MESH"
 
 
 class Block:
@@ -71,13 +71,15 @@ class Block:
     parsed it: its name, flags, whether the fast path reads it, and its
     contents in file order (``order``: ``("seg", k)`` or ``("insert", k)``),
     its mesh entities cut into runs (``segments``, arrays of entity numbers
-    in the section) between its INSERTs."""
+    in the section) between its INSERTs, and each run's faces as
+    ``max_inserted`` counts them (``faces``)."""
 
-    def __init__(self, name: str, flags: int, ok: bool, mesh, inserts):
+    def __init__(self, name: str, flags: int, ok: bool, mesh, inserts, weight):
         self.name, self.flags, self.ok = name, flags, ok
         self.n_inserts = len(inserts)
         cut = np.searchsorted(mesh, inserts)
         self.segments = [part for part in np.split(mesh, cut)]
+        self.faces = [int(weight[part].sum()) for part in self.segments]
         self.order: list = []
         for k, part in enumerate(self.segments):
             if part.size:
@@ -93,7 +95,7 @@ class Block:
             if what == "insert":
                 out.append(next(it))
             else:
-                out.append(_Run(len(self.segments[k])))
+                out.append(_Run(self.faces[k]))
         return out
 
 
@@ -104,6 +106,7 @@ def blocks_of(
     flags: np.ndarray,
     sec_ok: np.ndarray,
     blocked: np.ndarray,
+    mesh_faces: np.ndarray,
 ) -> dict[str, Block] | None:
     """The block definitions of a BLOCKS section, by exact name, or None.
 
@@ -111,7 +114,8 @@ def blocks_of(
     contents between), ``names`` / ``name_ok`` its code-2 value and whether
     it is one printable ASCII value, ``flags`` its code-70 integer,
     ``sec_ok`` whether each mesh entity parsed, ``blocked`` whether an
-    entity carries paper-space or layout codes (67, 410).  None for an odd
+    entity carries paper-space or layout codes (67, 410), ``mesh_faces``
+    each MESH entity's faces (read elsewhere).  None for an odd
     structure or two blocks whose names are the same but for case.  A block
     holding what the fast path does not read is kept, not ``ok``: reading
     it is declined only if something inserts it.
@@ -129,6 +133,7 @@ def blocks_of(
     bad |= blocked | ~sec_ok
     bad_before = np.concatenate([[0], np.cumsum(bad)])
     mesh = np.flatnonzero(np.isin(kind, (b"3DFACE", b"MESH", b"POLYLINE")))
+    weight = _faces_counted(kind, mesh_faces)
     inserts = np.flatnonzero(kind == b"INSERT")
     out: dict[str, Block] = {}
     folded = set()
@@ -143,8 +148,24 @@ def blocks_of(
         ok = bad_before[e] == bad_before[o + 1]
         m = mesh[np.searchsorted(mesh, o) : np.searchsorted(mesh, e)]
         i = inserts[np.searchsorted(inserts, o) : np.searchsorted(inserts, e)]
-        out[name] = Block(name, int(flags[o]), bool(ok), m, i)
+        out[name] = Block(name, int(flags[o]), bool(ok), m, i, weight)
     return out
+
+
+def _faces_counted(kind: np.ndarray, mesh_faces: np.ndarray) -> np.ndarray:
+    """Per entity, its faces as :func:`._dxf_entities.faces_of` counts them
+    on ezdxf's entities: a 3DFACE one, a MESH ``mesh_faces``, a POLYLINE the
+    VERTEX entities after it (ezdxf's ``vertices``), others nothing."""
+    weight = np.zeros(len(kind), dtype=np.int64)
+    weight[kind == b"3DFACE"] = 1
+    is_mesh = kind == b"MESH"
+    weight[is_mesh] = mesh_faces[is_mesh]
+    lines = np.flatnonzero(kind == b"POLYLINE")
+    if lines.size:
+        other = np.append(np.flatnonzero(kind != b"VERTEX"), len(kind))
+        after = other[np.searchsorted(other, lines, side="right")]
+        weight[lines] = after - lines - 1
+    return weight
 
 
 def rest_of_file(tags: Tags, drop_lo: np.ndarray, drop_hi: np.ndarray) -> bytes:
@@ -264,7 +285,8 @@ def _walk(insert, chain: tuple, depth: int, budget: list, table: _Table, pairs):
             blk, inserts = table.mine(layout)
             for sub in inserts:  # re-expressible, or ezdxf expands it in place
                 sub.copy().transform(m)  # (an InsertTransformationError)
-            nested = list(c.virtual_entities())  # the block holds INSERTs only
+            # the block holds INSERTs only (none: nothing to re-express)
+            nested = list(c.virtual_entities()) if inserts else []
             if len(nested) != len(inserts):
                 raise Decline
             work.append((tuple(m), blk, nested))
@@ -277,7 +299,7 @@ def _walk(insert, chain: tuple, depth: int, budget: list, table: _Table, pairs):
             if what == "insert":
                 _walk(nested[k], chain, depth, budget, table, pairs)
                 continue
-            budget[0] -= len(blk.segments[k])
+            budget[0] -= blk.faces[k]
             if budget[0] < 0:
                 raise Decline
             pairs.append((blk.name, k, m))

@@ -35,6 +35,7 @@ __all__ = [
     "InsertCounts",
     "check_chain",
     "copies_of",
+    "faces_of",
     "too_many",
 ]
 
@@ -42,8 +43,8 @@ __all__ = [
 MESH_TYPES = ("3DFACE", "MESH", "POLYLINE")
 
 
-#: The deepest chain of INSERTs followed, and the most mesh entities INSERTs
-#: may bring in, unless read_dxf is asked for more.
+#: The deepest chain of INSERTs followed, and the most faces INSERTs may
+#: bring in (counted by :func:`faces_of`), unless read_dxf is asked for more.
 MAX_INSERT_DEPTH = 32
 MAX_INSERTED = 1_000_000
 
@@ -51,7 +52,7 @@ MAX_INSERTED = 1_000_000
 def _entities(msp, inserts: bool, depth: int, most: int):
     """Modelspace mesh entities in file order, INSERTs expanded if asked.
 
-    Each INSERT's expanded count is multiplied out (:class:`InsertCounts`) before
+    Each INSERT's expanded face count is multiplied out (:class:`InsertCounts`) before
     it is expanded, so a fan-out or a MINSERT past ``most`` is refused up
     front, not after expanding most of it.
     """
@@ -76,7 +77,7 @@ def too_many(most: int, insert) -> InsertError:
     name = insert.dxf.get("name", "?")
     handle = insert.dxf.get("handle", "?")
     return InsertError(
-        f"INSERTs bring in more than {most} mesh entities (the "
+        f"INSERTs bring in more than {most} faces (the "
         f"limit; INSERT #{handle} of block {name!r} was being "
         "expanded); read with max_inserted raised, or inserts=False"
     )
@@ -103,6 +104,19 @@ def check_chain(insert, chain: tuple, depth: int) -> tuple:
     return chain
 
 
+def faces_of(e) -> int:
+    """The faces a mesh entity counts for ``max_inserted``: a 3DFACE one, a
+    MESH its faces, a POLYLINE (POLYFACE or POLYMESH) its VERTEX records,
+    which bound its faces (a POLYFACE's records are its vertices and its
+    faces; a POLYMESH of m x n vertices has at most m x n faces)."""
+    kind = e.dxftype()
+    if kind == "MESH":
+        return len(e.faces)
+    if kind == "POLYLINE":
+        return len(e.vertices)
+    return 1
+
+
 def copies_of(insert) -> int:
     """How many copies an INSERT makes: rows x columns for a MINSERT."""
     try:
@@ -112,9 +126,10 @@ def copies_of(insert) -> int:
 
 
 class InsertCounts:
-    """The mesh entities an INSERT brings in, multiplied out from the block
-    definitions without expanding anything: a block's own mesh entities plus,
-    per INSERT in it, its copies times the inserted block's count.  Memoised
+    """The faces an INSERT brings in (:func:`faces_of`), multiplied out from
+    the block definitions without expanding anything: a block's own mesh
+    entities' faces plus, per INSERT in it, its copies times the inserted
+    block's count.  Memoised
     per block, with each block's nesting height so the depth check holds
     wherever the block is met."""
 
@@ -124,11 +139,11 @@ class InsertCounts:
         self.memo: dict[str, tuple[int, int]] = {}
 
     def of_insert(self, insert, chain: tuple) -> int:
-        """The mesh entities ``insert`` (inside the blocks ``chain``) brings in."""
+        """The faces ``insert`` (inside the blocks ``chain``) brings in."""
         return copies_of(insert) * self._block(insert, chain)[0]
 
     def _block(self, insert, chain: tuple) -> tuple[int, int]:
-        """(mesh entities, nesting height) of the block ``insert`` inserts."""
+        """(faces, nesting height) of the block ``insert`` inserts."""
         name = insert.dxf.get("name", "?")
         known = self.memo.get(name)
         if known is not None:
@@ -148,8 +163,8 @@ class InsertCounts:
                 count, h = self._block(e, chain)
                 total += copies_of(e) * count
                 height = max(height, h + 1)
-            elif kind in MESH_TYPES:  # a run of them, for the fast reader
-                total += getattr(e, "run", 1)
+            elif kind in MESH_TYPES:
+                total += faces_of(e)
         self.memo[name] = (total, height)
         return total, height
 
@@ -174,7 +189,7 @@ def _expand(insert, chain: tuple, depth: int, budget: list):
         if kind == "INSERT":
             yield from _expand(e, chain, depth, budget)
         elif kind in MESH_TYPES:
-            budget[0] -= 1
+            budget[0] -= faces_of(e)
             if budget[0] < 0:
                 raise too_many(budget[1], insert)
             yield e

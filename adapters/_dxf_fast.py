@@ -329,7 +329,12 @@ def _read_inserts(path, tags, zeros, names, fval, sec, take, wanted, limits):
     okay = ~np.isin(blk.kind, _MESH_KINDS) | (blk.mine & blk.lay_ok & blk.han_ok)
     blocked = np.zeros(n, dtype=bool)
     blocked[blk.eid[np.isin(blk.sub, (67, 410))]] = True
-    blocks = blocks_of(blk.kind, name[0], name[1], flags[:, 0], okay, blocked)
+    mesh_faces = np.zeros(n, dtype=np.int64)  # what max_inserted counts
+    for e, part in blk.parts.items():
+        mesh_faces[e] = len(part[1])
+    blocks = blocks_of(
+        blk.kind, name[0], name[1], flags[:, 0], okay, blocked, mesh_faces
+    )
     if blocks is None:
         return None
     is_insert = sec.kind == b"INSERT"

@@ -184,7 +184,7 @@ def _jobs(text: str) -> int:
 #: recursion in the reader, far below Python's limit at this depth.
 MAX_INSERT_DEPTH_LIMIT = 100
 
-#: The largest ``--max-inserted``: each mesh entity brought in is at least a
+#: The largest ``--max-inserted``: each face brought in is at least a
 #: triangle (some 100 bytes with its layer and entity type): a few tens of GB.
 MAX_INSERTED_LIMIT = 100_000_000
 
@@ -283,7 +283,7 @@ def _add_reading(p) -> None:
         "--max-inserted",
         MAX_INSERTED,
         MAX_INSERTED_LIMIT,
-        f"let DXF INSERTs bring in at most N mesh entities (default "
+        f"let DXF INSERTs bring in at most N faces (default "
         f"{MAX_INSERTED}; more is an error, so that a small file cannot "
         f"expand without bound; at most {MAX_INSERTED_LIMIT})",
     )

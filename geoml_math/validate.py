@@ -718,7 +718,7 @@ def validate_file(
     max_insert_depth, max_inserted : int
         DXF only: the bounds on INSERTs of
         :func:`geoml_math.adapters.read_dxf` (a deeper chain, or more
-        entities brought in, is a ValueError).
+        faces brought in, is a ValueError).
     progress : callable, optional
         Called as ``progress(stage, done, total)``: the reader's stages, then
         :func:`validate`'s phases for the whole file, then ``"layers"``

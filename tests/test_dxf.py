@@ -481,9 +481,14 @@ def test_a_section_without_endsec_is_read_by_the_recovering_loader(tmp_path):
 def test_an_insert_ezdxf_cannot_expand_is_a_clear_error(tmp_path, monkeypatch):
     import ezdxf.entities
 
+    # PANEL holds an INSERT, so both paths ask ezdxf to expand it (the fast
+    # path does not ask of a block of mesh entities alone, which has nothing
+    # to re-express)
     doc = _new_doc()
+    doc.blocks.new("LEAF").add_3dface([(0, 0, 1), (1, 0, 1), (0, 1, 1)])
     block = doc.blocks.new("PANEL")
     block.add_3dface([(0, 0, 0), (1, 0, 0), (0, 1, 0)])
+    block.add_blockref("LEAF", (0, 0, 0))
     doc.modelspace().add_blockref("PANEL", (10, 20, 30))
     path = _save(doc, tmp_path / "ins.dxf")
 
@@ -733,7 +738,7 @@ def test_a_wide_fan_out_of_inserts_is_bounded(tmp_path):
         _tri_block(doc, f"L{level}", [f"L{level + 1}"] * 10)
     doc.modelspace().add_blockref("L0", (0, 0))
     path = _save(doc, tmp_path / "fan.dxf")
-    with pytest.raises(ValueError, match=r"more than 500 mesh entities .*max_inserted"):
+    with pytest.raises(ValueError, match=r"more than 500 faces .*max_inserted"):
         read_dxf(path, max_inserted=500)
     assert read_dxf(path).triangles.shape == (1 + 10 + 100 + 1000, 3)
 

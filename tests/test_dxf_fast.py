@@ -587,6 +587,33 @@ def test_insert_limits_give_the_ezdxf_paths_errors(tmp_path):
     assert "more than 5000" in _errors_agree(grid, max_inserted=5000)
 
 
+@pytest.mark.parametrize("kind", ["3dface", "mesh", "polyface", "polymesh"])
+def test_the_insert_limit_counts_faces_alike_on_both_paths(tmp_path, kind):
+    # a MINSERT of 2 x 3 copies of a block: max_inserted counts each copy's
+    # faces (a MESH its faces, a POLYFACE or POLYMESH its vertex records),
+    # not its entities, and the fast path declines exactly where the ezdxf
+    # path refuses
+    import ezdxf
+
+    doc = ezdxf.new("R2000")
+    block = doc.blocks.new("T")
+    _block_content(block, kind, np.random.default_rng(3), "0")
+    first = next(iter(block))
+    per_copy = {
+        "3dface": len(block),  # one face per 3DFACE
+        "mesh": 5,  # _block_content's five faces, one entity
+        "polyface": len(getattr(first, "vertices", ())),  # vertices and faces
+        "polymesh": 3 * 4,
+    }[kind]
+    assert per_copy > 1
+    doc.modelspace().add_blockref("T", (0, 0)).grid(size=(2, 3), spacing=(100, 100))
+    path = tmp_path / f"{kind}.dxf"
+    doc.saveas(path)
+    most = 6 * per_copy
+    assert f"more than {most - 1} faces" in _errors_agree(path, max_inserted=most - 1)
+    assert compare(path, max_inserted=most) == "fast"
+
+
 def test_a_block_inserting_itself_gives_the_ezdxf_paths_error(tmp_path):
     import ezdxf
 

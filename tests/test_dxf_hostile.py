@@ -35,10 +35,10 @@ def _fan(path, width, levels):
 
 
 def test_a_wide_fan_out_is_refused_before_it_is_expanded(tmp_path):
-    path = _fan(tmp_path / "fan.dxf", 100, 4)  # 1.01e8 mesh entities claimed
+    path = _fan(tmp_path / "fan.dxf", 100, 4)  # 1.01e8 faces claimed
     start = time.process_time()
     message = (
-        r"fan\.dxf: INSERTs bring in more than 1000000 mesh entities .*"
+        r"fan\.dxf: INSERTs bring in more than 1000000 faces .*"
         r"read with max_inserted raised, or inserts=False"
     )
     with pytest.raises(ValueError, match=message):
@@ -52,7 +52,7 @@ def test_a_fan_out_within_the_limit_is_read_whole(tmp_path):
     path = _fan(tmp_path / "fan.dxf", 3, 3)
     mesh = _dxf.read_dxf(path)
     assert len(mesh.triangles) == 1 + 3 + 9 + 27
-    with pytest.raises(ValueError, match="more than 39 mesh entities"):
+    with pytest.raises(ValueError, match="more than 39 faces"):
         _dxf.read_dxf(path, max_inserted=39)
     assert len(_dxf.read_dxf(path, max_inserted=40).triangles) == 40
 
@@ -60,7 +60,7 @@ def test_a_fan_out_within_the_limit_is_read_whole(tmp_path):
 def test_the_limit_counts_the_whole_file_and_the_cli_names_its_flag(tmp_path):
     from geoml_math.cli import error_text
 
-    path = _fan(tmp_path / "fan.dxf", 10, 3)  # 1111 entities
+    path = _fan(tmp_path / "fan.dxf", 10, 3)  # 1111 faces
     with pytest.raises(ValueError) as info:
         _dxf.read_dxf(path, max_inserted=1000)
     assert "run with --max-inserted raised" in error_text(info.value)
@@ -102,8 +102,34 @@ def test_a_huge_minsert_is_refused_up_front(tmp_path, rows, cols):
     doc.modelspace().add_blockref("T", (0, 0)).grid(size=(rows, cols), spacing=(10, 10))
     path = tmp_path / "minsert.dxf"
     doc.saveas(path)
-    with pytest.raises(ValueError, match=r"more than 1000000 mesh entities .*'T'"):
+    with pytest.raises(ValueError, match=r"more than 1000000 faces .*'T'"):
         _dxf.read_dxf(path)
+
+
+def test_a_big_mesh_inserted_many_times_is_refused_by_its_faces(tmp_path, monkeypatch):
+    # one entity of 1000 faces, a MINSERT of 1000 x 1000 copies: 1e6
+    # entities passed an entity count, 1e9 faces do not (refused up front,
+    # the fast path declining before it expands anything)
+    from geoml_math.adapters import _dxf_fast
+
+    def never(*args, **kwargs):
+        raise AssertionError("expanded")
+
+    doc = ezdxf.new("R2000")
+    strip = np.arange(1002)
+    mesh = doc.blocks.new("BIG").add_mesh()
+    with mesh.edit_data() as data:
+        data.vertices = np.c_[strip // 2, strip % 2, np.zeros(1002)].tolist()
+        data.faces = [(i, i + 1, i + 2) for i in range(1000)]
+    doc.modelspace().add_blockref("BIG", (0, 0)).grid(size=(1000, 1000), spacing=(1, 1))
+    path = tmp_path / "big.dxf"
+    doc.saveas(path)
+    monkeypatch.setattr(_dxf_fast, "expand", never)
+    assert _dxf_fast.read_fast(path, path.read_bytes()) is None
+    start = time.process_time()
+    with pytest.raises(ValueError, match=r"more than 1000000 faces .*'BIG'"):
+        _dxf.read_dxf(path)
+    assert time.process_time() - start < 60  # nothing expanded (see above)
 
 
 def test_a_minsert_inside_a_block_is_multiplied_out(tmp_path):
@@ -114,7 +140,7 @@ def test_a_minsert_inside_a_block_is_multiplied_out(tmp_path):
     path = tmp_path / "grid.dxf"
     doc.saveas(path)
     assert len(_dxf.read_dxf(path).triangles) == 24
-    with pytest.raises(ValueError, match="more than 23 mesh entities"):
+    with pytest.raises(ValueError, match="more than 23 faces"):
         _dxf.read_dxf(path, max_inserted=23)
 
 

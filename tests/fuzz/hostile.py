@@ -109,6 +109,33 @@ def minsert(rng, index, workdir):
     )
 
 
+def mesh_block_minsert(rng, index, workdir):
+    """A block of one MESH of ``k`` faces, MINSERTed ``rows`` x ``cols``:
+    the limit counts faces (k per copy), not entities (one per copy)."""
+    k = rng.choice([1, 10, 1000])
+    rows, cols = rng.choice([(1, 1), (3, 3), (10, 10), (100, 100), (2000, 1000)])
+    doc = _doc()
+    strip = np.arange(k + 2)
+    mesh = doc.blocks.new("M").add_mesh()
+    with mesh.edit_data() as data:
+        data.vertices = np.c_[strip // 2, strip % 2, strip % 3].tolist()
+        data.faces = [(i, i + 1, i + 2) for i in range(k)]
+    ref = doc.modelspace().add_blockref("M", (0, 0))
+    ref.grid(size=(rows, cols), spacing=(k + 10, k + 10))  # copies apart
+    path = workdir / "mesh_minsert.dxf"
+    doc.saveas(path)
+    total = k * rows * cols
+    expect = total if total <= MAX_INSERTED else "error"
+    return _case(
+        "read.dxf.mesh_minsert",
+        index,
+        path,
+        f"MESH of {k} faces, MINSERT {rows} x {cols}",
+        "dxf",
+        expect,
+    )
+
+
 def mesh_face_lie(rng, index, workdir):
     from geoml_math.adapters import write_dxf
 
@@ -362,6 +389,7 @@ def generators():
         "dxf.deep_chain": deep_chain,
         "dxf.fan_out": fan_out,
         "dxf.minsert": minsert,
+        "dxf.mesh_minsert": mesh_block_minsert,
         "dxf.mesh_face_lie": mesh_face_lie,
         "dxf.many_layers": many_layers,
         "dxf.control_layer": control_layer,
