@@ -95,6 +95,13 @@ def _check_spans(centred: np.ndarray, scale: float) -> None:
         )
 
 
+def _cross(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """Cross products of 3-vectors stored as rows, ``(3, m)``: NumPy's
+    ``cross`` term for term, without its axis shuffling."""
+    i, j = [1, 2, 0], [2, 0, 1]
+    return p[i] * q[j] - p[j] * q[i]
+
+
 def _orient_and_circumradius(centred: np.ndarray, simplices: np.ndarray, tol):
     """Positively oriented simplices, their circumradii and which are flat.
 
@@ -105,21 +112,36 @@ def _orient_and_circumradius(centred: np.ndarray, simplices: np.ndarray, tol):
     over rounding; flat simplices get an infinite radius.
     """
     d = centred.shape[1]
-    p0 = centred[simplices[:, 0]]
-    edges = [centred[simplices[:, j]] - p0 for j in range(1, d + 1)]
-    sq = [np.einsum("ij,ij->i", e, e) for e in edges]
+    # One gather into rows (coordinate k of vertex j of every simplex, each
+    # row contiguous), so that everything below is arithmetic on whole rows:
+    # a third of the time of per-vertex gathers of (m, d) blocks.
+    g = np.take(centred.T.copy(), simplices.T, axis=1)  # (d, d + 1, m)
+    e = g[:, 1:] - g[:, :1]  # e[k, j]: coordinate k of edge j, from vertex 0
+    # Dot products of 3-vectors are summed (x + z) + y, the order of the
+    # einsum they replace, so the radii are those of earlier releases.
+    sq = e[0] * e[0]
+    if d == 3:
+        sq += e[2] * e[2]
+    sq += e[1] * e[1]
     if d == 2:
-        a, b = edges
-        det = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-        ux = b[:, 1] * sq[0] - a[:, 1] * sq[1]
-        uy = a[:, 0] * sq[1] - b[:, 0] * sq[0]
+        (ax, bx), (ay, by) = e
+        det = ax * by - ay * bx
+        ux = by * sq[0] - ay * sq[1]
+        uy = ax * sq[1] - bx * sq[0]
         num = np.hypot(ux, uy)
     else:
-        a, b, c = edges
-        bc, ca, ab = np.cross(b, c), np.cross(c, a), np.cross(a, b)
-        det = np.einsum("ij,ij->i", a, bc)
-        u = sq[0][:, None] * bc + sq[1][:, None] * ca + sq[2][:, None] * ab
-        num = np.sqrt(np.einsum("ij,ij->i", u, u))
+        a, b, c = e[:, 0], e[:, 1], e[:, 2]
+        bc, ca, ab = _cross(b, c), _cross(c, a), _cross(a, b)
+        det = a[0] * bc[0]
+        det += a[2] * bc[2]
+        det += a[1] * bc[1]
+        u = sq[0] * bc
+        u += sq[1] * ca
+        u += sq[2] * ab
+        num = u[0] * u[0]
+        num += u[2] * u[2]
+        num += u[1] * u[1]
+        np.sqrt(num, out=num)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         radius = num / (2.0 * np.abs(det))
     # Every edge is at most twice the longest from vertex 0, so a facet's
@@ -160,9 +182,10 @@ def _orient_and_circumradius(centred: np.ndarray, simplices: np.ndarray, tol):
         flat[maybe] = low
     flat |= ~np.isfinite(radius)
     radius[flat] = np.inf
-    oriented = simplices.copy()
     neg = det < 0
-    oriented[neg, 0], oriented[neg, 1] = simplices[neg, 1], simplices[neg, 0]
+    oriented = simplices.copy()
+    oriented[:, 0] = np.where(neg, simplices[:, 1], simplices[:, 0])
+    oriented[:, 1] = np.where(neg, simplices[:, 0], simplices[:, 1])
     return oriented, radius, neg, flat
 
 
@@ -233,11 +256,12 @@ def _boundary(centred, oriented, neighbours, kept, flat):
     solid = kept | filled if filled.any() else kept
     # Facets of kept simplices facing nothing, or neither a kept simplex
     # nor a flat region counted as kept.
-    kept_nb = neighbours[kept]
-    facing_out = kept_nb < 0
-    facing_out[~facing_out] = ~solid[kept_nb[~facing_out]]
+    rows = np.flatnonzero(kept)
+    kept_nb = neighbours[rows]
+    facing_out = ~solid[kept_nb]  # nothing (-1) reads a wrong entry: ...
+    facing_out |= kept_nb < 0  # ... overruled here
     s, j = np.nonzero(facing_out)
-    out = np.take_along_axis(oriented[kept][s], _FACETS[d][j], axis=1)
+    out = oriented[rows[s, None], _FACETS[d][j]]
     if not filled.any():
         return out
     # Across a flat region counted as kept, the kept simplices beyond it
@@ -261,26 +285,35 @@ def _barycentric_transforms(centred: np.ndarray, simplices: np.ndarray):
     threaded BLAS costs tens of microseconds each.
     """
     d = centred.shape[1]
-    v = centred[simplices]  # (m, d + 1, d)
-    r = v[:, d]
-    cols = [v[:, j] - r for j in range(d)]  # columns of A, A c = x - r
+    # Rows of coordinates, as in `_orient_and_circumradius`: the same
+    # arithmetic as on (m, d) blocks, term for term, in a third of the time.
+    g = np.take(centred.T.copy(), simplices.T, axis=1)  # (d, d + 1, m)
+    r = g[:, d]
+    cols = g[:, :d] - r[:, None]  # cols[k, j]: coordinate k of column j of A
     if d == 2:
-        (a, c), (b, e) = cols[0].T, cols[1].T
+        (a, b), (c, e) = cols
         det = a * e - b * c
-        inv = np.stack([np.stack([e, -b], -1), np.stack([-c, a], -1)], 1)
+        inv = np.stack([np.stack([e, -b]), np.stack([-c, a])])
     else:
-        rows = [np.cross(cols[1], cols[2]), np.cross(cols[2], cols[0])]
-        rows.append(np.cross(cols[0], cols[1]))
-        det = np.einsum("ij,ij->i", cols[0], rows[0])
-        inv = np.stack(rows, 1)
-    scale = np.prod([np.linalg.norm(c, axis=1) for c in cols], axis=0)
+        c0, c1, c2 = cols[:, 0], cols[:, 1], cols[:, 2]
+        inv = np.stack([_cross(c1, c2), _cross(c2, c0), _cross(c0, c1)])
+        det = cols[0, 0] * inv[0, 0]
+        det += cols[2, 0] * inv[0, 2]
+        det += cols[1, 0] * inv[0, 1]
+    # Column lengths summed x + y (+ z), as ``np.linalg.norm`` does.
+    norms = cols[0] * cols[0]
+    for k in range(1, d):
+        norms += cols[k] * cols[k]
+    np.sqrt(norms, out=norms)
+    scale = norms[0]
+    for j in range(1, d):
+        scale = scale * norms[j]
     flat = ~(np.abs(det) > np.finfo(FLOAT).eps * scale)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = inv / det[:, None, None]
-    inv[flat] = np.nan
     out = np.empty((len(simplices), d + 1, d), dtype=FLOAT)
-    out[:, :d] = inv
-    out[:, d] = r
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(inv, det, out=out[:, :d].transpose(1, 2, 0))
+    out[flat, :d] = np.nan
+    out[:, d] = r.T
     return out
 
 
@@ -447,11 +480,10 @@ class ConcaveHull:
         self.simplices = oriented[self.kept]
         # Neighbour j of a simplex lies opposite its vertex j.  Swapping
         # vertices 0 and 1 of a simplex swaps those neighbours too.
-        neighbours = tri.neighbors.astype(INDEX, copy=True)
-        neighbours[neg, 0], neighbours[neg, 1] = (
-            tri.neighbors[neg, 1],
-            tri.neighbors[neg, 0],
-        )
+        nb = tri.neighbors
+        neighbours = nb.astype(INDEX, copy=True)
+        neighbours[:, 0] = np.where(neg, nb[:, 1], nb[:, 0])
+        neighbours[:, 1] = np.where(neg, nb[:, 0], nb[:, 1])
         self.boundary = _boundary(centred, oriented, neighbours, self.kept, flat)
 
     def contains(self, coordinates: ArrayLike) -> BoolArray:
