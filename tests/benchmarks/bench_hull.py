@@ -1,6 +1,7 @@
 """Benchmark: concave_hull against SciPy's Delaunay alone and alphashape.
 
 Run: ``.venv/bin/python tests/benchmarks/bench_hull.py [--alpha-n2 N] [--alpha-n3 N]``
+``[--peer-sizes 1000,10000,100000] [--peers-only]``
 
 Inputs: points spread uniformly over a C-shaped region (a 1000 m ring
 sector, 2-D; the same extruded 200 m, 3-D), local coordinates.  The hull
@@ -18,14 +19,35 @@ length is 4x the mean spacing, so the notch of the C stays open.
    too, so no hull built on SciPy's Delaunay (the triangulation
    CONVENTIONS.md pins) can beat alphashape by more than
    alphashape / Delaunay alone; that ratio is printed on the same subset.
-4. 3-D only, when pyvista imports: VTK's ``vtkDelaunay3D`` with the same
-   alpha (``pyvista.PolyData.delaunay_3d(alpha=length)``), as issue 18 timed
-   it, and with its point-merging tolerance at 1e-9 instead of 1e-3 of the
-   diagonal.  The note says whether its tetrahedra are the kept simplices
-   (as vertex sets): at the default tolerance they are not (VTK's
-   triangulation is not Qhull's Delaunay there), at 1e-9 they are.  Only
-   the tetrahedra: VTK gives no boundary, no flat regions, no ``contains``,
-   and adds the triangles, edges and vertices its alpha test keeps.
+4. 3-D only, when pyvista imports, the peers of issue 18 at ``--peer-sizes``
+   (1e3 and 1e4 points by default), one round-robin run per size, every
+   peer paying its conversions inside the timer, ratios ours / peer:
+
+   - ``pyvista.PolyData.delaunay_3d(alpha=length)`` as issue 18 timed it.
+     A different answer: at its default tolerance (1e-3 of the diagonal)
+     VTK's triangulation is not Qhull's Delaunay; the note counts the
+     tetrahedra that differ from the kept simplices (outside the timer).
+   - The same with ``tol=1e-9``: the same tetrahedra as the kept simplices,
+     but only those (no boundary, no ``contains``), so ``concave_hull``
+     alone is timed against it.
+   - The same question as ours: VTK's alpha tetrahedra at ``tol=1e-9``
+     alone (``vtkDelaunay3D`` with its triangles, edges and vertices off),
+     their boundary (``extract_surface(algorithm=None)``, pyvista's
+     recommended, mapped back to input point ids) and ``contains`` for
+     ``--queries`` locations (``find_containing_cell``), against
+     ``concave_hull`` plus ``contains`` on the same locations.  The note
+     says whether the boundaries (as vertex sets) and the answers agree:
+     the few that differ (1-2 of 2000) are VTK's tolerance, locations
+     inside an unkept tetrahedron within barycentric 1e-4..1e-3 of a kept
+     one (millimetres here), which VTK's tetra test counts as inside it.
+   - A plain SciPy peer: ``scipy.spatial.Delaunay`` on the points as given,
+     circumradii in closed form, the boundary as the facets of kept
+     tetrahedra met once (``np.unique``), against ``concave_hull`` alone.
+     Without ``contains``: SciPy's ``find_simplex`` first computes its
+     barycentric transforms with one LAPACK call per simplex, 21 s of CPU
+     at 1e4 points (66k simplices) where ours takes 15 ms.
+   - ``scipy.spatial.Delaunay`` alone, the floor of any hull built on the
+     triangulation CONVENTIONS.md pins.
 5. For scale only, when importable (neither is a dependency, and neither
    licence suits this library: Triangle forbids commercial use without the
    author's permission, CGAL's triangulations are GPL): Shewchuk's Triangle
@@ -100,19 +122,150 @@ def pyvista_run(points, length, tol=None):
     return cloud.delaunay_3d(alpha=length, tol=tol)
 
 
-def same_tetrahedra(hull, grid):
-    """How VTK's tetrahedra compare with the kept simplices, as vertex sets."""
+def vertex_sets(rows):
+    """Rows of vertex indices as a set of sorted tuples."""
+    return {tuple(r) for r in np.sort(rows, axis=1).tolist()}
+
+
+def tetrahedra(grid):
+    """The tetrahedra of a VTK grid, (k, 4) point indices."""
     import pyvista as pv
 
-    ours = {tuple(s) for s in np.sort(hull.simplices, axis=1).tolist()}
-    tets = grid.cells_dict.get(pv.CellType.TETRA, np.zeros((0, 4), int))
-    theirs = {tuple(s) for s in np.sort(tets, axis=1).tolist()}
+    return grid.cells_dict.get(pv.CellType.TETRA, np.zeros((0, 4), int))
+
+
+def same_tetrahedra(hull, grid):
+    """How VTK's tetrahedra compare with the kept simplices, as vertex sets."""
+    ours, theirs = vertex_sets(hull.simplices), vertex_sets(tetrahedra(grid))
     if ours == theirs:
         return f"the same {len(ours)} tetrahedra"
     return (
-        f"not the same: {len(theirs - ours)} tetrahedra not kept by the "
+        f"different answer: {len(theirs - ours)} tetrahedra not kept by the "
         f"contract, {len(ours - theirs)} kept ones missing"
     )
+
+
+def ours_question(points, length, queries):
+    """concave_hull's answer to the whole question: hull, boundary, contains."""
+    hull = concave_hull(points, length)
+    return hull.simplices, hull.boundary, hull.contains(queries)
+
+
+def vtk_question(points, length, queries, tol=1e-9):
+    """The same question of VTK: alpha tetrahedra alone, their boundary
+    facets (as input point ids) and which queries fall in one of them."""
+    import pyvista as pv
+    from vtkmodules.vtkFiltersCore import vtkDelaunay3D
+
+    alg = vtkDelaunay3D()
+    alg.SetInputData(pv.PolyData(points))
+    alg.SetAlpha(length)
+    alg.SetTolerance(tol)
+    alg.SetOffset(2.5)  # pyvista's default
+    alg.AlphaTrisOff()
+    alg.AlphaLinesOff()
+    alg.AlphaVertsOff()
+    alg.Update()
+    grid = pv.wrap(alg.GetOutput())
+    surface = grid.extract_surface(algorithm=None)
+    boundary = surface.point_data["vtkOriginalPointIds"][surface.regular_faces]
+    return tetrahedra(grid), boundary, grid.find_containing_cell(queries) >= 0
+
+
+def scipy_hull(points, length):
+    """The hull, the plain SciPy way: Delaunay on the points as given,
+    closed-form circumradii, the boundary as the facets met once."""
+    from scipy.spatial import Delaunay
+
+    tri = Delaunay(points)
+    v = points[tri.simplices]
+    a, b, c = (v[:, j] - v[:, 0] for j in (1, 2, 3))
+    bc, ca, ab = np.cross(b, c), np.cross(c, a), np.cross(a, b)
+    det = np.einsum("ij,ij->i", a, bc)
+    u = (a * a).sum(1)[:, None] * bc + (b * b).sum(1)[:, None] * ca
+    u += (c * c).sum(1)[:, None] * ab
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kept = np.linalg.norm(u, axis=1) / (2.0 * np.abs(det)) < length
+    simplices = tri.simplices[kept]
+    facets = simplices[:, [[1, 2, 3], [0, 2, 3], [0, 1, 3], [0, 1, 2]]].reshape(-1, 3)
+    _, where, count = np.unique(
+        np.sort(facets, axis=1), axis=0, return_inverse=True, return_counts=True
+    )
+    return simplices, facets[count[where] == 1], None
+
+
+def agreement(ours, theirs):
+    """Whether a peer's (tetrahedra, boundary, inside) is ours, in words."""
+    tets = vertex_sets(ours[0]) == vertex_sets(theirs[0])
+    facets = vertex_sets(ours[1]) == vertex_sets(theirs[1])
+    note = (
+        f"tetrahedra {'same' if tets else 'DIFFER'}, boundary "
+        f"{'same' if facets else 'DIFFERS'} ({len(theirs[1])} facets)"
+    )
+    if theirs[2] is None:
+        return note
+    wrong = int((ours[2] != theirs[2]).sum())
+    return f"{note}, {wrong} of {len(ours[2])} contains answers differ"
+
+
+def peer_rows(n, repeat, n_queries):
+    """Issue 18's 3-D rows at n points: (name, wall, cpu, ours/peer wall,
+    ours/peer cpu, note), one round-robin run."""
+    from scipy.spatial import Delaunay
+
+    points, length = c_shape(n, 3)
+    rng = np.random.default_rng(2)
+    queries = rng.uniform(points.min(axis=0), points.max(axis=0), (n_queries, 3))
+    for fn in (ours_question, vtk_question):
+        fn(points[:200], length, queries[:10])  # warm up
+    scipy_hull(points[:200], length)
+    fns = {
+        "concave_hull": functools.partial(concave_hull, points, length),
+        "concave_hull + contains": functools.partial(
+            ours_question, points, length, queries
+        ),
+        "pyvista delaunay_3d(alpha)": functools.partial(pyvista_run, points, length),
+        "pyvista delaunay_3d(alpha, tol=1e-9)": functools.partial(
+            pyvista_run, points, length, 1e-9
+        ),
+        "VTK alpha tets + extract_surface + find_containing_cell": (
+            functools.partial(vtk_question, points, length, queries)
+        ),
+        "scipy Delaunay + numpy alpha + unique facets": (
+            functools.partial(scipy_hull, points, length)
+        ),
+        "scipy Delaunay alone": functools.partial(Delaunay, points),
+    }
+    wall, cpu, out = interleaved(list(fns.values()), repeat)
+    res = dict(zip(fns, zip(wall, cpu, out)))
+    hull, ours = res["concave_hull"][2], res["concave_hull + contains"][2]
+    # Which of ours each peer is timed against: the build, or the question.
+    against = {
+        "pyvista delaunay_3d(alpha)": ("concave_hull", same_tetrahedra),
+        "pyvista delaunay_3d(alpha, tol=1e-9)": ("concave_hull", same_tetrahedra),
+        "VTK alpha tets + extract_surface + find_containing_cell": (
+            "concave_hull + contains",
+            None,
+        ),
+        "scipy Delaunay + numpy alpha + unique facets": ("concave_hull", None),
+        "scipy Delaunay alone": ("concave_hull", None),
+    }
+    rows = []
+    for name, (w, c, result) in res.items():
+        if name not in against:
+            note = f"{len(hull.kept)} simplices, {len(hull.simplices)} kept"
+            rows.append((f"n={n} ours: {name}", w, c, None, None, note))
+            continue
+        mine, compare = against[name]
+        if compare is not None:
+            note = compare(hull, result)
+        elif name == "scipy Delaunay alone":
+            note = "the floor: the triangulation the contract pins"
+        else:
+            note = agreement(ours, result)
+        w0, c0 = res[mine][:2]
+        rows.append((f"n={n} {name}", w, c, w0 / w, c0 / c, f"vs {mine}; {note}"))
+    return rows
 
 
 def other_triangulator(d):
@@ -137,12 +290,21 @@ def main(argv=None):
     parser.add_argument("--alpha-n3", type=int, default=10_000)
     parser.add_argument("--repeat", type=int, default=7)
     parser.add_argument("--alpha-repeat", type=int, default=3)
+    parser.add_argument("--peer-sizes", default="1000,10000")
+    parser.add_argument("--queries", type=int, default=2000)
+    parser.add_argument("--peers-only", action="store_true")
     args = parser.parse_args(argv)
     from scipy.spatial import Delaunay
 
     rows = []
     ceilings = []
-    for d, n, n_alpha in ((2, args.n2, args.alpha_n2), (3, args.n3, args.alpha_n3)):
+    sizes = [int(float(n)) for n in args.peer_sizes.split(",") if n]
+    cases = (
+        ()
+        if args.peers_only
+        else ((2, args.n2, args.alpha_n2), (3, args.n3, args.alpha_n3))
+    )
+    for d, n, n_alpha in cases:
         points, length = c_shape(n, d)
         concave_hull(points[:100], length)  # warm up
         wall, cpu, (hull, _) = interleaved(
@@ -156,30 +318,6 @@ def main(argv=None):
                      f"{hull.kept.sum()} kept"))  # fmt: skip
         rows.append((f"{d}-D scipy Delaunay alone, n={n}", wall[1], cpu[1],
                      wall[1] / wall[0], cpu[1] / cpu[0], ""))  # fmt: skip
-        if d == 3:
-            try:
-                import pyvista  # noqa: F401
-            except ImportError:
-                print("pyvista not importable: its rows skipped")
-            else:
-                wall, cpu, (hull, _, grid, grid9) = interleaved(
-                    [
-                        functools.partial(concave_hull, points, length),
-                        functools.partial(Delaunay, points),
-                        functools.partial(pyvista_run, points, length),
-                        functools.partial(pyvista_run, points, length, 1e-9),
-                    ],
-                    args.repeat,
-                )
-                for name, j, grid_j in (
-                    ("concave_hull (with pyvista)", 0, None),
-                    ("scipy Delaunay alone (with pyvista)", 1, None),
-                    ("pyvista delaunay_3d(alpha)", 2, grid),
-                    ("pyvista delaunay_3d(alpha, tol=1e-9)", 3, grid9),
-                ):
-                    note = "" if grid_j is None else same_tetrahedra(hull, grid_j)
-                    rows.append((f"3-D {name}, n={n}", wall[j], cpu[j],
-                                 wall[j] / wall[0], cpu[j] / cpu[0], note))  # fmt: skip
         other = other_triangulator(d)
         if other is not None:
             name, fn = other
@@ -212,7 +350,10 @@ def main(argv=None):
                      wall[1] / wall[0], cpu[1] / cpu[0], ""))  # fmt: skip
         ceilings.append((d, n_alpha, wall[2] / wall[1], cpu[2] / cpu[1]))
 
-    print(f"{'case':<52} {'wall s':>8} {'cpu s':>8} {'wall x':>7} {'cpu x':>7}  note")
+    if rows:
+        print(
+            f"{'case':<52} {'wall s':>8} {'cpu s':>8} {'wall x':>7} {'cpu x':>7}  note"
+        )
     for name, w, c, rw, rc, note in rows:
         print(f"{name:<52} {w:>8.4f} {c:>8.4f} {rw:>7.2f} {rc:>7.2f}  {note}")
     for d, n, rw, rc in ceilings:
@@ -220,6 +361,19 @@ def main(argv=None):
             f"{d}-D ceiling on the alphashape ratio of a hull built on SciPy's "
             f"Delaunay, n={n}: alphashape / Delaunay = {rw:.1f}x wall, {rc:.1f}x cpu"
         )
+    try:
+        import pyvista  # noqa: F401
+    except ImportError:
+        print("pyvista not importable: issue 18's 3-D peer rows skipped")
+        return 0
+    print(
+        f"\n3-D peers of issue 18, {args.queries} contains queries; ratio = ours / peer"
+    )
+    print(f"{'case':<66} {'wall s':>8} {'cpu s':>8} {'wall r':>7} {'cpu r':>7}  note")
+    for n in sizes:
+        for name, w, c, rw, rc, note in peer_rows(n, args.repeat, args.queries):
+            r = "" if rw is None else f"{rw:>7.2f} {rc:>7.2f}"
+            print(f"{name:<66} {w:>8.4f} {c:>8.4f} {r:>15}  {note}", flush=True)
     return 0
 
 
