@@ -383,6 +383,11 @@ def _cmd_compare(args) -> int:
             )
     except (OSError, ValueError) as exc:
         print(f"geoml-math compare: ERROR: {error_text(exc)}", file=sys.stderr)
+        if args.json:  # a script reading stdout still gets one document
+            files = {"new_file": str(args.new), "reference_file": str(args.reference)}
+            doc = envelope("compare", **files, error=error_text(exc))
+            json.dump(doc, sys.stdout, indent=2)
+            sys.stdout.write("\n")
         return EXIT_ERROR
     beyond = []
     if result["hausdorff"] > args.tolerance:

@@ -12,7 +12,7 @@ import pytest
 from geoml_math.adapters._dxf import read_dxf, write_dxf
 from geoml_math.adapters._files import read_mesh, write_mesh
 
-from geoml_math.cli import main
+from geoml_math.cli import envelope, main
 from tests._meshes import box, icosphere
 from tests.conftest import FIXTURES
 
@@ -617,6 +617,29 @@ def test_compare_json_is_valid_against_the_shipped_schema(capsys):
     schema = load_schema()
     check_schema(data, schema, schema)
     assert status == 0 and data["command"] == "compare"
+
+
+@pytest.mark.parametrize("volume_rtol", [False, True])
+def test_compare_json_gives_one_document_on_an_error(capsys, tmp_path, volume_rtol):
+    # a file that does not parse, or a volume asked of a sheet: exit 2, the
+    # error on stderr and, for the script reading stdout, a valid document
+    bad = tmp_path / "bad.dxf"
+    bad.write_text("0\nSECTION\n2\nENTITIES\n0\n3DFACE\n10\n1.0O\n")
+    sheet = REAL / "shafts_small.dxf"
+    new, extra = (sheet, ["--volume-rtol", "0.1"]) if volume_rtol else (bad, [])
+    argv = ("compare", "--json", new, sheet, "--tolerance", "1", *extra)
+    status, out, err = run(capsys, *argv)
+    data = json.loads(out)
+    schema = load_schema()
+    check_schema(data, schema, schema)
+    assert status == 2 and data["command"] == "compare"
+    assert set(data) - set(envelope("compare")) == {
+        "new_file",
+        "reference_file",
+        "error",
+    }
+    assert data["new_file"] == str(new) and data["error"] in err
+    assert ("volume" if volume_rtol else "bad.dxf") in data["error"]
 
 
 def test_version_is_printed_by_the_command_and_by_python_m(capsys):
