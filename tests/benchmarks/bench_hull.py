@@ -168,6 +168,8 @@ def vtk_question(points, length, queries, tol=1e-9):
     alg.Update()
     grid = pv.wrap(alg.GetOutput())
     surface = grid.extract_surface(algorithm=None)
+    if not grid.n_cells:  # VTK refuses to locate in an empty grid
+        return tetrahedra(grid), np.zeros((0, 3), int), np.zeros(len(queries), bool)
     boundary = surface.point_data["vtkOriginalPointIds"][surface.regular_faces]
     return tetrahedra(grid), boundary, grid.find_containing_cell(queries) >= 0
 
