@@ -34,16 +34,31 @@ _SLAB_BYTES = 32 * 2**20
 _ONE_THREAD_ROWS = 4096
 
 
+def _spread_bits(bits, d):
+    """Table of ``i`` -> ``i``'s bits spaced ``d`` apart (bit b to bit b d)."""
+    i = np.arange(2**bits, dtype=np.int64)
+    out = np.zeros_like(i)
+    for bit in range(bits):
+        out |= ((i >> bit) & 1) << (bit * d)
+    return out
+
+
 def morton_order(x, bits=10):
-    """The rows of x in Morton (Z-curve) order over their bounding box, (q,)."""
+    """The rows of x in Morton (Z-curve) order over their bounding box, (q,).
+
+    The key interleaves the cells' bits through a table of each axis's bits
+    spread ``d`` apart: one gather per axis rather than ``bits * d`` passes.
+    """
     lo = x.min(axis=0)
     span = float((x.max(axis=0) - lo).max()) or 1.0
-    cells = np.minimum(((x - lo) / span * 2**bits).astype(np.int64), 2**bits - 1)
-    key = np.zeros(len(x), dtype=np.int64)
+    with np.errstate(invalid="ignore"):  # a NaN row's cell: any, in range
+        cells = ((x - lo) / span * 2**bits).astype(np.int64)
+    np.clip(cells, 0, 2**bits - 1, out=cells)
     d = x.shape[1]
-    for bit in range(bits):
-        for k in range(d):
-            key |= ((cells[:, k] >> bit) & 1) << (bit * d + k)
+    spread = _spread_bits(bits, d)
+    key = spread[cells[:, 0]]
+    for k in range(1, d):
+        key |= spread[cells[:, k]] << k
     return np.argsort(key, kind="stable")
 
 
