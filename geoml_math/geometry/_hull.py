@@ -117,8 +117,8 @@ def _orient_and_circumradius(centred: np.ndarray, simplices: np.ndarray, tol):
     # a third of the time of per-vertex gathers of (m, d) blocks.
     g = np.take(centred.T.copy(), simplices.T, axis=1)  # (d, d + 1, m)
     e = g[:, 1:] - g[:, :1]  # e[k, j]: coordinate k of edge j, from vertex 0
-    # Dot products of 3-vectors are summed (x + z) + y, the order of the
-    # einsum they replace, so the radii are those of earlier releases.
+    # Dot products of 3-vectors are summed (x + z) + y, the order NumPy's
+    # einsum took for them before, so the radii (and what is kept) stay.
     sq = e[0] * e[0]
     if d == 3:
         sq += e[2] * e[2]
