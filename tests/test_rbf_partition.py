@@ -16,7 +16,7 @@ from scipy.spatial import cKDTree
 
 from geoml_math import GeomlWarning
 from geoml_math.rbf._dense import assemble, solve_dense
-from geoml_math.rbf._partition import fit_partition, plan_patches
+from geoml_math.rbf._partition import fit_partition, plan_patches, thin_rows
 from geoml_math.rbf._partition_eval import patch_field, wendland_weight
 
 MINE = np.array([5.5e5, 6.0e6, 1.2e3])
@@ -56,15 +56,23 @@ def dense_fit(w, g):
     return (w, x[:n], w, x[n : n + n * d].reshape(n, d), x[-(d + 1) :], True)
 
 
-@pytest.fixture(scope="module", params=["torus", "sphere"])
+@pytest.fixture(
+    scope="module",
+    params=[("torus", 0), ("sphere", 0), ("torus", 200)],
+    ids=["torus", "sphere", "torus-coarse"],
+)
 def body(request):
     from threadpoolctl import threadpool_limits
 
-    pts, nrm = torus(1000) if request.param == "torus" else sphere(1000)
+    shape, coarse = request.param
+    pts, nrm = torus(1000) if shape == "torus" else sphere(1000)
     w, g = working(pts, nrm)
     with threadpool_limits(1):
         dense = dense_fit(w, g)
-        part = fit_partition(w, np.zeros(len(w)), w, g, patch_size=500, n_jobs=1)
+        part = fit_partition(
+            w, np.zeros(len(w)), w, g, patch_size=500, n_jobs=1, coarse=coarse
+        )
+    assert (part.coarse is not None) == (coarse > 0)
     return w, g, dense, part
 
 
@@ -93,6 +101,41 @@ def test_partition_matches_dense_near_the_data(body):
     assert np.abs(vp0).max() < 1e-8
     assert np.abs(gp0 - g).max() < 1e-6 * np.abs(g).max()
     assert np.abs(gp - gd)[near].max() < 0.1 * np.abs(g).max()
+
+
+def test_a_coarse_level_cuts_the_error_away_from_the_data():
+    from threadpoolctl import threadpool_limits
+
+    w, g = working(*torus(1000))
+    with threadpool_limits(1):
+        dense = dense_fit(w, g)
+        fits = [
+            fit_partition(w, np.zeros(len(w)), w, g, patch_size=500, n_jobs=1, coarse=m)
+            for m in (0, 200)
+        ]
+    rng = np.random.default_rng(13)
+    unit = g / np.linalg.norm(g, axis=1, keepdims=True)
+    off = w + rng.choice([-0.05, 0.05], (len(w), 1)) * unit  # 0.05 of the scale
+    vd, _ = patch_field(off, dense, "cubic")
+    plain, two = (np.abs(f.evaluate(off) - vd).max() for f in fits)
+    assert two < plain / 4  # measured: 1.2e-2 -> 6.6e-4
+    assert len(fits[1].coarse[0]) <= 200
+    # the patches fit what the coarse field leaves: the sum passes the data
+    v0, g0 = fits[1].evaluate_with_gradient(w)
+    assert np.abs(v0).max() < 1e-8 and np.abs(g0 - g).max() < 1e-6 * np.abs(g).max()
+
+
+def test_thin_rows_spreads_at_most_m_rows_over_the_data():
+    rng = np.random.default_rng(14)
+    x = np.vstack([rng.random((5000, 3)), rng.random((5000, 3)) * 0.01])  # a clump
+    for m in (1, 50, 400):
+        rows = thin_rows(x, m)
+        assert 0 < len(rows) <= m and np.array_equal(rows, np.unique(rows))
+        if m >= 50:  # the clump (half the rows) gets a few, not half
+            assert (rows >= 5000).sum() < len(rows) / 4
+            assert cKDTree(x[rows]).query(x)[0].max() < 4.0 / m ** (1 / 3)
+    assert np.array_equal(thin_rows(x[:30], 400), np.arange(30))
+    assert np.array_equal(thin_rows(x, 50), thin_rows(x, 50))
 
 
 def test_patch_kernel_is_the_tf_field():
@@ -266,11 +309,14 @@ def test_values_only_with_off_surface_points():
     ring = np.column_stack([np.cos(t), np.sin(t)]) * 0.4
     c = np.vstack([ring, ring * 1.05, ring * 0.95])
     v = np.concatenate([np.zeros(400), np.full(400, 0.02), np.full(400, -0.02)])
-    part = fit_partition(c, v, basis="thin_plate", patch_size=200, n_jobs=1)
-    assert part.n_patches >= 4
-    assert np.abs(part.evaluate(c) - v).max() < 1e-8
-    inside = part.evaluate(np.array([[0.0, 0.0], [0.1, 0.1]]))
-    assert (inside < 0).all()
+    for coarse in (0, 100):
+        part = fit_partition(
+            c, v, basis="thin_plate", patch_size=200, n_jobs=1, coarse=coarse
+        )
+        assert part.n_patches >= 4 and (part.coarse is None) == (coarse == 0)
+        assert np.abs(part.evaluate(c) - v).max() < 1e-8
+        inside = part.evaluate(np.array([[0.0, 0.0], [0.1, 0.1]]))
+        assert (inside < 0).all()
 
 
 def test_bad_arguments_are_named():
@@ -288,6 +334,8 @@ def test_bad_arguments_are_named():
         fit_partition(w, z, w, g * np.nan)
     with pytest.raises(ValueError, match="patch_size"):
         fit_partition(w, z, w, g, patch_size=3)
+    with pytest.raises(ValueError, match="coarse"):
+        fit_partition(w, z, w, g, coarse=-1)
 
 
 def test_a_patch_that_warns_is_counted_once():

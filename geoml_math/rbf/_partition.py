@@ -23,6 +23,20 @@ for a fit (inside a body, far from the data) has its support grown to its
 ``pad`` of their extent; a query beyond every support takes the field of the
 patch nearest to it (in units of that patch's support), unblended.
 
+Away from the data each patch extrapolates from its own few points, and the
+blend of those guesses strays from the one dense fit: on a torus of 2,000
+points with normals (data spacing 0.014 of the scale, patches of 1,000
+constraints), the largest difference from the dense field is 1e-5 within a
+third of a spacing, 9e-4 at 1-2 spacings, 3e-3 at 0.025-0.04 of the scale,
+1.3e-2 at 0.04-0.06 and 6e-2 at 0.06-0.1 (overlap 1.6 or patches of 2,000
+change that by less than 2x). ``coarse=m`` first fits about ``m`` spread
+constraints densely over the whole frame and lets the patches fit what it
+leaves (a two-level fit, after Ohtake et al.'s multi-level partition): with
+``m = 400`` (349 points kept) those differences become 5e-7, 3e-5, 1e-4,
+2e-4 and 4e-4, for 349 more centres at every evaluated point (1e6 points
+with a 1e4-point fit: value 2.9 -> 4.2 s CPU, value and gradient 4.9 ->
+8.8 s).
+
 References
 ----------
 Ohtake, Y., Belyaev, A., Alexa, M., Turk, G. and Seidel, H.-P. (2003).
@@ -55,7 +69,7 @@ from geoml_math.rbf._dense import (
     solve_dense,
     solve_min_norm_drift,
 )
-from geoml_math.rbf._partition_eval import PartitionFit
+from geoml_math.rbf._partition_eval import PartitionFit, coarse_field
 
 __all__ = [
     "PartitionFit",
@@ -65,6 +79,7 @@ __all__ = [
     "solve_patch",
     "solve_patches",
     "suggested_solver",
+    "thin_rows",
 ]
 
 #: Scalar constraints per patch (its dense system has about this many rows).
@@ -264,6 +279,68 @@ def _run(tasks, n_jobs, use_dask):
     return results, sum(w for _, w in parts)
 
 
+def thin_rows(x, m):
+    """About ``m`` (at most) rows of x spread over its extent, (k,) sorted.
+
+    The first row of each occupied cell of the finest cubic grid over x's
+    bounding box that leaves at most ``m`` cells occupied (bisected over the
+    cells per axis); all rows when there are at most ``m``.
+    """
+    if len(x) <= m:
+        return np.arange(len(x))
+    lo = x.min(axis=0)
+    span = float((x.max(axis=0) - lo).max()) or 1.0
+
+    def firsts(cells):
+        idx = np.minimum(((x - lo) / span * cells).astype(np.int64), cells - 1)
+        key = np.ravel_multi_index(tuple(idx.T), (cells,) * x.shape[1])
+        return np.unique(key, return_index=True)[1]
+
+    low, high = 1, 2**20 // 2 ** (x.shape[1] - 1)  # one cell holds at most m
+    while low < high:
+        mid = (low + high + 1) // 2
+        if len(firsts(mid)) <= m:
+            low = mid
+        else:
+            high = mid - 1
+    return np.sort(firsts(low))
+
+
+def _coarse_level(c, v, g_c, g, basis, m):
+    """A dense fit of about ``m`` spread constraints, and what it leaves.
+
+    Returns ``(coarse, v_left, g_left)``: the coarse fit as a patch tuple in
+    the working frame (None when ``m`` is 0 or its solve warned), and the
+    values and gradients minus its field at their centres, which the patches
+    then fit. Away from the data the blend of local fits extrapolates each
+    from its own few points; the coarse field carries the body's shape there.
+    """
+    if not m:
+        return None, v, g
+    vi = thin_rows(c, m)
+    same = len(g_c) == len(c) and np.array_equal(g_c, c)
+    gi = vi if same else thin_rows(g_c, m) if len(g_c) else np.zeros(0, np.int64)
+    task = (
+        c[vi],
+        v[vi],
+        g_c[gi] if len(gi) else None,
+        g[gi] if len(gi) else None,
+        basis,
+    )
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always", GeomlWarning)
+        with one_blas_thread():
+            alpha, beta, drift = solve_patch(task)
+    if any(issubclass(w.category, GeomlWarning) for w in seen):
+        return None, v, g
+    coarse = (task[0], alpha, task[2], beta, drift, same)
+    v_left = v - coarse_field(c, coarse, basis, need_gradient=False)[0]
+    g_left = g
+    if len(g_c):
+        g_left = g - coarse_field(g_c, coarse, basis)[1]
+    return coarse, v_left, g_left
+
+
 # long because the steps (check, plan, gather, solve, store) read as one recipe
 def fit_partition(
     centres,
@@ -278,6 +355,7 @@ def fit_partition(
     pad=0.1,
     n_jobs=None,
     use_dask=None,
+    coarse=0,
 ):
     """A partition-of-unity Hermite fit in the working frame.
 
@@ -309,6 +387,14 @@ def fit_partition(
     use_dask : bool, optional
         None: on Dask when a ``dask.distributed`` Client is active; True:
         require one; False: never.
+    coarse : int
+        About how many value centres (and as many gradient centres) a first,
+        dense fit over the whole frame takes, spread over the data
+        (:func:`thin_rows`); the patches then fit what it leaves, and the
+        field is its field plus their blend. 0 (the default): no coarse
+        level. A few hundred cut the blend's error away from the data some
+        tenfold (see the module notes), at the cost of that many more
+        centres at every evaluated point.
 
     Returns
     -------
@@ -334,6 +420,8 @@ def fit_partition(
     min_values = as_int(min_values, "min_values", minimum=1)
     pad = as_float(pad, "pad", nonnegative=True)
     n_jobs = usable_cores() if n_jobs is None else as_int(n_jobs, "n_jobs", minimum=1)
+    coarse = as_int(coarse, "coarse", minimum=0)
+    coarse_fit, v, g = _coarse_level(c, v, g_c, g, basis, coarse)
     leaf_c, leaf_h, support = plan_patches(
         c, g_c, patch_size=patch_size, overlap=overlap, min_values=min_values, pad=pad
     )
@@ -371,7 +459,9 @@ def fit_partition(
     for task, (alpha, beta, drift) in zip(tasks, results):
         same = task[2] is not None and np.array_equal(task[2], task[0])
         patches.append((task[0], alpha, task[2], beta, drift, same))
-    return PartitionFit(leaf_c, leaf_h, support, patches, basis, members=members)
+    return PartitionFit(
+        leaf_c, leaf_h, support, patches, basis, members=members, coarse=coarse_fit
+    )
 
 
 def suggested_solver(n_values, n_gradients, d, budget):

@@ -24,7 +24,13 @@ from geoml_math._cores import usable_cores
 from geoml_math.rbf._dense import one_blas_thread
 from geoml_math.rbf._np_field import CubicField
 
-__all__ = ["PartitionFit", "morton_order", "patch_field", "wendland_weight"]
+__all__ = [
+    "PartitionFit",
+    "coarse_field",
+    "morton_order",
+    "patch_field",
+    "wendland_weight",
+]
 
 # Queries per block (a KD-tree each), and bytes of one patch's (rows x
 # centres) slab.
@@ -142,6 +148,27 @@ def patch_field(u, patch, basis, need_gradient=True):
     return CubicField(x, alpha, y, beta, drift, same)(u, need_gradient)
 
 
+def coarse_field(x, patch, basis, need_gradient=True, kernel=None, n_threads=None):
+    """A patch tuple's field at many points of its own frame, in slabs.
+
+    ``kernel``: the patch's CubicField when the caller keeps one (cubic
+    basis); the cubic field runs in ``n_threads`` threads, the others in
+    row slabs of about 32 MB of distances.
+    """
+    if basis == "cubic":
+        kernel = kernel or CubicField(*patch)
+        return kernel.in_threads(x, need_gradient, n_threads)
+    rows = max(1, _SLAB_BYTES // (8 * 6 * max(len(patch[0]), 1)))
+    value = np.empty(len(x))
+    grad = np.empty_like(x) if need_gradient else None
+    for s in range(0, len(x), rows):
+        v, g = patch_field(x[s : s + rows], patch, basis, need_gradient)
+        value[s : s + rows] = v
+        if need_gradient:
+            grad[s : s + rows] = g
+    return value, grad
+
+
 def _offsurface_field(u, x, alpha, drift, basis, need_gradient):
     """Value and gradient of a thin-plate or linear patch (values only)."""
     from scipy.spatial.distance import cdist
@@ -169,11 +196,16 @@ class PartitionFit:
     Attributes: ``leaf_centres`` (p, d), ``leaf_halves`` (p,), ``supports``
     (p,) the supports' half-widths, ``patches`` the p patch tuples (see
     :func:`patch_field`), ``basis``; ``members`` the value and gradient rows
-    each patch was fitted to. All in the working frame.
+    each patch was fitted to; ``coarse`` the coarse level's patch tuple (in
+    the working frame, added to the blend everywhere) or None. All in the
+    working frame.
     """
 
-    def __init__(self, leaf_centres, leaf_halves, supports, patches, basis, members):
+    def __init__(
+        self, leaf_centres, leaf_halves, supports, patches, basis, members, coarse=None
+    ):
         self.leaf_centres = leaf_centres
+        self.coarse = coarse
         self.leaf_halves = leaf_halves
         self.supports = supports
         self.patches = patches
@@ -213,10 +245,26 @@ class PartitionFit:
         if self.basis == "cubic":
             self._fields()  # built once, before the threads share them
         if len(x) < _ONE_THREAD_ROWS:
-            return self._evaluate(x, need_gradient, n_threads)
-        # the threads here are the parallelism: BLAS's own would compete
-        with one_blas_thread():
-            return self._evaluate(x, need_gradient, n_threads)
+            value, grad = self._evaluate(x, need_gradient, n_threads)
+        else:  # the threads here are the parallelism: BLAS's own would compete
+            with one_blas_thread():
+                value, grad = self._evaluate(x, need_gradient, n_threads)
+        if self.coarse is not None:
+            self._add_coarse(x, value, grad, n_threads)
+        return value, grad
+
+    def _add_coarse(self, x, value, grad, n_threads):
+        """The coarse level's field (and gradient) added in place."""
+        need = grad is not None
+        kernel = None
+        if self.basis == "cubic":
+            kernel = self.__dict__.get("_coarse_kernel")
+            if kernel is None:
+                kernel = self._coarse_kernel = CubicField(*self.coarse)
+        f, gf = coarse_field(x, self.coarse, self.basis, need, kernel, n_threads)
+        value += f
+        if need:
+            grad += gf
 
     def _evaluate(self, x, need_gradient, n_threads):
         q = len(x)
