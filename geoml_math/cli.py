@@ -103,14 +103,18 @@ def _check_one(path, args, progress) -> dict:
         "intersections": not args.no_intersections,
         **sliver_thresholds(args),
     }
-    found = validate_file(
-        path,
-        layers=args.layer,
-        progress=progress,
-        **options,
-        **crossing_budget(args),
-        **insert_limits(args),
-    )
+    loaded = None
+    if getattr(args, "plot", None):  # the picture needs the points: read once
+        found, loaded = _report_and_mesh(path, args, options, progress)
+    else:
+        found = validate_file(
+            path,
+            layers=args.layer,
+            progress=progress,
+            **options,
+            **crossing_budget(args),
+            **insert_limits(args),
+        )
     judged = {"require_closed": args.require_closed, "strict": args.strict}
     entry = {
         "file": found.file,
@@ -129,20 +133,29 @@ def _check_one(path, args, progress) -> dict:
             }
             for name, r in found.layers.items()
         }
-    if getattr(args, "plot", None):
-        from geoml_math._loading import load_surface
+    if loaded is not None:
         from geoml_math.plot import plot_defects, save_figure
 
-        # The picture needs the points, which the report does not keep:
-        # --plot (one file only) reads the file a second time.
         progress("drawing", 0, 1)
-        loaded = load_surface(path, layers=args.layer, **insert_limits(args))
         figure = plot_defects(
             loaded.points, loaded.triangles, title=Path(path).name, **options
         )
         save_figure(figure, args.plot, source=path)
         entry["plot"] = str(args.plot)
     return entry
+
+
+def _report_and_mesh(path, args, options, progress):
+    """``validate_file``'s report and the surface it read, for ``--plot``:
+    the options checked before the file is read, as validate_file does."""
+    from geoml_math._loading import load_surface
+    from geoml_math.validate import checked_options, file_report_of
+
+    checked = checked_options(**options, **crossing_budget(args))
+    loaded = load_surface(
+        path, layers=args.layer, progress=progress, **insert_limits(args)
+    )
+    return file_report_of(path, loaded, checked, progress), loaded
 
 
 def check_summary(entries: list[dict]) -> dict:

@@ -751,12 +751,44 @@ def validate_file(
     ['0']
     """
     # The options checked before a large file is read, not after.
+    options = checked_options(
+        precision=precision,
+        intersections=intersections,
+        area_ratio=area_ratio,
+        min_angle=min_angle,
+        min_edge=min_edge,
+        max_crossing_pairs=max_crossing_pairs,
+        listed_crossing_pairs=listed_crossing_pairs,
+    )
+    loaded = load_surface(
+        path,
+        layers=layers,
+        progress=progress,
+        max_insert_depth=max_insert_depth,
+        max_inserted=max_inserted,
+    )
+    return file_report_of(path, loaded, options, progress)
+
+
+def checked_options(
+    *,
+    precision: int = DEFAULT_PRECISION,
+    intersections: bool = True,
+    area_ratio: float = AREA_RATIO,
+    min_angle: float = MIN_ANGLE,
+    min_edge: float | None = None,
+    max_crossing_pairs: int | None = MAX_CROSSING_PAIRS,
+    listed_crossing_pairs: int | None = LISTED_CROSSING_PAIRS,
+) -> dict[str, Any]:
+    """:func:`validate`'s options as :func:`validate_file` takes them,
+    checked (a ValueError naming the option) and completed, for
+    :func:`file_report_of`."""
     precision = check_precision(precision)
     area_ratio, min_angle, min_edge, _ = check_sliver_thresholds(
         area_ratio, min_angle, min_edge, precision
     )
     max_pairs, listed = check_crossing_budget(max_crossing_pairs, listed_crossing_pairs)
-    options: dict[str, Any] = {
+    return {
         "precision": precision,
         "intersections": bool(intersections),
         "area_ratio": area_ratio,
@@ -765,13 +797,18 @@ def validate_file(
         "max_crossing_pairs": max_pairs,
         "listed_crossing_pairs": listed,
     }
-    loaded = load_surface(
-        path,
-        layers=layers,
-        progress=progress,
-        max_insert_depth=max_insert_depth,
-        max_inserted=max_inserted,
-    )
+
+
+def file_report_of(
+    path: str | os.PathLike[str],
+    loaded: Any,
+    options: dict[str, Any],
+    progress: Progress | None = None,
+) -> FileReport:
+    """:func:`validate_file`'s report of a surface already read
+    (``loaded``: what :func:`geoml_math._loading.load_surface` returns),
+    ``options`` from :func:`checked_options`: so that ``check --plot`` draws
+    the very mesh it reports on, read once."""
     report = validate(loaded.points, loaded.triangles, progress=progress, **options)
     per_layer = None
     if loaded.layers is not None and _one_layer_on_every_point(loaded):

@@ -578,6 +578,31 @@ def test_check_plot_draws_the_defects_to_a_png(capsys, tmp_path):
     assert not list(tmp_path.glob(".*.part*"))
 
 
+def test_check_plot_reads_the_file_once_and_reports_as_without(capsys, tmp_path):
+    # the picture is drawn from the mesh the report is of, not a second read
+    from unittest import mock
+
+    import geoml_math.adapters._dxf as dxf
+
+    calls = []
+    fault = REAL / "Fault.dxf"
+    original = dxf.read_dxf
+
+    def counting(*args, **kwargs):
+        calls.append(args[0])
+        return original(*args, **kwargs)
+
+    with mock.patch.object(dxf, "read_dxf", counting):
+        status, out, _ = run(
+            capsys, "check", "--json", fault, "--plot", tmp_path / "f.png"
+        )
+    assert status == 0 and len(calls) == 1
+    plotted = json.loads(out)["files"][0]
+    assert plotted.pop("plot") == str(tmp_path / "f.png")
+    _, plain, _ = run(capsys, "check", "--json", fault)
+    assert json.loads(plain)["files"][0] == plotted
+
+
 def test_check_plot_refuses_several_files(capsys, tmp_path):
     out = tmp_path / "two.png"
     fault = REAL / "Fault.dxf"
