@@ -11,11 +11,12 @@ for a centre ``z_i`` carrying a value weight ``a_i`` and a gradient weight
 * gradient ``sum_i k_i (u - z_i) - 3 r_i b_i``, ``k_i = (3 a_i r_i^2 - t_i) / r_i``.
 
 ``r_i^2 = |u|^2 - 2 u . z_i + |z_i|^2``, ``C_i`` and ``3 a_i r_i^2 - t_i``
-are linear in the lifted query ``[u, |u|^2, 1]``, so one matrix product with
-a ``(d + 2, 3 K + 1)`` matrix fixed at the fit gives all three (and the
-drift), and one product of ``[r | k]`` with a ``(2 K, d + 1)`` matrix gives
-the gradient's sums. Beside it an elementwise square root, one row dot and
-one division: about five passes over a (rows x centres) slab against the
+are linear in the lifted query ``[u, |u|^2, 1]``, so one matrix product of
+a ``(3 K + 1, d + 2)`` matrix fixed at the fit with the lifted queries as
+columns gives all three (and the drift), and one product of a
+``(d + 1, 2 K)`` matrix with ``[r ; k]`` gives the gradient's sums. Beside
+it an elementwise square root, one column dot and one division: about five
+passes over a (centres x queries) slab against the
 fifteen of distances, powers and separate products, in slabs sized for the
 cache. The distances from the expansion carry an absolute error of about
 ``sqrt(eps)`` times the frame's size near a centre (1e-8 in a frame of size
@@ -34,11 +35,13 @@ from geoml_math.rbf._dense import one_blas_thread
 
 __all__ = ["CubicField"]
 
-# Elements of one (rows x centres) slab: 2**15 float64 (256 KiB), the few
-# such arrays that live at once in L2 cache; measured against 2**13-2**17 on
-# a partition (whose patches' last slabs are padded: smaller is better) and
-# on a dense fit of 333 points (no difference beyond the noise).
-_SLAB_ELEMENTS = 2**15
+# Elements of one (centres x queries) slab: 2**16 float64 (512 KiB). With
+# the centres as rows, 2**15 left 64 queries a row from some 500 centres on:
+# measured (CPU, one thread, 1e5 queries), 333 centres with gradients:
+# value 0.23 -> 0.17 s, value and gradient 0.46 -> 0.33 s from 2**15 to
+# 2**16 (2**17: 2-3% more), 55 and 1,500 centres: 5-10% less; a partition's
+# patch rarely fills one slab.
+_SLAB_ELEMENTS = 2**16
 # Added to every squared distance: above the expansion's rounding error in a
 # frame of size about 1 (at most ~7e-15 there), so that none is negative and
 # r >= 1e-7 can divide; it moves a distance r by at most 5e-15 / r, and puts
@@ -115,25 +118,30 @@ class CubicField:
         self.d, self.k = d, k
         self._slab_elements = int(slab_elements)
         self._row_stable = bool(row_stable)
-        # value: [r^2 | C | drift]; value and gradient: [r^2 | C | D | drift]
-        self._value_cols = np.ascontiguousarray(np.hstack([r2, a * r2 - t3, lin]))
-        self._both_cols = np.ascontiguousarray(
-            np.hstack([r2, a * r2 - t3, 3.0 * a * r2 - t3, lin])
+        # a slab is laid out centres x queries (each centre's terms a
+        # contiguous row), so that the square root, the division and the
+        # sums over centres run over long contiguous rows (measured, 55
+        # centres x 576 queries: the slab's value 30% and its gradient's
+        # extra passes 40% faster than queries x centres).
+        # value: [r^2 ; C ; drift]; value and gradient: [r^2 ; C ; D ; drift]
+        self._value_rows = np.ascontiguousarray(np.hstack([r2, a * r2 - t3, lin]).T)
+        self._both_rows = np.ascontiguousarray(
+            np.hstack([r2, a * r2 - t3, 3.0 * a * r2 - t3, lin]).T
         )
-        # [r | k] @ rows -> [sum 3 r b | sum k z, sum k]
-        rows = np.zeros((2 * k, d + 1))
-        rows[:k, :d] = 3.0 * b
-        rows[k:, :d] = z
-        rows[k:, d] = 1.0
-        self._grad_rows = rows
+        # sums @ [r ; k] -> [sum 3 r b ; sum k z ; sum k]
+        sums = np.zeros((d + 1, 2 * k))
+        sums[:d, :k] = 3.0 * b.T
+        sums[:d, k:] = z.T
+        sums[d, k:] = 1.0
+        self._grad_sums = sums
         self._slope = drift[1:].copy()
         self._z, self._a, self._b = z, a, b
 
     def slab_rows(self) -> int:
-        """Query rows per slab: a multiple of 64, about 2**15 / K of them.
+        """Queries per slab: a multiple of 64, about 2**16 / K of them.
 
-        Every slab has exactly this many rows (the last one padded), so that
-        BLAS computes each row the same way wherever it falls: a point's
+        Every slab has exactly this many queries (the last one padded), so
+        that BLAS computes each the same way wherever it falls: a point's
         answer does not depend on the others asked with it (a dask block,
         a thread's part) to the last bit.
         """
@@ -207,28 +215,30 @@ class CubicField:
     def _slab(self, u, need_gradient):
         q, d = u.shape
         k = self.k
-        lift = np.empty((q, d + 2))
-        lift[:, :d] = u
-        lift[:, d] = np.einsum("ij,ij->i", u, u)
-        lift[:, d + 1] = 1.0
+        lift = np.empty((d + 2, q))  # the lifted queries as columns
+        lift[:d] = u.T
+        lift[d] = np.einsum("ij,ij->i", u, u)
+        lift[d + 1] = 1.0
         if not need_gradient:
-            p = lift @ self._value_cols
-            r = p[:, :k]
+            rows = self._value_rows
+            p = rows @ lift
+            r = p[:k]
             np.sqrt(r, out=r)
-            return np.einsum("ij,ij->i", r, p[:, k : 2 * k]) + p[:, -1], None
-        p = lift @ self._both_cols
-        rk = np.empty((q, 2 * k))
-        r, kk = rk[:, :k], rk[:, k:]
-        np.sqrt(p[:, :k], out=r)
-        near = np.flatnonzero(r.min(axis=1) < _CLOSE)
-        value = np.einsum("ij,ij->i", r, p[:, k : 2 * k]) + p[:, -1]
-        np.divide(p[:, 2 * k : 3 * k], r, out=kk)
-        s = rk @ self._grad_rows
-        grad = u * s[:, d:]
-        grad -= s[:, :d]
+            return np.einsum("ij,ij->j", r, p[k : 2 * k]) + p[-1], None
+        rows = self._both_rows
+        p = rows @ lift
+        rk = np.empty((2 * k, q))
+        r, kk = rk[:k], rk[k:]
+        np.sqrt(p[:k], out=r)
+        near = np.flatnonzero(r.min(axis=0) < _CLOSE)
+        value = np.einsum("ij,ij->j", r, p[k : 2 * k]) + p[-1]
+        np.divide(p[2 * k : 3 * k], r, out=kk)
+        s = self._grad_sums @ rk
+        grad = u * s[d][:, None]
+        grad -= s[:d].T
         grad += self._slope
         if len(near):
-            j, i = np.nonzero(r[near] < _CLOSE)
+            i, j = np.nonzero(r[:, near] < _CLOSE)
             self._near_centres(u, (near[j], i), rk, p, value, grad)
         return value, grad
 
@@ -248,7 +258,7 @@ class CubicField:
         exact_c = self._a[i] * r * r - t
         with np.errstate(divide="ignore", invalid="ignore"):
             exact_k = np.where(r > 0, (3.0 * self._a[i] * r * r - t) / r, 0.0)
-        r_a, k_a = rk[j, i], rk[j, k + i]
-        np.add.at(value, j, r * exact_c - r_a * p[j, k + i])
+        r_a, k_a = rk[i, j], rk[k + i, j]
+        np.add.at(value, j, r * exact_c - r_a * p[k + i, j])
         change = (exact_k - k_a)[:, None] * delta - 3.0 * (r - r_a)[:, None] * b
         np.add.at(grad, j, change)
