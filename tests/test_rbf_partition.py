@@ -485,3 +485,20 @@ def test_the_partition_takes_normals_as_directions_and_refuses_a_zero_one():
     partly[9, 1] = np.nan
     with pytest.raises(ValueError, match="normals row 9 is partly NaN"):
         HermiteRBF(pts, normals=partly, solver="partition")
+
+
+def testbox_counts_are_the_points_in_each_box_of_cells():
+    from geoml_math.rbf._partition_eval import box_counts
+
+    rng = np.random.default_rng(15)
+    for d, g in ((2, 7), (3, 5)):
+        key = rng.integers(0, g**d, 400)
+        start = np.zeros(g**d + 1, dtype=np.int64)
+        np.cumsum(np.bincount(key, minlength=g**d), out=start[1:])
+        first = rng.integers(0, g, (60, d))
+        last = np.minimum(first + rng.integers(0, 4, (60, d)), g - 1)
+        cells = np.array(np.unravel_index(key, (g,) * d)).T
+        brute = [
+            ((cells >= a) & (cells <= b)).all(axis=1).sum() for a, b in zip(first, last)
+        ]
+        assert np.array_equal(box_counts(start, g, d, first, last), brute)

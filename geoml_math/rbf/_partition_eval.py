@@ -26,6 +26,7 @@ from geoml_math.rbf._np_field import CubicField
 
 __all__ = [
     "PartitionFit",
+    "box_counts",
     "coarse_field",
     "morton_order",
     "patch_field",
@@ -188,6 +189,26 @@ def _offsurface_field(u, x, alpha, drift, basis, need_gradient):
         return value, None
     grad = k.sum(axis=1)[:, None] * u - k @ x + drift[1:]
     return value, grad
+
+
+def box_counts(start, g, d, first, last):
+    """Points in each box of cells ``first..last`` (inclusive), (p,) ints.
+
+    ``start`` is the cells' counting-sort offsets (``g**d + 1``); the counts
+    come from their summed-area table, ``2**d`` lookups a box.
+    """
+    table = np.zeros((g + 1,) * d, dtype=np.int64)
+    counts = np.diff(start).reshape((g,) * d)
+    table[(slice(1, None),) * d] = counts
+    for k in range(d):
+        np.cumsum(table, axis=k, out=table)
+    total = np.zeros(len(first), dtype=np.int64)
+    for corner in range(2**d):
+        pick = [(corner >> k) & 1 for k in range(d)]
+        at = tuple(np.where(pick[k], last[:, k] + 1, first[:, k]) for k in range(d))
+        sign = -1 if (d - sum(pick)) % 2 else 1
+        total += sign * table[at]
+    return total
 
 
 class PartitionFit:
@@ -378,6 +399,11 @@ class PartitionFit:
         last = ((centres[near] + reach[near] - lo) / step).astype(np.int64)
         np.clip(first, 0, g - 1, out=first)
         np.clip(last, 0, g - 1, out=last)
+        # patches whose cell box holds no point, skipped before the loop
+        # (most of them, with many small patches: a block's bounding box
+        # reaches far more supports than its points do)
+        some = box_counts(start, g, d, first, last) > 0
+        near, first, last = near[some], first[some], last[some]
         strides = g ** np.arange(d - 1, -1, -1)
         for i, c0, c1 in zip(near, first, last):
             # the runs: every cell of the leading axes, the last axis c0..c1
