@@ -17,7 +17,11 @@ from scipy.spatial import cKDTree
 from geoml_math import GeomlWarning
 from geoml_math.rbf._dense import assemble, solve_dense
 from geoml_math.rbf._partition import fit_partition, plan_patches, thin_rows
-from geoml_math.rbf._partition_eval import patch_field, wendland_weight
+from geoml_math.rbf._partition_eval import (
+    patch_field,
+    wendland_columns,
+    wendland_weight,
+)
 
 MINE = np.array([5.5e5, 6.0e6, 1.2e3])
 
@@ -171,6 +175,9 @@ def test_wendland_weight_is_c2_with_its_gradient():
     rng = np.random.default_rng(0)
     u = rng.uniform(-1.2, 1.2, (500, 3))
     w, dw = wendland_weight(u)
+    inner = np.clip(u, -1.0, 1.0).T
+    assert np.array_equal(wendland_columns(inner, need_gradient=False)[0], w)
+    assert wendland_columns(inner, need_gradient=False)[1] is None
     assert (w[np.abs(u).max(axis=1) >= 1] == 0).all()
     assert (w[np.abs(u).max(axis=1) < 1] > 0).all()
     e = 1e-6

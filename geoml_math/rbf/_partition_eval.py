@@ -89,11 +89,12 @@ def wendland_weight(u):
     return w, dw.T
 
 
-def wendland_columns(ut):
+def wendland_columns(ut, need_gradient=True):
     """:func:`wendland_weight` of points given as columns, ``ut`` (d, q).
 
     The coordinates must lie in [-1, 1]. Returns ``w`` (q,) and ``dw`` (d, q),
-    each axis a contiguous row (the form the partition's blocks use).
+    each axis a contiguous row (the form the partition's blocks use); ``dw``
+    is None without ``need_gradient`` (``w`` the same to the last bit).
     """
     t = np.abs(ut)
     one = 1.0 - t
@@ -103,10 +104,15 @@ def wendland_columns(ut):
     t *= 4.0
     t += 1.0
     psi *= t
+    d = len(ut)
+    if not need_gradient:
+        w = psi[0].copy()
+        for k in range(1, d):
+            w *= psi[k]
+        return w, None
     dpsi = one3
     dpsi *= ut
     dpsi *= -20.0  # psi'(|u|) sign(u)
-    d = len(ut)
     # the product of the other axes' factors, by prefix and suffix products
     before = np.ones_like(psi)
     after = np.ones_like(psi)
@@ -329,7 +335,7 @@ class PartitionFit:
         # rows: sum w, sum w f, then sum grad w, sum (grad w f + w grad f)
         acc = np.zeros((2 + 2 * d if need_gradient else 2, q))
         for i, idx, ut in self._touching(xt, runs):
-            w, dw = wendland_columns(ut)
+            w, dw = wendland_columns(ut, need_gradient)
             f, gf = self._patch(ut.T, i, need_gradient)
             acc[0, idx] += w
             acc[1, idx] += w * f
