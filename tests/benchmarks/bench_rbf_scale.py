@@ -1,7 +1,11 @@
 """Benchmark the partition-of-unity Hermite fit at deposit scale (issue 17).
 
 Run: .venv/bin/python tests/benchmarks/bench_rbf_scale.py [--quick] [--repeat R]
-[scale] [dense]   (both sections by default; --quick: 1e4 points only)
+[--coarse M] [scale] [dense]   (both sections by default; --quick: 1e4 points
+only; --coarse M: the partition with a coarse level of about M points)
+One fit alone: bench_rbf_scale.py --child partition N [--coarse M] prints a
+JSON line after the fit and after each evaluation (1e6 points: about 220 s
+CPU and 1.5 GB plus 1.0 GB a worker for the fit).
 
 1. scale: a torus of n points with normals (n = 1e4, 3e4, 1e5), each size in
    fresh subprocesses so that peak memory is the fit's own (ru_maxrss of the
@@ -97,8 +101,9 @@ def child_partition(n):
 
     w, g = torus(n)
     t = _clock()
-    fit = fit_partition(w, np.zeros(n), w, g)
+    fit = fit_partition(w, np.zeros(n), w, g, coarse=_arg("--coarse", 0))
     out = {"fit": _since(t), "patches": fit.n_patches, "rss_fit": _rss_gb()}
+    print(json.dumps(out), flush=True)  # kept if an evaluation is stopped
     x = queries(10**6)
     t = _clock()
     fit.evaluate_with_gradient(x)
@@ -148,6 +153,7 @@ def child_ferreus(n):
 
 def _in_child(what, n):
     cmd = [sys.executable, os.path.abspath(__file__), "--child", what, str(n)]
+    cmd += ["--coarse", str(_arg("--coarse", 0))]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     lines = [ln for ln in res.stdout.splitlines() if ln.startswith("{")]
     if res.returncode or not lines:
@@ -172,7 +178,9 @@ def section_scale(repeat):
                 print(f"n={n:>7} {p:>9}: {rs[0]['error']}")
                 continue
             med = {
-                k: tuple(np.median([r[k] for r in good], axis=0).round(2))
+                k: tuple(
+                    float(v) for v in np.median([r[k] for r in good], axis=0).round(2)
+                )
                 if isinstance(good[0][k], list)
                 else good[0][k]
                 for k in good[0]
