@@ -8,12 +8,17 @@ once, value and gradient together, with its
 :class:`~geoml_math.rbf._np_field.CubicField`. A block asks only the patches
 whose supports reach its bounding box.
 
-Where the time goes (1e4-point torus, 400 patches of 25-242 points with
-normals, the 128^3 grid over it: 3.9 patches and 190 patch centres per
-node): the patch kernels about two thirds, the cells, weights and sums the
-rest. The gradient costs about twice the value (a division, a second
-product and the near-centre check on top of the value's product, square
-root and row dot): NumPy's passes, not Python, set that ratio.
+Where the time goes (CPU, one thread, torus fits with normals, 1e6 random
+points in the box unless said): with a 1e4-point fit (400 patches of 25-242
+points, 3.9 per point) the value takes 2.0 s, the patch kernels 49%, the
+candidate search 15%, the Morton sort 15%, the cells 6%, weights and sums
+9%; value and gradient 3.1 s, the kernels 54% and the sums 17% (the
+gradient's eight per point against two). The 128^3 grid with a 1e5-point
+fit (4,411 patches, 7.2 per node, of median 25 points): 5.5 s, the kernels
+49%, the candidate search 25%, sums 9%, Morton 7%, weights 5%. With a
+1e6-point fit (47,405 patches) the blocks meet 48,013 patch fragments of
+median 4 points, and Python's cost per fragment rules: 10 s, the candidate
+search about half, the kernels a quarter.
 """
 
 from __future__ import annotations
