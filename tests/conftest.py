@@ -50,6 +50,9 @@ SLOW_MODULES = {
 }
 SLOW_FIXTURES = {"client"}
 SLOW_TESTS = {
+    "test_the_class_partition_is_the_dense_field_to_1e_3_up_to_a_tenth_of_the_scale",
+    "test_a_coarse_level_cuts_the_error_away_from_the_data",
+    "test_the_partition_takes_normals_as_directions_and_refuses_a_zero_one",
     "test_mypy_finds_no_error",
     "test_every_public_callable_is_annotated",
     "test_a_users_script_is_checked_through_the_package",

@@ -393,6 +393,34 @@ def test_the_class_with_the_partition_passes_through_the_points_and_agrees_in_si
     assert np.abs(part(pts + nrm * 1.0) - dense(pts + nrm * 1.0)).max() < 1e-2 * scale
 
 
+def test_the_class_partition_is_the_dense_field_to_1e_3_up_to_a_tenth_of_the_scale():
+    # issue 17's accuracy target through the class: HermiteRBF's partition
+    # (with its coarse level, PARTITION_COARSE spread constraints) within
+    # 1e-3 of the scale of the dense field at 0.05 and 0.1 of the scale from
+    # the data (measured 6.9e-5 and 1.9e-4; 2.7e-3 and 1.6e-2 without the
+    # coarse level), the same sign there, through the data
+    from threadpoolctl import threadpool_limits
+
+    from geoml_math.rbf import HermiteRBF
+    from geoml_math.rbf._hermite import PARTITION_COARSE
+
+    pts, nrm = torus(1000)
+    pts = pts * 100.0 + MINE
+    with threadpool_limits(1):
+        dense = HermiteRBF(pts, normals=(pts, nrm), solver="dense")
+        part = HermiteRBF(pts, normals=(pts, nrm), solver="partition")
+    assert part._pu.coarse is not None
+    assert 0 < len(part._pu.coarse[0]) <= PARTITION_COARSE < len(pts)
+    scale = float(np.ptp(pts, axis=0).max())
+    rng = np.random.default_rng(5)
+    for frac in (0.05, 0.1):
+        off = pts + nrm * rng.choice([-frac, frac], (len(pts), 1)) * scale
+        vp, vd = part(off), dense(off)
+        assert np.abs(vp - vd).max() < 1e-3 * scale
+        np.testing.assert_array_equal(np.sign(vp), np.sign(vd))
+    assert np.abs(part(pts)).max() < 1e-8 * scale
+
+
 def test_auto_is_dense_while_the_matrix_is_small():
     from geoml_math.rbf import HermiteRBF
 

@@ -58,6 +58,11 @@ DEFAULT_MEMORY_BUDGET = 256 * 2**20
 _TEMPORARIES = 10
 #: The largest dense system matrix a fit may allocate, in bytes.
 MAX_SYSTEM_BYTES = 4 * 2**30
+#: The constraints of the partition's coarse level (``fit_partition``'s
+#: ``coarse``): a dense fit of about this many spread points carries the
+#: body's shape away from the data, the patches fit what it leaves.
+PARTITION_COARSE = 400
+
 #: The largest dense matrix ``solver="auto"`` solves densely (1 GiB: 11,585
 #: unknowns, 2,896 points with normals in 3-D); beyond it, the partition.
 AUTO_DENSE_BYTES = 2**30
@@ -189,15 +194,19 @@ class HermiteRBF:
     a normal gives a field that is zero at the point and increases along the
     normal.
 
-    ``solver="partition"`` blends local dense fits (Ohtake et al. 2003): an
-    octree of overlapping patches of at most 1,000 constraints, fitted in
-    parallel processes (on Dask with an active Client) and joined by C2
-    weights, so that the field and its gradient are continuous; it passes
-    through the points, and is the dense field (1e3-2e3 points on a torus)
-    to 6e-4 of the extent within a data spacing of them, 3e-3 to 8e-3 at
-    two or three, of the same sign within 0.1 of the extent
-    (:mod:`geoml_math.rbf._partition`). The cubic field is evaluated in
-    NumPy (:mod:`geoml_math.rbf._np_field`), the others in TensorFlow.
+    ``solver="partition"`` is two levels (Ohtake et al. 2003): a dense fit
+    of about 400 constraints spread over the data carries the body's shape,
+    and an octree of overlapping patches of at most 1,000 constraints fits
+    what it leaves, the patches fitted in parallel processes (on Dask with
+    an active Client) and joined by C2 weights, so that the field and its
+    gradient are continuous. It passes through the points, and is the dense
+    field (1e3-2e3 points with normals on a torus at mine-grid coordinates)
+    to 7e-5 of the extent at 0.05 of the extent from the data and 2e-4 at
+    0.1 (the patches alone: 3e-3 and 2e-2), of the same sign
+    (:mod:`geoml_math.rbf._partition`). 1e5 points with normals fit in
+    about 20 s of CPU on two cores, 1e6 in about 220 s and 2.5 GB. The
+    cubic field is evaluated in NumPy (:mod:`geoml_math.rbf._np_field`), the
+    others in TensorFlow.
 
     References
     ----------
@@ -323,6 +332,7 @@ class HermiteRBF:
                 gcentres,
                 None if grads is None else b[len(centres) : -(d + 1)].reshape(-1, d),
                 self._basis,
+                coarse=PARTITION_COARSE,
             )
             self._alpha = self._beta = self._drift = self._tf = self._np = None
             return

@@ -2,7 +2,8 @@
 
 Run: .venv/bin/python tests/benchmarks/bench_rbf_scale.py [--quick] [--repeat R]
 [--coarse M] [scale] [dense]   (both sections by default; --quick: 1e4 points
-only; --coarse M: the partition with a coarse level of about M points)
+only; --coarse M: the partition with a coarse level of about M points,
+HermiteRBF's PARTITION_COARSE by default, 0 for none)
 One fit alone: bench_rbf_scale.py --child partition N [--coarse M] prints a
 JSON line after the fit and after each evaluation (1e6 points: about 220 s
 CPU and 1.5 GB plus 1.0 GB a worker for the fit).
@@ -37,6 +38,8 @@ import sys
 import time
 
 import numpy as np
+
+from geoml_math.rbf._hermite import PARTITION_COARSE
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
@@ -101,7 +104,7 @@ def child_partition(n):
 
     w, g = torus(n)
     t = _clock()
-    fit = fit_partition(w, np.zeros(n), w, g, coarse=_arg("--coarse", 0))
+    fit = fit_partition(w, np.zeros(n), w, g, coarse=_arg("--coarse", PARTITION_COARSE))
     out = {"fit": _since(t), "patches": fit.n_patches, "rss_fit": _rss_gb()}
     print(json.dumps(out), flush=True)  # kept if an evaluation is stopped
     x = queries(10**6)
@@ -153,7 +156,7 @@ def child_ferreus(n):
 
 def _in_child(what, n):
     cmd = [sys.executable, os.path.abspath(__file__), "--child", what, str(n)]
-    cmd += ["--coarse", str(_arg("--coarse", 0))]
+    cmd += ["--coarse", str(_arg("--coarse", PARTITION_COARSE))]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     lines = [ln for ln in res.stdout.splitlines() if ln.startswith("{")]
     if res.returncode or not lines:
