@@ -151,7 +151,7 @@ def _report_and_mesh(path, args, options, progress):
     from geoml_math._loading import load_surface
     from geoml_math.validate import checked_options, file_report_of
 
-    checked = checked_options(**options, **crossing_budget(args))
+    checked = checked_options({**options, **crossing_budget(args)})
     loaded = load_surface(
         path, layers=args.layer, progress=progress, **insert_limits(args)
     )

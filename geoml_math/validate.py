@@ -752,13 +752,15 @@ def validate_file(
     """
     # The options checked before a large file is read, not after.
     options = checked_options(
-        precision=precision,
-        intersections=intersections,
-        area_ratio=area_ratio,
-        min_angle=min_angle,
-        min_edge=min_edge,
-        max_crossing_pairs=max_crossing_pairs,
-        listed_crossing_pairs=listed_crossing_pairs,
+        dict(
+            precision=precision,
+            intersections=intersections,
+            area_ratio=area_ratio,
+            min_angle=min_angle,
+            min_edge=min_edge,
+            max_crossing_pairs=max_crossing_pairs,
+            listed_crossing_pairs=listed_crossing_pairs,
+        )
     )
     loaded = load_surface(
         path,
@@ -770,27 +772,22 @@ def validate_file(
     return file_report_of(path, loaded, options, progress)
 
 
-def checked_options(
-    *,
-    precision: int = DEFAULT_PRECISION,
-    intersections: bool = True,
-    area_ratio: float = AREA_RATIO,
-    min_angle: float = MIN_ANGLE,
-    min_edge: float | None = None,
-    max_crossing_pairs: int | None = MAX_CROSSING_PAIRS,
-    listed_crossing_pairs: int | None = LISTED_CROSSING_PAIRS,
-) -> dict[str, Any]:
-    """:func:`validate`'s options as :func:`validate_file` takes them,
+def checked_options(options: dict[str, Any]) -> dict[str, Any]:
+    """:func:`validate`'s options as :func:`validate_file` takes them (every
+    one of ``precision``, ``intersections``, ``area_ratio``, ``min_angle``,
+    ``min_edge``, ``max_crossing_pairs``, ``listed_crossing_pairs``),
     checked (a ValueError naming the option) and completed, for
     :func:`file_report_of`."""
-    precision = check_precision(precision)
+    precision = check_precision(options["precision"])
     area_ratio, min_angle, min_edge, _ = check_sliver_thresholds(
-        area_ratio, min_angle, min_edge, precision
+        options["area_ratio"], options["min_angle"], options["min_edge"], precision
     )
-    max_pairs, listed = check_crossing_budget(max_crossing_pairs, listed_crossing_pairs)
+    max_pairs, listed = check_crossing_budget(
+        options["max_crossing_pairs"], options["listed_crossing_pairs"]
+    )
     return {
         "precision": precision,
-        "intersections": bool(intersections),
+        "intersections": bool(options["intersections"]),
         "area_ratio": area_ratio,
         "min_angle": min_angle,
         "min_edge": min_edge,
