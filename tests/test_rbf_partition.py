@@ -522,7 +522,7 @@ def test_the_partition_takes_normals_as_directions_and_refuses_a_zero_one():
         HermiteRBF(pts, normals=partly, solver="partition")
 
 
-def testbox_counts_are_the_points_in_each_box_of_cells():
+def test_box_counts_are_the_points_in_each_box_of_cells():
     from geoml_math.rbf._partition_eval import box_counts
 
     rng = np.random.default_rng(15)
