@@ -204,7 +204,8 @@ class HermiteRBF:
     to 7e-5 of the extent at 0.05 of the extent from the data and 2e-4 at
     0.1 (the patches alone: 3e-3 and 2e-2), of the same sign
     (:mod:`geoml_math.rbf._partition`). 1e5 points with normals fit in
-    about 20 s of CPU on two cores, 1e6 in about 220 s and 2.5 GB. The
+    about 15 s (25 s of CPU) on two cores and 1.6 GB, 1e6 in about 220 s
+    of CPU and 2.5 GB. The
     cubic field is evaluated in NumPy (:mod:`geoml_math.rbf._np_field`), the
     others in TensorFlow.
 
