@@ -145,7 +145,9 @@ def _gone(pid: int) -> bool:
 
 @pytest.mark.skipif(not os.path.exists("/proc/self/task"), reason="needs /proc")
 def test_ctrl_c_during_jobs_is_one_line_and_leaves_no_worker():
-    files = [str(REAL / "shafts_small.dxf")] * 40
+    # enough files that the run is still going when Ctrl-C comes, however
+    # quiet the machine (40 were all checked within the second on one)
+    files = [str(REAL / "shafts_small.dxf")] * 2000
     proc = subprocess.Popen(
         [sys.executable, "-m", "geoml_math", "check", "-q", "--jobs", "2", *files],
         cwd=ROOT,
@@ -160,6 +162,7 @@ def test_ctrl_c_during_jobs_is_one_line_and_leaves_no_worker():
         workers = _workers(proc.pid)
         assert len(workers) >= 2
         time.sleep(1.0)  # the workers are busy with files
+        assert proc.poll() is None, "the check ended before Ctrl-C"
         os.killpg(proc.pid, signal.SIGINT)
         out, err = proc.communicate(timeout=60)
     finally:
